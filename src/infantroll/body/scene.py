@@ -1,0 +1,92 @@
+"""Scene options: solver settings and the optional head-chest contact exclusion.
+
+Two physics presets are offered. ``strict`` is the reference scene (Newton, 50
+iterations, tolerance 1e-10, dense Jacobian, elliptic cones). ``fast`` is the default:
+the same solver with a sparse constraint Jacobian, chosen by ``bench/physics.py``
+because it is mathematically the same computation (deviation ~1e-13 rad over 5 s of
+random actions) and markedly faster for this tree; see the README's solver table.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Any, Literal
+
+import mujoco
+
+PhysicsPreset = Literal["fast", "strict"]
+PHYSICS_PRESETS: tuple[str, ...] = ("fast", "strict")
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """MuJoCo solver settings applied to ``spec.option``."""
+
+    timestep: float = 0.005
+    solver: str = "newton"
+    iterations: int = 50
+    tolerance: float = 1e-10
+    ls_iterations: int = 50
+    jacobian: str = "dense"
+    cone: str = "elliptic"
+    integrator: str = "euler"
+    impratio: float = 1.0
+
+    def apply(self, option: Any) -> None:
+        """Write these settings into an ``MjSpec.option``."""
+        option.timestep = self.timestep
+        option.solver = getattr(mujoco.mjtSolver, f"mjSOL_{self.solver.upper()}")
+        option.iterations = self.iterations
+        option.tolerance = self.tolerance
+        option.ls_iterations = self.ls_iterations
+        option.jacobian = getattr(mujoco.mjtJacobian, f"mjJAC_{self.jacobian.upper()}")
+        option.cone = getattr(mujoco.mjtCone, f"mjCONE_{self.cone.upper()}")
+        option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{self.integrator.upper()}")
+        option.impratio = self.impratio
+
+
+def solver_options(preset: str) -> SolverOptions:
+    """Solver settings of a named physics preset."""
+    if preset == "strict":
+        return SolverOptions()
+    if preset == "fast":
+        return SolverOptions(jacobian="sparse")
+    raise ValueError(f"physics={preset!r} is not a physics preset; allowed: {PHYSICS_PRESETS}")
+
+
+@dataclass(frozen=True)
+class SceneOptions:
+    """Everything about the scene that is not the infant's age.
+
+    Attributes
+    ----------
+    physics
+        ``"fast"`` (default, sparse Jacobian) or ``"strict"`` (the reference options).
+    head_chest_contact
+        Keep the head-sphere / shoulder-capsule (``ub3``) contact, as the paper's model
+        does (True). When False that pair is excluded, which lets the neck flex forward
+        from supine beyond ~9 degrees.
+    floor_friction
+        Sliding friction of the floor; contact friction is the element-wise maximum of
+        the two geoms, so values below 1 do not lower the infant's own friction.
+    """
+
+    physics: str = "fast"
+    head_chest_contact: bool = True
+    floor_friction: float = 1.0
+
+    def __post_init__(self) -> None:
+        solver_options(self.physics)
+        if not isinstance(self.head_chest_contact, bool):
+            raise ValueError(f"head_chest_contact={self.head_chest_contact!r}; allowed: True/False")
+        if not (self.floor_friction >= 0):
+            raise ValueError(f"floor_friction={self.floor_friction!r}; allowed: >= 0")
+
+    @classmethod
+    def from_kwargs(cls, **scene: Any) -> SceneOptions:
+        """Build from keyword arguments, rejecting unknown keys by name."""
+        allowed = {f.name for f in fields(cls)}
+        unknown = sorted(set(scene) - allowed)
+        if unknown:
+            raise ValueError(f"unknown scene option(s) {unknown}; allowed: {sorted(allowed)}")
+        return cls(**scene)

@@ -1,0 +1,101 @@
+"""Typed settings of the rolling task, saved next to every run."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+from infantroll.body.growth import check_age
+from infantroll.body.pose import check_posture
+from infantroll.body.scene import solver_options
+
+
+@dataclass(frozen=True)
+class RollConfig:
+    """Everything that defines one rolling task (paper Methods; spec §4-§8).
+
+    Attributes
+    ----------
+    body_age, actuation_age
+        Months. ``actuation_age`` None means "same as body_age".
+    start
+        ``"supine"`` (the paper's task) or ``"prone"`` (prone-to-supine, its future work).
+    alpha
+        Weight of the effort penalty ``alpha * sum(u**2)``.
+    ctrl_dt
+        Control period (s); frame skip = ctrl_dt / physics timestep.
+    max_steps
+        Control steps before truncation (500 = 5 s).
+    settle_steps
+        Zero-action physics steps after placing the body (30 as in the paper's code).
+    hinge_noise
+        Half-width (rad) of the uniform jitter added to every hinge at reset.
+    success_rho, side_lying_rho
+        Thresholds on roll progress rho in [0, 1] (0.95 and 0.5 = 90 degrees).
+    progress_scale, success_reward
+        100 and 500 in the paper's reward.
+    physics, head_chest_contact
+        Scene options (see :class:`infantroll.body.scene.SceneOptions`).
+    """
+
+    body_age: float = 9.0
+    actuation_age: float | None = None
+    start: str = "supine"
+    alpha: float = 0.02
+    ctrl_dt: float = 0.01
+    max_steps: int = 500
+    settle_steps: int = 30
+    hinge_noise: float = 0.01
+    success_rho: float = 0.95
+    side_lying_rho: float = 0.5
+    progress_scale: float = 100.0
+    success_reward: float = 500.0
+    physics: str = "fast"
+    head_chest_contact: bool = True
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "body_age", check_age(self.body_age, "body_age"))
+        if self.actuation_age is not None:
+            object.__setattr__(self, "actuation_age",
+                               check_age(self.actuation_age, "actuation_age"))
+        check_posture(self.start)
+        solver_options(self.physics)
+        _check(self.alpha >= 0 and math.isfinite(self.alpha), "alpha", self.alpha, ">= 0")
+        _check(self.ctrl_dt > 0, "ctrl_dt", self.ctrl_dt, "> 0 s")
+        _check(int(self.max_steps) == self.max_steps and self.max_steps > 0, "max_steps",
+               self.max_steps, "a positive integer")
+        _check(int(self.settle_steps) == self.settle_steps and self.settle_steps >= 0,
+               "settle_steps", self.settle_steps, "an integer >= 0")
+        _check(0 <= self.hinge_noise < 1, "hinge_noise", self.hinge_noise, "in [0, 1) rad")
+        _check(0 < self.side_lying_rho < self.success_rho <= 1, "success_rho",
+               self.success_rho, "0 < side_lying_rho < success_rho <= 1")
+
+    @property
+    def resolved_actuation_age(self) -> float:
+        """Actuation age with the default applied."""
+        return self.body_age if self.actuation_age is None else float(self.actuation_age)
+
+    def scene(self) -> dict[str, Any]:
+        """Keyword arguments for :func:`infantroll.body.build_model`."""
+        return {"physics": self.physics, "head_chest_contact": self.head_chest_contact}
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain dict with the actuation-age default resolved."""
+        out = asdict(self)
+        out["actuation_age"] = self.resolved_actuation_age
+        return out
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> RollConfig:
+        """Inverse of :meth:`to_dict`; unknown keys are errors."""
+        allowed = {f.name for f in fields(cls)}
+        unknown = sorted(set(values) - allowed)
+        if unknown:
+            raise ValueError(f"unknown env setting(s) {unknown}; allowed: {sorted(allowed)}")
+        return cls(**values)
+
+
+def _check(ok: bool, name: str, value: Any, allowed: str) -> None:
+    if not ok:
+        raise ValueError(f"{name}={value!r} is not allowed; expected {allowed}")

@@ -1,0 +1,186 @@
+"""The rolling task as a Gymnasium environment (``infantroll/Roll-v0``).
+
+Roll progress
+-------------
+For the pelvis (``hip``) and torso (``chest``), ``d_b`` is the world-z component of the
+body's local x axis (the belly direction), negated for a supine start, and
+``rho_b = (d_b + 1) / 2``; ``rho = (rho_hip + rho_chest) / 2``. So rho is 0 in the
+start posture and 1 in the opposite one, and ``rho = (1 - cos(theta)) / 2`` for a roll by
+theta: 0.5 is side-lying (90 deg), 0.95 success (154 deg). The paper's text writes each
+alignment in [-1, 1]; its thresholds only make sense in this [0, 1] form, which is what
+the authors' code computes.
+
+Reward
+------
+``reward = success + progress + effort`` with ``success = 500`` on the step where
+rho >= 0.95 (the episode then terminates), ``progress = 100 * (rho_t+1 - rho_t)`` on every
+other step, and ``effort = -alpha * sum(u**2)`` on **every** step, the success step
+included, as in the authors' code that produced the paper's models (the paper's equation
+omits it there; with |u| <= 1 it is at most 0.92 against 500).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+from infantroll import constants as C
+from infantroll.body import build_model
+from infantroll.body.pose import place_lying
+from infantroll.env.config import RollConfig
+from infantroll.env.observation import ObservationReader
+
+_DIVERGENCE_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQACC,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADCTRL,
+)
+
+
+class RollEnv(gym.Env[np.ndarray, np.ndarray]):
+    """Supine-to-prone (or prone-to-supine) rolling of the infant.
+
+    Keyword arguments are the fields of :class:`infantroll.env.config.RollConfig`, plus
+    ``render_mode`` (``"rgb_array"`` or None), ``camera``, ``width`` and ``height``.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 100}
+
+    def __init__(self, render_mode: str | None = None, camera: str = "side", width: int = 640,
+                 height: int = 480, **settings: Any) -> None:
+        self.config = RollConfig.from_dict(settings)
+        cfg = self.config
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode={render_mode!r}; allowed: None, 'rgb_array'")
+        self.render_mode = render_mode
+        self.model = build_model(cfg.body_age, cfg.resolved_actuation_age, **cfg.scene())
+        self.data = mujoco.MjData(self.model)
+        self.frame_skip = _frame_skip(cfg.ctrl_dt, self.model.opt.timestep)
+        self.reader = ObservationReader(self.model, self.data)
+        self.obs_layout = self.reader.layout
+        low, high = self.model.actuator_forcerange.T.astype(np.float32)
+        self.action_space = gym.spaces.Box(low=low, high=high, dtype=np.float32)
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (self.reader.size,),
+                                                np.float32)
+        self._low = self.model.actuator_forcerange[:, 0].copy()
+        self._high = self.model.actuator_forcerange[:, 1].copy()
+        self._ctrl = np.zeros(self.model.nu)
+        self._sign = -1.0 if cfg.start == "supine" else 1.0
+        self._hip = self.data.body(C.PELVIS_BODY).xmat
+        self._chest = self.data.body(C.TORSO_BODY).xmat
+        self._site_ids = np.array([self.model.site(s).id for _, s, _ in C.ANALYSIS_SITES])
+        self._camera = camera
+        self._size = (width, height)
+        self._renderer: mujoco.Renderer | None = None
+        self._steps = 0
+        self._rho = 0.0
+        self._warnings_seen = 0
+        self.divergences = 0
+
+    # -- task quantities -------------------------------------------------------------
+    def roll_progress(self) -> tuple[float, float, float]:
+        """(rho, rho_pelvis, rho_torso) of the current state, each in [0, 1]."""
+        pelvis = 0.5 * (self._sign * self._hip[6] + 1.0)
+        torso = 0.5 * (self._sign * self._chest[6] + 1.0)
+        return 0.5 * (pelvis + torso), pelvis, torso
+
+    def site_positions(self) -> np.ndarray:
+        """World positions (5, 3) of the analysis sites, in ``ANALYSIS_SITES`` order."""
+        return self.data.site_xpos[self._site_ids]
+
+    def lateral_axis(self) -> np.ndarray:
+        """World direction of the infant's left (the pelvis's local +y axis)."""
+        return self._hip.reshape(3, 3)[:, 1].copy()
+
+    # -- gymnasium API ----------------------------------------------------------------
+    def reset(self, *, seed: int | None = None,
+              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        """Lie down with jittered hinges, settle with zero action, observe."""
+        super().reset(seed=seed)
+        cfg = self.config
+        noise = self.np_random.uniform(-cfg.hinge_noise, cfg.hinge_noise, self.model.njnt - 1)
+        place_lying(self.model, self.data, cfg.start, noise)
+        self._ctrl[:] = 0.0
+        self.data.ctrl[:] = 0.0
+        if cfg.settle_steps:
+            mujoco.mj_step(self.model, self.data, nstep=cfg.settle_steps)
+        self._warnings_seen = self._warning_count()
+        self._steps = 0
+        self._rho = self.roll_progress()[0]
+        return self.reader.read(self._ctrl), self._info(*self.roll_progress(), {}, False)
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """Hold the clipped command for ``frame_skip`` physics steps."""
+        cfg = self.config
+        np.clip(action, self._low, self._high, out=self._ctrl)
+        self.data.ctrl[:] = self._ctrl
+        mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
+        self._steps += 1
+        diverged = self._diverged()
+        rho, pelvis, torso = self.roll_progress()
+        success = rho >= cfg.success_rho and not diverged
+        terms = {
+            "success": cfg.success_reward if success else 0.0,
+            "progress": 0.0 if success or diverged else cfg.progress_scale * (rho - self._rho),
+            "effort": -cfg.alpha * float(self._ctrl @ self._ctrl),
+        }
+        self._rho = rho
+        truncated = diverged or (self._steps >= cfg.max_steps and not success)
+        if diverged:
+            self.divergences += 1
+        obs = self.reader.read(self._ctrl)
+        info = self._info(rho, pelvis, torso, terms, success)
+        info["diverged"] = diverged
+        return obs, float(sum(terms.values())), bool(success), bool(truncated), info
+
+    def render(self) -> np.ndarray | None:
+        """RGB frame from the configured camera (``render_mode="rgb_array"``)."""
+        if self.render_mode is None:
+            return None
+        if self._renderer is None:
+            self._renderer = mujoco.Renderer(self.model, height=self._size[1],
+                                             width=self._size[0])
+        self._renderer.update_scene(self.data, camera=self._camera)
+        return self._renderer.render()
+
+    def close(self) -> None:
+        """Release the renderer, if any."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    # -- helpers -----------------------------------------------------------------------
+    def _info(self, rho: float, pelvis: float, torso: float, terms: dict[str, float],
+              success: bool) -> dict[str, Any]:
+        return {
+            "rho": rho,
+            "rho_pelvis": pelvis,
+            "rho_torso": torso,
+            "side_lying": rho >= self.config.side_lying_rho,
+            "rolled_over": rho >= self.config.success_rho,
+            "reward_terms": terms,
+            "is_success": success,
+            "divergences": self.divergences,
+        }
+
+    def _warning_count(self) -> int:
+        return sum(int(self.data.warning[w].number) for w in _DIVERGENCE_WARNINGS)
+
+    def _diverged(self) -> bool:
+        """True if MuJoCo flagged instability (it then resets itself) or state is non-finite."""
+        count = self._warning_count()
+        flagged = count > self._warnings_seen
+        self._warnings_seen = count
+        return flagged or not np.isfinite(self.data.qacc).all()
+
+
+def _frame_skip(ctrl_dt: float, timestep: float) -> int:
+    skip = round(ctrl_dt / timestep)
+    if skip < 1 or abs(skip * timestep - ctrl_dt) > 1e-9:
+        raise ValueError(f"ctrl_dt={ctrl_dt!r} s is not a whole multiple of the physics "
+                         f"timestep {timestep} s")
+    return skip

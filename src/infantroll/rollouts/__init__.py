@@ -1,0 +1,1 @@
+"""Evaluation recordings: run a frozen policy and store what the analysis needs."""

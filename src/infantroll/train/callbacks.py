@@ -1,0 +1,92 @@
+"""Small SB3 callbacks: episode metrics for logs and the progress bar, and checkpoints."""
+
+from __future__ import annotations
+
+from collections import deque
+from typing import Any, Callable
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+
+from infantroll.train.progress import ProgressLog, TrainingProgressBar
+
+#: Episodes averaged for "recent" statistics.
+WINDOW = 100
+
+
+class EpisodeMetricsCallback(BaseCallback):
+    """Tracks per-episode rho, success and reward terms from the env's ``info``.
+
+    At every rollout end it logs means over the last :data:`WINDOW` episodes to
+    TensorBoard (``rollout/success_rate``, ``rollout/rho_max``, ``reward/<term>``,
+    ``time/fps``) and appends one row to ``progress.csv``.
+    """
+
+    def __init__(self, log: ProgressLog, bar: TrainingProgressBar, n_envs: int) -> None:
+        super().__init__()
+        self._log = log
+        self._bar = bar
+        self._rho_max = np.zeros(n_envs)
+        self._terms: list[dict[str, float]] = [{} for _ in range(n_envs)]
+        self._episodes: deque[dict[str, float]] = deque(maxlen=WINDOW)
+        self._episode_count = 0
+
+    def _on_step(self) -> bool:
+        infos: list[dict[str, Any]] = self.locals["infos"]
+        dones = self.locals["dones"]
+        for i, info in enumerate(infos):
+            self._rho_max[i] = max(self._rho_max[i], info["rho"])
+            for name, value in info["reward_terms"].items():
+                self._terms[i][name] = self._terms[i].get(name, 0.0) + value
+            if dones[i]:
+                episode = {"success": float(info["is_success"]), "rho_max": self._rho_max[i],
+                           "length": float(info["episode"]["l"]),
+                           "return": float(info["episode"]["r"]),
+                           "diverged": float(info.get("diverged", False))}
+                episode.update({f"reward_{k}": v for k, v in self._terms[i].items()})
+                self._episodes.append(episode)
+                self._episode_count += 1
+                self._rho_max[i] = 0.0
+                self._terms[i] = {}
+        self._bar.update(self.num_timesteps, self._recent("success"))
+        return True
+
+    def _recent(self, key: str) -> float:
+        if not self._episodes:
+            return float("nan")
+        return float(np.mean([e.get(key, 0.0) for e in self._episodes]))
+
+    def _on_rollout_end(self) -> None:
+        keys = sorted({k for e in self._episodes for k in e})
+        row = {"timesteps": self.num_timesteps, "episodes": self._episode_count,
+               "fps": self._bar.fps(), "wall_s": self._bar.elapsed()}
+        row.update({f"recent_{k}": self._recent(k) for k in keys})
+        for key in keys:
+            group = "reward" if key.startswith("reward_") else "rollout"
+            self.logger.record(f"{group}/{key.removeprefix('reward_')}", row[f"recent_{key}"])
+        self.logger.record("time/fps_infantroll", row["fps"])
+        self._log.append(row)
+
+
+class CheckpointCallback(BaseCallback):
+    """Calls ``save(model, timesteps)`` after the update that crosses each multiple of
+    ``every`` timesteps (at the start of the next rollout, so the saved weights include
+    every update of the timesteps they are labelled with)."""
+
+    def __init__(self, every: int, save: Callable[[Any, int], None]) -> None:
+        super().__init__()
+        self._every = every
+        self._save = save
+        self._next: int | None = None
+
+    def _on_rollout_start(self) -> None:
+        steps = self.num_timesteps
+        if self._next is None:
+            self._next = (steps // self._every + 1) * self._every
+            return
+        if steps >= self._next:
+            self._save(self.model, steps)
+            self._next = (steps // self._every + 1) * self._every
+
+    def _on_step(self) -> bool:
+        return True

@@ -1,0 +1,164 @@
+"""Typed training settings: PPO presets and the run configuration saved as ``config.toml``."""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any, Mapping
+
+import tomli_w
+
+from infantroll.env.config import RollConfig
+
+
+@dataclass(frozen=True)
+class PPOConfig:
+    """Stable-Baselines3 PPO settings (SB3 defaults unless a preset says otherwise).
+
+    ``n_envs`` environments are stepped in one process (``DummyVecEnv``); a rollout is
+    ``n_envs * n_steps`` timesteps.
+    """
+
+    learning_rate: float = 3e-4
+    n_envs: int = 1
+    n_steps: int = 2048
+    batch_size: int = 64
+    n_epochs: int = 10
+    gamma: float = 0.99
+    gae_lambda: float = 0.95
+    clip_range: float = 0.2
+    ent_coef: float = 0.0
+    vf_coef: float = 0.5
+    max_grad_norm: float = 0.5
+    net_arch: tuple[int, ...] = (64, 64)
+    torch_threads: int = 1
+    device: str = "cpu"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "net_arch", tuple(int(n) for n in self.net_arch))
+        for name in ("n_envs", "n_steps", "batch_size", "n_epochs", "torch_threads"):
+            value = getattr(self, name)
+            if int(value) != value or value < 1:
+                raise ValueError(f"ppo.{name}={value!r} is not allowed; expected an integer >= 1")
+        if not self.learning_rate > 0:
+            raise ValueError(f"ppo.learning_rate={self.learning_rate!r}; expected > 0")
+        if (self.n_envs * self.n_steps) % self.batch_size:
+            raise ValueError(
+                f"ppo.batch_size={self.batch_size} must divide the rollout "
+                f"n_envs*n_steps={self.n_envs * self.n_steps}")
+
+    @property
+    def rollout_size(self) -> int:
+        """Timesteps collected between two updates."""
+        return self.n_envs * self.n_steps
+
+
+#: ``paper``: SB3 defaults, lr 3e-4, one env (the paper's set-up). ``fast``: eight envs
+#: in one process with the same 2048-step rollout and a larger minibatch, which cuts the
+#: fixed per-minibatch cost of the update (see README for its learning curve).
+PPO_PRESETS: Mapping[str, PPOConfig] = MappingProxyType({
+    "paper": PPOConfig(),
+    "fast": PPOConfig(n_envs=8, n_steps=256, batch_size=512),
+})
+
+
+def ppo_preset(name: str) -> PPOConfig:
+    """PPO settings of a named preset."""
+    try:
+        return PPO_PRESETS[name]
+    except KeyError:
+        raise ValueError(f"preset={name!r} is not a PPO preset; allowed: "
+                         f"{sorted(PPO_PRESETS)}") from None
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """One training run: task, learner, seed and budget."""
+
+    env: RollConfig = field(default_factory=RollConfig)
+    ppo: PPOConfig = field(default_factory=PPOConfig)
+    preset: str = "paper"
+    seed: int = 0
+    total_timesteps: int = 1_000_000
+    checkpoint_every: int = 100_000
+
+    def __post_init__(self) -> None:
+        if int(self.total_timesteps) != self.total_timesteps or self.total_timesteps <= 0:
+            raise ValueError(f"steps={self.total_timesteps!r} is not allowed; expected an "
+                             "integer > 0")
+        if int(self.checkpoint_every) != self.checkpoint_every or self.checkpoint_every <= 0:
+            raise ValueError(f"checkpoint_every={self.checkpoint_every!r}; expected an "
+                             "integer > 0")
+        if int(self.seed) != self.seed or self.seed < 0:
+            raise ValueError(f"seed={self.seed!r}; expected an integer >= 0")
+
+    def to_dict(self) -> dict[str, Any]:
+        """Nested plain dict, every default resolved (TOML-ready)."""
+        out = asdict(self)
+        out["env"] = self.env.to_dict()
+        out["ppo"]["net_arch"] = list(self.ppo.net_arch)
+        return out
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> TrainConfig:
+        """Inverse of :meth:`to_dict`; unknown keys anywhere are errors."""
+        values = dict(values)
+        _reject_unknown(values, cls, "")
+        env = RollConfig.from_dict(values.pop("env", {}))
+        ppo_values = values.pop("ppo", {})
+        _reject_unknown(ppo_values, PPOConfig, "ppo.")
+        return cls(env=env, ppo=PPOConfig(**ppo_values), **values)
+
+    def with_overrides(self, overrides: dict[str, Any]) -> TrainConfig:
+        """Apply dotted overrides such as ``{"env.alpha": 0.04, "ppo.learning_rate": 1e-4}``."""
+        nested = self.to_dict()
+        for key, value in overrides.items():
+            section, _, name = key.rpartition(".")
+            target = nested[section] if section else nested
+            if section not in ("", "env", "ppo") or name not in target:
+                raise ValueError(f"unknown setting {key!r}; allowed: "
+                                 f"{sorted(_dotted_keys(nested))}")
+            target[name] = value
+        return TrainConfig.from_dict(nested)
+
+
+def _reject_unknown(values: dict[str, Any], cls: type, prefix: str) -> None:
+    allowed = {f.name for f in fields(cls)}
+    unknown = sorted(set(values) - allowed)
+    if unknown:
+        raise ValueError(f"unknown setting(s) {[prefix + u for u in unknown]}; allowed: "
+                         f"{sorted(prefix + a for a in allowed)}")
+
+
+def _dotted_keys(nested: dict[str, Any]) -> list[str]:
+    keys = []
+    for key, value in nested.items():
+        if isinstance(value, dict):
+            keys += [f"{key}.{k}" for k in value]
+        else:
+            keys.append(key)
+    return keys
+
+
+def make_config(body_age: float = 9.0, actuation_age: float | None = None, *,
+                preset: str = "paper", seed: int = 0, steps: int = 1_000_000,
+                checkpoint_every: int = 100_000, **env_settings: Any) -> TrainConfig:
+    """Convenience constructor: a preset plus the usual knobs."""
+    env = RollConfig(body_age=body_age, actuation_age=actuation_age, **env_settings)
+    return TrainConfig(env=env, ppo=ppo_preset(preset), preset=preset, seed=seed,
+                       total_timesteps=steps, checkpoint_every=checkpoint_every)
+
+
+def save_config(path: Path, config: TrainConfig) -> None:
+    """Write ``config`` as TOML (atomically)."""
+    from infantroll.atomic import atomic_write_bytes
+
+    atomic_write_bytes(path, tomli_w.dumps(config.to_dict()).encode())
+
+
+def load_config(path: Path) -> TrainConfig:
+    """Read a ``config.toml`` written by :func:`save_config`."""
+    with open(path, "rb") as fh:
+        return TrainConfig.from_dict(tomllib.load(fh))

@@ -1,0 +1,90 @@
+"""Training progress: the ``progress.csv`` table and a live progress bar."""
+
+from __future__ import annotations
+
+import io
+import math
+import time
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+import pandas as pd
+
+from infantroll.atomic import atomic_write_bytes
+
+
+class ProgressLog:
+    """Rows of ``progress.csv``, rewritten atomically on each save."""
+
+    def __init__(self, path: Path, rows: list[dict[str, Any]] | None = None) -> None:
+        self.path = path
+        self.rows = rows or []
+
+    @classmethod
+    def load(cls, path: Path, up_to: int) -> ProgressLog:
+        """Existing rows up to ``up_to`` timesteps (later rows belong to lost work)."""
+        if not path.is_file() or up_to <= 0:
+            return cls(path)
+        table = pd.read_csv(path)
+        return cls(path, table[table["timesteps"] <= up_to].to_dict("records"))
+
+    def append(self, row: dict[str, Any]) -> None:
+        """Add one rollout's row."""
+        self.rows.append(row)
+
+    def save(self) -> None:
+        """Write all rows (atomic replace)."""
+        buffer = io.StringIO()
+        pd.DataFrame(self.rows).to_csv(buffer, index=False)
+        atomic_write_bytes(self.path, buffer.getvalue().encode())
+
+
+class TrainingProgressBar:
+    """A rich progress bar showing timesteps/s and the recent success rate."""
+
+    def __init__(self, total: int, start: int, *, enabled: bool = True) -> None:
+        self._total = total
+        self._start = start
+        self._t0 = time.perf_counter()
+        self._steps = start
+        self._enabled = enabled
+        self._progress: Any = None
+        self._task: Any = None
+
+    def __enter__(self) -> TrainingProgressBar:
+        if self._enabled:
+            from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
+                                       TimeRemainingColumn)
+
+            self._progress = Progress(
+                TextColumn("[bold]training"), BarColumn(), MofNCompleteColumn(),
+                TextColumn("{task.fields[fps]:>6.0f} steps/s"),
+                TextColumn("success {task.fields[success]}"), TimeRemainingColumn(),
+                transient=False)
+            self._progress.__enter__()
+            self._task = self._progress.add_task("train", total=self._total,
+                                                 completed=self._start, fps=0.0, success="-")
+        return self
+
+    def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        if self._progress is not None:
+            self._progress.__exit__(kind, exc, tb)
+
+    def elapsed(self) -> float:
+        """Wall seconds since this (re)start."""
+        return time.perf_counter() - self._t0
+
+    def fps(self) -> float:
+        """Timesteps per wall second since this (re)start."""
+        elapsed = self.elapsed()
+        return (self._steps - self._start) / elapsed if elapsed > 0 else 0.0
+
+    def update(self, steps: int, success_rate: float) -> None:
+        """Advance to ``steps``; refreshes the display at most every 512 steps."""
+        self._steps = steps
+        if self._progress is None or steps % 512:
+            return
+        success = "-" if math.isnan(success_rate) else f"{success_rate:.0%}"
+        self._progress.update(self._task, completed=steps, fps=self.fps(), success=success)
