@@ -1,0 +1,5 @@
+"""``python -m infantroll`` behaves like ``infantroll``."""
+
+from infantroll.cli import main
+
+main()

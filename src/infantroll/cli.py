@@ -1,0 +1,234 @@
+"""Command line: wires commands to the library; holds no logic of its own.
+
+Every command turns expected failures (bad values, missing folders, finished runs) into
+one line on stderr and a non-zero exit, without a traceback.
+"""
+
+from __future__ import annotations
+
+import functools
+import sys
+import tomllib
+from pathlib import Path
+from typing import Any, Callable, Optional, TypeVar
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="A simulated infant learns to roll over; measure its rolls like "
+                       "infant-motor studies do.")
+experiment_app = typer.Typer(no_args_is_help=True, help="Experiment grids (many runs).")
+app.add_typer(experiment_app, name="experiment")
+console = Console()
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def _friendly_errors(func: F) -> F:
+    @functools.wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        from infantroll.train.run import RunError
+
+        try:
+            return func(*args, **kwargs)
+        except (ValueError, FileNotFoundError, FileExistsError, RunError, KeyError) as exc:
+            message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+            typer.echo(f"error: {message}", err=True)
+            raise typer.Exit(code=2) from None
+
+    return wrapper  # type: ignore[return-value]
+
+
+def _parse_overrides(pairs: list[str]) -> dict[str, Any]:
+    """``KEY=VALUE`` pairs; values are read as TOML (numbers, booleans, strings)."""
+    out: dict[str, Any] = {}
+    for pair in pairs:
+        key, sep, raw = pair.partition("=")
+        if not sep or not key.strip():
+            raise ValueError(f"--set {pair!r} is not of the form KEY=VALUE (e.g. env.alpha=0.04)")
+        try:
+            out[key.strip()] = tomllib.loads(f"v = {raw}")["v"]
+        except tomllib.TOMLDecodeError:
+            out[key.strip()] = raw
+    return out
+
+
+@app.command()
+@_friendly_errors
+def body(
+    body_age: float = typer.Option(9.0, help="Body age in months (size and mass)."),
+    actuation_age: Optional[float] = typer.Option(None, help="Actuation age (strength); "
+                                                  "defaults to the body age."),
+    xml: Optional[Path] = typer.Option(None, help="Write the MJCF here (for mujoco.viewer)."),
+    png: Optional[Path] = typer.Option(None, help="Render the infant at this body age to a PNG."),
+    head_chest_contact: bool = typer.Option(True, help="Keep the head-chest contact."),
+) -> None:
+    """Grow the infant and print its mass, height and strength per group."""
+    from infantroll.atomic import atomic_write_text
+    from infantroll.body import body_stats, build_spec
+
+    spec = build_spec(body_age, actuation_age, head_chest_contact=head_chest_contact)
+    stats = body_stats(spec.compile())
+    table = Table(title=f"infant: body age {body_age:g} mo, actuation age "
+                        f"{actuation_age if actuation_age is not None else body_age:g} mo")
+    table.add_column("quantity")
+    table.add_column("value", justify="right")
+    table.add_row("total mass", f"{stats.total_mass:.3f} kg")
+    table.add_row("standing height", f"{stats.standing_height:.3f} m")
+    for group, torque in stats.peak_torque.items():
+        table.add_row(f"strength: {group} (sum of gears)", f"{torque:.2f} N m")
+    console.print(table)
+    if xml is not None:
+        atomic_write_text(xml, spec.to_xml())
+        console.print(f"wrote {xml}  (view: python -m mujoco.viewer --mjcf {xml})")
+    if png is not None:
+        from infantroll.render import render_body_png
+
+        console.print(f"wrote {render_body_png(png, body_age, actuation_age)}")
+
+
+@app.command()
+@_friendly_errors
+def train(
+    body_age: float = typer.Option(9.0, help="Body age in months."),
+    actuation_age: Optional[float] = typer.Option(None, help="Actuation age; default body age."),
+    seed: int = typer.Option(0, help="Random seed of PPO and the environments."),
+    steps: int = typer.Option(1_000_000, help="Total environment timesteps."),
+    checkpoint_every: int = typer.Option(100_000, help="Checkpoint period in timesteps."),
+    preset: str = typer.Option("paper", help="PPO preset: paper | fast."),
+    out: Optional[Path] = typer.Option(None, help="Run folder (default runs/<condition>)."),
+    resume: Optional[Path] = typer.Option(None, help="Continue this run folder instead."),
+    config: Optional[Path] = typer.Option(None, help="Start from this config.toml."),
+    set_: list[str] = typer.Option([], "--set", help="Override any setting, e.g. "
+                                   "--set env.alpha=0.04 --set ppo.learning_rate=1e-4."),
+    overwrite: bool = typer.Option(False, help="Replace an existing run folder."),
+    progress: bool = typer.Option(True, help="Show a progress bar."),
+) -> None:
+    """Train a PPO policy (the paper's set-up by default)."""
+    from infantroll.train import load_config, make_config
+    from infantroll.train import resume as resume_run
+    from infantroll.train import train as train_run
+
+    if resume is not None:
+        console.print(f"resumed and finished {resume_run(resume, progress=progress)}")
+        return
+    cfg = load_config(config) if config else make_config(
+        body_age, actuation_age, preset=preset, seed=seed, steps=steps,
+        checkpoint_every=checkpoint_every)
+    cfg = cfg.with_overrides(_parse_overrides(set_))
+    target = out or Path("runs") / (f"{cfg.preset}_body{cfg.env.body_age:g}_act"
+                                    f"{cfg.env.resolved_actuation_age:g}_seed{cfg.seed}")
+    console.print(f"finished {train_run(cfg, target, overwrite=overwrite, progress=progress)}")
+
+
+def _print_summary(title: str, summary: dict[str, Any]) -> None:
+    table = Table(title=title)
+    table.add_column("metric")
+    table.add_column("value", justify="right")
+    table.add_row("episodes rolled", f"{summary['successes']} / {summary['episodes']}")
+    table.add_row("model successful (>= 75 %)", "yes" if summary["model_successful"] else "no")
+    for key, label in (("side_lying_s", "time to side-lying"), ("success_s", "time to roll")):
+        stats = summary[key]
+        if stats["n"]:
+            table.add_row(f"{label}: median / mean / sd",
+                          f"{stats['median']:.2f} / {stats['mean']:.2f} / {stats['sd']:.2f} s")
+    console.print(table)
+
+
+@app.command()
+@_friendly_errors
+def evaluate(
+    run_dir: Path = typer.Argument(..., help="A finished run folder."),
+    episodes: int = typer.Option(40, help="Evaluation episodes (seeds 1000, 1001, ...)."),
+    body_age: Optional[float] = typer.Option(None, help="Evaluate on this body age."),
+    actuation_age: Optional[float] = typer.Option(None, help="... and this actuation age."),
+) -> None:
+    """Evaluate the frozen deterministic policy and record every episode."""
+    from infantroll.rollouts.evaluate import evaluate as evaluate_run
+    from infantroll.rollouts.records import load_summary
+
+    out = evaluate_run(run_dir, episodes, body_age=body_age, actuation_age=actuation_age)
+    _print_summary(f"evaluation: {out}", load_summary(out))
+
+
+@app.command()
+@_friendly_errors
+def analyze(
+    run_dir: Path = typer.Argument(..., help="A run folder with evaluations."),
+    embodiment: Optional[str] = typer.Option(None, help="e.g. body9_act9 (default: all)."),
+) -> None:
+    """Classify rolls (support/movement patterns, velocities) and compare to real infants."""
+    from infantroll.analysis.pipeline import analyze_run
+
+    console.print(f"wrote {analyze_run(run_dir, embodiment)}")
+
+
+@app.command()
+@_friendly_errors
+def demo(
+    out: Path = typer.Option(Path("demo"), help="Report folder to write."),
+    episodes: int = typer.Option(10, help="Episodes to evaluate."),
+    video: bool = typer.Option(True, help="Render a video and key frames (needs OpenGL)."),
+) -> None:
+    """Evaluate the shipped 9-month policy and write a small report folder."""
+    from infantroll.report.demo import run_demo
+
+    result = run_demo(out, episodes=episodes, video=video)
+    _print_summary("shipped policy: body 9 mo, actuation 9 mo", result.summary)
+    for line in result.notes:
+        console.print(line)
+    console.print(f"report: {result.report}")
+
+
+@app.command()
+@_friendly_errors
+def render(
+    run_dir: Path = typer.Argument(..., help="A run folder (evaluated or not)."),
+    episode: int = typer.Option(0, help="Evaluation episode index (seed 1000 + index)."),
+    camera: str = typer.Option("side", help="Camera: side | top | corner | closeup."),
+    out: Optional[Path] = typer.Option(None, help="Output folder (default RUN/render)."),
+    body_age: Optional[float] = typer.Option(None, help="Replay on this body age."),
+    actuation_age: Optional[float] = typer.Option(None, help="... and this actuation age."),
+) -> None:
+    """Replay an evaluation episode headless: MP4, four key frames and a 1x4 strip."""
+    from infantroll.render import render_run
+
+    result = render_run(run_dir, episode=episode, camera=camera, out=out,
+                        body_age=body_age, actuation_age=actuation_age)
+    console.print(f"wrote {result}")
+
+
+@experiment_app.command("run")
+@_friendly_errors
+def experiment_run(
+    spec: str = typer.Argument(..., help="Experiment spec TOML, or a preset: quick | paper."),
+    out: Path = typer.Option(..., help="Experiment folder."),
+    backend: str = typer.Option("local", help="local | ray."),
+    address: Optional[str] = typer.Option(None, help="Ray cluster address (ray backend)."),
+    workers: Optional[int] = typer.Option(None, help="Parallel jobs (default: cores)."),
+) -> None:
+    """Run every job of an experiment (train, evaluate, analyse), resumably, then aggregate."""
+    from infantroll.experiments import run_experiment
+
+    result = run_experiment(spec, out, backend=backend, address=address, workers=workers)
+    console.print(f"experiment folder: {result}")
+
+
+@app.command()
+@_friendly_errors
+def report(exp_dir: Path = typer.Argument(..., help="An experiment folder.")) -> None:
+    """Write every figure of the paper plus report.md/.html from an experiment's tables."""
+    from infantroll.report import write_report
+
+    console.print(f"wrote {write_report(exp_dir)}")
+
+
+def main() -> None:
+    """Entry point of the ``infantroll`` command."""
+    app(prog_name="infantroll")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()
+    sys.exit(0)

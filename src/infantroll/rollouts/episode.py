@@ -1,0 +1,89 @@
+"""Play one episode of a frozen policy and record what the analysis needs, at 100 Hz."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from infantroll.env import RollEnv
+
+Policy = Callable[[np.ndarray], np.ndarray]
+Observer = Callable[[RollEnv], None]
+#: Evaluation episode ``i`` is reset with seed ``FIRST_EVAL_SEED + i`` (as the authors do).
+FIRST_EVAL_SEED = 1000
+
+
+@dataclass(frozen=True)
+class EpisodeTrace:
+    """One recorded episode; arrays hold ``length + 1`` samples (reset sample first)."""
+
+    seed: int
+    rho: np.ndarray
+    ctrl: np.ndarray
+    sites: np.ndarray
+    lateral_axis: np.ndarray
+    success: bool
+    episode_return: float
+    dt: float
+
+    @property
+    def length(self) -> int:
+        """Control steps taken."""
+        return int(self.rho.shape[0] - 1)
+
+    def first_time(self, threshold: float) -> float:
+        """Seconds from the first observation to the first sample with rho >= threshold."""
+        hits = np.flatnonzero(self.rho >= threshold)
+        return float(hits[0] * self.dt) if hits.size else float("nan")
+
+
+def load_policy(model_path: Path) -> Policy:
+    """The deterministic action of a saved SB3 PPO policy, as a plain function."""
+    from stable_baselines3 import PPO
+
+    if not Path(model_path).is_file():
+        raise FileNotFoundError(f"{model_path} not found: train the run to the end first "
+                                "(`infantroll train --resume RUN_DIR`)")
+    try:
+        model = PPO.load(model_path, device="cpu")
+    except Exception as exc:  # SB3 raises assorted errors for a damaged zip
+        raise ValueError(f"{model_path} is not a readable PPO model: {exc}") from exc
+
+    def act(obs: np.ndarray) -> np.ndarray:
+        action, _ = model.predict(obs, deterministic=True)
+        return action
+
+    return act
+
+
+def run_episode(env: RollEnv, policy: Policy, seed: int,
+                observer: Observer | None = None) -> EpisodeTrace:
+    """Reset with ``seed``, act until the episode ends, and record it.
+
+    ``observer(env)`` is called after the reset and after every step (e.g. to render).
+    """
+    steps = env.config.max_steps
+    rho = np.full(steps + 1, np.nan)
+    ctrl = np.zeros((steps + 1, env.model.nu), dtype=np.float32)
+    sites = np.full((steps + 1, *env.site_positions().shape), np.nan, dtype=np.float32)
+    obs, info = env.reset(seed=seed)
+    lateral = env.lateral_axis()
+    rho[0], sites[0] = info["rho"], env.site_positions()
+    if observer is not None:
+        observer(env)
+    total, success, t = 0.0, False, 0
+    for t in range(1, steps + 1):
+        obs, reward, terminated, truncated, info = env.step(policy(obs))
+        total += reward
+        rho[t], sites[t], ctrl[t] = info["rho"], env.site_positions(), env.data.ctrl
+        if observer is not None:
+            observer(env)
+        if terminated or truncated:
+            success = bool(info["is_success"])
+            break
+    n = t + 1
+    return EpisodeTrace(seed, rho[:n], ctrl[:n], sites[:n], lateral, success, total,
+                        env.config.ctrl_dt)

@@ -1,0 +1,112 @@
+"""Evaluate a trained run: deterministic policy, fixed seeds, any embodiment.
+
+As in the paper, a model counts as *successful* if it rolls in at least 75 % of its
+evaluation episodes (30 of 40). The roll duration is the time from the first
+observation to side-lying (rho >= 0.5), over successful episodes, to compare with
+Siegel et al. (2024).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from infantroll.env import RollEnv
+from infantroll.rollouts.episode import FIRST_EVAL_SEED, EpisodeTrace, load_policy, run_episode
+from infantroll.rollouts.records import EvaluationRecord, embodiment_name, save_evaluation
+from infantroll.train.config import load_config
+from infantroll.train.run import CONFIG_FILE, MODEL_FILE
+
+#: Share of rolled episodes for a model to count as successful (paper: 30 of 40).
+MODEL_SUCCESS_SHARE = 0.75
+EVAL_DIR = "eval"
+
+
+def _stack(traces: list[EpisodeTrace]) -> EvaluationRecord:
+    n, t = len(traces), max(tr.length for tr in traces) + 1
+    nu, nsite = traces[0].ctrl.shape[1], traces[0].sites.shape[1]
+    rho = np.full((n, t), np.nan)
+    ctrl = np.full((n, t, nu), np.nan, dtype=np.float32)
+    sites = np.full((n, t, nsite, 3), np.nan, dtype=np.float32)
+    for i, tr in enumerate(traces):
+        k = tr.length + 1
+        rho[i, :k], ctrl[i, :k], sites[i, :k] = tr.rho, tr.ctrl, tr.sites
+    table = pd.DataFrame({
+        "episode": np.arange(n),
+        "seed": [tr.seed for tr in traces],
+        "success": [tr.success for tr in traces],
+        "length": [tr.length for tr in traces],
+        "t_side_lying": [tr.first_time(0.5) for tr in traces],
+        "t_success": [tr.first_time(0.95) if tr.success else math.nan for tr in traces],
+        "rho_max": [float(np.max(tr.rho)) for tr in traces],
+        "return": [tr.episode_return for tr in traces],
+    })
+    return EvaluationRecord(table, rho, ctrl, sites, np.stack([tr.lateral_axis for tr in traces]),
+                            np.array([tr.length for tr in traces]), traces[0].dt)
+
+
+def _stats(values: pd.Series) -> dict[str, float | None]:
+    values = values.dropna()
+    if values.empty:
+        return {"median": None, "mean": None, "sd": None, "n": 0}
+    return {"median": float(values.median()), "mean": float(values.mean()),
+            "sd": float(values.std(ddof=1)) if len(values) > 1 else 0.0, "n": int(len(values))}
+
+
+def summarize(episodes: pd.DataFrame) -> dict[str, Any]:
+    """Success fraction, model success (>= 75 %) and durations of successful episodes."""
+    n = len(episodes)
+    rolled = episodes[episodes["success"]]
+    share = len(rolled) / n if n else 0.0
+    return {
+        "episodes": n,
+        "successes": int(len(rolled)),
+        "success_fraction": share,
+        "model_successful": bool(n and len(rolled) >= math.ceil(MODEL_SUCCESS_SHARE * n)),
+        "model_success_rule": f">= {MODEL_SUCCESS_SHARE:.0%} of episodes rolled",
+        "side_lying_s": _stats(rolled["t_side_lying"]),
+        "success_s": _stats(rolled["t_success"]),
+        "rho_max_mean": float(episodes["rho_max"].mean()) if n else None,
+    }
+
+
+def evaluate(run_dir: Path | str, episodes: int = 40, *, body_age: float | None = None,
+             actuation_age: float | None = None, first_seed: int = FIRST_EVAL_SEED,
+             model_path: Path | None = None) -> Path:
+    """Evaluate ``run_dir``'s final policy; returns ``run_dir/eval/<embodiment>/``.
+
+    Ages left as None keep the trained ones, so ``body_age`` alone changes only the
+    body size and keeps the trained strength.
+    """
+    run_dir = Path(run_dir)
+    if not (run_dir / CONFIG_FILE).is_file():
+        raise FileNotFoundError(f"{run_dir} is not a run folder (no {CONFIG_FILE}); "
+                                "train one with `infantroll train --out DIR`")
+    if int(episodes) != episodes or episodes < 1:
+        raise ValueError(f"episodes={episodes!r}; expected an integer >= 1")
+    trained = load_config(run_dir / CONFIG_FILE).env
+    env_config = replace(
+        trained,
+        body_age=trained.body_age if body_age is None else body_age,
+        actuation_age=(trained.resolved_actuation_age if actuation_age is None
+                       else actuation_age),
+    )
+    policy = load_policy(model_path or run_dir / MODEL_FILE)
+    env = RollEnv(**{**env_config.to_dict()})
+    traces = [run_episode(env, policy, first_seed + i) for i in range(episodes)]
+    env.close()
+    record = _stack(traces)
+    summary = summarize(record.episodes)
+    summary.update(body_age=env_config.body_age, actuation_age=env_config.resolved_actuation_age,
+                   trained_body_age=trained.body_age,
+                   trained_actuation_age=trained.resolved_actuation_age,
+                   first_seed=first_seed, deterministic=True)
+    out = run_dir / EVAL_DIR / embodiment_name(env_config.body_age,
+                                               env_config.resolved_actuation_age)
+    save_evaluation(out, record, summary)
+    return out

@@ -1,0 +1,194 @@
+import warnings
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+import infantroll  # noqa: F401  (registers the env)
+from infantroll.body.pose import posture_quat
+from infantroll.env import ENV_ID, RollEnv
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = RollEnv(body_age=9)
+    yield e
+    e.close()
+
+
+@pytest.mark.parametrize(("body_age", "actuation_age", "start"),
+                         [(9, None, "supine"), (1, 1, "prone"), (3, 6, "supine"), (6, 9, "prone")])
+def test_env_checkers_pass(body_age, actuation_age, start):
+    made = gym.make(ENV_ID, body_age=body_age, actuation_age=actuation_age, start=start)
+    with warnings.catch_warnings():
+        # The checkers advise [-1, 1] actions and finite bounds; the paper's action space
+        # is the asymmetric force range and its observations are unbounded.
+        warnings.simplefilter("ignore", UserWarning)
+        gym_check_env(made.unwrapped, skip_render_check=True)
+        sb3_check_env(made.unwrapped, warn=False)
+    made.close()
+
+
+def test_spaces_and_layout(env):
+    assert env.observation_space.shape == (311,)
+    assert env.action_space.shape == (46,)
+    np.testing.assert_array_equal(env.action_space.low, env.model.actuator_forcerange[:, 0]
+                                  .astype(np.float32))
+    sizes = {k: s.stop - s.start for k, s in env.obs_layout.items()}
+    assert sizes["actuation"] == 92 and sizes["limits"] == 49 and sizes["qpos"] == 49
+    assert sizes["qvel"] == 49 and sizes["torques"] == 66 and sizes["vestibular"] == 6
+    assert sizes["proprioception"] == 305
+    assert env.obs_layout["qpos"].start == 141
+    assert env.frame_skip == 2
+
+
+def test_observation_blocks_read_the_simulator(env):
+    obs, _ = env.reset(seed=3)
+    action = env.action_space.sample()
+    obs, *_ = env.step(action)
+    lay, d = env.obs_layout, env.data
+    np.testing.assert_allclose(obs[lay["qpos"]], d.qpos[7:], rtol=1e-6, atol=1e-7)
+    np.testing.assert_allclose(obs[lay["qvel"]], d.qvel[6:], rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(obs[lay["ctrl"]], np.clip(action, env.action_space.low,
+                                                         env.action_space.high), atol=1e-7)
+    np.testing.assert_allclose(obs[lay["motor_torque"]], env.model.actuator_gear[:, 0] * d.ctrl,
+                               rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(obs[lay["accelerometer"]], d.sensor("vestibular_acc").data,
+                               rtol=1e-5, atol=1e-5)
+    np.testing.assert_allclose(obs[lay["torques"]][:3], d.sensor("proprio:neck").data,
+                               rtol=1e-5, atol=1e-6)
+    assert np.isfinite(obs).all()
+
+
+def test_limit_signal(env):
+    env.reset(seed=0)
+    q = env.data.qpos[7:]
+    q[:] = 0.0
+    lo, hi = env.model.jnt_range[1:].T
+    q[0] = hi[0]  # exactly at the upper limit -> 1
+    q[1] = lo[1] - 0.035  # one threshold beyond the lower limit -> 2
+    mujoco.mj_forward(env.model, env.data)
+    limits = env.reader.read(np.zeros(46))[env.obs_layout["limits"]]
+    assert limits[0] == pytest.approx(1.0, abs=1e-5)
+    assert limits[1] == pytest.approx(2.0, abs=1e-5)
+    assert limits[2] == 0.0
+
+
+def test_observations_are_copies_not_constant(env):
+    first, _ = env.reset(seed=1)
+    second, *_ = env.step(env.action_space.sample())
+    assert not np.shares_memory(first, second)
+    third, *_ = env.step(env.action_space.sample())
+    assert not np.array_equal(second, third)
+    snapshot = second.copy()
+    env.step(env.action_space.sample())
+    np.testing.assert_array_equal(second, snapshot)  # not rewritten behind our back
+
+
+def _trajectory(env, seed, steps=30):
+    obs, _ = env.reset(seed=seed)
+    actions = np.random.default_rng(123).uniform(env.action_space.low, env.action_space.high,
+                                                 (steps, 46)).astype(np.float32)
+    out = [obs]
+    for a in actions:
+        out.append(env.step(a)[0])
+    return np.array(out)
+
+
+def test_same_seed_same_trajectory_bit_for_bit(env):
+    other = RollEnv(body_age=9)
+    np.testing.assert_array_equal(_trajectory(env, 7), _trajectory(other, 7))
+
+
+def test_different_seeds_different_starts(env):
+    a, _ = env.reset(seed=1)
+    b, _ = env.reset(seed=2)
+    assert not np.array_equal(a[env.obs_layout["qpos"]], b[env.obs_layout["qpos"]])
+
+
+@pytest.mark.parametrize("start", ["supine", "prone"])
+def test_rho_is_zero_after_reset(start):
+    e = RollEnv(body_age=6, start=start)
+    _, info = e.reset(seed=0)
+    assert info["rho"] < 0.01
+    assert not info["side_lying"] and not info["rolled_over"]
+
+
+def _rho_at_roll(env, angle_deg):
+    """Rotate the whole body about its long axis by ``angle_deg`` from supine."""
+    env.reset(seed=0)
+    roll = np.zeros(4)
+    mujoco.mju_axisAngle2Quat(roll, np.array([1.0, 0.0, 0.0]), np.deg2rad(angle_deg))
+    quat = np.zeros(4)
+    mujoco.mju_mulQuat(quat, roll, posture_quat("supine"))
+    env.data.qpos[3:7] = quat
+    env.data.qpos[7:] = 0.0
+    mujoco.mj_kinematics(env.model, env.data)
+    return env.roll_progress()[0]
+
+
+def test_rho_is_monotone_in_roll_angle_and_one_when_prone(env):
+    angles = np.linspace(0, 180, 13)
+    rhos = [_rho_at_roll(env, a) for a in angles]
+    assert rhos[0] == pytest.approx(0.0, abs=1e-9)
+    assert rhos[-1] == pytest.approx(1.0, abs=1e-9)
+    assert all(a < b for a, b in zip(rhos, rhos[1:]))
+    assert _rho_at_roll(env, 90) == pytest.approx(0.5, abs=1e-9)
+    env.data.qpos[3:7] = posture_quat("prone")
+    mujoco.mj_kinematics(env.model, env.data)
+    assert env.roll_progress()[0] == pytest.approx(1.0, abs=1e-9)
+
+
+def test_reward_is_the_sum_of_its_terms(env):
+    env.reset(seed=5)
+    for _ in range(20):
+        _, reward, _, _, info = env.step(env.action_space.sample())
+        terms = info["reward_terms"]
+        assert set(terms) == {"success", "progress", "effort"}
+        assert reward == pytest.approx(sum(terms.values()), abs=1e-12)
+        assert terms["effort"] == pytest.approx(-0.02 * float(np.sum(env.data.ctrl ** 2)))
+
+
+def test_success_terminates_with_the_success_reward(env):
+    env.reset(seed=0)
+    env.data.qpos[3:7] = posture_quat("prone")
+    env.data.qpos[2] += 0.05
+    mujoco.mj_forward(env.model, env.data)
+    _, reward, terminated, truncated, info = env.step(np.zeros(46, dtype=np.float32))
+    assert terminated and not truncated and info["is_success"] and info["rolled_over"]
+    assert info["reward_terms"]["success"] == 500.0
+    assert info["reward_terms"]["progress"] == 0.0
+    assert reward == pytest.approx(500.0)
+
+
+def test_episode_truncates_after_500_steps():
+    e = RollEnv(body_age=1)
+    e.reset(seed=0)
+    zero = np.zeros(46, dtype=np.float32)
+    for step in range(1, 501):
+        _, _, terminated, truncated, _ = e.step(zero)
+        assert not terminated
+        assert truncated == (step == 500)
+
+
+def test_divergence_truncates_and_is_counted(env):
+    env.reset(seed=0)
+    env.data.qvel[:] = np.nan
+    _, reward, terminated, truncated, info = env.step(np.zeros(46, dtype=np.float32))
+    assert truncated and not terminated and info["diverged"]
+    assert info["divergences"] >= 1 and np.isfinite(reward)
+    obs, _ = env.reset(seed=0)
+    assert np.isfinite(obs).all()
+
+
+@pytest.mark.parametrize(("kwargs", "name"), [
+    ({"start": "sideways"}, "start"), ({"alpha": -0.1}, "alpha"), ({"body_age": 0}, "body_age"),
+    ({"actuation_age": 99}, "actuation_age"), ({"ctrl_dt": 0.007}, "ctrl_dt"),
+    ({"bogus": 1}, "bogus"), ({"physics": "turbo"}, "physics"),
+])
+def test_bad_arguments_raise_value_error(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        RollEnv(**kwargs)
