@@ -192,3 +192,17 @@ def test_divergence_truncates_and_is_counted(env):
 def test_bad_arguments_raise_value_error(kwargs, name):
     with pytest.raises(ValueError, match=name):
         RollEnv(**kwargs)
+
+
+def test_skipping_sensors_in_inner_substeps_changes_nothing(env):
+    """The env evaluates sensors only in the last substep; a plain mj_step must agree."""
+    env.reset(seed=11)
+    data = mujoco.MjData(env.model)
+    data.qpos[:], data.qvel[:], data.time = env.data.qpos, env.data.qvel, env.data.time
+    data.qacc_warmstart[:] = env.data.qacc_warmstart
+    action = env.action_space.sample()
+    obs, *_ = env.step(action)
+    data.ctrl[:] = env.data.ctrl
+    mujoco.mj_step(env.model, data, nstep=env.frame_skip)
+    np.testing.assert_array_equal(env.data.sensordata, data.sensordata)
+    np.testing.assert_array_equal(env.data.qpos, data.qpos)

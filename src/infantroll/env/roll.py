@@ -39,6 +39,7 @@ _DIVERGENCE_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQPOS,
     mujoco.mjtWarning.mjWARN_BADCTRL,
 )
+_SENSOR_BIT = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 
 
 class RollEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -118,7 +119,7 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
         cfg = self.config
         np.clip(action, self._low, self._high, out=self._ctrl)
         self.data.ctrl[:] = self._ctrl
-        mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
+        self._simulate()
         self._steps += 1
         diverged = self._diverged()
         rho, pelvis, torso = self.roll_progress()
@@ -166,6 +167,22 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
             "is_success": success,
             "divergences": self.divergences,
         }
+
+    def _simulate(self) -> None:
+        """Advance ``frame_skip`` physics steps, evaluating sensors only in the last one.
+
+        Sensors computed in a step describe the state at its start and are overwritten by
+        the next step, so only the last substep's values reach the observation; skipping
+        the others gives bit-identical observations for ~10 % less physics time.
+        """
+        opt = self.model.opt
+        if self.frame_skip > 1:
+            opt.disableflags |= _SENSOR_BIT
+            try:
+                mujoco.mj_step(self.model, self.data, nstep=self.frame_skip - 1)
+            finally:
+                opt.disableflags &= ~_SENSOR_BIT
+        mujoco.mj_step(self.model, self.data)
 
     def _warning_count(self) -> int:
         return sum(int(self.data.warning[w].number) for w in _DIVERGENCE_WARNINGS)
