@@ -35,8 +35,12 @@ def main() -> None:
             analyze_run(run)
             full.append(time.perf_counter() - t0)
             t0 = time.perf_counter()
-            episode_table(record, embodiment="body9_act9", run="bench_run")
+            table = episode_table(record, embodiment="body9_act9", run="bench_run")
             classify.append(time.perf_counter() - t0)
+    # A fast run that classified nothing would be a broken benchmark.
+    n_included = int(table["included"].sum())
+    if n_included != args.episodes:
+        raise SystemExit(f"only {n_included} of {args.episodes} episodes were classified")
     print(f"{args.episodes} episodes: analyze_run best {min(full):.3f} s "
           f"(load + classify + summaries + writes); classification only best "
           f"{min(classify):.3f} s; {args.repeat} repeats")

@@ -1,0 +1,464 @@
+"""Support and movement patterns of one roll, after Kobayashi, Watanabe & Taga (2016).
+
+Vocabulary
+----------
+TR, IA, CA, IL, CL
+    Torso, ipsilateral arm, contralateral arm, ipsilateral leg, contralateral leg.
+    *Ipsilateral* is the side the infant rolls onto. Arms are tracked at the wrist
+    marker, legs at the ankle marker, the torso at a ventral chest marker.
+Support patterns (which of IA and IL stay still while the torso turns)
+    ``TS`` both; ``IA`` only IA, IL moves forward; ``IAb`` only IA, IL moves backward;
+    ``IL`` only IL, IA moves forward; ``ILb`` only IL, IA moves backward; ``NS`` neither.
+Movement patterns (timing of each limb's peak velocity relative to the torso's),
+    as (IL, IA, CA, CL): ``A`` (stat, stat, sync, sync), ``B`` (stat, stat, sync, foll),
+    ``C`` (sync, stat, sync, sync), ``D`` (sync, stat, sync, foll),
+    ``E`` (stat, sync, sync, foll), ``F`` (sync, sync, sync, sync); every other
+    combination is ``"other"``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+from scipy.integrate import trapezoid
+
+from infantroll.analysis._checks import as_float_array, one_of, positive, sample_rate
+from infantroll.analysis.filtering import lowpass, min_filter_length
+from infantroll.analysis.sigmoid import MIN_FIT_SAMPLES, SigmoidFit, fit_sigmoid
+from infantroll.constants import ANALYSIS_SITE_KEYS
+
+LIMBS: tuple[str, ...] = ("TR", "IA", "CA", "IL", "CL")
+TIMED_LIMBS: tuple[str, ...] = ("IA", "IL", "CA", "CL")
+#: Only the ipsilateral limbs are tested for being stationary (K16; the authors' code).
+SUPPORT_LIMBS: tuple[str, ...] = ("IA", "IL")
+SUPPORT_PATTERNS: tuple[str, ...] = ("TS", "IA", "IAb", "IL", "ILb", "NS")
+MOVEMENT_PATTERNS: tuple[str, ...] = ("A", "B", "C", "D", "E", "F")
+OTHER_MOVEMENT = "other"
+TIMINGS: tuple[str, ...] = ("stationary", "leading", "synchronous", "following")
+DIRECTIONS: tuple[str, ...] = ("left", "right")
+#: ``"paper"``: a limb peaking before the torso window is leading, after it following
+#: (the paper's wording). ``"code"``: the reverse, as the authors' analysis code labels it.
+TIMING_CONVENTIONS: tuple[str, ...] = ("paper", "code")
+_SWAPPED = MappingProxyType({"leading": "following", "following": "leading"})
+
+_STAT, _SYNC, _FOLL = "stationary", "synchronous", "following"
+#: Movement pattern by the timing tuple (IL, IA, CA, CL), paper appendix.
+MOVEMENT_BY_TIMING: Mapping[tuple[str, str, str, str], str] = MappingProxyType({
+    (_STAT, _STAT, _SYNC, _SYNC): "A",
+    (_STAT, _STAT, _SYNC, _FOLL): "B",
+    (_SYNC, _STAT, _SYNC, _SYNC): "C",
+    (_SYNC, _STAT, _SYNC, _FOLL): "D",
+    (_STAT, _SYNC, _SYNC, _FOLL): "E",
+    (_SYNC, _SYNC, _SYNC, _SYNC): "F",
+})
+
+#: Which analysis site plays which limb, by roll direction.
+LIMB_SITES: Mapping[str, Mapping[str, str]] = MappingProxyType({
+    "left": MappingProxyType({"TR": "torso", "IA": "left_wrist", "CA": "right_wrist",
+                              "IL": "left_ankle", "CL": "right_ankle"}),
+    "right": MappingProxyType({"TR": "torso", "IA": "right_wrist", "CA": "left_wrist",
+                               "IL": "right_ankle", "CL": "left_ankle"}),
+})
+
+
+@dataclass(frozen=True)
+class RollPatterns:
+    """Classification of one roll; see :func:`classify_roll`.
+
+    Attributes
+    ----------
+    direction : str
+        ``"left"`` or ``"right"``: the side rolled onto.
+    support : str
+        One of :data:`SUPPORT_PATTERNS`.
+    movement : str
+        One of :data:`MOVEMENT_PATTERNS` or ``"other"``, under the chosen timing
+        convention.
+    movement_by_convention : dict of str to str
+        The movement pattern under each of :data:`TIMING_CONVENTIONS`, so that the
+        effect of the authors' reversed labels can be read off without re-running.
+    excluded : bool
+        True if the torso fit is too poor (R² below ``r2_min``), as in K16, or if the
+        window around its midpoint does not overlap the recording. Excluded rolls are
+        dropped from pattern and velocity statistics; their labels are still filled in
+        (for a peak outside the recording, with the window moved to the nearest end) but
+        should not be counted.
+    exclusion_reason : str or None
+        Why the roll is excluded; None if it is not.
+    r2 : float
+        R² of the torso sigmoid fit, against the unfiltered torso displacement.
+    t_torso : float
+        T_TR in s (same clock as ``t``): midpoint of the torso fit, i.e. the time of
+        its peak displacement velocity in the rolling direction.
+    normalized_velocity : dict of str to float
+        Per limb in :data:`LIMBS`, 1/s: slope at the midpoint of the amplitude-normalised
+        sigmoid fitted to that limb's displacement, signed (> 0 = towards the rolling
+        side). NaN for a stationary IA or IL and for a limb that does not move at all.
+    timing : dict of str to str
+        Per limb in :data:`TIMED_LIMBS`, one of :data:`TIMINGS`, under the chosen
+        timing convention.
+    peak_time : dict of str to float
+        Per limb in :data:`LIMBS`, the fitted midpoint in s (NaN where not fitted).
+    mean_speed : dict of str to float
+        For IA and IL, mean lateral speed in mm/s over the window around T_TR.
+    forward : dict of str to bool
+        Per limb in :data:`LIMBS`, True if the fitted transition goes towards the rolling
+        side (decides IAb/ILb).
+    fits : dict of str to SigmoidFit
+        The sigmoid fit of each limb (on the oriented, filtered displacement in mm); its
+        ``r2`` is scored against the unfiltered displacement.
+    """
+
+    direction: str
+    support: str
+    movement: str
+    movement_by_convention: dict[str, str]
+    excluded: bool
+    exclusion_reason: str | None
+    r2: float
+    t_torso: float
+    normalized_velocity: dict[str, float]
+    timing: dict[str, str]
+    peak_time: dict[str, float]
+    mean_speed: dict[str, float]
+    forward: dict[str, bool]
+    fits: dict[str, SigmoidFit]
+
+    def to_record(self) -> dict[str, Any]:
+        """Flat dict of scalars for one table row (``v_TR``, ``timing_IA``, ...)."""
+        row: dict[str, Any] = {
+            "direction": self.direction,
+            "support": self.support,
+            "movement": self.movement,
+            **{f"movement_{k}_timing": v for k, v in self.movement_by_convention.items()},
+            "excluded": self.excluded,
+            "exclusion_reason": self.exclusion_reason,
+            "r2": self.r2,
+            "t_torso": self.t_torso,
+        }
+        row.update({f"v_{k}": v for k, v in self.normalized_velocity.items()})
+        row.update({f"timing_{k}": v for k, v in self.timing.items()})
+        row.update({f"t_peak_{k}": v for k, v in self.peak_time.items()})
+        row.update({f"speed_{k}": v for k, v in self.mean_speed.items()})
+        row.update({f"r2_{k}": f.r2 for k, f in self.fits.items()})
+        return row
+
+
+def roll_direction(torso_mm: np.ndarray) -> str:
+    """Side rolled onto, from the torso marker's lateral displacement.
+
+    Parameters
+    ----------
+    torso_mm : numpy.ndarray
+        Lateral displacement (mm, positive = towards the infant's left), shape (n,).
+
+    Returns
+    -------
+    str
+        ``"left"`` if the last sample is >= 0, else ``"right"``.
+
+    Notes
+    -----
+    The authors' rule: the torso marker ends up on the side the infant rolls onto. Ties
+    (exactly 0) count as left, as in their code.
+    """
+    torso = as_float_array(torso_mm, "torso_mm", ndim=1)
+    if torso.size == 0:
+        raise ValueError("torso_mm is empty")
+    return "left" if torso[-1] >= 0 else "right"
+
+
+def ipsi_contra(lateral_mm: Mapping[str, np.ndarray], direction: str) -> dict[str, np.ndarray]:
+    """Relabel site displacements as TR/IA/CA/IL/CL, oriented towards the rolling side.
+
+    Parameters
+    ----------
+    lateral_mm : mapping of str to numpy.ndarray
+        Displacements keyed by analysis site (``torso``, ``left_wrist``, ...), positive
+        towards the infant's left.
+    direction : {"left", "right"}
+        Side rolled onto.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        Keyed by :data:`LIMBS`; for a right roll every series is negated so that
+        positive always means "in the rolling direction".
+    """
+    one_of(direction, "direction", DIRECTIONS)
+    sign = 1.0 if direction == "left" else -1.0
+    return {limb: sign * np.asarray(lateral_mm[site], dtype=np.float64)
+            for limb, site in LIMB_SITES[direction].items()}
+
+
+def window_mean_speed(t: np.ndarray, x: np.ndarray, t_center: float, half_width: float) -> float:
+    """Mean absolute velocity of ``x`` over ``[t_center - half_width, t_center + half_width]``.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Times in s, shape (n,), uniform.
+    x : numpy.ndarray
+        Displacement in mm, shape (n,).
+    t_center, half_width : float
+        Window centre and half-width in s.
+
+    Returns
+    -------
+    float
+        Mean speed in mm/s.
+
+    Raises
+    ------
+    ValueError
+        If the window does not overlap the recording.
+
+    Notes
+    -----
+    Velocity is ``numpy.gradient(x, t)`` (central differences, one-sided at the ends).
+    The window is clipped to the recording; the speed ``|v|`` is interpolated linearly
+    at the window edges and integrated with the trapezoid rule, then divided by the
+    (clipped) window length.
+    """
+    lo = max(t_center - half_width, float(t[0]))
+    hi = min(t_center + half_width, float(t[-1]))
+    if not hi > lo:
+        raise ValueError(
+            f"window {t_center - half_width:.3f}..{t_center + half_width:.3f} s does not "
+            f"overlap the recording {t[0]:.3f}..{t[-1]:.3f} s"
+        )
+    speed = np.abs(np.gradient(x, t))
+    inner = t[(t > lo) & (t < hi)]
+    grid = np.concatenate(([lo], inner, [hi]))
+    return float(trapezoid(np.interp(grid, t, speed), grid) / (hi - lo))
+
+
+def timing_label(t_limb: float, t_torso: float, half_width: float) -> str:
+    """Timing of a moving limb's peak velocity relative to the torso's.
+
+    Returns ``"synchronous"`` if ``|t_limb - t_torso| <= half_width``, ``"leading"``
+    if the limb peaks earlier, ``"following"`` if later (the paper's wording; the
+    authors' code swaps leading and following).
+    """
+    if t_limb < t_torso - half_width:
+        return "leading"
+    if t_limb > t_torso + half_width:
+        return "following"
+    return "synchronous"
+
+
+def support_pattern(
+    ia_stationary: bool, il_stationary: bool, *, ia_forward: bool, il_forward: bool
+) -> str:
+    """Support pattern from the ipsilateral limbs (see module docstring)."""
+    if ia_stationary and il_stationary:
+        return "TS"
+    if ia_stationary:
+        return "IA" if il_forward else "IAb"
+    if il_stationary:
+        return "IL" if ia_forward else "ILb"
+    return "NS"
+
+
+def swap_leading_following(timing: Mapping[str, str]) -> dict[str, str]:
+    """The same timings with "leading" and "following" exchanged (the other convention)."""
+    return {limb: _SWAPPED.get(label, label) for limb, label in timing.items()}
+
+
+def movement_pattern(timing: Mapping[str, str]) -> str:
+    """Movement pattern A-F from the timing of IL, IA, CA, CL, else ``"other"``."""
+    key = (timing["IL"], timing["IA"], timing["CA"], timing["CL"])
+    return MOVEMENT_BY_TIMING.get(key, OTHER_MOVEMENT)
+
+
+def _validated(t: np.ndarray, lateral_mm: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+    missing = [k for k in ANALYSIS_SITE_KEYS if k not in lateral_mm]
+    if missing:
+        raise ValueError(f"lateral_mm lacks keys {missing}; required: {list(ANALYSIS_SITE_KEYS)}")
+    series = {}
+    for key in ANALYSIS_SITE_KEYS:
+        arr = as_float_array(lateral_mm[key], f"lateral_mm[{key!r}]", ndim=1)
+        if arr.shape != t.shape:
+            raise ValueError(f"lateral_mm[{key!r}] has shape {arr.shape}, t has {t.shape}")
+        series[key] = arr
+    return series
+
+
+def _exclusion_reasons(torso: SigmoidFit, t: np.ndarray, window_s: float,
+                       r2_min: float) -> list[str]:
+    reasons = []
+    if not torso.r2 >= r2_min:
+        reasons.append(f"torso fit R2 below r2_min: {torso.r2:.3f} < {r2_min:g}")
+    if not t[0] - window_s < torso.t_mid < t[-1] + window_s:
+        reasons.append(f"torso peak outside the recording: at {torso.t_mid:.3f} s, samples "
+                       f"{t[0]:.3f}..{t[-1]:.3f} s")
+    return reasons
+
+
+def _timings(fits: Mapping[str, SigmoidFit], stationary: Mapping[str, bool], t_torso: float,
+             window_s: float) -> dict[str, str]:
+    timing = {}
+    for limb in TIMED_LIMBS:
+        # A limb without any movement has no peak: it counts as stationary.
+        if stationary[limb] or not np.isfinite(fits[limb].t_mid):
+            timing[limb] = "stationary"
+        else:
+            timing[limb] = timing_label(fits[limb].t_mid, t_torso, window_s)
+    return timing
+
+
+def _fit_scored(t: np.ndarray, smooth: np.ndarray, recorded: np.ndarray) -> SigmoidFit:
+    """Fit the smoothed series, score R² against the recorded one."""
+    fit = fit_sigmoid(t, smooth)
+    if not np.isfinite(fit.t_mid):
+        return fit
+    ss_tot = float(np.sum((recorded - recorded.mean()) ** 2))
+    if ss_tot == 0:
+        return replace(fit, r2=float("nan"))
+    return replace(fit, r2=1.0 - float(np.sum((recorded - fit(t)) ** 2)) / ss_tot)
+
+
+def classify_roll(
+    t: np.ndarray,
+    lateral_mm: Mapping[str, np.ndarray],
+    *,
+    window_s: float = 0.083,
+    threshold_mm_s: float = 300.0,
+    r2_min: float = 0.6,
+    cutoff_hz: float | None = 6.0,
+    direction: str | None = None,
+    timing_convention: str = "paper",
+) -> RollPatterns:
+    """Classify one roll into support and movement patterns.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Sample times in s, shape (n,), uniform (100 Hz in our rollouts).
+    lateral_mm : mapping of str to numpy.ndarray
+        Keys ``torso``, ``left_wrist``, ``right_wrist``, ``left_ankle``, ``right_ankle``:
+        world-lateral displacement of each analysis site from its position at episode
+        start, in mm, positive towards the infant's left; each shape (n,).
+    window_s : float, default 0.083
+        Half-width (s) of the window around T_TR used for the stationary test and for
+        synchronous timing.
+    threshold_mm_s : float, default 300.0
+        A limb is stationary if its mean speed in the window is below this (mm/s).
+    r2_min : float, default 0.6
+        Rolls whose torso fit has a lower R² are marked excluded.
+    cutoff_hz : float or None, default 6.0
+        Zero-phase 2nd-order Butterworth low-pass applied to every displacement before
+        fitting and differentiating (K16's marker smoothing); None disables it.
+    direction : {"left", "right"} or None, default None
+        Side rolled onto if known from elsewhere; None derives it with
+        :func:`roll_direction` from the (filtered) torso displacement.
+    timing_convention : {"paper", "code"}, default "paper"
+        ``"paper"``: peaking before the window is leading, after it following (the
+        paper's text). ``"code"``: the reverse, which is how the authors' code labelled
+        the rolls behind the paper's figures; use it only to reproduce those.
+
+    Returns
+    -------
+    RollPatterns
+        Direction, patterns, exclusion flag, fits and the per-limb quantities.
+
+    Raises
+    ------
+    ValueError
+        On bad shapes, missing keys, NaN/inf, non-uniform ``t``, too few samples, or a
+        torso that does not move at all.
+
+    Notes
+    -----
+    Procedure (paper, Methods and Appendix; K16):
+
+    1. Low-pass every series (``cutoff_hz``). Decide the roll direction, relabel the
+       sites as TR/IA/CA/IL/CL and negate everything for a right roll, so positive means
+       "towards the rolling side".
+    2. Fit a logistic to each limb (:func:`~infantroll.analysis.sigmoid.fit_sigmoid`).
+       ``T_TR`` is the torso midpoint; normalised velocity is ``sign(b) / (4 tau)`` (1/s).
+       The roll is excluded if the torso fit has ``R² < r2_min`` (K16) or if ``T_TR``
+       lies more than ``window_s`` outside the recording (no window to test in). R² is
+       scored against the *unfiltered* displacement: low-passed noise over a few hundred
+       ms is smooth enough for a four-parameter sigmoid to reach R² > 0.6 by chance, so
+       scoring the filtered series (as the authors' code does) would let noise through.
+    3. IA and IL are stationary if their mean lateral speed over
+       ``T_TR ± window_s`` is below ``threshold_mm_s``. CA and CL are never tested
+       (only the ipsilateral limbs define support patterns).
+    4. Each moving limb's midpoint is compared with ``T_TR``: within ``window_s`` it is
+       synchronous, earlier leading, later following (paper wording; ``"code"`` swaps
+       the last two). A CA/CL that does not move at all has no midpoint and is
+       labelled stationary.
+    5. Support pattern from the stationary flags and the fitted direction of the other
+       ipsilateral limb; movement pattern from the (IL, IA, CA, CL) timing tuple; F needs
+       all four limbs synchronous; any other tuple is ``"other"``.
+
+    The defaults are the paper's rescaled values (K16 used 250 ms and 100 mm/s for
+    real infants, who roll about 6 times slower). Differences from the authors' code:
+    timing labels follow the paper (the code swaps leading/following); the stationary
+    test averages the speed ``|v|`` (the code takes ``|mean v|``; equal when the limb
+    moves one way within the window) with a strict "below"; the fit is a bounded
+    nonlinear least-squares fit at the native rate instead of a logit regression after
+    resampling to 60 Hz; F requires four synchronous limbs (the newest code puts every
+    no-stationary roll in F).
+    """
+    one_of(timing_convention, "timing_convention", TIMING_CONVENTIONS)
+    window_s = positive(window_s, "window_s")
+    threshold_mm_s = positive(threshold_mm_s, "threshold_mm_s")
+    if not float(r2_min) <= 1.0:
+        raise ValueError(f"r2_min must be a number <= 1, got {r2_min!r}")
+    t = as_float_array(t, "t", ndim=1)
+    series = _validated(t, lateral_mm)
+    needed = MIN_FIT_SAMPLES if cutoff_hz is None else max(MIN_FIT_SAMPLES, min_filter_length())
+    if t.size < needed:
+        raise ValueError(f"a roll needs at least {needed} samples, got {t.size}")
+    fs = sample_rate(t)
+    smooth = series
+    if cutoff_hz is not None:
+        stacked = lowpass(np.stack(list(series.values()), axis=1), fs=fs, cutoff_hz=cutoff_hz)
+        smooth = {k: stacked[:, i] for i, k in enumerate(series)}
+    if direction is None:
+        direction = roll_direction(smooth["torso"])
+    one_of(direction, "direction", DIRECTIONS)
+    limbs = ipsi_contra(smooth, direction)
+    recorded = ipsi_contra(series, direction)
+    fits = {limb: _fit_scored(t, x, recorded[limb]) for limb, x in limbs.items()}
+    t_torso = fits["TR"].t_mid
+    if not np.isfinite(t_torso):
+        raise ValueError("the torso marker does not move; no roll to classify")
+
+    reasons = _exclusion_reasons(fits["TR"], t, window_s, r2_min)
+    # An excluded roll still gets labels (never counted); a peak outside the recording
+    # is tested at the nearest end so that every field stays defined.
+    overlaps = t[0] - window_s < t_torso < t[-1] + window_s
+    t_ref = t_torso if overlaps else float(np.clip(t_torso, t[0], t[-1]))
+    speed = {k: window_mean_speed(t, limbs[k], t_ref, window_s) for k in SUPPORT_LIMBS}
+    stationary = {k: speed.get(k, np.inf) < threshold_mm_s for k in LIMBS}
+    paper_timing = _timings(fits, stationary, t_ref, window_s)
+    by_convention = {"paper": paper_timing, "code": swap_leading_following(paper_timing)}
+    timing = by_convention[timing_convention]
+    forward = {limb: bool(f.amplitude > 0) for limb, f in fits.items()}
+    nan = float("nan")
+    velocity = {k: nan if stationary[k] else f.normalized_velocity for k, f in fits.items()}
+    peak = {k: nan if stationary[k] else f.t_mid for k, f in fits.items()}
+    return RollPatterns(
+        direction=direction,
+        support=support_pattern(stationary["IA"], stationary["IL"],
+                                ia_forward=forward["IA"], il_forward=forward["IL"]),
+        movement=movement_pattern(timing),
+        movement_by_convention={k: movement_pattern(v) for k, v in by_convention.items()},
+        excluded=bool(reasons),
+        exclusion_reason="; ".join(reasons) or None,
+        r2=fits["TR"].r2,
+        t_torso=t_torso,
+        normalized_velocity=velocity,
+        timing=timing,
+        peak_time=peak,
+        mean_speed=speed,
+        forward=forward,
+        fits=fits,
+    )

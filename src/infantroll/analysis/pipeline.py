@@ -1,0 +1,463 @@
+"""From evaluation recordings to per-episode patterns, summaries and JSDs.
+
+:func:`analyze_run` reads ``<run>/eval/<embodiment>/`` (written by
+``infantroll evaluate``) and writes ``<run>/analysis/``:
+
+``episodes.parquet``
+    One row per episode and embodiment: the evaluation columns, then ``run``,
+    ``embodiment``, ``body_age``, ``actuation_age``, ``n_samples`` (samples analysed),
+    ``classified``, ``excluded``, ``included``, ``reason`` (why a row is not included)
+    and every field of :class:`~infantroll.analysis.patterns.RollPatterns`
+    (``direction``, ``support``, ``movement``, ``movement_paper_timing``,
+    ``movement_code_timing``, ``r2``, ``t_torso``, ``v_<limb>``,
+    ``timing_<limb>``, ``t_peak_<limb>``, ``speed_IA``, ``speed_IL``, ``r2_<limb>``).
+``summary.json``
+    Settings, the real-infant assignment used, and per embodiment the model summary,
+    both pattern distributions (plus the movement distribution under the other
+    leading/following convention) and the JSDs.
+``jsd.csv``
+    JSD of every embodiment against every real-infant distribution (log base in the
+    ``base`` column).
+
+Pre-processing per episode (authors' code unless noted)
+------------------------------------------------------
+1. Only successful episodes are analysed (paper and code).
+2. Lateral displacement of each analysis site from its reset position, in mm, along
+   the infant's left at reset (:func:`lateral_displacements`; the code uses world y,
+   which is the same axis for their fixed start heading).
+3. Crop to the samples before side-lying is first reached (rho < 0.5), from the
+   first sample: no onset detection (code; ``crop="full"`` keeps the whole episode).
+4. Skip episodes with 26 or fewer samples left (code: 260 ms at 100 Hz).
+5. Classify with :func:`~infantroll.analysis.patterns.classify_roll` at the native
+   100 Hz (the code resamples to 60 Hz first, imitating K16's camera; we do not).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from infantroll.analysis._checks import as_float_array, one_of
+from infantroll.analysis.divergence import JSD_BASE
+from infantroll.analysis.patterns import (
+    LIMBS,
+    SUPPORT_LIMBS,
+    TIMED_LIMBS,
+    TIMING_CONVENTIONS,
+    classify_roll,
+)
+from infantroll.analysis.patterns import roll_direction as _roll_direction
+from infantroll.analysis.reference import (
+    ASSIGNMENTS,
+    DEFAULT_ASSIGNMENT,
+    age_group,
+    assignment_note,
+    real_infant_durations,
+)
+from infantroll.analysis.summaries import (
+    SUCCESS_LINE,
+    jsd_table,
+    model_summary,
+    pattern_distribution,
+)
+from infantroll.atomic import atomic_write_bytes, atomic_write_text
+from infantroll.rollouts.records import (
+    SITE_KEYS,
+    EvaluationRecord,
+    embodiment_name,
+    load_evaluation,
+    parse_embodiment,
+)
+
+ANALYSIS_DIR = "analysis"
+EPISODES_FILE = "episodes.parquet"
+SUMMARY_FILE = "summary.json"
+JSD_FILE = "jsd.csv"
+CROPS: tuple[str, ...] = ("side_lying", "full")
+_UNIT_TOL = 1e-3
+
+
+@dataclass(frozen=True)
+class AnalysisOptions:
+    """Settings of :func:`analyze_run`; the defaults are the paper's.
+
+    Attributes
+    ----------
+    window_s, threshold_mm_s, r2_min, cutoff_hz, timing_convention
+        Passed to :func:`~infantroll.analysis.patterns.classify_roll`.
+    crop : {"side_lying", "full"}
+        Analyse up to side-lying (authors' default) or the whole episode.
+    side_lying_rho : float
+        Roll progress that counts as side-lying (0.5 = 90 degrees).
+    min_samples : int
+        Fewest samples an analysed episode needs (authors: more than 26).
+    success_line : float
+        Share of successful episodes that makes a model successful.
+    jsd_base : float
+        Log base of all JSDs.
+    """
+
+    window_s: float = 0.083
+    threshold_mm_s: float = 300.0
+    r2_min: float = 0.6
+    cutoff_hz: float | None = 6.0
+    timing_convention: str = "paper"
+    crop: str = "side_lying"
+    side_lying_rho: float = 0.5
+    min_samples: int = 27
+    success_line: float = SUCCESS_LINE
+    jsd_base: float = JSD_BASE
+
+    def __post_init__(self) -> None:
+        """Reject settings that cannot work."""
+        one_of(self.crop, "crop", CROPS)
+        one_of(self.timing_convention, "timing_convention", TIMING_CONVENTIONS)
+        if int(self.min_samples) != self.min_samples or self.min_samples < 1:
+            raise ValueError(f"min_samples must be a positive integer, got {self.min_samples!r}")
+
+
+def lateral_displacements(sites: np.ndarray, lateral_axis: np.ndarray) -> dict[str, np.ndarray]:
+    """Lateral displacement of each analysis site from its first sample, in mm.
+
+    Parameters
+    ----------
+    sites : numpy.ndarray
+        World positions in m, shape (T, 5, 3), sites in
+        :data:`infantroll.rollouts.records.SITE_KEYS` order. Must be finite.
+    lateral_axis : numpy.ndarray
+        Unit world vector pointing to the infant's left at reset, shape (3,).
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        Per site key, shape (T,): ``1000 * (p(t) - p(0)) . lateral_axis``; positive
+        towards the infant's left, 0 at the first sample.
+
+    Raises
+    ------
+    ValueError
+        On wrong shapes, NaN/inf, or an axis whose length is not 1 (within 1e-3).
+    """
+    pos = as_float_array(sites, "sites", ndim=3)
+    if pos.shape[1:] != (len(SITE_KEYS), 3) or pos.shape[0] < 1:
+        raise ValueError(f"sites must have shape (T, {len(SITE_KEYS)}, 3) with T >= 1, "
+                         f"got {pos.shape}")
+    axis = as_float_array(lateral_axis, "lateral_axis", ndim=1)
+    if axis.shape != (3,):
+        raise ValueError(f"lateral_axis must have shape (3,), got {axis.shape}")
+    norm = float(np.linalg.norm(axis))
+    if abs(norm - 1.0) > _UNIT_TOL:
+        raise ValueError(f"lateral_axis must be a unit vector, got length {norm:.6g}")
+    lateral = 1000.0 * ((pos - pos[0]) @ axis)
+    return {key: lateral[:, i] for i, key in enumerate(SITE_KEYS)}
+
+
+def crop_length(rho: np.ndarray, threshold: float = 0.5) -> int:
+    """Number of leading samples before ``rho`` first reaches ``threshold``.
+
+    Returns ``len(rho)`` if it never does. The crossing sample itself is left out,
+    as in the authors' code.
+    """
+    r = np.asarray(rho, dtype=np.float64)
+    if r.ndim != 1:
+        raise ValueError(f"rho must be 1-D, got shape {r.shape}")
+    hits = np.flatnonzero(r >= threshold)
+    return int(hits[0]) if hits.size else int(r.size)
+
+
+def _blank_analysis() -> dict[str, Any]:
+    nan = float("nan")
+    row: dict[str, Any] = {"direction": None, "support": None, "movement": None, "r2": nan,
+                           "t_torso": nan}
+    row.update({f"movement_{k}_timing": None for k in TIMING_CONVENTIONS})
+    row.update({f"v_{k}": nan for k in LIMBS})
+    row.update({f"timing_{k}": None for k in TIMED_LIMBS})
+    row.update({f"t_peak_{k}": nan for k in LIMBS})
+    row.update({f"speed_{k}": nan for k in SUPPORT_LIMBS})
+    row.update({f"r2_{k}": nan for k in LIMBS})
+    return row
+
+
+def analyze_episode(
+    record: EvaluationRecord, index: int, *, options: AnalysisOptions | None = None
+) -> dict[str, Any]:
+    """Analysis columns for episode ``index`` of ``record``; never raises on bad data.
+
+    Returns
+    -------
+    dict
+        ``n_samples``, ``classified``, ``excluded``, ``included``, ``reason`` and the
+        :meth:`RollPatterns.to_record` fields (NaN/None where not computed).
+    """
+    opts = options or AnalysisOptions()
+    row = _blank_analysis()
+    row.update({"n_samples": 0, "classified": False, "excluded": False, "included": False,
+                "reason": None})
+    if not bool(record.episodes["success"].iloc[index]):
+        row["reason"] = "not successful"
+        return row
+    valid = record.episode_slice(index)
+    rho = record.rho[index, valid]
+    n = crop_length(rho, opts.side_lying_rho) if opts.crop == "side_lying" else rho.size
+    row["n_samples"] = n
+    too_short = f"too short: {n} samples to analyse, need {opts.min_samples}"
+    if n == 0:
+        row["reason"] = too_short
+        return row
+    try:
+        lateral = lateral_displacements(record.sites[index, valid][:n],
+                                        record.lateral_axis[index])
+        row["direction"] = _roll_direction(lateral["torso"])
+        if n < opts.min_samples:
+            row["reason"] = too_short
+            return row
+        t = np.arange(n) * record.dt
+        result = classify_roll(t, lateral, window_s=opts.window_s,
+                               threshold_mm_s=opts.threshold_mm_s, r2_min=opts.r2_min,
+                               cutoff_hz=opts.cutoff_hz,
+                               timing_convention=opts.timing_convention)
+    except (ValueError, ArithmeticError, np.linalg.LinAlgError) as err:
+        row["reason"] = f"classification failed: {err}"
+        return row
+    fields = result.to_record()
+    reason = fields.pop("exclusion_reason")
+    row.update(fields)
+    row.update({"classified": True, "included": not result.excluded, "reason": reason})
+    return row
+
+
+def episode_table(
+    record: EvaluationRecord,
+    *,
+    embodiment: str | None = None,
+    run: str | None = None,
+    options: AnalysisOptions | None = None,
+) -> pd.DataFrame:
+    """One row per episode: evaluation columns plus :func:`analyze_episode` columns.
+
+    Parameters
+    ----------
+    record : EvaluationRecord
+        A loaded evaluation.
+    embodiment, run : str or None
+        Labels written into the ``embodiment`` and ``run`` columns; ``body_age`` and
+        ``actuation_age`` are parsed from ``embodiment`` (NaN if it does not parse).
+    options : AnalysisOptions or None
+        Analysis settings; None uses the defaults.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The tidy episode table described in the module docstring.
+    """
+    body, act = _ages(embodiment)
+    rows = [analyze_episode(record, i, options=options) for i in range(record.n_episodes)]
+    analysis = pd.DataFrame(rows, index=record.episodes.index)
+    table = record.episodes.reset_index(drop=True).copy()
+    table.insert(0, "run", run)
+    table.insert(1, "embodiment", embodiment)
+    table.insert(2, "body_age", body)
+    table.insert(3, "actuation_age", act)
+    table["success"] = table["success"].astype(bool)
+    return pd.concat([table, analysis.reset_index(drop=True)], axis=1)
+
+
+def _ages(embodiment: str | None) -> tuple[float, float]:
+    if embodiment is None:
+        return float("nan"), float("nan")
+    try:
+        return parse_embodiment(embodiment)
+    except ValueError:
+        return float("nan"), float("nan")
+
+
+def find_evaluations(run_dir: Path, embodiment: str | None = None) -> dict[str, Path]:
+    """Evaluation folders of a run, by embodiment name.
+
+    Parameters
+    ----------
+    run_dir : pathlib.Path
+        Run folder holding ``eval/<embodiment>/``.
+    embodiment : str or None
+        None: every folder under ``eval/``. Otherwise the folder with that name, or the
+        one whose parsed ages match (so ``body9.0_act9`` finds ``body9_act9``).
+
+    Raises
+    ------
+    FileNotFoundError
+        If there is no evaluation (or none for ``embodiment``); the message names the
+        ``infantroll evaluate`` command that writes it.
+    ValueError
+        If ``embodiment`` matches no folder and is not of the form ``body<B>_act<A>``.
+    """
+    eval_root = Path(run_dir) / "eval"
+    hint = f"run `infantroll evaluate {run_dir}` first"
+    folders = sorted(d for d in eval_root.iterdir() if d.is_dir()) if eval_root.is_dir() else []
+    if not folders:
+        raise FileNotFoundError(f"no evaluation folders under {eval_root}: {hint}")
+    by_name = {d.name: d for d in folders}
+    if embodiment is None:
+        return by_name
+    if embodiment in by_name:
+        return {embodiment: by_name[embodiment]}
+    wanted = embodiment_name(*parse_embodiment(embodiment))
+    for name, path in by_name.items():
+        if _canonical(name) == wanted:
+            return {name: path}
+    raise FileNotFoundError(
+        f"no evaluation for embodiment {embodiment!r} under {eval_root} (found "
+        f"{sorted(by_name)}): {hint} for that embodiment"
+    )
+
+
+def _canonical(name: str) -> str | None:
+    try:
+        return embodiment_name(*parse_embodiment(name))
+    except ValueError:
+        return None
+
+
+def analyze_run(
+    run_dir: Path,
+    embodiment: str | None = None,
+    *,
+    real_infant_assignment: str = DEFAULT_ASSIGNMENT,
+    options: AnalysisOptions | None = None,
+) -> Path:
+    """Analyse the evaluation episodes of one run and write ``<run_dir>/analysis/``.
+
+    Parameters
+    ----------
+    run_dir : pathlib.Path
+        Run folder; evaluations are read from ``run_dir/eval/<embodiment>/``.
+    embodiment : str or None, default None
+        Analyse only this embodiment (see :func:`find_evaluations`); None analyses every
+        evaluated embodiment, each summarised separately.
+    real_infant_assignment : {"corrected", "paper"}, default "corrected"
+        K16 movement-row assignment for the JSDs (:mod:`infantroll.analysis.reference`);
+        recorded in ``summary.json``.
+    options : AnalysisOptions or None
+        Analysis settings; None uses the paper's.
+
+    Returns
+    -------
+    pathlib.Path
+        The analysis folder, ``run_dir/analysis``.
+
+    Raises
+    ------
+    FileNotFoundError
+        If evaluation files are missing; the message names ``infantroll evaluate``.
+    ValueError
+        On an unknown assignment or a malformed embodiment name.
+
+    Notes
+    -----
+    Writes ``episodes.parquet``, ``summary.json`` and ``jsd.csv`` atomically (module
+    docstring). Episodes that cannot be classified are kept with ``included = False``
+    and a ``reason``; they never stop the run. Re-running replaces the three files; an
+    analysis of one embodiment replaces that of all, so pass ``embodiment=None`` to
+    keep every embodiment in one place.
+    """
+    one_of(real_infant_assignment, "real_infant_assignment", ASSIGNMENTS)
+    opts = options or AnalysisOptions()
+    run_dir = Path(run_dir)
+    folders = find_evaluations(run_dir, embodiment)
+    tables = [episode_table(load_evaluation(path), embodiment=name, run=run_dir.name,
+                            options=opts)
+              for name, path in folders.items()]
+    episodes = pd.concat(tables, ignore_index=True)
+    jsd = jsd_table(episodes, by=("embodiment",), assignment=real_infant_assignment,
+                    base=opts.jsd_base)
+    jsd.insert(1, "age_matched", [_age_matched(e, g) for e, g in
+                                  zip(jsd["embodiment"], jsd["infant_group"], strict=True)])
+    out = run_dir / ANALYSIS_DIR
+    buf = io.BytesIO()
+    episodes.to_parquet(buf, index=False)
+    atomic_write_bytes(out / EPISODES_FILE, buf.getvalue())
+    atomic_write_text(out / JSD_FILE, jsd.to_csv(index=False))
+    summary = _summary(run_dir.name, episodes, jsd, real_infant_assignment, opts)
+    atomic_write_text(out / SUMMARY_FILE, json.dumps(_jsonable(summary), indent=2) + "\n")
+    return out
+
+
+def _age_matched(embodiment: str, infant_group: str) -> bool:
+    """True if both ages of the embodiment fall in the real-infant group's age range."""
+    body, act = _ages(embodiment)
+    return age_group(body) == infant_group and age_group(act) == infant_group
+
+
+def _distribution_dict(frame: pd.DataFrame) -> dict[str, dict[str, float]]:
+    return {r.pattern: {"count": int(r.count), "share": r.share} for r in frame.itertuples()}
+
+
+def _summary(
+    run: str, episodes: pd.DataFrame, jsd: pd.DataFrame, assignment: str, opts: AnalysisOptions
+) -> dict[str, Any]:
+    models = model_summary(episodes, by=("embodiment",), success_line=opts.success_line)
+    per_embodiment = {}
+    for row in models.to_dict(orient="records"):
+        name = row.pop("embodiment")
+        sub = episodes[episodes["embodiment"] == name]
+        support = pattern_distribution(sub, "support")
+        movement = pattern_distribution(sub, "movement")
+        alternative = next(c for c in TIMING_CONVENTIONS if c != opts.timing_convention)
+        other = pattern_distribution(
+            sub.assign(movement=sub[f"movement_{alternative}_timing"]), "movement")
+        per_embodiment[name] = {
+            "model": row,
+            "support_distribution": _distribution_dict(support),
+            "movement_distribution": _distribution_dict(movement),
+            f"movement_distribution_{alternative}_timing": _distribution_dict(other),
+            "not_included": sub.loc[~sub["included"], "reason"].fillna("").map(_reason_kind)
+            .value_counts().to_dict(),
+            "jsd": jsd[jsd["embodiment"] == name].drop(columns="embodiment")
+            .to_dict(orient="records"),
+        }
+    return {
+        "run": run,
+        "embodiments": sorted(per_embodiment),
+        "settings": {
+            **asdict(opts),
+            "window": "half-width: T_TR +- window_s",
+            "stationary_test": "mean lateral speed |v| over the window < threshold_mm_s",
+            "timing_conventions": {
+                "paper": "peak before the window = leading, after = following",
+                "code": "the reverse (the authors' code); its movement distribution is "
+                        "listed per embodiment for comparison",
+            },
+            "r2_scored_against": "unfiltered displacement",
+            "movement_jsd_categories": "A-F renormalised, 'other' dropped",
+        },
+        "jsd_base": opts.jsd_base,
+        "real_infant_assignment": assignment_note(assignment),
+        "real_infant_durations": real_infant_durations().to_dict(orient="records"),
+        "files": {"episodes": EPISODES_FILE, "jsd": JSD_FILE},
+        "per_embodiment": per_embodiment,
+    }
+
+
+def _reason_kind(reason: str) -> str:
+    """First reason without its episode-specific details (reasons read "kind: details")."""
+    return reason.split(";")[0].split(":")[0] if reason else "unknown"
+
+
+def _jsonable(value: Any) -> Any:
+    """Plain JSON types; NaN and inf become null."""
+    if isinstance(value, Mapping):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value

@@ -1,0 +1,232 @@
+"""Logistic (sigmoid) fits of marker displacements, as in Kobayashi et al. (2016)."""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+from scipy.special import expit
+
+from infantroll.analysis._checks import as_float_array, sample_rate
+
+#: Fewest samples a fit accepts (four parameters plus some residual freedom).
+MIN_FIT_SAMPLES = 6
+
+# Search box in normalised time u = (t - t[0]) / span. The midpoint may lie up to half a
+# window outside the data, so a limb that peaks just after the crop still gets a late
+# midpoint instead of being pinned to the last sample.
+_MID_LO, _MID_HI = -0.5, 1.5
+# Longest time constant: one window length; slower curves are indistinguishable from a
+# straight line over the window anyway.
+_TAU_HI = 1.0
+# Amplitude limit in units of the data range: a sigmoid seen over only part of its
+# rise needs more than the observed range, but not unboundedly more.
+_AMP_HI = 20.0
+_GRID_MID = 31
+_GRID_TAU = 18
+# Below this range (relative to the data scale) a series counts as constant.
+_FLAT_RTOL = 1e-12
+
+
+@dataclass(frozen=True)
+class SigmoidFit:
+    """Least-squares fit of ``y(t) = offset + amplitude / (1 + exp(-(t - t_mid) / tau))``.
+
+    Attributes
+    ----------
+    offset : float
+        Level before the transition, in the units of ``y`` (mm for displacements).
+    amplitude : float
+        Signed size of the transition (same units); > 0 means ``y`` increases.
+    t_mid : float
+        Midpoint in s: the time of the steepest slope (peak velocity). NaN if ``y`` is
+        constant.
+    tau : float
+        Time constant in s (> 0). NaN if ``y`` is constant.
+    r2 : float
+        Coefficient of determination of the fit on ``y``; NaN if ``y`` is constant.
+    """
+
+    offset: float
+    amplitude: float
+    t_mid: float
+    tau: float
+    r2: float
+
+    @property
+    def normalized_velocity(self) -> float:
+        """Slope at the midpoint of the amplitude-normalised sigmoid, in 1/s.
+
+        ``sign(amplitude) / (4 * tau)``: positive for a transition towards larger ``y``.
+        NaN when there is no transition.
+        """
+        if self.amplitude == 0 or not np.isfinite(self.tau):
+            return float("nan")
+        return float(np.sign(self.amplitude) / (4.0 * self.tau))
+
+    @property
+    def peak_velocity(self) -> float:
+        """Slope at the midpoint, ``amplitude / (4 * tau)``, in units of ``y`` per s."""
+        if not np.isfinite(self.tau):
+            return float("nan")
+        return float(self.amplitude / (4.0 * self.tau))
+
+    def __call__(self, t: np.ndarray) -> np.ndarray:
+        """Evaluate the fitted curve at times ``t`` (s)."""
+        t = np.asarray(t, dtype=np.float64)
+        if not np.isfinite(self.tau):
+            return np.full_like(t, self.offset)
+        return self.offset + self.amplitude * expit((t - self.t_mid) / self.tau)
+
+
+def logistic(
+    t: np.ndarray, *, t_mid: float, tau: float, amplitude: float = 1.0, offset: float = 0.0
+) -> np.ndarray:
+    """Logistic curve ``offset + amplitude / (1 + exp(-(t - t_mid) / tau))``.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Times in s.
+    t_mid : float
+        Midpoint (s).
+    tau : float
+        Time constant (s), > 0.
+    amplitude, offset : float
+        Size and start level of the transition.
+
+    Returns
+    -------
+    numpy.ndarray
+        Curve values, same shape as ``t``.
+    """
+    if not tau > 0:
+        raise ValueError(f"tau must be > 0, got {tau!r}")
+    return offset + amplitude * expit((np.asarray(t, dtype=np.float64) - t_mid) / tau)
+
+
+def fit_sigmoid(t: np.ndarray, y: np.ndarray) -> SigmoidFit:
+    """Fit a four-parameter logistic to a uniformly sampled series.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Times in s, shape (n,), strictly increasing and uniform, n >= 6.
+    y : numpy.ndarray
+        Values (e.g. lateral displacement in mm), shape (n,), finite.
+
+    Returns
+    -------
+    SigmoidFit
+        Fitted parameters and R².
+
+    Raises
+    ------
+    ValueError
+        If the shapes differ, the series is too short, non-finite or not uniform.
+
+    Notes
+    -----
+    Model: ``y(t) = a + b * s((t - m) / tau)`` with the logistic ``s(x) = 1 / (1 + e^-x)``.
+    Its amplitude-normalised form ``s((t - m) / tau)`` has slope ``1 / (4 tau)`` at the
+    midpoint ``m``, which is the normalised velocity of Kobayashi et al. (2016) (1/s),
+    and ``m`` is the time of peak velocity.
+
+    The fit is a bounded nonlinear least-squares fit (``scipy.optimize.least_squares``,
+    trust-region reflective, analytic Jacobian) on time and values scaled to order one:
+
+    * initial guess: a grid over ``m`` and ``log tau``; for each grid point ``a`` and
+      ``b`` follow in closed form (the model is linear in them), and the grid point with
+      the smallest residual starts the local fit;
+    * bounds: ``m`` within half a window before the first and after the last sample,
+      ``tau`` between a quarter sample and the window length, ``|b|`` up to 20 times the
+      data range.
+
+    R² is ``1 - SS_res / SS_tot`` on ``y``. A constant ``y`` has no transition: the result
+    has ``amplitude = 0`` and NaN for ``t_mid``, ``tau`` and ``r2``. The authors' code
+    instead regresses the logit of the min-max normalised series on time; that
+    linearisation weights samples near 0 and 1 heavily and is undefined at the clip
+    limits, so it is not used here.
+    """
+    t = as_float_array(t, "t", ndim=1)
+    y = as_float_array(y, "y", ndim=1)
+    if t.shape != y.shape:
+        raise ValueError(f"t and y must have the same shape, got {t.shape} and {y.shape}")
+    if t.size < MIN_FIT_SAMPLES:
+        raise ValueError(f"a sigmoid fit needs at least {MIN_FIT_SAMPLES} samples, got {t.size}")
+    fs = sample_rate(t)
+    y_mean = float(np.mean(y))
+    y_range = float(np.ptp(y))
+    if y_range <= _FLAT_RTOL * max(1.0, float(np.max(np.abs(y)))):
+        nan = float("nan")
+        return SigmoidFit(offset=y_mean, amplitude=0.0, t_mid=nan, tau=nan, r2=nan)
+    span = float(t[-1] - t[0])
+    u = (t - t[0]) / span
+    z = (y - y_mean) / y_range
+    tau_lo = 0.25 / (fs * span)
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore")
+        params = _fit_normalised(u, z, tau_lo)
+    a, b, m, s = params
+    fit = SigmoidFit(
+        offset=float(y_mean + a * y_range),
+        amplitude=float(b * y_range),
+        t_mid=float(t[0] + m * span),
+        tau=float(s * span),
+        r2=float("nan"),
+    )
+    ss_res = float(np.sum((y - fit(t)) ** 2))
+    ss_tot = float(np.sum((y - y_mean) ** 2))
+    return SigmoidFit(fit.offset, fit.amplitude, fit.t_mid, fit.tau, 1.0 - ss_res / ss_tot)
+
+
+def _grid_guess(u: np.ndarray, z: np.ndarray, tau_lo: float) -> np.ndarray:
+    """Best (a, b, m, s) on a midpoint x time-constant grid, a and b in closed form."""
+    mids = np.linspace(_MID_LO, _MID_HI, _GRID_MID)
+    taus = np.geomspace(tau_lo, _TAU_HI, _GRID_TAU)
+    basis = expit((u[None, None, :] - mids[:, None, None]) / taus[None, :, None])
+    centred = basis - basis.mean(axis=-1, keepdims=True)
+    var = np.sum(centred**2, axis=-1)
+    cov = centred @ (z - z.mean())
+    explained = np.where(var > 1e-12, cov**2 / np.where(var > 1e-12, var, 1.0), -np.inf)
+    i, j = np.unravel_index(int(np.argmax(explained)), explained.shape)
+    b = cov[i, j] / var[i, j] if var[i, j] > 1e-12 else 0.0
+    a = z.mean() - b * basis[i, j].mean()
+    return np.array([a, b, mids[i], taus[j]])
+
+
+def _sse(params: np.ndarray, u: np.ndarray, z: np.ndarray) -> float:
+    a, b, m, s = params
+    return float(np.sum((a + b * expit((u - m) / s) - z) ** 2))
+
+
+def _fit_normalised(u: np.ndarray, z: np.ndarray, tau_lo: float) -> np.ndarray:
+    """Local least-squares refinement of the grid guess inside the bounds."""
+    lower = np.array([-1.0 - _AMP_HI, -_AMP_HI, _MID_LO, tau_lo])
+    upper = np.array([1.0 + _AMP_HI, _AMP_HI, _MID_HI, _TAU_HI])
+    guess = _grid_guess(u, z, tau_lo)
+    # least_squares needs a start strictly inside the box.
+    margin = 1e-9 * (upper - lower)
+    x0 = np.clip(guess, lower + margin, upper - margin)
+
+    def residual(p: np.ndarray) -> np.ndarray:
+        a, b, m, s = p
+        return a + b * expit((u - m) / s) - z
+
+    def jacobian(p: np.ndarray) -> np.ndarray:
+        _, b, m, s = p
+        x = (u - m) / s
+        sig = expit(x)
+        slope = b * sig * (1.0 - sig)
+        return np.column_stack([np.ones_like(u), sig, -slope / s, -slope * x / s])
+
+    try:
+        result = least_squares(residual, x0, jac=jacobian, bounds=(lower, upper),
+                               method="trf", x_scale="jac", max_nfev=200)
+    except (ValueError, np.linalg.LinAlgError):
+        return guess
+    if not np.all(np.isfinite(result.x)) or _sse(result.x, u, z) > _sse(guess, u, z):
+        return guess
+    return result.x

@@ -1,0 +1,219 @@
+import warnings
+
+import numpy as np
+import pytest
+
+from infantroll.analysis.patterns import (
+    MOVEMENT_PATTERNS,
+    SUPPORT_PATTERNS,
+    classify_roll,
+    ipsi_contra,
+    movement_pattern,
+    roll_direction,
+    support_pattern,
+    timing_label,
+    window_mean_speed,
+)
+from infantroll.analysis.synthetic import PATTERN_LIMBS, RollShape, synthetic_roll
+
+DIRECTIONS = ("left", "right")
+
+
+@pytest.mark.parametrize("direction", DIRECTIONS)
+@pytest.mark.parametrize("pattern", MOVEMENT_PATTERNS)
+def test_each_movement_pattern(pattern, direction):
+    t, lateral = synthetic_roll(pattern, direction=direction)
+    result = classify_roll(t, lateral)
+    assert result.movement == pattern
+    assert result.direction == direction
+    assert not result.excluded and result.exclusion_reason is None
+    assert result.t_torso == pytest.approx(0.30, abs=0.005)
+
+
+@pytest.mark.parametrize("direction", DIRECTIONS)
+@pytest.mark.parametrize("pattern", SUPPORT_PATTERNS)
+def test_each_support_pattern(pattern, direction):
+    t, lateral = synthetic_roll(pattern, direction=direction)
+    result = classify_roll(t, lateral)
+    assert result.support == pattern
+    assert result.direction == direction
+
+
+@pytest.mark.parametrize("direction", DIRECTIONS)
+def test_noisy_markers_still_classify(direction):
+    t, lateral = synthetic_roll("D", direction=direction, noise_mm=2.0, seed=3)
+    result = classify_roll(t, lateral)
+    assert (result.support, result.movement) == ("IA", "D")
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_noise_torso_is_excluded(seed):
+    t, lateral = synthetic_roll("A", torso_noise_only=True, noise_mm=20.0, seed=seed)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        result = classify_roll(t, lateral)
+    assert result.excluded
+    assert "torso" in result.exclusion_reason
+    assert result.support in SUPPORT_PATTERNS
+    assert result.movement in (*MOVEMENT_PATTERNS, "other")
+
+
+@pytest.mark.parametrize("tau", [0.05, 0.1])
+def test_normalised_velocity_is_one_over_four_tau(tau):
+    shape = RollShape(tau=tau, limb_mm=400.0)  # fast enough not to count as stationary
+    t, lateral = synthetic_roll("F", duration_s=1.0, shape=shape)
+    exact = classify_roll(t, lateral, cutoff_hz=None)
+    for limb in ("TR", "IA", "CA", "IL", "CL"):
+        assert exact.normalized_velocity[limb] == pytest.approx(1 / (4 * tau), rel=1e-5)
+    # The 6 Hz marker smoothing flattens fast transitions a little, slow ones hardly.
+    smoothed = classify_roll(t, lateral)
+    assert smoothed.normalized_velocity["TR"] == pytest.approx(1 / (4 * tau), rel=0.05)
+
+
+def test_stationary_limbs_have_no_velocity_and_backward_limbs_negative():
+    t, lateral = synthetic_roll("IAb")
+    result = classify_roll(t, lateral)
+    assert np.isnan(result.normalized_velocity["IA"])
+    assert result.normalized_velocity["IL"] < 0
+    assert not result.forward["IL"]
+    assert result.timing["IA"] == "stationary"
+
+
+def test_earlier_peak_is_leading_and_later_following():
+    # The authors' code swaps these two labels; we follow the paper's wording.
+    t, lateral = synthetic_roll(("stationary", "stationary", "leading", "following"))
+    result = classify_roll(t, lateral)
+    assert result.timing["CA"] == "leading"
+    assert result.timing["CL"] == "following"
+    assert result.movement == "other"
+
+
+def test_code_convention_swaps_leading_and_following():
+    # B has CL following; under the authors' code labels that CL is "leading".
+    t, lateral = synthetic_roll("B")
+    paper = classify_roll(t, lateral)
+    code = classify_roll(t, lateral, timing_convention="code")
+    assert paper.timing["CL"] == "following" and code.timing["CL"] == "leading"
+    assert (paper.movement, code.movement) == ("B", "other")
+    assert paper.movement_by_convention == code.movement_by_convention == {
+        "paper": "B", "code": "other"}
+    # A contralateral leg that pushes off early is B only under the code's labels.
+    t, lateral = synthetic_roll(("stationary", "stationary", "synchronous", "leading"))
+    assert classify_roll(t, lateral).movement_by_convention == {"paper": "other", "code": "B"}
+    with pytest.raises(ValueError, match="timing_convention"):
+        classify_roll(t, lateral, timing_convention="both")
+
+
+def test_f_needs_all_four_synchronous():
+    t, lateral = synthetic_roll(("synchronous", "synchronous", "synchronous", "following"))
+    result = classify_roll(t, lateral)
+    assert result.support == "NS"
+    assert result.movement == "other"
+
+
+def test_window_half_width_sets_synchrony():
+    lagged = RollShape(lag_s=0.12)
+    t, lateral = synthetic_roll(("stationary", "stationary", "synchronous", "following"),
+                                shape=lagged)
+    assert classify_roll(t, lateral).timing["CL"] == "following"
+    assert classify_roll(t, lateral, window_s=0.25).timing["CL"] == "synchronous"
+
+
+def test_threshold_decides_stationary():
+    t, lateral = synthetic_roll("F")
+    ramp = 200.0 * t  # 200 mm/s, slower than the 300 mm/s threshold
+    lateral = {**lateral, "left_wrist": ramp}
+    assert classify_roll(t, lateral).timing["IA"] == "stationary"
+    assert classify_roll(t, lateral).mean_speed["IA"] == pytest.approx(200.0, rel=0.01)
+    assert classify_roll(t, lateral, threshold_mm_s=150.0).timing["IA"] != "stationary"
+
+
+def test_r2_min_controls_exclusion():
+    t, lateral = synthetic_roll("A", noise_mm=8.0, seed=1)
+    result = classify_roll(t, lateral)
+    assert not result.excluded
+    assert classify_roll(t, lateral, r2_min=min(1.0, result.r2 + 1e-3)).excluded
+
+
+def test_direction_can_be_given():
+    t, lateral = synthetic_roll("A", direction="left")
+    assert classify_roll(t, lateral, direction="right").direction == "right"
+    with pytest.raises(ValueError, match="direction"):
+        classify_roll(t, lateral, direction="up")
+
+
+def test_to_record_is_flat():
+    t, lateral = synthetic_roll("C")
+    row = classify_roll(t, lateral).to_record()
+    assert row["movement"] == "C" and row["support"] == "IA"
+    assert {"v_TR", "v_CL", "timing_IA", "timing_CL", "t_peak_CA", "speed_IL", "r2_TR"} <= set(row)
+    assert all(np.isscalar(v) or v is None for v in row.values())
+
+
+def test_roll_direction_and_relabelling():
+    assert roll_direction(np.array([0.0, 5.0])) == "left"
+    assert roll_direction(np.array([0.0, -5.0])) == "right"
+    assert roll_direction(np.array([3.0, 0.0])) == "left"
+    lateral = {k: np.array([float(i)]) for i, k in enumerate(
+        ("torso", "left_wrist", "right_wrist", "left_ankle", "right_ankle"))}
+    right = ipsi_contra(lateral, "right")
+    assert right["IA"][0] == -2.0 and right["CA"][0] == -1.0 and right["IL"][0] == -4.0
+
+
+def test_helpers():
+    assert timing_label(0.30, 0.30, 0.083) == "synchronous"
+    assert timing_label(0.383, 0.30, 0.083) == "synchronous"
+    assert timing_label(0.20, 0.30, 0.083) == "leading"
+    assert timing_label(0.40, 0.30, 0.083) == "following"
+    assert support_pattern(True, False, ia_forward=True, il_forward=False) == "IAb"
+    assert support_pattern(False, True, ia_forward=False, il_forward=True) == "ILb"
+    assert movement_pattern({"IL": "synchronous", "IA": "stationary", "CA": "synchronous",
+                             "CL": "following"}) == "D"
+    t = np.arange(50) / 100.0
+    assert window_mean_speed(t, 100.0 * t, 0.25, 0.083) == pytest.approx(100.0)
+    with pytest.raises(ValueError, match="overlap"):
+        window_mean_speed(t, t, 2.0, 0.083)
+
+
+def _good():
+    return synthetic_roll("A")
+
+
+@pytest.mark.parametrize(
+    ("mutate", "match"),
+    [
+        (lambda t, lat: (t, {k: v for k, v in lat.items() if k != "torso"}), "lacks keys"),
+        (lambda t, lat: (t, {**lat, "left_wrist": lat["left_wrist"][:-1]}), "shape"),
+        (lambda t, lat: (t**2, lat), "uniform"),
+        (lambda t, lat: (t[:5], {k: v[:5] for k, v in lat.items()}), "at least"),
+        (lambda t, lat: (t, {**lat, "torso": np.zeros_like(t)}), "does not move"),
+        (lambda t, lat: (t, {**lat, "right_ankle": np.full_like(t, np.nan)}), "NaN"),
+    ],
+)
+def test_bad_inputs_raise(mutate, match):
+    t, lateral = mutate(*_good())
+    with pytest.raises(ValueError, match=match):
+        classify_roll(t, lateral)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [({"window_s": 0.0}, "window_s"), ({"threshold_mm_s": -1.0}, "threshold_mm_s"),
+     ({"r2_min": 1.5}, "r2_min")],
+)
+def test_bad_settings_raise(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        classify_roll(*_good(), **kwargs)
+
+
+def test_every_pattern_spec_is_known():
+    assert set(MOVEMENT_PATTERNS) | set(SUPPORT_PATTERNS) == set(PATTERN_LIMBS)
+
+
+def test_torso_peak_outside_the_recording_is_excluded():
+    late = RollShape(t_torso=1.0, tau=0.2)
+    t, lateral = synthetic_roll("A", shape=late)
+    result = classify_roll(t, lateral)
+    assert result.excluded
+    assert "outside the recording" in result.exclusion_reason
+    assert result.t_torso > t[-1]

@@ -1,0 +1,157 @@
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from infantroll.analysis.pipeline import (
+    AnalysisOptions,
+    analyze_run,
+    crop_length,
+    episode_table,
+    find_evaluations,
+    lateral_displacements,
+)
+from infantroll.analysis.synthetic import synthetic_evaluation
+from infantroll.rollouts.records import SITE_KEYS, save_evaluation
+
+SPECS = ["A", "B", "C", "D", "E", "F", "IAb", "ILb", None, "short", "noise"]
+
+
+@pytest.fixture()
+def run_dir(tmp_path):
+    run = tmp_path / "runs" / "age9_seed0"
+    record = synthetic_evaluation(SPECS, directions=["left"] * len(SPECS))
+    save_evaluation(run / "eval" / "body9_act9", record, {"n_episodes": len(SPECS)})
+    return run
+
+
+def test_lateral_displacements_project_on_the_axis():
+    axis = np.array([-np.sin(0.4), np.cos(0.4), 0.0])
+    base = np.arange(15, dtype=float).reshape(5, 3)
+    offsets = np.array([0.0, 0.01, -0.02])  # metres along the axis
+    sites = base[None] + offsets[:, None, None] * axis
+    sites[:, :, 2] += np.array([0.0, 0.05, 0.1])[:, None]  # vertical motion is ignored
+    out = lateral_displacements(sites, axis)
+    assert list(out) == list(SITE_KEYS)
+    for key in SITE_KEYS:
+        np.testing.assert_allclose(out[key], [0.0, 10.0, -20.0], atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("sites", "axis", "match"),
+    [
+        (np.zeros((4, 4, 3)), np.array([0.0, 1.0, 0.0]), "shape"),
+        (np.zeros((4, 5, 3)), np.array([0.0, 2.0, 0.0]), "unit"),
+        (np.zeros((4, 5, 3)), np.array([0.0, 1.0]), "shape"),
+        (np.full((4, 5, 3), np.nan), np.array([0.0, 1.0, 0.0]), "NaN"),
+    ],
+)
+def test_lateral_displacements_bad_input(sites, axis, match):
+    with pytest.raises(ValueError, match=match):
+        lateral_displacements(sites, axis)
+
+
+def test_crop_length():
+    assert crop_length(np.array([0.0, 0.2, 0.49, 0.5, 0.7])) == 3
+    assert crop_length(np.array([0.0, 0.2])) == 2
+
+
+def test_episode_table_classifies_known_patterns():
+    record = synthetic_evaluation(SPECS, directions=["left", "right"] * 5 + ["left"])
+    table = episode_table(record, embodiment="body9_act9", run="r")
+    assert len(table) == len(SPECS)
+    rolled = table.iloc[:8]
+    assert rolled["included"].all()
+    assert list(rolled["movement"]) == ["A", "B", "C", "D", "E", "F", "C", "E"]
+    assert list(rolled["support"]) == ["TS", "TS", "IA", "IA", "IL", "NS", "IAb", "ILb"]
+    assert list(rolled["direction"]) == ["left", "right"] * 4
+    assert (rolled["n_samples"] == 45).all()  # cropped before side-lying at 0.45 s
+    failed, short, noise = table.iloc[8], table.iloc[9], table.iloc[10]
+    assert failed.reason == "not successful" and not failed.included
+    assert short.reason.startswith("too short") and short.direction == "right"
+    assert noise.classified and noise.excluded and not noise.included
+    assert table["body_age"].eq(9).all() and table["actuation_age"].eq(9).all()
+
+
+def test_analyze_run_writes_the_files(run_dir):
+    out = analyze_run(run_dir)
+    assert out == run_dir / "analysis"
+    episodes = pd.read_parquet(out / "episodes.parquet")
+    assert len(episodes) == len(SPECS)
+    assert {"embodiment", "direction", "support", "movement", "excluded", "r2", "t_torso",
+            "v_TR", "v_CL", "timing_IA", "timing_CL", "included", "reason"} <= set(episodes)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["embodiments"] == ["body9_act9"]
+    assert summary["real_infant_assignment"]["used"] == "corrected"
+    assert summary["jsd_base"] == 2.0
+    emb = summary["per_embodiment"]["body9_act9"]
+    assert emb["model"]["n_included"] == 8
+    assert emb["model"]["laterality_index"] == 1.0
+    assert emb["movement_distribution"]["A"]["count"] == 1
+    assert emb["movement_distribution_code_timing"]["B"]["count"] == 0  # B needs CL leading
+    assert (episodes["movement_paper_timing"].dropna() == episodes["movement"].dropna()).all()
+    assert emb["not_included"] == {"not successful": 1, "too short": 1,
+                                   "torso fit R2 below r2_min": 1}
+    assert {(r["study"], r["kind"]) for r in emb["jsd"]} >= {("S24", "movement"),
+                                                             ("K21", "support")}
+    jsd = pd.read_csv(out / "jsd.csv")
+    assert (jsd["base"] == 2.0).all() and jsd["jsd"].between(0, 1).all()
+    assert jsd.loc[jsd.infant_group == "older", "age_matched"].all()
+
+
+def test_analyze_run_several_embodiments_and_assignment(run_dir):
+    other = synthetic_evaluation(["F", "F", None], seed=1)
+    save_evaluation(run_dir / "eval" / "body6_act6", other, {})
+    out = analyze_run(run_dir, real_infant_assignment="paper")
+    episodes = pd.read_parquet(out / "episodes.parquet")
+    assert set(episodes["embodiment"]) == {"body9_act9", "body6_act6"}
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["embodiments"] == ["body6_act6", "body9_act9"]
+    assert summary["real_infant_assignment"]["used"] == "paper"
+    assert summary["per_embodiment"]["body6_act6"]["model"]["n_success"] == 2
+    only = analyze_run(run_dir, "body6.0_act6")
+    assert set(pd.read_parquet(only / "episodes.parquet")["embodiment"]) == {"body6_act6"}
+
+
+def test_bad_episode_data_does_not_stop_the_run(tmp_path):
+    record = synthetic_evaluation(["A", "B", "C"])
+    record.sites[1, 5, 0, 1] = np.nan  # a corrupt sample inside episode 1
+    save_evaluation(tmp_path / "run" / "eval" / "body9_act9", record, {})
+    episodes = pd.read_parquet(analyze_run(tmp_path / "run") / "episodes.parquet")
+    assert list(episodes["included"]) == [True, False, True]
+    assert episodes.loc[1, "reason"].startswith("classification failed")
+    assert "NaN" in episodes.loc[1, "reason"]
+
+
+def test_options_change_the_analysis(run_dir):
+    out = analyze_run(run_dir, options=AnalysisOptions(crop="full", min_samples=5))
+    episodes = pd.read_parquet(out / "episodes.parquet")
+    assert episodes.loc[0, "n_samples"] == episodes.loc[0, "length"] + 1
+    with pytest.raises(ValueError, match="crop"):
+        AnalysisOptions(crop="45")
+    code = analyze_run(run_dir, options=AnalysisOptions(timing_convention="code"))
+    summary = json.loads((code / "summary.json").read_text())
+    assert "movement_distribution_paper_timing" in summary["per_embodiment"]["body9_act9"]
+    episodes = pd.read_parquet(code / "episodes.parquet")
+    assert episodes.loc[1, "movement"] == "other"  # B under the paper's labels
+
+
+def test_missing_evaluation_names_the_command(tmp_path):
+    with pytest.raises(FileNotFoundError, match="infantroll evaluate"):
+        analyze_run(tmp_path / "nothing")
+    (tmp_path / "half" / "eval" / "body9_act9").mkdir(parents=True)
+    with pytest.raises(FileNotFoundError, match="infantroll evaluate"):
+        analyze_run(tmp_path / "half")
+
+
+def test_unknown_embodiment(run_dir):
+    with pytest.raises(FileNotFoundError, match="body3_act3.*infantroll evaluate"):
+        find_evaluations(run_dir, "body3_act3")
+    with pytest.raises(ValueError, match="body<B>_act<A>"):
+        find_evaluations(run_dir, "nine")
+
+
+def test_bad_assignment(run_dir):
+    with pytest.raises(ValueError, match="real_infant_assignment"):
+        analyze_run(run_dir, real_infant_assignment="swapped")
