@@ -9,8 +9,9 @@ from __future__ import annotations
 import functools
 import sys
 import tomllib
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable, Optional, TypeVar
+from typing import Any, TypeVar
 
 import typer
 from rich.console import Console
@@ -58,10 +59,10 @@ def _parse_overrides(pairs: list[str]) -> dict[str, Any]:
 @_friendly_errors
 def body(
     body_age: float = typer.Option(9.0, help="Body age in months (size and mass)."),
-    actuation_age: Optional[float] = typer.Option(None, help="Actuation age (strength); "
+    actuation_age: float | None = typer.Option(None, help="Actuation age (strength); "
                                                   "defaults to the body age."),
-    xml: Optional[Path] = typer.Option(None, help="Write the MJCF here (for mujoco.viewer)."),
-    png: Optional[Path] = typer.Option(None, help="Render the infant at this body age to a PNG."),
+    xml: Path | None = typer.Option(None, help="Write the MJCF here (for mujoco.viewer)."),
+    png: Path | None = typer.Option(None, help="Render the infant at this body age to a PNG."),
     head_chest_contact: bool = typer.Option(True, help="Keep the head-chest contact."),
 ) -> None:
     """Grow the infant and print its mass, height and strength per group."""
@@ -92,14 +93,14 @@ def body(
 @_friendly_errors
 def train(
     body_age: float = typer.Option(9.0, help="Body age in months."),
-    actuation_age: Optional[float] = typer.Option(None, help="Actuation age; default body age."),
+    actuation_age: float | None = typer.Option(None, help="Actuation age; default body age."),
     seed: int = typer.Option(0, help="Random seed of PPO and the environments."),
     steps: int = typer.Option(1_000_000, help="Total environment timesteps."),
     checkpoint_every: int = typer.Option(100_000, help="Checkpoint period in timesteps."),
     preset: str = typer.Option("paper", help="PPO preset: paper | fast."),
-    out: Optional[Path] = typer.Option(None, help="Run folder (default runs/<condition>)."),
-    resume: Optional[Path] = typer.Option(None, help="Continue this run folder instead."),
-    config: Optional[Path] = typer.Option(None, help="Start from this config.toml."),
+    out: Path | None = typer.Option(None, help="Run folder (default runs/<condition>)."),
+    resume: Path | None = typer.Option(None, help="Continue this run folder instead."),
+    config: Path | None = typer.Option(None, help="Start from this config.toml."),
     set_: list[str] = typer.Option([], "--set", help="Override any setting, e.g. "
                                    "--set env.alpha=0.04 --set ppo.learning_rate=1e-4."),
     overwrite: bool = typer.Option(False, help="Replace an existing run folder."),
@@ -141,8 +142,8 @@ def _print_summary(title: str, summary: dict[str, Any]) -> None:
 def evaluate(
     run_dir: Path = typer.Argument(..., help="A finished run folder."),
     episodes: int = typer.Option(40, help="Evaluation episodes (seeds 1000, 1001, ...)."),
-    body_age: Optional[float] = typer.Option(None, help="Evaluate on this body age."),
-    actuation_age: Optional[float] = typer.Option(None, help="... and this actuation age."),
+    body_age: float | None = typer.Option(None, help="Evaluate on this body age."),
+    actuation_age: float | None = typer.Option(None, help="... and this actuation age."),
 ) -> None:
     """Evaluate the frozen deterministic policy and record every episode."""
     from infantroll.rollouts.evaluate import evaluate as evaluate_run
@@ -156,12 +157,14 @@ def evaluate(
 @_friendly_errors
 def analyze(
     run_dir: Path = typer.Argument(..., help="A run folder with evaluations."),
-    embodiment: Optional[str] = typer.Option(None, help="e.g. body9_act9 (default: all)."),
+    embodiment: str | None = typer.Option(None, help="e.g. body9_act9 (default: all)."),
+    assignment: str = typer.Option("corrected", help="Kobayashi 2016 age rows: corrected "
+                                   "(default, consistent with its roll counts) | paper."),
 ) -> None:
     """Classify rolls (support/movement patterns, velocities) and compare to real infants."""
     from infantroll.analysis.pipeline import analyze_run
 
-    console.print(f"wrote {analyze_run(run_dir, embodiment)}")
+    console.print(f"wrote {analyze_run(run_dir, embodiment, real_infant_assignment=assignment)}")
 
 
 @app.command()
@@ -187,9 +190,9 @@ def render(
     run_dir: Path = typer.Argument(..., help="A run folder (evaluated or not)."),
     episode: int = typer.Option(0, help="Evaluation episode index (seed 1000 + index)."),
     camera: str = typer.Option("side", help="Camera: side | top | corner | closeup."),
-    out: Optional[Path] = typer.Option(None, help="Output folder (default RUN/render)."),
-    body_age: Optional[float] = typer.Option(None, help="Replay on this body age."),
-    actuation_age: Optional[float] = typer.Option(None, help="... and this actuation age."),
+    out: Path | None = typer.Option(None, help="Output folder (default RUN/render)."),
+    body_age: float | None = typer.Option(None, help="Replay on this body age."),
+    actuation_age: float | None = typer.Option(None, help="... and this actuation age."),
 ) -> None:
     """Replay an evaluation episode headless: MP4, four key frames and a 1x4 strip."""
     from infantroll.render import render_run
@@ -205,8 +208,8 @@ def experiment_run(
     spec: str = typer.Argument(..., help="Experiment spec TOML, or a preset: quick | paper."),
     out: Path = typer.Option(..., help="Experiment folder."),
     backend: str = typer.Option("local", help="local | ray."),
-    address: Optional[str] = typer.Option(None, help="Ray cluster address (ray backend)."),
-    workers: Optional[int] = typer.Option(None, help="Parallel jobs (default: cores)."),
+    address: str | None = typer.Option(None, help="Ray cluster address (ray backend)."),
+    workers: int | None = typer.Option(None, help="Parallel jobs (default: cores)."),
 ) -> None:
     """Run every job of an experiment (train, evaluate, analyse), resumably, then aggregate."""
     from infantroll.experiments import run_experiment

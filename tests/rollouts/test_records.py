@@ -3,8 +3,13 @@ import pandas as pd
 import pytest
 
 from infantroll.rollouts.evaluate import summarize
-from infantroll.rollouts.records import (EvaluationRecord, embodiment_name, load_evaluation,
-                                         parse_embodiment, save_evaluation)
+from infantroll.rollouts.records import (
+    EvaluationRecord,
+    embodiment_name,
+    load_evaluation,
+    parse_embodiment,
+    save_evaluation,
+)
 
 
 def _record(n=3, t=5):

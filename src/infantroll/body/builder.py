@@ -236,8 +236,8 @@ def _add_arena(spec: mujoco.MjSpec, layout: BodyLayout, options: SceneOptions) -
              "corner": (1.8 * size, -1.8 * size, 1.4 * size),
              "closeup": (0.6 * size, -1.2 * size, 0.7 * size)}
     for name, pos in views.items():
-        spec.worldbody.add_camera(name=name, pos=list(pos), mode=mujoco.mjtCamLight.mjCAMLIGHT_TARGETBODYCOM,
-                                  targetbody="hip", fovy=45.0)
+        spec.worldbody.add_camera(name=name, pos=list(pos), targetbody="hip", fovy=45.0,
+                                  mode=mujoco.mjtCamLight.mjCAMLIGHT_TARGETBODYCOM)
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 960
 

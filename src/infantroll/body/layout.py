@@ -12,9 +12,10 @@ into a radius in m, ``_half(M) = M / 200`` a length into a half-length in m.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Literal, Mapping
+from typing import Literal
 
 from infantroll.body.growth import measurements_at
 

@@ -17,8 +17,8 @@ hold a view of simulator memory.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from types import MappingProxyType
-from typing import Mapping
 
 import mujoco
 import numpy as np

@@ -1,7 +1,14 @@
 """Training: SB3 PPO over the rolling task into self-describing, resumable run folders."""
 
-from infantroll.train.config import (PPO_PRESETS, PPOConfig, TrainConfig, load_config,
-                                     make_config, ppo_preset, save_config)
+from infantroll.train.config import (
+                                     PPO_PRESETS,
+                                     PPOConfig,
+                                     TrainConfig,
+                                     load_config,
+                                     make_config,
+                                     ppo_preset,
+                                     save_config,
+)
 from infantroll.train.run import RunError, resume, run_status, train
 
 __all__ = ["PPO_PRESETS", "PPOConfig", "RunError", "TrainConfig", "load_config",

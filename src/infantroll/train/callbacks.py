@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from collections import deque
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
@@ -69,9 +70,12 @@ class EpisodeMetricsCallback(BaseCallback):
 
 
 class CheckpointCallback(BaseCallback):
-    """Calls ``save(model, timesteps)`` after the update that crosses each multiple of
-    ``every`` timesteps (at the start of the next rollout, so the saved weights include
-    every update of the timesteps they are labelled with)."""
+    """Calls ``save(model, timesteps)`` once per ``every`` timesteps, after an update.
+
+    It fires at the start of the rollout that follows the update crossing each multiple
+    of ``every``, so the saved weights include every update of the timesteps they are
+    labelled with.
+    """
 
     def __init__(self, every: int, save: Callable[[Any, int], None]) -> None:
         super().__init__()

@@ -54,8 +54,13 @@ class TrainingProgressBar:
 
     def __enter__(self) -> TrainingProgressBar:
         if self._enabled:
-            from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
-                                       TimeRemainingColumn)
+            from rich.progress import (
+                BarColumn,
+                MofNCompleteColumn,
+                Progress,
+                TextColumn,
+                TimeRemainingColumn,
+            )
 
             self._progress = Progress(
                 TextColumn("[bold]training"), BarColumn(), MofNCompleteColumn(),

@@ -156,7 +156,7 @@ def _load_latest(run_dir: Path, vec_env: Any) -> tuple[Any, int] | None:
     from stable_baselines3 import PPO
 
     found = checkpoints(run_dir)
-    for steps, path in reversed(found):
+    for _, path in reversed(found):
         if _readable(path):
             model = PPO.load(path, env=vec_env, device="cpu")
             return model, int(model.num_timesteps)
