@@ -3,13 +3,20 @@
 Importing the package registers the Gymnasium environment ``infantroll/Roll-v0``.
 """
 
+import ctypes.util as _ctypes_util
 import os as _os
 
-# MuJoCo picks its OpenGL backend when it is first imported; on a machine without a
-# display only offscreen EGL (or OSMesa) can work, so default to EGL there. A value the
-# user set is never overridden.
-if not _os.environ.get("DISPLAY"):
-    _os.environ.setdefault("MUJOCO_GL", "egl")
+# MuJoCo picks its OpenGL backend when it is first imported. Without a display only
+# offscreen EGL or OSMesa can work, and naming a backend whose library is missing makes
+# `import mujoco` itself fail, so pick one that is installed, or disable rendering (which
+# then fails with a message saying what to install). A value the user set always wins.
+if not _os.environ.get("DISPLAY") and "MUJOCO_GL" not in _os.environ:
+    if _ctypes_util.find_library("EGL"):
+        _os.environ["MUJOCO_GL"] = "egl"
+    elif _ctypes_util.find_library("OSMesa"):
+        _os.environ["MUJOCO_GL"] = "osmesa"
+    else:
+        _os.environ["MUJOCO_GL"] = "disable"
 
 import gymnasium as _gym  # noqa: E402
 

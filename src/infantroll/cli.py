@@ -26,14 +26,25 @@ console = Console()
 F = TypeVar("F", bound=Callable[..., Any])
 
 
+def _expected_errors() -> tuple[type[BaseException], ...]:
+    # Imported only once something failed: importing the training or rendering modules
+    # up front would import mujoco before rendering can choose its OpenGL backend.
+    from infantroll.render.gl import RenderError
+    from infantroll.train.run import RunError
+
+    return (ValueError, FileNotFoundError, FileExistsError, KeyError, RunError, RenderError)
+
+
 def _friendly_errors(func: F) -> F:
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
-        from infantroll.train.run import RunError
-
         try:
             return func(*args, **kwargs)
-        except (ValueError, FileNotFoundError, FileExistsError, RunError, KeyError) as exc:
+        except typer.Exit:
+            raise
+        except Exception as exc:
+            if not isinstance(exc, _expected_errors()):
+                raise
             message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
             typer.echo(f"error: {message}", err=True)
             raise typer.Exit(code=2) from None
@@ -55,6 +66,14 @@ def _parse_overrides(pairs: list[str]) -> dict[str, Any]:
     return out
 
 
+def _parse_ages(text: str) -> tuple[float, ...]:
+    try:
+        return tuple(float(a) for a in text.split(","))
+    except ValueError:
+        raise ValueError(f"--ages {text!r} is not a comma-separated list of months "
+                         "(e.g. 1,3,6,9)") from None
+
+
 @app.command()
 @_friendly_errors
 def body(
@@ -63,6 +82,8 @@ def body(
                                                   "defaults to the body age."),
     xml: Path | None = typer.Option(None, help="Write the MJCF here (for mujoco.viewer)."),
     png: Path | None = typer.Option(None, help="Render the infant at this body age to a PNG."),
+    ages: str | None = typer.Option(None, help="With --png: a labelled row of body ages, "
+                                    "e.g. 1,3,6,9."),
     head_chest_contact: bool = typer.Option(True, help="Keep the head-chest contact."),
 ) -> None:
     """Grow the infant and print its mass, height and strength per group."""
@@ -86,7 +107,8 @@ def body(
     if png is not None:
         from infantroll.render import render_body_png
 
-        console.print(f"wrote {render_body_png(png, body_age, actuation_age)}")
+        row = _parse_ages(ages) if ages else None
+        console.print(f"wrote {render_body_png(png, body_age, actuation_age, ages=row)}")
 
 
 @app.command()

@@ -220,24 +220,39 @@ def _add_arena(spec: mujoco.MjSpec, layout: BodyLayout, options: SceneOptions) -
     spec.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D,
                      builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=512, height=512,
                      rgb1=[0.82, 0.84, 0.86], rgb2=[0.72, 0.75, 0.78])
-    mat = spec.add_material(name="grid", texrepeat=[8, 8], reflectance=0.05)
+    mat = spec.add_material(name="grid", texrepeat=[8, 8], reflectance=0.05, specular=0.1,
+                            shininess=0.1)
     mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "grid"
     spec.worldbody.add_geom(
         name=C.FLOOR_GEOM, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.25], material="grid",
         condim=3, friction=[options.floor_friction, 0.005, 0.0001], solref=[0.02, 1.0],
         solimp=[0.9, 0.95, 0.001, 0.5, 2.0])
     spec.worldbody.add_light(name="key", pos=[0.5, -0.5, 2.0], dir=[-0.25, 0.25, -1],
-                             diffuse=[0.7, 0.7, 0.7], castshadow=True)
+                             diffuse=[0.5, 0.5, 0.5], castshadow=True)
     spec.worldbody.add_light(name="fill", pos=[-0.5, 0.5, 2.0], dir=[0.25, -0.25, -1],
-                             diffuse=[0.35, 0.35, 0.35], castshadow=False)
+                             diffuse=[0.2, 0.2, 0.2], castshadow=False)
     # Cameras keep the infant's centre of mass in view; distances scale with body size.
     size = 0.1 + layout.body_pos["upper_body"][2] + layout.body_pos["lower_body"][2] * 4
-    views = {"side": (0.0, -2.6 * size, 0.9 * size), "top": (0.0, -0.02, 3.2 * size),
-             "corner": (1.8 * size, -1.8 * size, 1.4 * size),
-             "closeup": (0.6 * size, -1.2 * size, 0.7 * size)}
-    for name, pos in views.items():
-        spec.worldbody.add_camera(name=name, pos=list(pos), targetbody="hip", fovy=45.0,
-                                  mode=mujoco.mjtCamLight.mjCAMLIGHT_TARGETBODYCOM)
+    tracking = {"side": (0.0, -2.0 * size, 0.7 * size),
+                "corner": (1.8 * size, -1.8 * size, 1.4 * size),
+                "closeup": (0.6 * size, -1.2 * size, 0.7 * size)}
+    for name in C.CAMERAS:
+        if name in tracking:
+            spec.worldbody.add_camera(name=name, pos=list(tracking[name]), targetbody="hip",
+                                      fovy=45.0, mode=mujoco.mjtCamLight.mjCAMLIGHT_TARGETBODYCOM)
+            continue
+        # Looking straight down, a tracking camera spins with tiny hip offsets; a fixed
+        # one with the head to the left frames the whole roll.
+        top = spec.worldbody.add_camera(name=name, pos=[-0.2 * size, 0.0, 2.3 * size + 0.05],
+                                        fovy=45.0, mode=mujoco.mjtCamLight.mjCAMLIGHT_FIXED)
+        top.alt.type = mujoco.mjtOrientation.mjORIENTATION_XYAXES
+        top.alt.xyaxes = [1, 0, 0, 0, 1, 0]
+    spec.visual.headlight.ambient = [0.15, 0.15, 0.15]
+    spec.visual.headlight.diffuse = [0.3, 0.3, 0.3]
+    spec.visual.headlight.specular = [0.1, 0.1, 0.1]
+    spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+                     builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, width=256, height=256,
+                     rgb1=[0.95, 0.96, 0.98], rgb2=[0.6, 0.7, 0.8])
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 960
 
