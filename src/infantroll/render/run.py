@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
 from pathlib import Path
 
 from infantroll.render.gl import check_gl
@@ -73,20 +72,11 @@ def render_run(run_dir: Path | str, *, episode: int = 0, camera: str = "side",
     from infantroll.render.episode import render_episode
     from infantroll.render.scene import check_camera
     from infantroll.rollouts.episode import FIRST_EVAL_SEED, load_policy
+    from infantroll.rollouts.evaluate import embodiment_config
     from infantroll.rollouts.records import embodiment_name
-    from infantroll.train.config import load_config
-    from infantroll.train.run import CONFIG_FILE, MODEL_FILE
+    from infantroll.train.run import MODEL_FILE
 
-    if not (run_dir / CONFIG_FILE).is_file():
-        raise FileNotFoundError(f"{run_dir} is not a run folder (no {CONFIG_FILE}); "
-                                "train one with `infantroll train --out DIR`")
-    trained = load_config(run_dir / CONFIG_FILE).env
-    config = replace(
-        trained,
-        body_age=trained.body_age if body_age is None else body_age,
-        actuation_age=(trained.resolved_actuation_age if actuation_age is None
-                       else actuation_age),
-    )
+    config = embodiment_config(run_dir, body_age, actuation_age)
     env = RollEnv(**config.to_dict())
     try:
         check_camera(env.model, camera)  # fail before the (slow) policy load

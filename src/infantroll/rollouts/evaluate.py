@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from infantroll.env import RollEnv
+from infantroll.env import RollConfig, RollEnv
 from infantroll.rollouts.episode import FIRST_EVAL_SEED, EpisodeTrace, load_policy, run_episode
 from infantroll.rollouts.records import EvaluationRecord, embodiment_name, save_evaluation
 from infantroll.train.config import load_config
@@ -75,29 +75,39 @@ def summarize(episodes: pd.DataFrame) -> dict[str, Any]:
     }
 
 
-def evaluate(run_dir: Path | str, episodes: int = 40, *, body_age: float | None = None,
-             actuation_age: float | None = None, first_seed: int = FIRST_EVAL_SEED,
-             model_path: Path | None = None) -> Path:
-    """Evaluate ``run_dir``'s final policy; returns ``run_dir/eval/<embodiment>/``.
+def embodiment_config(run_dir: Path, body_age: float | None = None,
+                      actuation_age: float | None = None) -> RollConfig:
+    """The trained task of ``run_dir`` on another embodiment.
 
     Ages left as None keep the trained ones, so ``body_age`` alone changes only the
     body size and keeps the trained strength.
     """
-    run_dir = Path(run_dir)
     if not (run_dir / CONFIG_FILE).is_file():
         raise FileNotFoundError(f"{run_dir} is not a run folder (no {CONFIG_FILE}); "
                                 "train one with `infantroll train --out DIR`")
-    if int(episodes) != episodes or episodes < 1:
-        raise ValueError(f"episodes={episodes!r}; expected an integer >= 1")
     trained = load_config(run_dir / CONFIG_FILE).env
-    env_config = replace(
+    return replace(
         trained,
         body_age=trained.body_age if body_age is None else body_age,
         actuation_age=(trained.resolved_actuation_age if actuation_age is None
                        else actuation_age),
     )
+
+
+def evaluate(run_dir: Path | str, episodes: int = 40, *, body_age: float | None = None,
+             actuation_age: float | None = None, first_seed: int = FIRST_EVAL_SEED,
+             model_path: Path | None = None) -> Path:
+    """Evaluate ``run_dir``'s final policy; returns ``run_dir/eval/<embodiment>/``.
+
+    Ages as in :func:`embodiment_config`.
+    """
+    run_dir = Path(run_dir)
+    if int(episodes) != episodes or episodes < 1:
+        raise ValueError(f"episodes={episodes!r}; expected an integer >= 1")
+    env_config = embodiment_config(run_dir, body_age, actuation_age)
+    trained = load_config(run_dir / CONFIG_FILE).env
     policy = load_policy(model_path or run_dir / MODEL_FILE)
-    env = RollEnv(**{**env_config.to_dict()})
+    env = RollEnv(**env_config.to_dict())
     traces = [run_episode(env, policy, first_seed + i) for i in range(episodes)]
     env.close()
     record = _stack(traces)
