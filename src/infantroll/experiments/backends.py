@@ -1,0 +1,264 @@
+"""Where jobs run: a local process pool, a Ray cluster, or inline (for debugging).
+
+Every backend runs the same :func:`infantroll.experiments.jobs.run_job`. A backend
+hands out at most :meth:`slots` jobs at a time and reports finished ones as
+:class:`~infantroll.experiments.jobs.JobResult`; a worker that dies (killed, out of
+memory, segfault) comes back as a failed result too, so the runner never loses a job.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import threading
+import time
+from collections import deque
+from collections.abc import Hashable
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor
+from concurrent.futures import wait as wait_futures
+from concurrent.futures.process import BrokenProcessPool
+from typing import Any, Protocol
+
+from infantroll.experiments.jobs import Job, JobResult, run_job
+
+BACKENDS: tuple[str, ...] = ("local", "ray", "inline")
+
+
+class Backend(Protocol):
+    """What the runner needs from a backend."""
+
+    def slots(self) -> int:
+        """How many jobs may be in flight at once."""
+
+    def submit(self, job: Job, attempt: int) -> Hashable:
+        """Start ``job``; returns a handle."""
+
+    def wait(self, timeout: float) -> list[tuple[Hashable, JobResult]]:
+        """Finished jobs (possibly none after ``timeout`` seconds)."""
+
+    def running(self) -> int:
+        """Jobs that are running now (best estimate)."""
+
+    def close(self) -> None:
+        """Stop workers and release resources."""
+
+
+def _crashed(job: Job, attempt: int, err: BaseException) -> JobResult:
+    return JobResult(job.job_id, ok=False, attempt=attempt,
+                     error=f"worker lost: {type(err).__name__}: {err}")
+
+
+def _exit_with_parent(parent: int, period_s: float = 1.0) -> None:
+    while os.getppid() == parent:
+        time.sleep(period_s)
+    # The runner is gone (killed): stop, so that no orphan keeps writing to a run folder
+    # that the next runner will resume from its last checkpoint.
+    os._exit(70)
+
+
+def _init_worker() -> None:
+    # Before torch or numpy start their thread pools in the fresh process.
+    for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+    threading.Thread(target=_exit_with_parent, args=(os.getppid(),), daemon=True,
+                     name="exit-with-parent").start()
+
+
+class LocalBackend:
+    """A process pool on this machine (spawned processes: safe with torch).
+
+    Parameters
+    ----------
+    workers : int or None
+        Parallel jobs; None uses every core.
+    """
+
+    def __init__(self, workers: int | None = None) -> None:
+        self._workers = workers or os.cpu_count() or 1
+        self._pool: ProcessPoolExecutor | None = None
+        self._futures: dict[Future, tuple[Job, int]] = {}
+
+    def slots(self) -> int:
+        """The pool size."""
+        return self._workers
+
+    def _executor(self) -> ProcessPoolExecutor:
+        if self._pool is None:
+            self._pool = ProcessPoolExecutor(max_workers=self._workers,
+                                             mp_context=multiprocessing.get_context("spawn"),
+                                             initializer=_init_worker)
+        return self._pool
+
+    def submit(self, job: Job, attempt: int) -> Hashable:
+        """Queue ``job`` in the pool."""
+        future = self._executor().submit(run_job, job, attempt)
+        self._futures[future] = (job, attempt)
+        return future
+
+    def wait(self, timeout: float) -> list[tuple[Hashable, JobResult]]:
+        """Collect finished futures; a broken pool fails its jobs and is rebuilt."""
+        if not self._futures:
+            return []
+        done, _ = wait_futures(list(self._futures), timeout=timeout,
+                               return_when=FIRST_COMPLETED)
+        out, broken = [], False
+        for future in done:
+            job, attempt = self._futures.pop(future)
+            try:
+                out.append((future, future.result()))
+            except BrokenProcessPool as err:
+                broken = True
+                out.append((future, _crashed(job, attempt, err)))
+            except Exception as err:  # e.g. a job description that cannot be pickled
+                out.append((future, _crashed(job, attempt, err)))
+        if broken and self._pool is not None:
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool = None
+        return out
+
+    def running(self) -> int:
+        """Jobs in flight, capped by the pool size."""
+        return min(len(self._futures), self._workers)
+
+    def close(self) -> None:
+        """Shut the pool down (queued jobs are cancelled)."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+        self._futures.clear()
+
+
+class InlineBackend:
+    """Runs each job in the calling process, one at a time (debugging, tests)."""
+
+    def __init__(self) -> None:
+        self._queue: deque[tuple[int, Job, int]] = deque()
+        self._next = 0
+
+    def slots(self) -> int:
+        """One job at a time."""
+        return 1
+
+    def submit(self, job: Job, attempt: int) -> Hashable:
+        """Queue ``job``; it runs in :meth:`wait`."""
+        self._next += 1
+        self._queue.append((self._next, job, attempt))
+        return self._next
+
+    def wait(self, timeout: float) -> list[tuple[Hashable, JobResult]]:
+        """Run the oldest queued job to the end."""
+        if not self._queue:
+            return []
+        handle, job, attempt = self._queue.popleft()
+        return [(handle, run_job(job, attempt))]
+
+    def running(self) -> int:
+        """The job being run, if any."""
+        return min(len(self._queue), 1)
+
+    def close(self) -> None:
+        """Drop queued jobs."""
+        self._queue.clear()
+
+
+def import_ray() -> Any:
+    """The ``ray`` module, or a ValueError that says how to install it."""
+    try:
+        import ray
+    except ImportError:
+        raise ValueError("the ray backend needs Ray: pip install -e '.[cluster]' (or pip "
+                         "install 'ray[default]'), or use --backend local") from None
+    return ray
+
+
+class RayBackend:
+    """Ray tasks, one CPU each, on an existing cluster or a new local instance.
+
+    Parameters
+    ----------
+    address : str or None
+        Cluster address (``ray start --head`` prints it; ``"auto"`` finds a local
+        one). None starts a new local instance, shut down again by :meth:`close`.
+    workers : int or None
+        Most jobs in flight; None uses every CPU of the cluster (re-read as nodes
+        join). On a multi-node cluster the experiment folder must be on a filesystem
+        every node sees at the same path, and ``infantroll`` must be installed there.
+    """
+
+    def __init__(self, address: str | None = None, workers: int | None = None) -> None:
+        ray = import_ray()
+        self._ray = ray
+        self._workers = workers
+        self._owns = False
+        if not ray.is_initialized():
+            if address is None:
+                ray.init(address="local", num_cpus=workers, include_dashboard=False,
+                         log_to_driver=False)
+            else:
+                ray.init(address=address, log_to_driver=False)
+            self._owns = True
+        # max_retries=0: retries are the runner's, so both backends count them alike.
+        self._task = ray.remote(num_cpus=1, max_retries=0)(run_job)
+        self._refs: dict[Any, tuple[Job, int]] = {}
+
+    def _cluster_cpus(self) -> int:
+        return max(1, int(self._ray.cluster_resources().get("CPU", 1)))
+
+    def slots(self) -> int:
+        """``workers``, or the cluster's CPUs."""
+        return self._workers or self._cluster_cpus()
+
+    def submit(self, job: Job, attempt: int) -> Hashable:
+        """Submit ``job`` as a Ray task."""
+        ref = self._task.remote(job, attempt)
+        self._refs[ref] = (job, attempt)
+        return ref
+
+    def wait(self, timeout: float) -> list[tuple[Hashable, JobResult]]:
+        """Collect finished tasks; a lost worker or node fails its job."""
+        if not self._refs:
+            return []
+        ready, _ = self._ray.wait(list(self._refs), num_returns=1, timeout=timeout)
+        out = []
+        for ref in ready:
+            job, attempt = self._refs.pop(ref)
+            try:
+                out.append((ref, self._ray.get(ref)))
+            except Exception as err:  # RayError subclasses: worker crash, OOM, node died
+                out.append((ref, _crashed(job, attempt, err)))
+        return out
+
+    def running(self) -> int:
+        """Tasks in flight, capped by the cluster's CPUs."""
+        return min(len(self._refs), self._cluster_cpus()) if self._refs else 0
+
+    def close(self) -> None:
+        """Cancel unfinished tasks; shut down a local instance this backend started."""
+        for ref in list(self._refs):
+            self._ray.cancel(ref, force=True)
+        self._refs.clear()
+        if self._owns:
+            self._ray.shutdown()
+
+
+def make_backend(name: str, *, address: str | None = None,
+                 workers: int | None = None) -> Backend:
+    """A backend by name (``local``, ``ray`` or ``inline``).
+
+    Raises
+    ------
+    ValueError
+        On an unknown name, ``workers < 1``, an address given to a backend other than
+        ray, or if Ray is not installed.
+    """
+    if name not in BACKENDS:
+        raise ValueError(f"backend={name!r} is not allowed; expected one of {list(BACKENDS)}")
+    if workers is not None and workers < 1:
+        raise ValueError(f"workers={workers} is not allowed; expected an integer >= 1")
+    if address is not None and name != "ray":
+        raise ValueError(f"--address only applies to --backend ray (got backend={name!r})")
+    if name == "ray":
+        return RayBackend(address, workers)
+    if name == "inline":
+        return InlineBackend()
+    return LocalBackend(workers)

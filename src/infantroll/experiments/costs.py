@@ -1,0 +1,161 @@
+"""What a study costs: per-run costs measured from jobs, and wall time on N nodes.
+
+A job costs ``overhead + timesteps * train + episodes * (evaluate + analyse)`` seconds
+on one core. :func:`estimate_wall_time` packs a spec's jobs onto ``nodes x
+cores_per_node`` slots, longest first (each free slot takes the next job, as both
+backends do), and reports the makespan.
+"""
+
+from __future__ import annotations
+
+import heapq
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from infantroll.experiments.spec import ExperimentSpec
+
+
+@dataclass(frozen=True)
+class RunCosts:
+    """Seconds per unit of work on one core.
+
+    Attributes
+    ----------
+    train_s_per_timestep, eval_s_per_episode, analysis_s_per_episode : float
+        Marginal costs.
+    overhead_s : float
+        Fixed cost per job (process start, imports, model building).
+    source : str
+        Where the numbers come from.
+    """
+
+    train_s_per_timestep: float
+    eval_s_per_episode: float
+    analysis_s_per_episode: float
+    overhead_s: float = 0.0
+    source: str = ""
+
+    def job_seconds(self, timesteps: int, episodes: int) -> float:
+        """Cost of one job on one core."""
+        return (self.overhead_s + timesteps * self.train_s_per_timestep
+                + episodes * (self.eval_s_per_episode + self.analysis_s_per_episode))
+
+
+#: From the project's performance anchors (2-core x86 machine, reference stack): one
+#: 1e6-step paper run about 24 min on one core, evaluation about 40 s per 50 episodes.
+ANCHOR_COSTS = RunCosts(train_s_per_timestep=24 * 60 / 1e6, eval_s_per_episode=0.8,
+                        analysis_s_per_episode=0.05, overhead_s=10.0,
+                        source="performance anchors of the reference stack "
+                               "(24 min per 1e6 timesteps, 0.8 s per episode)")
+
+
+def measured_costs(jobs: pd.DataFrame) -> RunCosts | None:
+    """Per-unit costs from the ``jobs`` table of an experiment.
+
+    Parameters
+    ----------
+    jobs : pandas.DataFrame
+        Columns ``trained_steps``, ``evaluated_episodes``, ``train_s``, ``eval_s``,
+        ``analysis_s``, ``total_s`` (sums over each job's attempts).
+
+    Returns
+    -------
+    RunCosts or None
+        None if no job trained anything.
+
+    Notes
+    -----
+    Training cost is total training seconds over total trained timesteps; with several
+    budgets in the table the fixed part is separated by a least-squares line, otherwise
+    it is folded into the per-timestep cost, which overstates long runs when the
+    measured runs were short.
+    """
+    trained = jobs[jobs["trained_steps"] > 0]
+    if trained.empty:
+        return None
+    per_step, fixed = _line(trained["trained_steps"], trained["train_s"])
+    evaluated = jobs[jobs["evaluated_episodes"] > 0]
+    episodes = float(evaluated["evaluated_episodes"].sum())
+    eval_s = float(evaluated["eval_s"].sum()) / episodes if episodes else 0.0
+    analysis_s = float(evaluated["analysis_s"].sum()) / episodes if episodes else 0.0
+    other = (jobs["total_s"] - jobs["train_s"] - jobs["eval_s"] - jobs["analysis_s"])
+    overhead = fixed + max(0.0, float(other[jobs["total_s"] > 0].mean()))
+    return RunCosts(per_step, eval_s, analysis_s, overhead,
+                    source=f"measured over {len(trained)} training runs of this experiment")
+
+
+def _line(steps: pd.Series, seconds: pd.Series) -> tuple[float, float]:
+    """Slope and intercept (>= 0) of seconds against steps; ratio if one budget only."""
+    x, y = steps.to_numpy(float), seconds.to_numpy(float)
+    if len(set(x)) < 2:
+        return float(y.sum() / x.sum()), 0.0
+    slope = float(((x - x.mean()) * (y - y.mean())).sum() / ((x - x.mean()) ** 2).sum())
+    intercept = float(y.mean() - slope * x.mean())
+    if slope <= 0 or intercept < 0:
+        return float(y.sum() / x.sum()), 0.0
+    return slope, intercept
+
+
+@dataclass(frozen=True)
+class WallTimeEstimate:
+    """Result of :func:`estimate_wall_time` (seconds)."""
+
+    nodes: int
+    cores_per_node: int
+    jobs: int
+    core_s: float
+    wall_s: float
+    longest_job_s: float
+    source: str
+
+    @property
+    def core_hours(self) -> float:
+        """Total compute in core-hours."""
+        return self.core_s / 3600.0
+
+
+def job_costs(spec: ExperimentSpec, costs: RunCosts) -> list[float]:
+    """Estimated seconds of every job of ``spec``."""
+    from infantroll.experiments.jobs import expand_jobs
+
+    # Paths do not matter for costs; expand_jobs only builds them, it writes nothing.
+    return [costs.job_seconds(j.config.total_timesteps, j.episodes)
+            for j in expand_jobs(spec, Path("exp"))]
+
+
+def estimate_wall_time(spec: ExperimentSpec, costs: RunCosts = ANCHOR_COSTS, *,
+                       nodes: int = 1, cores_per_node: int = 1) -> WallTimeEstimate:
+    """Wall time of ``spec`` on ``nodes`` machines running ``cores_per_node`` jobs each.
+
+    Parameters
+    ----------
+    spec : ExperimentSpec
+        E.g. ``preset("paper")``.
+    costs : RunCosts
+        Per-unit costs (:func:`measured_costs` or :data:`ANCHOR_COSTS`).
+    nodes, cores_per_node : int
+        Parallel slots = ``nodes * cores_per_node``, one job per slot. The authors ran
+        one job per host.
+
+    Returns
+    -------
+    WallTimeEstimate
+        Makespan of longest-first list scheduling (within 4/3 of the optimum).
+
+    Raises
+    ------
+    ValueError
+        If ``nodes`` or ``cores_per_node`` is below 1.
+    """
+    if nodes < 1 or cores_per_node < 1:
+        raise ValueError(f"nodes={nodes}, cores_per_node={cores_per_node}; both must be >= 1")
+    durations = sorted(job_costs(spec, costs), reverse=True)
+    slots = [0.0] * (nodes * cores_per_node)
+    heapq.heapify(slots)
+    for d in durations:
+        heapq.heappush(slots, heapq.heappop(slots) + d)
+    return WallTimeEstimate(nodes, cores_per_node, len(durations), float(sum(durations)),
+                            float(max(slots)), float(durations[0]) if durations else 0.0,
+                            costs.source)

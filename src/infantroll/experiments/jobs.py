@@ -1,0 +1,330 @@
+"""Jobs: one training run, its evaluations and its analysis, as a plain function.
+
+:func:`expand_jobs` turns a spec into :class:`Job` descriptions (picklable, so the same
+:func:`run_job` runs in a local process pool or as a Ray task). A job is resumable at
+every stage: a finished run is not retrained, an interrupted one continues from its
+newest checkpoint, an evaluation that already holds its episodes is not repeated.
+
+Experiment folder layout::
+
+    experiment.toml          the resolved spec
+    runs/<job_id>/           a normal run folder (infantroll.train), with eval/ and analysis/
+    jobs/<job_id>.json       job state, written atomically (status, attempt, error, timings)
+    tables/                  aggregated tables (infantroll.experiments.tables)
+    status.json              the last runner's summary (done, failed, errors)
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import socket
+import time
+import traceback
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+from infantroll.atomic import atomic_write_text
+from infantroll.experiments.spec import Condition, ExperimentSpec
+from infantroll.rollouts.records import embodiment_name
+from infantroll.train.config import TrainConfig
+
+RUNS_DIR = "runs"
+JOBS_DIR = "jobs"
+SPEC_FILE = "experiment.toml"
+STATUSES: tuple[str, ...] = ("pending", "running", "done", "failed")
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """One embodiment a model is evaluated on, and how many episodes."""
+
+    body_age: float
+    actuation_age: float
+    episodes: int
+
+    @property
+    def embodiment(self) -> str:
+        """Folder name, e.g. ``body9_act1``."""
+        return embodiment_name(self.body_age, self.actuation_age)
+
+
+@dataclass(frozen=True)
+class Job:
+    """Everything a worker needs to train, evaluate and analyse one run.
+
+    Attributes
+    ----------
+    job_id : str
+        ``<condition>_seed<S>``; also the run folder's name.
+    condition, role, seed
+        Where the job comes from (``role`` is ``"main"`` or ``"sweep"``).
+    run_dir, state_path : pathlib.Path
+        Absolute paths (workers may run elsewhere on a shared filesystem).
+    config : TrainConfig
+        The run's training configuration.
+    evaluations : tuple of Evaluation
+        Embodiments to evaluate, the trained one first.
+    """
+
+    job_id: str
+    condition: str
+    role: str
+    seed: int
+    run_dir: Path
+    state_path: Path
+    config: TrainConfig
+    evaluations: tuple[Evaluation, ...]
+
+    def fingerprint(self) -> str:
+        """Hash of what the job computes (not where), to notice a changed spec."""
+        payload = {"config": self.config.to_dict(),
+                   "evaluations": [(e.body_age, e.actuation_age, e.episodes)
+                                   for e in self.evaluations]}
+        blob = json.dumps(payload, sort_keys=True, default=str).encode()
+        return hashlib.sha256(blob).hexdigest()[:16]
+
+    @property
+    def episodes(self) -> int:
+        """Evaluation episodes over all embodiments."""
+        return sum(e.episodes for e in self.evaluations)
+
+
+@dataclass(frozen=True)
+class JobResult:
+    """What :func:`run_job` returns (also written to the job's state file).
+
+    ``ok`` False means the job raised; ``error`` is the one-line message and
+    ``traceback`` the full one. Timings are wall seconds of this attempt.
+    """
+
+    job_id: str
+    ok: bool
+    attempt: int = 1
+    error: str | None = None
+    traceback: str | None = None
+    host: str = ""
+    train_mode: str = ""
+    trained_steps: int = 0
+    evaluated_episodes: int = 0
+    analysed: bool = False
+    train_s: float = 0.0
+    eval_s: float = 0.0
+    analysis_s: float = 0.0
+    total_s: float = 0.0
+    stages: tuple[str, ...] = field(default_factory=tuple)
+
+
+def job_id(condition: str, seed: int) -> str:
+    """Name of a job and of its run folder."""
+    return f"{condition}_seed{seed}"
+
+
+def _evaluations(spec: ExperimentSpec, condition: Condition, role: str,
+                 seed: int) -> tuple[Evaluation, ...]:
+    plan = spec.evaluation
+    own = plan.analysed_episodes
+    if spec.single_model_run() == (condition.name, seed):
+        own = max(own, plan.single_model_episodes)
+    # Sweep runs only answer "how often does it roll", so they skip pattern episodes.
+    own = own if role == "main" else plan.episodes
+    first = Evaluation(condition.body_age, condition.actuation_age, own)
+    if role != "main" or plan.embodiments != "grid" or not condition.matched:
+        return (first,)
+    others = tuple(Evaluation(b, a, plan.episodes) for a in plan.grid_ages
+                   for b in plan.grid_ages
+                   if (b, a) != (condition.body_age, condition.actuation_age))
+    return (first, *others)
+
+
+def expand_jobs(spec: ExperimentSpec, exp_dir: Path) -> list[Job]:
+    """One job per (condition, seed), main conditions first.
+
+    Parameters
+    ----------
+    spec : ExperimentSpec
+        The experiment.
+    exp_dir : pathlib.Path
+        Experiment folder; made absolute.
+
+    Returns
+    -------
+    list of Job
+        In spec order: conditions, then seeds.
+    """
+    exp_dir = Path(exp_dir).resolve()
+    jobs = []
+    for condition in spec.all_conditions():
+        role = spec.role(condition.name)
+        for seed in condition.seeds:
+            name = job_id(condition.name, seed)
+            jobs.append(Job(
+                job_id=name, condition=condition.name, role=role, seed=seed,
+                run_dir=exp_dir / RUNS_DIR / name,
+                state_path=exp_dir / JOBS_DIR / f"{name}.json",
+                config=spec.train_config(condition, seed),
+                evaluations=_evaluations(spec, condition, role, seed),
+            ))
+    return jobs
+
+
+# -- job state -------------------------------------------------------------------------
+def _now() -> str:
+    return datetime.now(UTC).isoformat(timespec="seconds")
+
+
+def read_state(job: Job) -> dict[str, Any]:
+    """The job's state file, or ``{"status": "pending"}`` if it has none or is unreadable."""
+    try:
+        return json.loads(job.state_path.read_text())
+    except (OSError, json.JSONDecodeError):
+        return {"job_id": job.job_id, "status": "pending"}
+
+
+def write_state(job: Job, **values: Any) -> dict[str, Any]:
+    """Merge ``values`` into the job's state file (atomic replace); returns the new state."""
+    state = read_state(job)
+    state.update(values, job_id=job.job_id, fingerprint=job.fingerprint(), updated=_now())
+    atomic_write_text(job.state_path, json.dumps(state, indent=2, sort_keys=True))
+    return state
+
+
+def is_done(job: Job) -> bool:
+    """True if the job finished with the same definition it has now."""
+    state = read_state(job)
+    return state.get("status") == "done" and state.get("fingerprint") == job.fingerprint()
+
+
+# -- stages ----------------------------------------------------------------------------
+def _train_stage(job: Job) -> tuple[str, int]:
+    from infantroll.train import RunError, load_config, resume, run_status, train
+    from infantroll.train.run import CONFIG_FILE
+
+    config_path = job.run_dir / CONFIG_FILE
+    if not config_path.is_file():
+        train(job.config, job.run_dir, progress=False)
+        return "trained", job.config.total_timesteps
+    if load_config(config_path).to_dict() != job.config.to_dict():
+        raise RunError(f"{job.run_dir} holds a run with another configuration than the "
+                       "spec asks for; move it away or use another --out")
+    status = run_status(job.run_dir)
+    if status.finished:
+        return "skipped", 0
+    resume(job.run_dir, progress=False)
+    return "resumed", job.config.total_timesteps - status.timesteps
+
+
+def _evaluated(folder: Path, episodes: int) -> bool:
+    try:
+        return json.loads((folder / "summary.json").read_text())["episodes"] == episodes
+    except (OSError, KeyError, json.JSONDecodeError):
+        return False
+
+
+def _eval_stage(job: Job) -> tuple[list[str], int]:
+    from infantroll.rollouts.evaluate import EVAL_DIR, evaluate
+
+    done, episodes = [], 0
+    for ev in job.evaluations:
+        if _evaluated(job.run_dir / EVAL_DIR / ev.embodiment, ev.episodes):
+            continue
+        evaluate(job.run_dir, ev.episodes, body_age=ev.body_age,
+                 actuation_age=ev.actuation_age)
+        done.append(ev.embodiment)
+        episodes += ev.episodes
+    return done, episodes
+
+
+def _analysis_current(job: Job) -> bool:
+    try:
+        summary = json.loads((job.run_dir / "analysis" / "summary.json").read_text())
+    except (OSError, json.JSONDecodeError):
+        return False
+    return set(summary.get("embodiments", [])) >= {e.embodiment for e in job.evaluations}
+
+
+def _analysis_stage(job: Job, fresh_evaluations: bool) -> bool:
+    # The analysis package is imported here only, so the runner works without it
+    # until a job actually reaches this stage.
+    from infantroll.analysis.pipeline import analyze_run
+
+    if not fresh_evaluations and _analysis_current(job):
+        return False
+    analyze_run(job.run_dir)
+    return True
+
+
+def _limit_threads() -> None:
+    # One CPU per job: torch would otherwise start a thread per core in every worker.
+    import torch
+
+    torch.set_num_threads(1)
+
+
+def run_job(job: Job, attempt: int = 1) -> JobResult:
+    """Train (or resume), evaluate and analyse one run; never raises for job errors.
+
+    Parameters
+    ----------
+    job : Job
+        The job description.
+    attempt : int
+        Attempt number, recorded in the state file.
+
+    Returns
+    -------
+    JobResult
+        ``ok`` True with timings, or ``ok`` False with the error and traceback. The
+        state file says ``done`` or ``failed`` accordingly.
+    """
+    host = socket.gethostname()
+    write_state(job, status="running", attempt=attempt, started=_now(), host=host,
+                pid=os.getpid(), error=None, traceback=None)
+    t0 = time.perf_counter()
+    timings: dict[str, float] = {}
+    stages: list[str] = []
+    try:
+        _limit_threads()
+        mode, steps = _train_stage(job)
+        timings["train_s"] = time.perf_counter() - t0
+        stages.append(f"train:{mode}")
+        evaluated, episodes = _eval_stage(job)
+        timings["eval_s"] = time.perf_counter() - t0 - timings["train_s"]
+        stages += [f"eval:{name}" for name in evaluated]
+        t_an = time.perf_counter()
+        analysed = _analysis_stage(job, bool(evaluated))
+        timings["analysis_s"] = time.perf_counter() - t_an
+        stages.append("analysis" if analysed else "analysis:skipped")
+    except Exception as err:  # a job must report, not crash the pool
+        result = JobResult(job.job_id, ok=False, attempt=attempt,
+                           error=f"{type(err).__name__}: {err}",
+                           traceback=traceback.format_exc(), host=host,
+                           total_s=time.perf_counter() - t0, stages=tuple(stages), **timings)
+        _finish(job, "failed", result)
+        return result
+    result = JobResult(job.job_id, ok=True, attempt=attempt, host=host, train_mode=mode,
+                       trained_steps=steps, evaluated_episodes=episodes, analysed=analysed,
+                       total_s=time.perf_counter() - t0, stages=tuple(stages), **timings)
+    _finish(job, "done", result)
+    return result
+
+
+def _finish(job: Job, status: str, result: JobResult) -> None:
+    fields = _state_fields(result)
+    # Every attempt's costs are kept: a resumed run's training is spread over several.
+    attempt = {k: fields[k] for k in ("train_mode", "trained_steps", "evaluated_episodes",
+                                      "train_s", "eval_s", "analysis_s", "total_s")}
+    history = [*read_state(job).get("history", []), {"attempt": result.attempt,
+                                                     "status": status, **attempt}]
+    write_state(job, status=status, finished=_now(), history=history, **fields)
+
+
+def _state_fields(result: JobResult) -> dict[str, Any]:
+    keep = ("error", "traceback", "train_mode", "trained_steps", "evaluated_episodes",
+            "analysed", "train_s", "eval_s", "analysis_s", "total_s")
+    out = {k: getattr(result, k) for k in keep}
+    out["stages"] = list(result.stages)
+    return out

@@ -1,0 +1,311 @@
+"""Run a whole experiment: expand the spec, run the jobs, retry, aggregate, report failures.
+
+Re-running the same command is safe and cheap: finished jobs are skipped, partial ones
+resume from their checkpoints, failed ones get a fresh set of retries, and the tables
+are rebuilt from every finished run. Failures never vanish: each is listed at the end
+with its error, kept in ``jobs/<job>.json`` (with the traceback), ``status.json`` and
+the ``runs``/``jobs`` tables, and makes :func:`run_experiment` raise
+:class:`ExperimentFailed` after the tables are written.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+import tomllib
+from collections import deque
+from collections.abc import Hashable, Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+
+from rich.console import Console
+from rich.table import Table
+from rich.text import Text
+
+from infantroll.atomic import atomic_write_text
+from infantroll.experiments.backends import BACKENDS, Backend, make_backend
+from infantroll.experiments.jobs import (
+    SPEC_FILE,
+    Job,
+    JobResult,
+    expand_jobs,
+    is_done,
+    read_state,
+    write_state,
+)
+from infantroll.experiments.progress import ProgressView
+from infantroll.experiments.spec import ExperimentSpec, load_spec, save_spec, spec_from_dict
+from infantroll.experiments.tables import aggregate
+from infantroll.train.run import RunError
+
+STATUS_FILE = "status.json"
+LOCK_FILE = ".runner.lock"
+_POLL_S = 1.0
+
+
+class ExperimentFailed(RunError):
+    """Some jobs failed after every retry; the rest finished and the tables are written.
+
+    Attributes
+    ----------
+    exp_dir : pathlib.Path
+        The experiment folder.
+    failures : dict of str to str
+        Error message per failed job id.
+    """
+
+    def __init__(self, exp_dir: Path, failures: dict[str, str]) -> None:
+        self.exp_dir = exp_dir
+        self.failures = dict(failures)
+        listing = "; ".join(f"{k}: {v}" for k, v in sorted(failures.items()))
+        super().__init__(f"{len(failures)} job(s) of {exp_dir} failed ({listing}); details "
+                         f"in {exp_dir / STATUS_FILE} and {exp_dir / 'jobs'}/. Re-run the "
+                         "same command to retry them")
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What one call of the scheduler did."""
+
+    results: dict[str, JobResult]
+    attempts: dict[str, int]
+
+
+# -- the experiment folder -------------------------------------------------------------
+def _differences(a: dict, b: dict) -> list[str]:
+    return sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
+
+
+def claim_folder(exp_dir: Path, spec: ExperimentSpec) -> None:
+    """Save the resolved spec as ``experiment.toml``, or check it matches the saved one.
+
+    Raises
+    ------
+    ValueError
+        If the folder holds a different experiment.
+    """
+    path = exp_dir / SPEC_FILE
+    if not path.is_file():
+        exp_dir.mkdir(parents=True, exist_ok=True)
+        save_spec(path, spec)
+        return
+    saved = spec_from_dict(tomllib.loads(path.read_text(encoding="utf-8")))
+    if saved.to_dict() != spec.to_dict():
+        diff = _differences(saved.to_dict(), spec.to_dict())
+        raise ValueError(f"{exp_dir} holds another experiment ({saved.name!r}; the specs "
+                         f"differ in {diff}); choose another --out, or continue that one "
+                         f"with `infantroll experiment run {path} --out {exp_dir}`")
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+@contextmanager
+def runner_lock(exp_dir: Path) -> Iterator[None]:
+    """Keep two runners out of one folder; a lock left by a killed runner is taken over."""
+    path = exp_dir / LOCK_FILE
+    host = socket.gethostname()
+    if path.is_file():
+        try:
+            other = json.loads(path.read_text())
+        except (OSError, json.JSONDecodeError):
+            other = {}
+        pid, other_host = int(other.get("pid", -1)), other.get("host")
+        if pid != os.getpid() and (other_host != host or _pid_alive(pid)):
+            raise RunError(f"another runner (pid {pid} on {other_host}) works on {exp_dir}; "
+                           f"wait for it, or delete {path} if it is no longer running")
+    atomic_write_text(path, json.dumps({"pid": os.getpid(), "host": host}))
+    try:
+        yield
+    finally:
+        path.unlink(missing_ok=True)
+
+
+def _python_alive(pid: int) -> bool:
+    """True if ``pid`` runs a Python process on this host (a live worker, not a reuse)."""
+    try:
+        return b"python" in Path(f"/proc/{pid}/cmdline").read_bytes()
+    except OSError:
+        return _pid_alive(pid) and not Path("/proc").is_dir()
+
+
+def check_no_orphans(jobs: Sequence[Job]) -> None:
+    """Refuse to start a job that a process of a killed runner is still running.
+
+    Raises
+    ------
+    RunError
+        Naming the job and the process.
+    """
+    host = socket.gethostname()
+    busy = []
+    for job in jobs:
+        state = read_state(job)
+        pid = state.get("pid")
+        if (state.get("status") == "running" and state.get("host") == host and pid
+                and pid != os.getpid() and _python_alive(int(pid))):
+            busy.append(f"{job.job_id} (pid {pid})")
+    if busy:
+        raise RunError(f"still running from an earlier runner: {', '.join(busy)}; wait for "
+                       "those processes to end (or stop them), then run again")
+
+
+# -- scheduling ------------------------------------------------------------------------
+def schedule(jobs: Sequence[Job], backend: Backend, *, retries: int,
+             view: ProgressView) -> Outcome:
+    """Run ``jobs`` on ``backend``; a failed job runs again up to ``retries`` times.
+
+    Returns
+    -------
+    Outcome
+        The last result and the number of attempts of every job.
+    """
+    queue = deque(jobs)
+    attempts: dict[str, int] = {}
+    results: dict[str, JobResult] = {}
+    in_flight: dict[Hashable, Job] = {}
+    while queue or in_flight:
+        while queue and len(in_flight) < backend.slots():
+            job = queue.popleft()
+            attempts[job.job_id] = attempts.get(job.job_id, 0) + 1
+            in_flight[backend.submit(job, attempts[job.job_id])] = job
+        for handle, result in backend.wait(_POLL_S):
+            job = in_flight.pop(handle)
+            n = attempts[job.job_id]
+            if result.ok:
+                results[job.job_id] = result
+                write_state(job, attempts=n)
+                view.finished(job, result)
+            elif n <= retries:
+                view.retrying(job, result, n)
+                queue.append(job)
+            else:
+                results[job.job_id] = result
+                _record_failure(job, result, n)
+                view.gave_up(job, result)
+        view.refresh(backend.running(), backend.slots())
+    return Outcome(results, attempts)
+
+
+def _record_failure(job: Job, result: JobResult, attempts: int) -> None:
+    # A worker that died could not write its own state; the runner does it for it.
+    tb = result.traceback or read_state(job).get("traceback")
+    write_state(job, status="failed", attempts=attempts, error=result.error, traceback=tb)
+
+
+# -- reporting -------------------------------------------------------------------------
+def _failures(jobs: Sequence[Job]) -> dict[str, str]:
+    out = {}
+    for job in jobs:
+        state = read_state(job)
+        if state.get("status") == "failed":
+            out[job.job_id] = str(state.get("error"))
+    return out
+
+
+def write_status(exp_dir: Path, spec: ExperimentSpec, jobs: Sequence[Job]) -> dict:
+    """Write ``status.json``: counts and every failure with its error."""
+    done = [j.job_id for j in jobs if is_done(j)]
+    failures = _failures(jobs)
+    status = {
+        "name": spec.name, "jobs": len(jobs), "done": len(done), "failed": len(failures),
+        "not_done": sorted({j.job_id for j in jobs} - set(done) - set(failures)),
+        "failures": [{"job": k, "error": v, "state": f"jobs/{k}.json"}
+                     for k, v in sorted(failures.items())],
+        "tables": "tables/",
+    }
+    atomic_write_text(exp_dir / STATUS_FILE, json.dumps(status, indent=2))
+    return status
+
+
+def _print_failures(console: Console, failures: dict[str, str], exp_dir: Path) -> None:
+    table = Table(title=f"failed jobs ({len(failures)}); tracebacks in {exp_dir / 'jobs'}/")
+    table.add_column("job")
+    table.add_column("error", overflow="fold")
+    for name, error in sorted(failures.items()):
+        table.add_row(Text(name), Text(error))  # Text: no markup parsing of "[Errno 2]"
+    console.print(table)
+
+
+# -- entry point -----------------------------------------------------------------------
+def run_experiment(spec: str | Path | ExperimentSpec, out: str | Path, *,
+                   backend: str = "local", address: str | None = None,
+                   workers: int | None = None, console: Console | None = None,
+                   live: bool | None = None, raise_on_failure: bool = True) -> Path:
+    """Run every job of an experiment, then aggregate its tables.
+
+    Parameters
+    ----------
+    spec : str, pathlib.Path or ExperimentSpec
+        A spec file, a preset name (``quick``, ``paper``) or a spec.
+    out : str or pathlib.Path
+        Experiment folder (created; must hold no other experiment).
+    backend : {"local", "ray", "inline"}
+        ``local``: process pool on this machine. ``ray``: Ray tasks (one CPU each) on
+        the cluster at ``address``, or on a new local instance if ``address`` is None.
+        ``inline``: in this process, one job at a time (debugging).
+    address : str or None
+        Ray cluster address (``ray`` backend only).
+    workers : int or None
+        Jobs in parallel; None = every core (local) or every cluster CPU (ray).
+    console : rich.console.Console or None
+        Where progress goes (default stdout).
+    live : bool or None
+        Live progress bar on/off; None = only on a terminal.
+    raise_on_failure : bool
+        Raise :class:`ExperimentFailed` (after aggregating) if any job failed.
+
+    Returns
+    -------
+    pathlib.Path
+        The experiment folder (tables in ``tables/``).
+
+    Raises
+    ------
+    ValueError
+        Invalid spec or backend settings, or a folder holding another experiment.
+    ExperimentFailed
+        If jobs failed after their retries (the others finished; tables are written).
+    """
+    if backend not in BACKENDS:
+        raise ValueError(f"backend={backend!r} is not allowed; expected one of {list(BACKENDS)}")
+    if workers is not None and workers < 1:
+        raise ValueError(f"workers={workers} is not allowed; expected an integer >= 1")
+    if address is not None and backend != "ray":
+        raise ValueError(f"--address only applies to --backend ray (got backend={backend!r})")
+    spec = spec if isinstance(spec, ExperimentSpec) else load_spec(spec)
+    exp_dir = Path(out).resolve()
+    console = console or Console()
+    claim_folder(exp_dir, spec)
+    jobs = expand_jobs(spec, exp_dir)
+    with runner_lock(exp_dir):
+        todo = [j for j in jobs if not is_done(j)]
+        check_no_orphans(todo)
+        console.print(f"experiment {spec.name!r}: {len(jobs)} jobs, {len(jobs) - len(todo)} "
+                      f"already done, {len(todo)} to run ({backend} backend) -> {exp_dir}",
+                      highlight=False, markup=False, soft_wrap=True)
+        if todo:
+            runner = make_backend(backend, address=address, workers=workers)
+            try:
+                with ProgressView(len(jobs), len(jobs) - len(todo), console=console,
+                                  live=live) as view:
+                    schedule(todo, runner, retries=spec.retries, view=view)
+            finally:
+                runner.close()
+        aggregate(spec, exp_dir, jobs)
+        status = write_status(exp_dir, spec, jobs)
+    failures = {f["job"]: f["error"] for f in status["failures"]}
+    if failures:
+        _print_failures(console, failures, exp_dir)
+        if raise_on_failure:
+            raise ExperimentFailed(exp_dir, failures)
+    return exp_dir

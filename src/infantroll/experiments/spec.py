@@ -1,0 +1,554 @@
+"""Experiment specs: which runs to train and how to evaluate them, typed on load.
+
+A spec is a TOML file (or a built-in preset, :mod:`infantroll.experiments.presets`)::
+
+    name = "tiny"
+    seeds = [0, 1]              # or a count: seeds = 18 means 0..17
+    timesteps = 2048
+    # optional: checkpoint_every, preset ("paper" | "fast"), retries
+    [[conditions]]
+    body_age = 3                # actuation_age defaults to body_age
+    # optional: actuation_age, alpha, lr, preset, seeds, name
+    [[conditions]]
+    body_age = 9
+    [evaluation]
+    episodes = 2
+    # optional: embodiments ("matched" | "grid"), grid_ages, pattern_episodes,
+    # single_model_episodes, single_model, single_model_seed
+    # optional tables:
+    # [sweep]  body_age, actuation_age, alpha = [...], lr = [...], seeds, preset
+    # [env]    task settings for every run (e.g. max_steps); see RollConfig
+    # [ppo]    PPO settings for every run (e.g. n_steps); see PPOConfig
+
+Unknown keys are errors that name the key and the allowed ones. Every default is
+resolved on load, so :meth:`ExperimentSpec.to_dict` is the complete description that
+is saved as ``experiment.toml`` next to the runs.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+from infantroll.body.growth import check_age
+from infantroll.env.config import RollConfig
+from infantroll.train.config import PPOConfig, TrainConfig, make_config, ppo_preset
+
+#: Ages of the cross-embodiment grid (paper Fig. 3).
+GRID_AGES: tuple[float, ...] = (1.0, 3.0, 6.0, 9.0)
+EMBODIMENT_PLANS: tuple[str, ...] = ("matched", "grid")
+#: Task settings that a condition owns; they may not be set for all runs in ``[env]``.
+_CONDITION_ENV_KEYS = frozenset({"body_age", "actuation_age", "alpha"})
+_NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+#: Effort-penalty weight of a condition that sets none (the paper's 0.02).
+DEFAULT_ALPHA = RollConfig().alpha
+_DEFAULT_CHECKPOINT = 100_000
+
+
+# -- typed readers ---------------------------------------------------------------------
+def _int(value: Any, key: str, *, minimum: int = 0) -> int:
+    # bool is an int subclass in Python; `episodes = true` is a mistake, not 1.
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise ValueError(f"{key}={value!r} is not allowed; expected an integer >= {minimum}")
+    return int(value)
+
+
+def _float(value: Any, key: str, *, positive: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ValueError(f"{key}={value!r} is not allowed; expected a number")
+    out = float(value)
+    if not math.isfinite(out) or out < 0 or (positive and out == 0):
+        raise ValueError(f"{key}={value!r} is not allowed; expected a finite number "
+                         f"{'> 0' if positive else '>= 0'}")
+    return out
+
+
+def _str(value: Any, key: str) -> str:
+    if not isinstance(value, str):
+        raise ValueError(f"{key}={value!r} is not allowed; expected a string")
+    return value
+
+
+def _seeds(value: Any, key: str) -> tuple[int, ...]:
+    if isinstance(value, int) and not isinstance(value, bool):
+        return tuple(range(_int(value, key, minimum=1)))
+    if not isinstance(value, list | tuple) or not value:
+        raise ValueError(f"{key}={value!r} is not allowed; expected a non-empty list of "
+                         "seeds or a count")
+    seeds = tuple(_int(v, f"{key}[{i}]") for i, v in enumerate(value))
+    if len(set(seeds)) != len(seeds):
+        raise ValueError(f"{key}={list(seeds)} lists a seed twice")
+    return seeds
+
+
+def _floats(value: Any, key: str, *, positive: bool = False) -> tuple[float, ...]:
+    if not isinstance(value, list | tuple):
+        raise ValueError(f"{key}={value!r} is not allowed; expected a list of numbers")
+    return tuple(_float(v, f"{key}[{i}]", positive=positive) for i, v in enumerate(value))
+
+
+def _table(value: Any, key: str) -> dict[str, Any]:
+    if not isinstance(value, dict):
+        raise ValueError(f"{key} must be a table, got {value!r}")
+    return value
+
+
+def _check_keys(values: dict[str, Any], allowed: list[str], where: str) -> None:
+    unknown = sorted(set(values) - set(allowed))
+    if unknown:
+        raise ValueError(f"unknown key(s) {unknown} in {where}; allowed: {sorted(allowed)}")
+
+
+def _check_name(name: str, key: str) -> str:
+    if not _NAME_RE.match(name):
+        raise ValueError(f"{key}={name!r} is not allowed; use letters, digits, '_', '.', "
+                         "'-' (it names a folder)")
+    return name
+
+
+def _preset(name: str, key: str) -> str:
+    try:
+        ppo_preset(name)
+    except ValueError as err:
+        raise ValueError(f"{key}: {err}") from None
+    return name
+
+
+def _age(value: Any, key: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ValueError(f"{key}={value!r} is not a number of months")
+    return check_age(value, key)
+
+
+# -- the spec --------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Condition:
+    """One training condition, trained once per seed.
+
+    Attributes
+    ----------
+    name : str
+        Folder-safe label; runs are ``runs/<name>_seed<S>``. Default: ``age<B>`` (or
+        ``body<B>_act<A>``) plus ``_alpha<a>`` / ``_lr<l>`` / ``_<preset>`` where those
+        differ from the defaults.
+    body_age, actuation_age : float
+        Months (size and mass; strength).
+    alpha : float
+        Effort-penalty weight (paper default 0.02).
+    lr : float
+        PPO learning rate (default: the preset's, 3e-4).
+    preset : str
+        PPO preset (:data:`infantroll.train.PPO_PRESETS`).
+    seeds : tuple of int
+        Training seeds.
+    """
+
+    name: str
+    body_age: float
+    actuation_age: float
+    alpha: float
+    lr: float
+    preset: str
+    seeds: tuple[int, ...]
+
+    @property
+    def matched(self) -> bool:
+        """Trained with body and actuation of the same age."""
+        return self.body_age == self.actuation_age
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain TOML-ready dict."""
+        return {"name": self.name, "body_age": self.body_age,
+                "actuation_age": self.actuation_age, "alpha": self.alpha, "lr": self.lr,
+                "preset": self.preset, "seeds": list(self.seeds)}
+
+
+_CONDITION_KEYS = [f.name for f in fields(Condition)]
+
+
+@dataclass(frozen=True)
+class EvaluationPlan:
+    """How every trained model is evaluated (deterministic policy, seeds 1000, 1001, ...).
+
+    Attributes
+    ----------
+    episodes : int
+        Episodes per model and embodiment for success rates and durations (paper: 40).
+    embodiments : {"matched", "grid"}
+        ``matched``: only the trained embodiment. ``grid``: every (body, actuation)
+        pair of ``grid_ages`` (paper Fig. 3) for the main conditions; sweep conditions
+        are always evaluated matched.
+    grid_ages : tuple of float
+        Ages of the grid (paper: 1, 3, 6, 9 months).
+    pattern_episodes : int
+        Episodes of the trained embodiment for pattern statistics (paper: 100); 0 means
+        ``episodes``. Evaluation seeds are fixed, so the first ``episodes`` of these are
+        the success episodes.
+    single_model_episodes : int
+        Episodes of one model for Fig. 6 (paper: 1000); 0 skips it.
+    single_model : str
+        Condition of that model; "" picks the first main condition trained at 9 months
+        (else the oldest).
+    single_model_seed : int or None
+        Seed of that model; None picks the condition's first seed.
+    """
+
+    episodes: int = 40
+    embodiments: str = "matched"
+    grid_ages: tuple[float, ...] = GRID_AGES
+    pattern_episodes: int = 0
+    single_model_episodes: int = 0
+    single_model: str = ""
+    single_model_seed: int | None = None
+
+    @property
+    def analysed_episodes(self) -> int:
+        """Episodes of the trained embodiment that enter pattern statistics."""
+        return max(self.pattern_episodes, self.episodes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain TOML-ready dict (``single_model_seed`` left out while None)."""
+        out: dict[str, Any] = {"episodes": self.episodes, "embodiments": self.embodiments,
+                               "grid_ages": list(self.grid_ages),
+                               "pattern_episodes": self.pattern_episodes,
+                               "single_model_episodes": self.single_model_episodes,
+                               "single_model": self.single_model}
+        if self.single_model_seed is not None:
+            out["single_model_seed"] = self.single_model_seed
+        return out
+
+
+_EVALUATION_KEYS = [f.name for f in fields(EvaluationPlan)]
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """Hyperparameter sweep at one age (paper Fig. 7 and Appendix).
+
+    Each ``alpha`` value is trained at the default learning rate and each ``lr`` value
+    at the default alpha. Values that a main condition already covers are not trained
+    twice; the defaults (the paper's selected values) are always part of the sweep.
+    """
+
+    body_age: float = 9.0
+    actuation_age: float = 9.0
+    alpha: tuple[float, ...] = ()
+    lr: tuple[float, ...] = ()
+    seeds: tuple[int, ...] = (0,)
+    preset: str = "paper"
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain TOML-ready dict."""
+        return {"body_age": self.body_age, "actuation_age": self.actuation_age,
+                "alpha": list(self.alpha), "lr": list(self.lr), "seeds": list(self.seeds),
+                "preset": self.preset}
+
+
+_SWEEP_KEYS = [f.name for f in fields(Sweep)]
+
+
+@dataclass(frozen=True)
+class ExperimentSpec:
+    """A whole study: conditions x seeds, budget, evaluation plan, optional sweep.
+
+    Build one with :func:`load_spec` or :func:`spec_from_dict` (which validate and
+    resolve defaults); ``conditions`` are the main conditions, :meth:`all_conditions`
+    adds the sweep's.
+    """
+
+    name: str
+    conditions: tuple[Condition, ...]
+    seeds: tuple[int, ...] = (0,)
+    timesteps: int = 1_000_000
+    checkpoint_every: int = _DEFAULT_CHECKPOINT
+    preset: str = "paper"
+    retries: int = 2
+    env: tuple[tuple[str, Any], ...] = ()
+    ppo: tuple[tuple[str, Any], ...] = ()
+    evaluation: EvaluationPlan = field(default_factory=EvaluationPlan)
+    sweep: Sweep | None = None
+
+    # -- derived ---------------------------------------------------------------------
+    def sweep_conditions(self) -> tuple[Condition, ...]:
+        """Conditions the sweep adds (none that duplicate a main condition)."""
+        if self.sweep is None:
+            return ()
+        s = self.sweep
+        lr0 = ppo_preset(s.preset).learning_rate
+        points = [(a, lr0) for a in (DEFAULT_ALPHA, *s.alpha)]
+        points += [(DEFAULT_ALPHA, lr) for lr in s.lr]
+        taken = {_setting(c) for c in self.conditions}
+        out: list[Condition] = []
+        for alpha, lr in points:
+            setting = (s.body_age, s.actuation_age, alpha, lr, s.preset)
+            if setting in taken:
+                continue
+            taken.add(setting)
+            out.append(Condition(_default_name(s.body_age, s.actuation_age, alpha, lr,
+                                               s.preset, self.preset),
+                                 s.body_age, s.actuation_age, alpha, lr, s.preset, s.seeds))
+        return tuple(out)
+
+    def all_conditions(self) -> tuple[Condition, ...]:
+        """Main conditions, then the sweep's."""
+        return self.conditions + self.sweep_conditions()
+
+    def role(self, condition: str) -> str:
+        """``"main"`` or ``"sweep"`` for a condition name."""
+        if any(c.name == condition for c in self.conditions):
+            return "main"
+        if any(c.name == condition for c in self.sweep_conditions()):
+            return "sweep"
+        raise ValueError(f"no condition {condition!r}; known: "
+                         f"{[c.name for c in self.all_conditions()]}")
+
+    def condition(self, name: str) -> Condition:
+        """The condition called ``name``."""
+        for c in self.all_conditions():
+            if c.name == name:
+                return c
+        raise ValueError(f"no condition {name!r}; known: "
+                         f"{[c.name for c in self.all_conditions()]}")
+
+    def single_model_run(self) -> tuple[str, int] | None:
+        """(condition, seed) of the Fig. 6 model, or None if it is not planned."""
+        plan = self.evaluation
+        if plan.single_model_episodes <= 0:
+            return None
+        cond = self.condition(plan.single_model)
+        seed = cond.seeds[0] if plan.single_model_seed is None else plan.single_model_seed
+        return cond.name, seed
+
+    def train_config(self, condition: Condition, seed: int) -> TrainConfig:
+        """The training configuration of one run."""
+        config = make_config(condition.body_age, condition.actuation_age,
+                             preset=condition.preset, seed=seed, steps=self.timesteps,
+                             checkpoint_every=self.checkpoint_every, alpha=condition.alpha,
+                             **dict(self.env))
+        overrides = {f"ppo.{k}": v for k, v in self.ppo}
+        overrides["ppo.learning_rate"] = condition.lr
+        return config.with_overrides(overrides)
+
+    @property
+    def n_runs(self) -> int:
+        """Number of training runs (jobs)."""
+        return sum(len(c.seeds) for c in self.all_conditions())
+
+    # -- serialisation ---------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        """Every setting, defaults resolved; :func:`spec_from_dict` reads it back."""
+        out: dict[str, Any] = {
+            "name": self.name, "seeds": list(self.seeds), "timesteps": self.timesteps,
+            "checkpoint_every": self.checkpoint_every, "preset": self.preset,
+            "retries": self.retries, "env": dict(self.env), "ppo": dict(self.ppo),
+            "conditions": [c.to_dict() for c in self.conditions],
+            "evaluation": self.evaluation.to_dict(),
+        }
+        if self.sweep is not None:
+            out["sweep"] = self.sweep.to_dict()
+        return out
+
+    def to_toml(self) -> str:
+        """The resolved spec as TOML text."""
+        return tomli_w.dumps(self.to_dict())
+
+
+def _setting(c: Condition) -> tuple[float, float, float, float, str]:
+    return (c.body_age, c.actuation_age, c.alpha, c.lr, c.preset)
+
+
+def _default_name(body: float, act: float, alpha: float, lr: float, preset: str,
+                  spec_preset: str) -> str:
+    name = f"age{body:g}" if body == act else f"body{body:g}_act{act:g}"
+    if alpha != DEFAULT_ALPHA:
+        name += f"_alpha{alpha:g}"
+    if lr != ppo_preset(preset).learning_rate:
+        name += f"_lr{lr:g}"
+    if preset != spec_preset:
+        name += f"_{preset}"
+    return name
+
+
+# -- parsing ---------------------------------------------------------------------------
+_TOP_KEYS = ["name", "seeds", "timesteps", "checkpoint_every", "preset", "retries", "env",
+             "ppo", "conditions", "evaluation", "sweep"]
+
+
+def _condition(values: Any, i: int, seeds: tuple[int, ...], preset: str) -> Condition:
+    where = f"conditions[{i}]"
+    values = _table(values, where)
+    _check_keys(values, _CONDITION_KEYS, where)
+    if "body_age" not in values:
+        raise ValueError(f"{where} needs body_age (months)")
+    body = _age(values["body_age"], f"{where}.body_age")
+    act = _age(values.get("actuation_age", body), f"{where}.actuation_age")
+    cond_preset = _preset(_str(values.get("preset", preset), f"{where}.preset"),
+                          f"{where}.preset")
+    alpha = _float(values.get("alpha", DEFAULT_ALPHA), f"{where}.alpha")
+    lr = _float(values.get("lr", ppo_preset(cond_preset).learning_rate), f"{where}.lr",
+                positive=True)
+    cond_seeds = _seeds(values["seeds"], f"{where}.seeds") if "seeds" in values else seeds
+    name = values.get("name") or _default_name(body, act, alpha, lr, cond_preset, preset)
+    return Condition(_check_name(_str(name, f"{where}.name"), f"{where}.name"), body, act,
+                     alpha, lr, cond_preset, cond_seeds)
+
+
+def _evaluation(values: Any) -> EvaluationPlan:
+    values = _table(values, "evaluation")
+    _check_keys(values, _EVALUATION_KEYS, "[evaluation]")
+    d = EvaluationPlan()
+    plan = _str(values.get("embodiments", d.embodiments), "evaluation.embodiments")
+    if plan not in EMBODIMENT_PLANS:
+        raise ValueError(f"evaluation.embodiments={plan!r} is not allowed; expected one of "
+                         f"{list(EMBODIMENT_PLANS)}")
+    ages = values.get("grid_ages", list(d.grid_ages))
+    if not isinstance(ages, list) or not ages:
+        raise ValueError(f"evaluation.grid_ages={ages!r}; expected a non-empty list of ages")
+    seed = values.get("single_model_seed")
+    return EvaluationPlan(
+        episodes=_int(values.get("episodes", d.episodes), "evaluation.episodes", minimum=1),
+        embodiments=plan,
+        grid_ages=tuple(_age(a, f"evaluation.grid_ages[{i}]") for i, a in enumerate(ages)),
+        pattern_episodes=_int(values.get("pattern_episodes", 0), "evaluation.pattern_episodes"),
+        single_model_episodes=_int(values.get("single_model_episodes", 0),
+                                   "evaluation.single_model_episodes"),
+        single_model=_str(values.get("single_model", ""), "evaluation.single_model"),
+        single_model_seed=None if seed is None else _int(seed, "evaluation.single_model_seed"),
+    )
+
+
+def _sweep(values: Any, seeds: tuple[int, ...], preset: str) -> Sweep:
+    values = _table(values, "sweep")
+    _check_keys(values, _SWEEP_KEYS, "[sweep]")
+    body = _age(values.get("body_age", 9.0), "sweep.body_age")
+    sweep_preset = _preset(_str(values.get("preset", preset), "sweep.preset"), "sweep.preset")
+    return Sweep(
+        body_age=body,
+        actuation_age=_age(values.get("actuation_age", body), "sweep.actuation_age"),
+        alpha=_floats(values.get("alpha", []), "sweep.alpha"),
+        lr=_floats(values.get("lr", []), "sweep.lr", positive=True),
+        seeds=_seeds(values["seeds"], "sweep.seeds") if "seeds" in values else seeds,
+        preset=sweep_preset,
+    )
+
+
+def _settings(values: Any, where: str, allowed: list[str], owned: frozenset[str]) -> tuple:
+    values = _table(values, where)
+    _check_keys(values, [k for k in allowed if k not in owned], f"[{where}]")
+    return tuple(sorted(values.items()))
+
+
+def _resolve_single_model(spec: ExperimentSpec) -> ExperimentSpec:
+    plan = spec.evaluation
+    if plan.single_model_episodes <= 0:
+        return spec
+    names = [c.name for c in spec.all_conditions()]
+    name = plan.single_model or _pick_single_model(spec.conditions)
+    if name not in names:
+        raise ValueError(f"evaluation.single_model={name!r} is not a condition; known: {names}")
+    seeds = spec.condition(name).seeds
+    seed = seeds[0] if plan.single_model_seed is None else plan.single_model_seed
+    if seed not in seeds:
+        raise ValueError(f"evaluation.single_model_seed={seed} is not a seed of {name!r} "
+                         f"({list(seeds)})")
+    return replace(spec, evaluation=replace(plan, single_model=name, single_model_seed=seed))
+
+
+def _pick_single_model(conditions: tuple[Condition, ...]) -> str:
+    # The paper picks "an individual training instance from a 9-month-old embodiment".
+    for c in conditions:
+        if c.matched and c.body_age == 9.0:
+            return c.name
+    return max(conditions, key=lambda c: c.body_age).name
+
+
+def spec_from_dict(values: dict[str, Any]) -> ExperimentSpec:
+    """Validate a spec given as a dict (parsed TOML) and resolve every default.
+
+    Raises
+    ------
+    ValueError
+        On an unknown key (naming it and the allowed ones), a wrong type, an invalid
+        value, duplicate condition names, or settings a training run rejects.
+    """
+    values = _table(values, "spec")
+    _check_keys(values, _TOP_KEYS, "the spec")
+    for key in ("name", "conditions"):
+        if key not in values:
+            raise ValueError(f"the spec needs `{key}`")
+    preset = _preset(_str(values.get("preset", "paper"), "preset"), "preset")
+    seeds = _seeds(values.get("seeds", [0]), "seeds")
+    timesteps = _int(values.get("timesteps", 1_000_000), "timesteps", minimum=1)
+    raw_conditions = values["conditions"]
+    if not isinstance(raw_conditions, list) or not raw_conditions:
+        raise ValueError("conditions must be a non-empty array of tables ([[conditions]])")
+    spec = ExperimentSpec(
+        name=_check_name(_str(values["name"], "name"), "name"),
+        conditions=tuple(_condition(c, i, seeds, preset) for i, c in enumerate(raw_conditions)),
+        seeds=seeds,
+        timesteps=timesteps,
+        checkpoint_every=_int(values.get("checkpoint_every", min(_DEFAULT_CHECKPOINT, timesteps)),
+                              "checkpoint_every", minimum=1),
+        preset=preset,
+        retries=_int(values.get("retries", 2), "retries"),
+        env=_settings(values.get("env", {}), "env", [f.name for f in fields(RollConfig)],
+                      _CONDITION_ENV_KEYS),
+        ppo=_settings(values.get("ppo", {}), "ppo", [f.name for f in fields(PPOConfig)],
+                      frozenset({"learning_rate"})),
+        evaluation=_evaluation(values.get("evaluation", {})),
+        sweep=_sweep(values["sweep"], seeds, preset) if "sweep" in values else None,
+    )
+    _check_unique(spec)
+    spec = _resolve_single_model(spec)
+    for c in spec.all_conditions():  # every run must be trainable as configured
+        spec.train_config(c, c.seeds[0])
+    return spec
+
+
+def _check_unique(spec: ExperimentSpec) -> None:
+    names = [c.name for c in spec.all_conditions()]
+    dupes = sorted({n for n in names if names.count(n) > 1})
+    if dupes:
+        raise ValueError(f"condition names must be unique; repeated: {dupes} (set `name` "
+                         "in [[conditions]])")
+    settings = [_setting(c) for c in spec.conditions]
+    if len(set(settings)) != len(settings):
+        raise ValueError("two [[conditions]] have the same ages, alpha, lr and preset")
+
+
+def load_spec(source: str | Path) -> ExperimentSpec:
+    """A spec from a TOML file or a preset name (``quick``, ``paper``).
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``source`` is neither an existing file nor a preset.
+    ValueError
+        If the TOML is malformed or invalid (see :func:`spec_from_dict`).
+    """
+    from infantroll.experiments.presets import PRESETS, preset
+
+    path = Path(source)
+    if path.is_file():
+        try:
+            values = tomllib.loads(path.read_text(encoding="utf-8"))
+        except tomllib.TOMLDecodeError as err:
+            raise ValueError(f"{path} is not valid TOML: {err}") from None
+        return spec_from_dict(values)
+    if str(source) in PRESETS:
+        return preset(str(source))
+    raise FileNotFoundError(f"{source} is neither a spec file nor a preset; presets: "
+                            f"{sorted(PRESETS)}")
+
+
+def save_spec(path: Path, spec: ExperimentSpec) -> None:
+    """Write the resolved spec as TOML (atomically)."""
+    from infantroll.atomic import atomic_write_text
+
+    atomic_write_text(path, spec.to_toml())

@@ -1,0 +1,186 @@
+"""Synthetic experiment tables with the schema of :mod:`infantroll.experiments.tables`.
+
+For tests, figure development and trying the report without training anything. The
+episode table is made up (success rises with actuation age, rolls get faster with age,
+each model rolls to one side, patterns are drawn from fixed distributions) and every
+other result table is then built from it by the same functions the aggregator uses,
+so the schemas cannot drift apart.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from infantroll.experiments import tables as agg
+from infantroll.experiments.jobs import expand_jobs
+from infantroll.experiments.spec import ExperimentSpec, spec_from_dict
+from infantroll.rollouts.records import embodiment_name
+
+_SUPPORT = ("TS", "IA", "IAb", "IL", "ILb", "NS")
+_MOVEMENT = ("A", "B", "C", "D", "E", "F", "other")
+_SUPPORT_P = (0.45, 0.25, 0.02, 0.05, 0.15, 0.08)
+_MOVEMENT_P = (0.25, 0.2, 0.1, 0.08, 0.07, 0.05, 0.25)
+#: Normalised velocities (1/s) of TR, CA, CL per age, the authors' figure data (§5.1).
+_VELOCITY = {1.0: (2.46, 2.25, 2.34), 3.0: (3.54, 3.36, 4.24), 6.0: (5.76, 5.99, 4.67),
+             9.0: (5.67, 6.00, 6.30)}
+
+
+def synthetic_spec(seeds: int = 3, ages: Sequence[float] = (1, 3, 6, 9)) -> ExperimentSpec:
+    """A small spec with every feature: grid evaluation, patterns, single model, sweep."""
+    return spec_from_dict({
+        "name": "synthetic", "seeds": seeds, "timesteps": 20_480,
+        "conditions": [{"body_age": a} for a in ages],
+        "evaluation": {"episodes": 10, "embodiments": "grid", "grid_ages": list(ages),
+                       "pattern_episodes": 20, "single_model_episodes": 60},
+        "sweep": {"body_age": max(ages), "alpha": [0.01, 0.04], "lr": [1e-4, 1e-3]},
+    })
+
+
+def _success_p(body: float, act: float, alpha: float, lr: float) -> float:
+    base = {1.0: 0.15, 3.0: 0.55, 6.0: 0.9, 9.0: 0.95}.get(act, min(1.0, act / 9.0))
+    penalty = 0.5 * max(0.0, alpha - 0.02) / 0.06 + (0.3 if lr >= 1e-3 else 0.0)
+    return float(np.clip(base - 0.02 * abs(body - act) / 8 - penalty, 0.02, 0.99))
+
+
+def _episode_rows(rng: np.random.Generator, run: dict[str, Any], body: float, act: float,
+                  n: int) -> list[dict[str, Any]]:
+    p = _success_p(body, act, run["alpha"], run["lr"])
+    direction = run["direction"]
+    v_tr, v_ca, v_cl = _VELOCITY.get(run["train_body_age"], (4.0, 4.0, 4.0))
+    rows = []
+    for i in range(n):
+        success = bool(rng.random() < p)
+        included = success and bool(rng.random() < 0.9)
+        row = {**{k: run[k] for k in ("run", "condition", "role", "train_body_age",
+                                      "train_actuation_age", "alpha", "lr")},
+               "train_seed": run["seed"], "embodiment": embodiment_name(body, act),
+               "body_age": body, "actuation_age": act, "episode": i, "seed": 1000 + i,
+               "success": success,
+               "t_side_lying": float(rng.lognormal(np.log(0.75 - 0.03 * act), 0.25))
+               if success else np.nan,
+               "direction": direction if success else None, "classified": success,
+               "included": included,
+               "support": rng.choice(_SUPPORT, p=_SUPPORT_P) if success else None,
+               "movement": rng.choice(_MOVEMENT, p=_MOVEMENT_P) if success else None}
+        for limb, mean in (("TR", v_tr), ("CA", v_ca), ("CL", v_cl), ("IA", 3.0),
+                           ("IL", 3.0)):
+            row[f"v_{limb}"] = float(rng.normal(mean, 1.4)) if included else np.nan
+        rows.append(row)
+    return rows
+
+
+def synthetic_tables(spec: ExperimentSpec | None = None, *,
+                     seed: int = 0) -> dict[str, pd.DataFrame]:
+    """Every table of :data:`infantroll.experiments.TABLES`, made up but consistent.
+
+    Parameters
+    ----------
+    spec : ExperimentSpec or None
+        The experiment to fake; None uses :func:`synthetic_spec`.
+    seed : int
+        Random seed.
+
+    Returns
+    -------
+    dict of str to pandas.DataFrame
+        Keyed by table name.
+    """
+    spec = spec or synthetic_spec()
+    rng = np.random.default_rng(seed)
+    jobs = expand_jobs(spec, Path("synthetic"))
+    info = pd.DataFrame([_run_row(spec, job) for job in jobs])
+    rows: list[dict[str, Any]] = []
+    for job, run in zip(jobs, info.to_dict("records"), strict=True):
+        run["direction"] = "left" if rng.random() < 0.5 else "right"
+        for ev in job.evaluations:
+            rows += _episode_rows(rng, run, ev.body_age, ev.actuation_age, ev.episodes)
+    ep = _flag(spec, pd.DataFrame(rows))
+    conditions = agg.conditions_table(spec, info, ep)
+    return {
+        "runs": agg.runs_table(info, ep), "episodes": ep, "conditions": conditions,
+        "grid": agg.grid_table(info, ep), "patterns": agg.patterns_table(ep),
+        "jsd": agg.divergence_table(spec, ep), "sweep": agg.sweep_table(spec, conditions),
+        "learning_curves": _curves(rng, info), "actuation": _actuation(rng, ep),
+        "jobs": _jobs(rng, jobs), **agg.reference_tables(),
+    }
+
+
+def _run_row(spec: ExperimentSpec, job: Any) -> dict[str, Any]:
+    c = spec.condition(job.condition)
+    return {"run": job.job_id, "condition": c.name, "role": job.role, "seed": job.seed,
+            "train_body_age": c.body_age, "train_actuation_age": c.actuation_age,
+            "alpha": c.alpha, "lr": c.lr, "preset": c.preset,
+            "timesteps": job.config.total_timesteps,
+            "single_model": spec.single_model_run() == (c.name, job.seed), "status": "done"}
+
+
+def _flag(spec: ExperimentSpec, ep: pd.DataFrame) -> pd.DataFrame:
+    plan = spec.evaluation
+    ep["matched"] = ((ep["body_age"] == ep["train_body_age"])
+                     & (ep["actuation_age"] == ep["train_actuation_age"]))
+    ep["success_set"] = ep["episode"] < plan.episodes
+    ep["pattern_set"] = ep["matched"] & (ep["episode"] < plan.analysed_episodes)
+    single = spec.single_model_run()
+    ep["single_model"] = ep["matched"] & (ep["run"] == f"{single[0]}_seed{single[1]}"
+                                          if single else False)
+    return ep
+
+
+def _curves(rng: np.random.Generator, info: pd.DataFrame) -> pd.DataFrame:
+    rows = []
+    steps = np.arange(1, 11) * 2048
+    for run in info.to_dict("records"):
+        ceiling = _success_p(run["train_body_age"], run["train_actuation_age"], run["alpha"],
+                             run["lr"])
+        for k, t in enumerate(steps):
+            rows.append({"run": run["run"], "condition": run["condition"],
+                         "role": run["role"], "seed": run["seed"], "alpha": run["alpha"],
+                         "lr": run["lr"], "train_body_age": run["train_body_age"],
+                         "timesteps": int(t), "episodes": 4 * (k + 1),
+                         "recent_success": float(np.clip(ceiling * (k + 1) / len(steps)
+                                                         + rng.normal(0, 0.03), 0, 1)),
+                         "recent_return": float(rng.normal(100 * k, 5)),
+                         "recent_rho_max": float(np.clip(0.1 * k, 0, 1)),
+                         "recent_length": float(500 - 30 * k)})
+    return pd.DataFrame(rows)
+
+
+def _actuation(rng: np.random.Generator, ep: pd.DataFrame) -> pd.DataFrame:
+    rows = []
+    chosen = ep[ep["single_model"] & ep["included"].astype(bool)]
+    t = np.arange(60) * 0.01
+    for pattern in ("A", "B", "C", "D", "E", "F"):
+        hits = chosen[chosen["movement"] == pattern]
+        if hits.empty:
+            continue
+        row = hits.iloc[0]
+        for j, part in enumerate(("TR", "IA", "CA", "IL", "CL")):
+            peak = 0.2 + 0.05 * j + rng.normal(0, 0.03)
+            values = 0.2 + 0.6 * np.exp(-((t - peak) / 0.08) ** 2)
+            rows += [{"run": row["run"], "episode": int(row["episode"]),
+                      "movement": pattern, "support": row["support"],
+                      "direction": row["direction"], "part": part, "t_s": float(tk),
+                      "actuation": float(v), "t_side_lying": float(row["t_side_lying"])}
+                     for tk, v in zip(t, values, strict=True)]
+    return pd.DataFrame(rows, columns=["run", "episode", "movement", "support", "direction",
+                                       "part", "t_s", "actuation", "t_side_lying"])
+
+
+def _jobs(rng: np.random.Generator, jobs: Sequence[Any]) -> pd.DataFrame:
+    rows = []
+    for job in jobs:
+        steps = job.config.total_timesteps
+        train_s = steps * 1.5e-3 + 5 + rng.normal(0, 1)
+        eval_s = job.episodes * 0.8
+        rows.append({"run": job.job_id, "condition": job.condition, "seed": job.seed,
+                     "status": "done", "attempts": 1, "error": None, "host": "synthetic",
+                     "timesteps": steps, "planned_episodes": job.episodes,
+                     "trained_steps": float(steps), "evaluated_episodes": float(job.episodes),
+                     "train_s": train_s, "eval_s": eval_s, "analysis_s": 0.05 * job.episodes,
+                     "total_s": train_s + eval_s + 0.05 * job.episodes + 3})
+    return pd.DataFrame(rows)

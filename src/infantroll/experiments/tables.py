@@ -1,0 +1,472 @@
+"""Tidy tables of a whole experiment, written to ``<exp>/tables/*.parquet``.
+
+Built from the run folders (``analysis/episodes.parquet``, ``progress.csv``,
+evaluation recordings) and the job state files. Column conventions: ``run`` is the job
+id, ``train_body_age`` / ``train_actuation_age`` the embodiment a model was trained on,
+``body_age`` / ``actuation_age`` the one it was evaluated on.
+
+Tables
+------
+``runs``
+    One row per planned run (failed ones included, with NaN metrics): condition, role,
+    seed, ages, alpha, lr, status; success over the first ``episodes`` of the trained
+    embodiment (``success_rate``, ``successful_model`` >= 75 %, durations to side-lying,
+    laterality); velocities and unique-pattern counts over the pattern episodes.
+``episodes``
+    Every analysed episode of every embodiment (``seed`` is the episode's reset seed,
+    ``train_seed`` the run's), with flags ``matched`` (trained
+    embodiment), ``success_set`` (one of the first ``episodes``), ``pattern_set``
+    (trained embodiment, one of the first ``pattern_episodes``) and ``single_model``.
+``conditions``
+    One row per condition: share of successful models, pooled durations, velocities,
+    laterality and unique-pattern shares, runs planned / done / failed.
+``grid``
+    One row per (run, evaluated embodiment): success rate and model success (Fig. 3).
+``patterns``
+    Support and movement distributions per condition (``scope`` "condition") and of
+    the single model (``scope`` "single_model"); ``share_af`` renormalises A-F.
+``jsd``
+    Jensen-Shannon divergence of each distribution against every real-infant one, for
+    both K16 row assignments; ``jsd`` in the analysis package's base, ``jsd_nats`` in
+    nats (the authors' unit).
+``sweep``
+    One row per (swept parameter, value) at the sweep age, ``selected`` = default.
+``learning_curves``
+    ``progress.csv`` rows of every finished run (deterministic columns only).
+``actuation``
+    Fig. 6b: per movement pattern, the first episode of the single model showing it,
+    as ipsi/contralateral actuation profiles over time.
+``jobs``
+    Job bookkeeping: status, attempts, error, host and summed timings (not
+    deterministic, so kept apart from the result tables).
+``reference_patterns``, ``reference_durations``
+    The real-infant data (K16, K21, S24) used for comparison.
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from infantroll.atomic import atomic_write_bytes
+from infantroll.experiments.jobs import Job, expand_jobs, is_done, read_state
+from infantroll.experiments.spec import DEFAULT_ALPHA, ExperimentSpec
+from infantroll.rollouts.records import embodiment_name
+
+TABLES_DIR = "tables"
+TABLES: tuple[str, ...] = ("runs", "episodes", "conditions", "grid", "patterns", "jsd",
+                           "sweep", "learning_curves", "actuation", "jobs",
+                           "reference_patterns", "reference_durations")
+#: Tables whose content depends only on the spec and the seeds (not on timing or host).
+RESULT_TABLES: tuple[str, ...] = tuple(t for t in TABLES if t != "jobs")
+LIMBS: tuple[str, ...] = ("TR", "IA", "CA", "IL", "CL")
+_CURVE_COLUMNS = ("timesteps", "episodes", "recent_success", "recent_return",
+                  "recent_rho_max", "recent_length")
+_SUCCESS_COLUMNS = ["n_episodes", "n_success", "success_rate", "successful_model",
+                    "laterality_index", "n_left", "n_right"] + [
+    f"duration_s_{s}" for s in ("n", "mean", "sd", "median", "min", "max")]
+_PATTERN_COLUMNS = ["n_classified", "n_included"] + [
+    f"v_{limb}_{s}" for limb in LIMBS for s in ("mean", "sd")] + [
+    "n_unique_support", "n_unique_movement", "n_unique_patterns"]
+_CONDITION_SUCCESS = ["n_models", "n_successful_models", "share_successful_models",
+                      "mean_success_rate", "mean_abs_laterality",
+                      "share_abs_laterality_one"] + [
+    f"duration_s_{s}" for s in ("n", "mean", "sd", "median", "min", "max")]
+_CONDITION_PATTERN = [f"v_{limb}_{s}" for limb in LIMBS for s in ("mean", "sd")] + [
+    "mean_unique_movement", "share_one_support_pattern", "share_one_movement_pattern",
+    "share_one_combined_pattern"]
+
+
+# -- run bookkeeping -------------------------------------------------------------------
+def _status(job: Job) -> str:
+    if is_done(job):
+        return "done"
+    status = read_state(job).get("status", "pending")
+    return "interrupted" if status == "running" else status
+
+
+def run_info(spec: ExperimentSpec, jobs: Sequence[Job]) -> pd.DataFrame:
+    """One row per job: what it trains and its status."""
+    single = spec.single_model_run()
+    rows = []
+    for job in jobs:
+        c = spec.condition(job.condition)
+        rows.append({"run": job.job_id, "condition": job.condition, "role": job.role,
+                     "seed": job.seed, "train_body_age": c.body_age,
+                     "train_actuation_age": c.actuation_age, "alpha": c.alpha, "lr": c.lr,
+                     "preset": c.preset, "timesteps": job.config.total_timesteps,
+                     "single_model": single == (job.condition, job.seed),
+                     "status": _status(job)})
+    return pd.DataFrame(rows)
+
+
+def job_table(jobs: Sequence[Job]) -> pd.DataFrame:
+    """Status, attempts, errors and summed timings of every job (from state files)."""
+    rows = []
+    for job in jobs:
+        state = read_state(job)
+        history = state.get("history", [])
+        row: dict[str, Any] = {
+            "run": job.job_id, "condition": job.condition, "seed": job.seed,
+            "status": _status(job), "attempts": int(state.get("attempts", len(history))),
+            "error": state.get("error"), "host": state.get("host"),
+            "timesteps": job.config.total_timesteps, "planned_episodes": job.episodes,
+        }
+        for key in ("trained_steps", "evaluated_episodes", "train_s", "eval_s", "analysis_s",
+                    "total_s"):
+            row[key] = float(sum(h.get(key, 0) or 0 for h in history))
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+# -- episodes --------------------------------------------------------------------------
+def _empty_episodes() -> pd.DataFrame:
+    columns = ["run", "condition", "role", "train_seed", "train_body_age",
+               "train_actuation_age", "alpha", "lr", "embodiment", "body_age",
+               "actuation_age", "episode", "success", "t_side_lying", "direction",
+               "classified", "included", "support", "movement",
+               *[f"v_{limb}" for limb in LIMBS], "matched", "success_set", "pattern_set",
+               "single_model"]
+    return pd.DataFrame({c: pd.Series(dtype=object) for c in columns})
+
+
+def episode_frame(spec: ExperimentSpec, jobs: Sequence[Job],
+                  info: pd.DataFrame) -> pd.DataFrame:
+    """Analysed episodes of every finished run, with condition columns and set flags."""
+    from infantroll.analysis.pipeline import ANALYSIS_DIR, EPISODES_FILE
+
+    meta = info.set_index("run")
+    frames = []
+    for job in jobs:
+        if meta.at[job.job_id, "status"] != "done":
+            continue
+        frame = pd.read_parquet(job.run_dir / ANALYSIS_DIR / EPISODES_FILE)
+        frame["run"] = job.job_id
+        # ``seed`` is already the episode's reset seed; the training seed is train_seed.
+        for col, src in (("lr", "lr"), ("alpha", "alpha"),
+                         ("train_actuation_age", "train_actuation_age"),
+                         ("train_body_age", "train_body_age"), ("train_seed", "seed"),
+                         ("role", "role"), ("condition", "condition")):
+            frame.insert(frame.columns.get_loc("run") + 1, col, meta.at[job.job_id, src])
+        frames.append(frame)
+    if not frames:
+        return _empty_episodes()
+    ep = pd.concat(frames, ignore_index=True)
+    plan = spec.evaluation
+    ep["matched"] = ((ep["body_age"] == ep["train_body_age"])
+                     & (ep["actuation_age"] == ep["train_actuation_age"]))
+    ep["success_set"] = ep["episode"] < plan.episodes
+    ep["pattern_set"] = ep["matched"] & (ep["episode"] < plan.analysed_episodes)
+    single = spec.single_model_run()
+    single_id = f"{single[0]}_seed{single[1]}" if single else None
+    ep["single_model"] = ep["matched"] & (ep["run"] == single_id)
+    return ep
+
+
+# -- summaries -------------------------------------------------------------------------
+def _summary(frame: pd.DataFrame, by: Sequence[str], columns: Sequence[str],
+             rename: dict[str, str] | None = None) -> pd.DataFrame:
+    from infantroll.analysis.summaries import model_summary
+
+    keys = list(by)
+    if frame.empty:
+        out = pd.DataFrame({c: pd.Series(dtype=float) for c in [*keys, *columns]})
+    else:
+        out = model_summary(frame, by=keys)[[*keys, *columns]]
+    return out.rename(columns=rename or {})
+
+
+def runs_table(info: pd.DataFrame, ep: pd.DataFrame) -> pd.DataFrame:
+    """Per-run metrics (module docstring)."""
+    success = _summary(ep[ep["matched"] & ep["success_set"]], ["run"], _SUCCESS_COLUMNS)
+    patterns = _summary(ep[ep["pattern_set"]], ["run"], ["n_episodes", *_PATTERN_COLUMNS],
+                        rename={"n_episodes": "n_pattern_episodes"})
+    return info.merge(success, on="run", how="left").merge(patterns, on="run", how="left")
+
+
+def _condition_summary(frame: pd.DataFrame, columns: Sequence[str]) -> pd.DataFrame:
+    from infantroll.analysis.summaries import condition_summary
+
+    if frame.empty:
+        return pd.DataFrame({c: pd.Series(dtype=float) for c in ["condition", *columns]})
+    out = condition_summary(frame, condition=("condition",), model=("run",))
+    return out[["condition", *columns]]
+
+
+def conditions_table(spec: ExperimentSpec, info: pd.DataFrame,
+                     ep: pd.DataFrame) -> pd.DataFrame:
+    """Per-condition metrics (module docstring)."""
+    rows = []
+    for c in spec.all_conditions():
+        runs = info[info["condition"] == c.name]
+        rows.append({"condition": c.name, "role": spec.role(c.name),
+                     "train_body_age": c.body_age, "train_actuation_age": c.actuation_age,
+                     "alpha": c.alpha, "lr": c.lr, "preset": c.preset,
+                     "n_runs": len(runs), "n_done": int((runs["status"] == "done").sum()),
+                     "n_failed": int((runs["status"] == "failed").sum())})
+    base = pd.DataFrame(rows)
+    success = _condition_summary(ep[ep["matched"] & ep["success_set"]], _CONDITION_SUCCESS)
+    patterns = _condition_summary(ep[ep["pattern_set"]], _CONDITION_PATTERN)
+    return base.merge(success, on="condition", how="left").merge(patterns, on="condition",
+                                                                 how="left")
+
+
+def grid_table(info: pd.DataFrame, ep: pd.DataFrame) -> pd.DataFrame:
+    """Success of every run on every evaluated embodiment."""
+    cols = ["n_episodes", "n_success", "success_rate", "successful_model"]
+    per = _summary(ep[ep["success_set"]], ["run", "embodiment"], cols)
+    ages = ep[["run", "embodiment", "body_age", "actuation_age"]].drop_duplicates(
+        ["run", "embodiment"])
+    keep = ["run", "condition", "role", "seed", "train_body_age", "train_actuation_age"]
+    out = per.merge(ages, on=["run", "embodiment"], how="left")
+    return info[keep].merge(out, on="run", how="inner")
+
+
+# -- patterns and divergences ----------------------------------------------------------
+def _distributions(frame: pd.DataFrame, by: Sequence[str]) -> pd.DataFrame:
+    from infantroll.analysis.summaries import pattern_distribution
+
+    if frame.empty:
+        return pd.DataFrame()
+    return pd.concat([pattern_distribution(frame, kind, by=by)
+                      for kind in ("support", "movement")], ignore_index=True)
+
+
+def _share_af(frame: pd.DataFrame) -> pd.Series:
+    from infantroll.analysis.patterns import MOVEMENT_PATTERNS
+
+    in_af = frame["pattern"].isin(MOVEMENT_PATTERNS) | (frame["kind"] == "support")
+    counts = frame["count"].where(in_af, 0)
+    totals = counts.groupby([frame["scope"], frame["group"], frame["kind"]]).transform("sum")
+    return (counts / totals.replace(0, np.nan)).where(in_af)
+
+
+def patterns_table(ep: pd.DataFrame) -> pd.DataFrame:
+    """Support and movement distributions per condition and of the single model."""
+    per_condition = _distributions(ep[ep["pattern_set"]], ["condition"])
+    if not per_condition.empty:
+        per_condition = per_condition.rename(columns={"condition": "group"})
+        per_condition.insert(0, "scope", "condition")
+    single = _distributions(ep[ep["single_model"]], ["run"])
+    if not single.empty:
+        single = single.rename(columns={"run": "group"})
+        single.insert(0, "scope", "single_model")
+    frames = [f for f in (per_condition, single) if not f.empty]
+    if not frames:
+        return pd.DataFrame({c: pd.Series(dtype=object) for c in
+                             ("scope", "group", "kind", "pattern", "count", "share",
+                              "share_af")})
+    out = pd.concat(frames, ignore_index=True)
+    out["share_af"] = _share_af(out)
+    return out
+
+
+def _jsd_rows(frame: pd.DataFrame, by: str, scope: str) -> list[pd.DataFrame]:
+    from infantroll.analysis.reference import ASSIGNMENTS
+    from infantroll.analysis.summaries import jsd_table
+
+    if frame.empty:
+        return []
+    out = []
+    for assignment in ASSIGNMENTS:
+        table = jsd_table(frame, by=(by,), assignment=assignment).rename(columns={by: "group"})
+        table.insert(0, "scope", scope)
+        out.append(table)
+    return out
+
+
+def divergence_table(spec: ExperimentSpec, ep: pd.DataFrame) -> pd.DataFrame:
+    """JSD of every distribution against every real-infant one (module docstring)."""
+    from infantroll.analysis.reference import age_group
+
+    frames = (_jsd_rows(ep[ep["pattern_set"]], "condition", "condition")
+              + _jsd_rows(ep[ep["single_model"]], "run", "single_model"))
+    if not frames:
+        return pd.DataFrame({c: pd.Series(dtype=object) for c in
+                             ("scope", "group", "kind", "study", "infant_group", "assignment",
+                              "n_model", "n_reference", "jsd", "base", "jsd_nats",
+                              "age_matched")})
+    out = pd.concat(frames, ignore_index=True)
+    out["jsd_nats"] = out["jsd"] * np.log(out["base"].astype(float))
+    ages = {c.name: (c.body_age, c.actuation_age) for c in spec.all_conditions()}
+    runs = ep.drop_duplicates("run").set_index("run")["condition"].to_dict()
+
+    def matched(group: str, infant_group: str) -> bool:
+        body, act = ages[runs.get(group, group)]
+        return age_group(body) == infant_group and age_group(act) == infant_group
+
+    out["age_matched"] = [matched(g, i) for g, i in zip(out["group"], out["infant_group"],
+                                                         strict=True)]
+    return out
+
+
+def reference_tables() -> dict[str, pd.DataFrame]:
+    """Real-infant pattern percentages (both K16 assignments) and durations."""
+    from infantroll.analysis.reference import (
+        ASSIGNMENTS,
+        real_infant_durations,
+        real_infant_patterns,
+    )
+
+    patterns = pd.concat([real_infant_patterns(a) for a in ASSIGNMENTS], ignore_index=True)
+    totals = patterns.groupby(["study", "infant_group", "kind", "assignment"])["percent"]
+    patterns["share_af"] = patterns["percent"] / totals.transform("sum")
+    return {"reference_patterns": patterns, "reference_durations": real_infant_durations()}
+
+
+# -- sweep and training curves ---------------------------------------------------------
+def sweep_table(spec: ExperimentSpec, conditions: pd.DataFrame) -> pd.DataFrame:
+    """Success per swept value at the sweep age (empty without a sweep)."""
+    columns = ["parameter", "value", "selected", "condition", "n_models",
+               "n_successful_models", "share_successful_models", "mean_success_rate"]
+    if spec.sweep is None:
+        return pd.DataFrame({c: pd.Series(dtype=object) for c in columns})
+    from infantroll.train.config import ppo_preset
+
+    s = spec.sweep
+    alpha0, lr0 = DEFAULT_ALPHA, ppo_preset(s.preset).learning_rate
+    rows = []
+    for c in spec.all_conditions():
+        if (c.body_age, c.actuation_age, c.preset) != (s.body_age, s.actuation_age, s.preset):
+            continue
+        if c.lr == lr0:
+            rows.append({"parameter": "alpha", "value": c.alpha, "selected": c.alpha == alpha0,
+                         "condition": c.name})
+        if c.alpha == alpha0:
+            rows.append({"parameter": "lr", "value": c.lr, "selected": c.lr == lr0,
+                         "condition": c.name})
+    stats = conditions[["condition", *columns[4:]]]
+    out = pd.DataFrame(rows, columns=columns[:4]).merge(stats, on="condition", how="left")
+    return out.sort_values(["parameter", "value"], ignore_index=True)
+
+
+def learning_curves(jobs: Sequence[Job], info: pd.DataFrame) -> pd.DataFrame:
+    """Training progress of every finished run."""
+    from infantroll.train.run import PROGRESS_FILE
+
+    meta = info.set_index("run")
+    frames = []
+    for job in jobs:
+        path = job.run_dir / PROGRESS_FILE
+        if meta.at[job.job_id, "status"] != "done" or not path.is_file():
+            continue
+        frame = pd.read_csv(path)
+        frame = frame[[c for c in _CURVE_COLUMNS if c in frame.columns]].copy()
+        for col in ("train_body_age", "lr", "alpha", "seed", "role", "condition"):
+            frame.insert(0, col, meta.at[job.job_id, col])
+        frame.insert(0, "run", job.job_id)
+        frames.append(frame)
+    if not frames:
+        return pd.DataFrame({c: pd.Series(dtype=float) for c in
+                             ("run", "condition", "role", "seed", "alpha", "lr",
+                              "train_body_age", *_CURVE_COLUMNS)})
+    return pd.concat(frames, ignore_index=True)
+
+
+def actuation_table(spec: ExperimentSpec, jobs: Sequence[Job], ep: pd.DataFrame) -> pd.DataFrame:
+    """Fig. 6b traces: the first episode of each movement pattern of the single model."""
+    from infantroll.analysis.patterns import MOVEMENT_PATTERNS
+    from infantroll.rollouts.evaluate import EVAL_DIR
+    from infantroll.rollouts.records import load_evaluation
+
+    columns = ["run", "episode", "movement", "support", "direction", "part", "t_s",
+               "actuation", "t_side_lying"]
+    chosen = ep[ep["single_model"] & ep["included"].astype(bool)]
+    rows: list[dict[str, Any]] = []
+    if not chosen.empty:
+        run = chosen["run"].iloc[0]
+        job = next(j for j in jobs if j.job_id == run)
+        c = spec.condition(job.condition)
+        record = load_evaluation(job.run_dir / EVAL_DIR
+                                 / embodiment_name(c.body_age, c.actuation_age))
+        for pattern in MOVEMENT_PATTERNS:
+            hits = chosen[chosen["movement"] == pattern].sort_values("episode")
+            if not hits.empty:
+                rows += _trace_rows(record, hits.iloc[0], run)
+    return pd.DataFrame(rows, columns=columns)
+
+
+def _trace_rows(record: Any, row: pd.Series, run: str) -> list[dict[str, Any]]:
+    from infantroll.analysis.actuation import actuation_profiles, ipsi_contra_profiles
+
+    i = int(row["episode"])
+    ctrl = record.ctrl[i, record.episode_slice(i)]
+    try:
+        parts = ipsi_contra_profiles(actuation_profiles(ctrl, fs=1.0 / record.dt),
+                                     row["direction"])
+    except ValueError:  # too short for the zero-phase filter
+        return []
+    out = []
+    for part, values in parts.items():
+        for k, value in enumerate(values):
+            out.append({"run": run, "episode": i, "movement": row["movement"],
+                        "support": row["support"], "direction": row["direction"],
+                        "part": part, "t_s": k * record.dt, "actuation": float(value),
+                        "t_side_lying": float(row["t_side_lying"])})
+    return out
+
+
+# -- all together ----------------------------------------------------------------------
+def build_tables(spec: ExperimentSpec, jobs: Sequence[Job]) -> dict[str, pd.DataFrame]:
+    """Every table of the module docstring, from the run folders of ``jobs``."""
+    info = run_info(spec, jobs)
+    ep = episode_frame(spec, jobs, info)
+    conditions = conditions_table(spec, info, ep)
+    tables = {
+        "runs": runs_table(info, ep),
+        "episodes": ep,
+        "conditions": conditions,
+        "grid": grid_table(info, ep),
+        "patterns": patterns_table(ep),
+        "jsd": divergence_table(spec, ep),
+        "sweep": sweep_table(spec, conditions),
+        "learning_curves": learning_curves(jobs, info),
+        "actuation": actuation_table(spec, jobs, ep),
+        "jobs": job_table(jobs),
+        **reference_tables(),
+    }
+    return tables
+
+
+def _write_parquet(path: Path, frame: pd.DataFrame) -> None:
+    buf = io.BytesIO()
+    frame.to_parquet(buf, index=False)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def aggregate(spec: ExperimentSpec, exp_dir: Path | str,
+              jobs: Sequence[Job] | None = None) -> Path:
+    """Write every table to ``exp_dir/tables/`` (atomically, file by file).
+
+    Returns
+    -------
+    pathlib.Path
+        The tables folder.
+    """
+    exp_dir = Path(exp_dir)
+    jobs = list(jobs) if jobs is not None else expand_jobs(spec, exp_dir)
+    out = exp_dir / TABLES_DIR
+    for name, frame in build_tables(spec, jobs).items():
+        _write_parquet(out / f"{name}.parquet", frame)
+    return out
+
+
+def load_tables(exp_dir: Path | str) -> dict[str, pd.DataFrame]:
+    """Read the tables of an experiment folder.
+
+    Raises
+    ------
+    FileNotFoundError
+        If the folder has no tables yet (the message names the command that makes them).
+    """
+    folder = Path(exp_dir) / TABLES_DIR
+    missing = [n for n in TABLES if not (folder / f"{n}.parquet").is_file()]
+    if missing:
+        raise FileNotFoundError(f"{folder} lacks {missing}: run `infantroll experiment run "
+                                f"SPEC --out {exp_dir}` first")
+    return {n: pd.read_parquet(folder / f"{n}.parquet") for n in TABLES}

@@ -1,0 +1,87 @@
+"""Fig. 3: disentangled cross-embodiment success (body age x actuation age)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from infantroll.figures.style import AGE_CMAP, age_label, new_figure, no_data, require
+
+
+def grid_shares(grid: pd.DataFrame) -> pd.DataFrame:
+    """Share of successful models per (training condition, body age, actuation age).
+
+    Parameters
+    ----------
+    grid : pandas.DataFrame
+        The ``grid`` table (one row per run and evaluated embodiment).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``condition``, ``train_body_age``, ``body_age``, ``actuation_age``, ``n_models``,
+        ``n_successful_models``, ``share_successful_models``, ``mean_success_rate``; only
+        main conditions trained with matching ages.
+    """
+    require(grid, ["condition", "train_body_age", "train_actuation_age", "body_age",
+                   "actuation_age", "successful_model", "success_rate"], "grid")
+    rows = grid[grid["train_body_age"] == grid["train_actuation_age"]]
+    if "role" in rows:
+        rows = rows[rows["role"] == "main"]
+    keys = ["condition", "train_body_age", "body_age", "actuation_age"]
+    if rows.empty:
+        return pd.DataFrame(columns=[*keys, "n_models", "n_successful_models",
+                                     "share_successful_models", "mean_success_rate"])
+    successful = rows["successful_model"].astype(bool)
+    out = rows.assign(successful=successful).groupby(keys, as_index=False).agg(
+        n_models=("successful", "size"), n_successful_models=("successful", "sum"),
+        share_successful_models=("successful", "mean"),
+        mean_success_rate=("success_rate", "mean"))
+    return out
+
+
+def cross_embodiment(grid: pd.DataFrame, value: str = "share_successful_models") -> Figure:
+    """Fig. 3: one heatmap per training age; x body age, y actuation age.
+
+    Parameters
+    ----------
+    grid : pandas.DataFrame
+        The ``grid`` table.
+    value : {"share_successful_models", "mean_success_rate"}
+        Cell value: share of the condition's models that are successful (>= 75 %) on
+        that embodiment (the paper's), or their mean episode success rate.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    shares = grid_shares(grid)
+    conditions = shares.drop_duplicates("condition").sort_values("train_body_age")
+    n = max(1, len(conditions))
+    fig = new_figure(2.6 * n + 0.8, 2.9)
+    axes = fig.subplots(1, n, squeeze=False)[0]
+    if conditions.empty:
+        no_data(axes[0], "no cross-embodiment evaluations")
+        return fig
+    ages = np.sort(np.unique(np.concatenate([shares["body_age"], shares["actuation_age"]])))
+    image = None
+    for ax, (_, cond) in zip(axes, conditions.iterrows(), strict=True):
+        cells = shares[shares["condition"] == cond["condition"]]
+        matrix = np.full((len(ages), len(ages)), np.nan)
+        for _, cell in cells.iterrows():
+            i = int(np.searchsorted(ages, cell["actuation_age"]))
+            j = int(np.searchsorted(ages, cell["body_age"]))
+            matrix[i, j] = 100 * cell[value]
+        image = ax.imshow(matrix, origin="lower", cmap=AGE_CMAP, vmin=0, vmax=100)
+        for (i, j), v in np.ndenumerate(matrix):
+            if np.isfinite(v):
+                ax.text(j, i, f"{v:.0f}", ha="center", va="center", fontsize=8)
+        ax.set_xticks(range(len(ages)), [f"{a:g}" for a in ages])
+        ax.set_yticks(range(len(ages)), [f"{a:g}" for a in ages])
+        ax.set_xlabel("body age (mo)")
+        ax.set_title(f"trained at {age_label(cond['train_body_age'])}", fontsize=10)
+    axes[0].set_ylabel("actuation age (mo)")
+    label = "successful models (%)" if value == "share_successful_models" else "success (%)"
+    fig.colorbar(image, ax=list(axes), shrink=0.8, label=label)
+    return fig

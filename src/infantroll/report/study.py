@@ -1,0 +1,284 @@
+"""``infantroll report EXP_DIR``: every paper figure plus report.md / report.html.
+
+Reads only the experiment's tables (``tables/*.parquet``) and ``experiment.toml``,
+so a report can be rebuilt at any time, also while runs are still missing (their
+absence is listed).
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from infantroll.atomic import atomic_write_text
+from infantroll.experiments.costs import ANCHOR_COSTS, estimate_wall_time, measured_costs
+from infantroll.experiments.jobs import SPEC_FILE
+from infantroll.experiments.presets import preset
+from infantroll.experiments.progress import format_seconds
+from infantroll.experiments.spec import ExperimentSpec, spec_from_dict
+from infantroll.experiments.tables import load_tables
+from infantroll.figures.embodiment import grid_shares
+from infantroll.figures.paper import infant_groups, paper_figures
+from infantroll.figures.statistics import main_conditions
+from infantroll.figures.style import save_figure
+from infantroll.report.claims import PAPER_TR_VELOCITY, findings, matched_jsd, pct
+from infantroll.report.document import Bullets, Document, Heading, Image, Paragraph
+
+REPORT_DIR = "report"
+FIGURES_DIR = "figures"
+#: Node counts for the wall-time estimate (19 = the authors' lab hosts).
+ESTIMATE_NODES: tuple[int, ...] = (1, 4, 19, 64)
+#: Measured runs shorter than this are not extrapolated to the paper's 1e6 timesteps.
+MIN_EXTRAPOLATION_STEPS = 100_000
+Tables = Mapping[str, pd.DataFrame]
+
+
+def _num(value: float, fmt: str = ".2f") -> str:
+    return "n/a" if value is None or pd.isna(value) else format(float(value), fmt)
+
+
+def _mean_sd(mean: float, sd: float, fmt: str = ".2f") -> str:
+    if pd.isna(mean):
+        return "n/a"
+    return f"{mean:{fmt}} ± {sd:{fmt}}" if not pd.isna(sd) else f"{mean:{fmt}}"
+
+
+def _plural(n: int, word: str) -> str:
+    return f"{n} {word}{'' if n == 1 else 's'}"
+
+
+# -- sections --------------------------------------------------------------------------
+def _overview(doc: Document, spec: ExperimentSpec, tables: Tables) -> None:
+    runs = tables["runs"]
+    plan = spec.evaluation
+    conds = ", ".join(f"{c.name} ({_plural(len(c.seeds), 'seed')})"
+                      for c in spec.all_conditions())
+    doc.add(Heading("Experiment"), Bullets((
+        f"conditions: {conds}",
+        f"budget: {spec.timesteps:,} timesteps per run; presets: "
+        f"{', '.join(sorted({c.preset for c in spec.all_conditions()}))}",
+        f"evaluation: {_plural(plan.episodes, 'episode')} per model and embodiment "
+        f"({plan.embodiments}); pattern episodes {plan.analysed_episodes}; single model "
+        f"{plan.single_model or '-'} seed {plan.single_model_seed} with "
+        f"{plan.single_model_episodes} episodes",
+        f"runs: {int((runs['status'] == 'done').sum())} of {len(runs)} done, "
+        f"{int((runs['status'] == 'failed').sum())} failed",
+    )))
+
+
+def _findings(doc: Document, tables: Tables) -> None:
+    doc.add(Heading("Findings next to the paper's claims"),
+            Paragraph("Verdicts compare the direction or threshold of each claim; the "
+                      "paper's figures are not available, so most of its numbers are "
+                      "qualitative."))
+    doc.table(("fig.", "paper's claim", "paper", "this experiment", "verdict"),
+              [(f.figure, f.claim, f.paper, f.ours, f.verdict) for f in findings(tables)])
+
+
+def _age_table(doc: Document, tables: Tables) -> None:
+    rows = main_conditions(tables["conditions"])
+    doc.table(("age", "models", "successful", "share", "mean episode success",
+               "median side-lying", "mean ± SD (s)", "rolls"),
+              [(f"{r.train_body_age:g} mo", _num(r.n_models, ".0f"),
+                _num(r.n_successful_models, ".0f"), pct(r.share_successful_models),
+                pct(r.mean_success_rate),
+                "n/a" if pd.isna(r.duration_s_median) else f"{1000 * r.duration_s_median:.0f} ms",
+                _mean_sd(r.duration_s_mean, r.duration_s_sd), _num(r.duration_s_n, ".0f"))
+               for r in rows.itertuples()])
+
+
+def _velocity_table(doc: Document, tables: Tables) -> None:
+    rows = main_conditions(tables["conditions"])
+    doc.table(("age", "TR", "CA", "CL", "TR (authors' figure data)"),
+              [(f"{r.train_body_age:g} mo", _mean_sd(r.v_TR_mean, r.v_TR_sd),
+                _mean_sd(r.v_CA_mean, r.v_CA_sd), _mean_sd(r.v_CL_mean, r.v_CL_sd),
+                _num(PAPER_TR_VELOCITY.get(r.train_body_age, np.nan)))
+               for r in rows.itertuples()])
+
+
+def _grid_table(doc: Document, tables: Tables) -> None:
+    cells = grid_shares(tables["grid"])
+    if cells.empty:
+        doc.add(Paragraph("No cross-embodiment evaluations in this experiment."))
+        return
+    bodies = sorted(cells["body_age"].unique())
+    rows = []
+    for (cond, act), sub in cells.groupby(["condition", "actuation_age"]):
+        by_body = sub.set_index("body_age")["share_successful_models"]
+        rows.append((cond, f"{act:g}", *[pct(by_body.get(b, np.nan)) for b in bodies]))
+    doc.table(("trained", "actuation age", *[f"body {b:g}" for b in bodies]), rows)
+
+
+def _jsd_table(doc: Document, tables: Tables) -> None:
+    rows = matched_jsd(tables)
+    if rows.empty:
+        doc.add(Paragraph("No classified rolls at 6 or 9 months yet, so no JSDs."))
+        return
+    doc.table(("MIMo", "kind", "study", "group", "K16 rows", "rolls (MIMo)", "JSD (nats)",
+               "JSD (bits)"),
+              [(r.group, r.kind, r.study, r.infant_group, r.assignment, _num(r.n_model, ".0f"),
+                _num(r.jsd_nats, ".3f"), _num(r.jsd * np.log(r.base) / np.log(2.0), ".3f"))
+               for r in rows.itertuples()])
+
+
+def _unique_table(doc: Document, tables: Tables) -> None:
+    runs = tables["runs"]
+    rows = []
+    for cond in infant_groups(tables["conditions"]).values():
+        sub = runs[(runs["condition"] == cond) & (runs["n_included"].fillna(0) > 0)]
+        if sub.empty:
+            continue
+        rows.append((cond, len(sub), pct((sub["n_unique_movement"] == 1).mean()),
+                     pct((sub["n_unique_support"] == 1).mean()),
+                     pct((sub["n_unique_patterns"] == 1).mean()),
+                     _num(sub["n_unique_movement"].mean())))
+    if rows:
+        doc.table(("condition", "models", "one movement pattern", "one support pattern",
+                   "one combined", "mean movement patterns"), rows)
+
+
+def _sweep_table(doc: Document, tables: Tables) -> None:
+    sweep = tables["sweep"]
+    if sweep.empty:
+        doc.add(Paragraph("No sweep in this experiment."))
+        return
+    doc.table(("parameter", "value", "selected", "models", "successful", "share"),
+              [(r.parameter, f"{r.value:g}", "yes" if r.selected else "",
+                _num(r.n_models, ".0f"), _num(r.n_successful_models, ".0f"),
+                pct(r.share_successful_models)) for r in sweep.itertuples()])
+
+
+_FIGURE_TABLES = {"fig2a_success": _age_table, "fig2c_velocities": _velocity_table,
+                  "fig3_cross_embodiment": _grid_table, "fig4_patterns": _jsd_table,
+                  "fig5_unique_patterns": _unique_table, "fig7_sweep": _sweep_table}
+
+
+def _figures(doc: Document, tables: Tables, out: Path, assignment: str) -> list[Path]:
+    doc.add(Heading("Figures"))
+    written = []
+    for fig in paper_figures(assignment):
+        written += save_figure(fig.build(tables), out / FIGURES_DIR / fig.key)
+        doc.add(Heading(fig.title, level=3),
+                Image(f"{FIGURES_DIR}/{fig.key}.png", fig.caption))
+        if fig.key in _FIGURE_TABLES:
+            _FIGURE_TABLES[fig.key](doc, tables)
+    return written
+
+
+def _failures(doc: Document, tables: Tables) -> None:
+    jobs = tables["jobs"]
+    bad = jobs[jobs["status"] != "done"]
+    doc.add(Heading("Failed or missing runs"))
+    if bad.empty:
+        doc.add(Paragraph("None: every planned run finished."))
+        return
+    doc.table(("run", "status", "attempts", "error"),
+              [(r.run, r.status, r.attempts, r.error or "") for r in bad.itertuples()])
+
+
+def _costs(doc: Document, tables: Tables) -> None:
+    jobs = tables["jobs"]
+    measured = measured_costs(jobs)
+    doc.add(Heading("Compute cost"))
+    spent = float(jobs["total_s"].sum())
+    text = (f"This experiment: {format_seconds(spent)} of job time ({spent / 3600:.2f} "
+            "core-hours).")
+    costs = measured or ANCHOR_COSTS
+    trained = jobs.loc[jobs["trained_steps"] > 0, "trained_steps"]
+    if measured is not None and trained.median() < MIN_EXTRAPOLATION_STEPS:
+        # Short runs are dominated by start-up costs; scaled to 1e6 steps they mislead.
+        text += (f" Its runs are too short to extrapolate from (median "
+                 f"{trained.median():,.0f} timesteps, measured "
+                 f"{1e6 * measured.train_s_per_timestep:,.0f} s per 1e6 timesteps), so "
+                 "the estimate uses the project's performance anchors.")
+        costs = ANCHOR_COSTS
+    doc.add(Paragraph(
+        f"{text} Per-unit costs used below ({costs.source}): "
+        f"{1e6 * costs.train_s_per_timestep:.0f} s per 1e6 timesteps, "
+        f"{costs.eval_s_per_episode:.2f} s per evaluation episode, "
+        f"{costs.analysis_s_per_episode:.3f} s per analysed episode, "
+        f"{costs.overhead_s:.0f} s per job."))
+    paper = preset("paper")
+    rows = []
+    for nodes in ESTIMATE_NODES:
+        est = estimate_wall_time(paper, costs, nodes=nodes)
+        rows.append((nodes, est.jobs, f"{est.core_hours:.0f}", format_seconds(est.wall_s)))
+    doc.table(("nodes (1 job each)", "jobs", "core-hours", "wall time of the paper grid"),
+              rows)
+
+
+def _notes(doc: Document) -> None:
+    doc.add(Heading("Conventions"), Bullets((
+        "A model is successful if it rolls in at least 75 % of its evaluation episodes "
+        "(paper: 30 of 40); the authors' later tools use > 75 %.",
+        "Roll duration: episode start to first sample with rho >= 0.5, successful "
+        "episodes only; the policy is deterministic, evaluation seeds 1000, 1001, ...",
+        "Pattern statistics use the first pattern episodes of each model's trained "
+        "embodiment; movement shares are renormalised over A-F ('other' dropped), as the "
+        "authors do before computing JSDs.",
+        "JSDs are given in nats (the authors' natural log, so the paper's 0.3 applies) "
+        "and bits (bounded by 1, as the paper's wording assumes).",
+        "K16 movement rows: 'corrected' swaps the age groups of the authors' hard-coded "
+        "rows (consistent with K16's roll counts); 'paper' keeps the authors' labelling. "
+        "Fig. 4 uses 'corrected'; the JSD table lists both.",
+    )))
+
+
+# -- entry point -----------------------------------------------------------------------
+def _load_spec(exp_dir: Path) -> ExperimentSpec:
+    path = exp_dir / SPEC_FILE
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} not found: {exp_dir} is not an experiment folder "
+                                "(run `infantroll experiment run SPEC --out DIR` first)")
+    return spec_from_dict(tomllib.loads(path.read_text(encoding="utf-8")))
+
+
+def build_report(exp_dir: Path, tables: Tables, spec: ExperimentSpec, *,
+                 assignment: str = "corrected") -> Document:
+    """The report document; figures are written into ``exp_dir/report/figures/``."""
+    out = exp_dir / REPORT_DIR
+    doc = Document(f"infantroll study report: {spec.name}")
+    doc.add(Paragraph("Reproduction of Philipp, López & Triesch (ICDL 2026), 'Embodiment "
+                      "Shapes Rolling Behavior in a Multimodal Infant Model', from the "
+                      f"tables in {exp_dir.name}/tables/."))
+    _overview(doc, spec, tables)
+    _findings(doc, tables)
+    _figures(doc, tables, out, assignment)
+    _failures(doc, tables)
+    _costs(doc, tables)
+    _notes(doc)
+    return doc
+
+
+def write_report(exp_dir: Path | str, *, assignment: str = "corrected") -> Path:
+    """Write every paper figure (PNG and PDF), ``report.md`` and ``report.html``.
+
+    Parameters
+    ----------
+    exp_dir : pathlib.Path or str
+        An experiment folder (``experiment.toml`` and ``tables/``).
+    assignment : {"corrected", "paper"}
+        K16 movement-row assignment used in Fig. 4.
+
+    Returns
+    -------
+    pathlib.Path
+        ``exp_dir/report``.
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``exp_dir`` is not an experiment folder or has no tables yet.
+    """
+    exp_dir = Path(exp_dir).resolve()
+    spec = _load_spec(exp_dir)
+    tables = load_tables(exp_dir)
+    doc = build_report(exp_dir, tables, spec, assignment=assignment)
+    out = exp_dir / REPORT_DIR
+    atomic_write_text(out / "report.md", doc.markdown())
+    atomic_write_text(out / "report.html", doc.html())
+    return out

@@ -1,0 +1,97 @@
+import json
+
+import pytest
+
+from infantroll.experiments.jobs import expand_jobs, is_done, read_state, run_job
+from infantroll.experiments.spec import spec_from_dict
+from infantroll.train.run import checkpoints, read_meta
+
+from .helpers import TINY_EVALUATION, tiny_values
+
+
+def test_expand_jobs_plans_grid_patterns_single_model_and_sweep(tmp_path):
+    spec = spec_from_dict(tiny_values(evaluation=TINY_EVALUATION, sweep={"alpha": [0.04]}))
+    jobs = {j.job_id: j for j in expand_jobs(spec, tmp_path)}
+    assert list(jobs) == ["age3_seed0", "age9_seed0", "age9_alpha0.04_seed0"]
+    grid = jobs["age3_seed0"].evaluations
+    assert [e.embodiment for e in grid] == ["body3_act3", "body9_act3", "body3_act9",
+                                           "body9_act9"]
+    assert [e.episodes for e in grid] == [2, 1, 1, 1]  # trained embodiment: pattern episodes
+    assert jobs["age9_seed0"].evaluations[0].episodes == 3  # the single model
+    sweep = jobs["age9_alpha0.04_seed0"]
+    assert sweep.role == "sweep" and [e.episodes for e in sweep.evaluations] == [1]
+    assert sweep.config.env.alpha == 0.04
+    assert sweep.run_dir == tmp_path.resolve() / "runs" / "age9_alpha0.04_seed0"
+
+
+def test_fingerprint_follows_what_is_computed_not_where(tmp_path):
+    spec = spec_from_dict(tiny_values())
+    a, b = expand_jobs(spec, tmp_path / "a")[0], expand_jobs(spec, tmp_path / "b")[0]
+    assert a.fingerprint() == b.fingerprint()
+    more = expand_jobs(spec_from_dict(tiny_values(evaluation={"episodes": 2})), tmp_path)[0]
+    assert more.fingerprint() != a.fingerprint()
+
+
+@pytest.fixture(scope="module")
+def finished_job(tmp_path_factory):
+    spec = spec_from_dict(tiny_values(ages=(3,), evaluation={"episodes": 2}))
+    job = expand_jobs(spec, tmp_path_factory.mktemp("jobs"))[0]
+    return job, run_job(job)
+
+
+def test_run_job_trains_evaluates_analyses_and_records_state(finished_job):
+    job, result = finished_job
+    assert result.ok, result.traceback
+    assert result.train_mode == "trained" and result.trained_steps == 256
+    assert result.stages == ("train:trained", "eval:body3_act3", "analysis")
+    assert (job.run_dir / "model.zip").is_file()
+    assert (job.run_dir / "analysis" / "episodes.parquet").is_file()
+    state = read_state(job)
+    assert state["status"] == "done" and state["fingerprint"] == job.fingerprint()
+    assert is_done(job) and len(state["history"]) == 1
+
+
+def test_run_job_again_skips_every_finished_stage(finished_job):
+    job, _ = finished_job
+    meta = read_meta(job.run_dir)
+    again = run_job(job, attempt=2)
+    assert again.ok and again.stages == ("train:skipped", "analysis:skipped")
+    assert read_meta(job.run_dir)["finished"] == meta["finished"]
+
+
+def test_run_job_resumes_a_partial_run_from_its_checkpoint(finished_job):
+    job, _ = finished_job
+    # Make the run look killed after its first checkpoint.
+    (job.run_dir / "model.zip").unlink()
+    first, *later = checkpoints(job.run_dir)
+    for _, path in later:
+        path.unlink()
+    meta = read_meta(job.run_dir)
+    meta.update(status="running", timesteps=first[0])
+    (job.run_dir / "meta.json").write_text(json.dumps(meta))
+    result = run_job(job, attempt=3)
+    assert result.ok, result.traceback
+    assert result.train_mode == "resumed" and result.trained_steps == 256 - first[0]
+    assert read_meta(job.run_dir)["resumed_at"][0]["timesteps"] == first[0]
+
+
+def test_a_failing_job_returns_its_error_and_marks_the_state(tmp_path):
+    job = expand_jobs(spec_from_dict(tiny_values(ages=(3,))), tmp_path)[0]
+    job.run_dir.parent.mkdir(parents=True)
+    job.run_dir.write_text("not a folder")  # e.g. a disk problem: the run cannot start
+    result = run_job(job)
+    assert not result.ok and "FileExistsError" in result.error
+    assert "Traceback" in result.traceback
+    state = read_state(job)
+    assert state["status"] == "failed" and state["error"] == result.error
+    assert not is_done(job)
+
+
+def test_a_run_folder_with_another_config_is_not_touched(tmp_path):
+    spec = spec_from_dict(tiny_values(ages=(3,)))
+    job = expand_jobs(spec, tmp_path)[0]
+    from infantroll.train.run import prepare_run
+
+    prepare_run(job.config.with_overrides({"env.alpha": 0.5}), job.run_dir)
+    result = run_job(job)
+    assert not result.ok and "another configuration" in result.error

@@ -1,0 +1,120 @@
+import tomllib
+
+import pytest
+
+from infantroll.experiments.presets import PRESETS, preset
+from infantroll.experiments.spec import load_spec, save_spec, spec_from_dict
+
+from .helpers import tiny_values, write_spec
+
+MINIMAL = """
+name = "tiny"
+seeds = [0, 1]
+timesteps = 2048
+[[conditions]]
+body_age = 3          # actuation_age defaults to body_age; alpha, lr, preset optional
+[[conditions]]
+body_age = 9
+[evaluation]
+episodes = 2
+"""
+
+
+def test_minimal_spec_from_the_issue_loads_with_defaults(tmp_path):
+    path = tmp_path / "tiny.toml"
+    path.write_text(MINIMAL)
+    spec = load_spec(path)
+    assert [c.name for c in spec.conditions] == ["age3", "age9"]
+    c3 = spec.conditions[0]
+    assert (c3.actuation_age, c3.alpha, c3.lr, c3.preset, c3.seeds) == (3.0, 0.02, 3e-4,
+                                                                       "paper", (0, 1))
+    assert spec.evaluation.episodes == 2 and spec.evaluation.embodiments == "matched"
+    assert spec.checkpoint_every == 2048 and spec.n_runs == 4
+    config = spec.train_config(c3, 1)
+    assert (config.seed, config.total_timesteps, config.env.body_age) == (1, 2048, 3.0)
+
+
+def test_resolved_spec_round_trips_through_toml(tmp_path):
+    spec = spec_from_dict(tiny_values(sweep={"alpha": [0.04], "lr": [1e-3]}))
+    save_spec(tmp_path / "experiment.toml", spec)
+    again = spec_from_dict(tomllib.loads((tmp_path / "experiment.toml").read_text()))
+    assert again == spec and again.to_dict() == spec.to_dict()
+
+
+@pytest.mark.parametrize("values, key", [
+    ({"colour": "red"}, "colour"),
+    ({"evaluation": {"episodes": 1, "embodiment": "grid"}}, "embodiment"),
+    ({"conditions": [{"body_age": 3, "age": 3}]}, "age"),
+    ({"sweep": {"alphas": [0.1]}}, "alphas"),
+    ({"env": {"max_step": 10}}, "max_step"),
+    ({"env": {"alpha": 0.1}}, "alpha"),  # a condition's setting, not a global one
+])
+def test_unknown_keys_name_the_key_and_the_allowed_ones(values, key):
+    with pytest.raises(ValueError, match=rf"unknown key\(s\) \['{key}'\].*allowed"):
+        spec_from_dict(tiny_values(**values))
+
+
+@pytest.mark.parametrize("values, match", [
+    ({"timesteps": "many"}, "timesteps"),
+    ({"timesteps": True}, "timesteps"),
+    ({"seeds": [0, 0]}, "twice"),
+    ({"conditions": [{"body_age": 30}]}, "outside the supported range"),
+    ({"conditions": [{"body_age": 3}, {"body_age": 3}]}, "unique"),
+    ({"conditions": [{"body_age": 3, "preset": "turbo"}]}, "not a PPO preset"),
+    ({"evaluation": {"embodiments": "all"}}, "embodiments"),
+    ({"evaluation": {"single_model_episodes": 5, "single_model": "age7"}}, "age7"),
+    ({"ppo": {"batch_size": 100}}, "batch_size"),
+])
+def test_bad_values_are_rejected_with_the_key(values, match):
+    with pytest.raises(ValueError, match=match):
+        spec_from_dict(tiny_values(**values))
+
+
+def test_seed_count_shorthand_and_per_condition_seeds():
+    spec = spec_from_dict(tiny_values(seeds=3, conditions=[{"body_age": 9, "seeds": 5},
+                                                           {"body_age": 6}]))
+    assert [c.seeds for c in spec.conditions] == [tuple(range(5)), (0, 1, 2)]
+
+
+def test_sweep_adds_only_new_points_and_keeps_the_defaults():
+    spec = spec_from_dict(tiny_values(ages=(9,), sweep={"alpha": [0.02, 0.04],
+                                                        "lr": [3e-4, 1e-3], "seeds": 2}))
+    assert [c.name for c in spec.sweep_conditions()] == ["age9_alpha0.04", "age9_lr0.001"]
+    assert spec.role("age9") == "main" and spec.role("age9_lr0.001") == "sweep"
+    # Without a matching main condition the selected point is trained by the sweep.
+    alone = spec_from_dict(tiny_values(ages=(3,), sweep={"alpha": [0.04]}))
+    assert [c.name for c in alone.sweep_conditions()] == ["age9", "age9_alpha0.04"]
+
+
+def test_single_model_defaults_to_first_nine_month_condition():
+    spec = spec_from_dict(tiny_values(ages=(3, 9), evaluation={"single_model_episodes": 7}))
+    assert spec.single_model_run() == ("age9", 0)
+    assert spec.evaluation.single_model == "age9"
+
+
+def test_presets_match_the_paper_and_stay_small():
+    paper = preset("paper")
+    main = {c.name: len(c.seeds) for c in paper.conditions}
+    assert main == {"age1": 18, "age3": 18, "age6": 18, "age9": 36}
+    assert paper.timesteps == 1_000_000
+    plan = paper.evaluation
+    assert (plan.episodes, plan.embodiments, plan.grid_ages, plan.pattern_episodes,
+            plan.single_model_episodes) == (40, "grid", (1, 3, 6, 9), 100, 1000)
+    sweep = {(c.alpha, c.lr) for c in paper.all_conditions() if c.body_age == 9}
+    assert {a for a, lr in sweep if lr == 3e-4} == {0.01, 0.02, 0.04, 0.06, 0.08}
+    assert {lr for a, lr in sweep if a == 0.02} == {5e-5, 1e-4, 2e-4, 3e-4, 1e-3}
+    quick = preset("quick")
+    assert quick.n_runs <= 8 and quick.timesteps <= 25_000
+    assert set(PRESETS) == {"paper", "quick"}
+
+
+def test_load_spec_accepts_preset_names_and_explains_unknown_sources(tmp_path):
+    assert load_spec("quick") == preset("quick")
+    with pytest.raises(FileNotFoundError, match="presets"):
+        load_spec(tmp_path / "missing.toml")
+    bad = write_spec(tmp_path / "bad.toml", {"name": "x"})
+    with pytest.raises(ValueError, match="conditions"):
+        load_spec(bad)
+    (tmp_path / "broken.toml").write_text("name = ")
+    with pytest.raises(ValueError, match="not valid TOML"):
+        load_spec(tmp_path / "broken.toml")

@@ -1,0 +1,44 @@
+import re
+
+import pytest
+
+from infantroll.report import write_report
+
+
+@pytest.fixture(scope="module")
+def report(synthetic_exp):
+    return write_report(synthetic_exp)
+
+
+def test_report_writes_every_figure_as_png_and_pdf(report):
+    for fmt in ("png", "pdf"):
+        files = sorted((report / "figures").glob(f"*.{fmt}"))
+        assert [f.stem for f in files] == [
+            "fig2a_success", "fig2b_durations", "fig2c_velocities", "fig3_cross_embodiment",
+            "fig4_patterns", "fig5_unique_patterns", "fig6a_single_model", "fig6b_actuation",
+            "fig7_sweep"]
+        assert all(f.stat().st_size > 0 for f in files)
+
+
+def test_markdown_states_findings_next_to_the_papers_claims(report):
+    md = (report / "report.md").read_text()
+    assert "## Findings next to the paper's claims" in md
+    assert "| 2a | Increasingly older bodies reach higher success rates |" in md
+    assert re.search(r"max 0\.\d+ nats", md)
+    assert "![" in md and "figures/fig4_patterns.png" in md
+    assert "wall time of the paper grid" in md
+    assert "None: every planned run finished." in md
+
+
+def test_html_has_the_same_content(report):
+    md = (report / "report.md").read_text()
+    html = (report / "report.html").read_text()
+    headings = re.findall(r"^#{2,4} (.+)$", md, flags=re.M)
+    assert headings and all(h.replace("&", "&amp;").replace("'", "&#x27;") in html
+                            for h in headings)
+    assert html.count("<img ") == md.count("![") == 9
+
+
+def test_report_needs_an_experiment_folder(tmp_path):
+    with pytest.raises(FileNotFoundError, match="experiment run"):
+        write_report(tmp_path)
