@@ -67,15 +67,40 @@ def _rho_figure(eval_dir: Path, out: Path) -> Path:
     return out
 
 
-def _try_analysis(run_dir: Path, notes: list[str]) -> dict[str, Any] | None:
+def _pattern_lines(folder: Path) -> list[str]:
+    import pandas as pd
+
+    from infantroll.analysis import laterality_index
+
+    episodes = pd.read_parquet(folder / "episodes.parquet")
+    rolls = episodes[episodes["included"]]
+    lines = ["## Coordination patterns (Kobayashi et al. 2016 method)", "",
+             f"{len(rolls)} of {len(episodes)} episodes classified; laterality index "
+             f"{laterality_index(rolls['direction'].tolist()):+.2f}.", "",
+             "| support pattern | rolls | | movement pattern | rolls |", "|---|---|---|---|---|"]
+    support = rolls["support"].value_counts()
+    movement = rolls["movement"].value_counts()
+    for i in range(max(len(support), len(movement))):
+        left = (support.index[i], support.iloc[i]) if i < len(support) else ("", "")
+        right = (movement.index[i], movement.iloc[i]) if i < len(movement) else ("", "")
+        lines.append(f"| {left[0]} | {left[1]} | | {right[0]} | {right[1]} |")
+    jsd = pd.read_csv(folder / "jsd.csv").dropna(subset=["jsd"])
+    if not jsd.empty:
+        lines += ["", "Jensen-Shannon divergence against real infants (base 2, 0 = same, "
+                  "1 = disjoint):", "", "| patterns | study | infants | JSD |", "|---|---|---|---|"]
+        lines += [f"| {r.kind} | {r.study} | {r.infant_group} | {r.jsd:.2f} |"
+                  for r in jsd.itertuples()]
+    return lines + [""]
+
+
+def _try_analysis(run_dir: Path, notes: list[str]) -> list[str]:
     try:
         from infantroll.analysis.pipeline import analyze_run
 
-        folder = analyze_run(run_dir)
-        return json.loads((folder / "summary.json").read_text())
+        return _pattern_lines(analyze_run(run_dir))
     except Exception as exc:  # the demo still reports what it has
         notes.append(f"pattern analysis skipped: {exc}")
-        return None
+        return []
 
 
 def _try_video(run_dir: Path, out: Path, notes: list[str]) -> Path | None:
@@ -88,8 +113,8 @@ def _try_video(run_dir: Path, out: Path, notes: list[str]) -> Path | None:
         return None
 
 
-def _markdown(summary: dict[str, Any], analysis: dict[str, Any] | None,
-              video: Path | None, out: Path) -> str:
+def _markdown(summary: dict[str, Any], analysis: list[str], video: Path | None,
+              out: Path) -> str:
     side, roll = summary["side_lying_s"], summary["success_s"]
     lines = [
         "# infantroll demo: the shipped 9-month policy",
@@ -110,9 +135,7 @@ def _markdown(summary: dict[str, Any], analysis: dict[str, Any] | None,
         lines.append(f"| time to roll over, median | {roll['median']:.2f} s |")
     lines += ["", "Real infants take 3.6 +- 2.8 s to reach side-lying (Siegel et al. 2024); "
               "the model is much faster, as the paper reports.", "", "![rho](rho.png)", ""]
-    if analysis is not None:
-        lines += ["## Coordination patterns", "", "```json",
-                  json.dumps(analysis, indent=2, default=str)[:4000], "```", ""]
+    lines += analysis
     if video is not None:
         rel = video.relative_to(out)
         lines += ["## Video", "", f"[roll.mp4]({rel}/roll.mp4)", "",
