@@ -5,7 +5,10 @@ caches do not leak between them), several times, and prints timesteps/s (median)
 the ratio against the reference stack's 748 timesteps/s (performance anchors; compare
 roughly, that number was measured on another machine of this kind).
 
-    python bench/train.py [--steps 30720] [--repeats 3]
+    python bench/train.py [--steps 30720] [--repeats 3] [--presets paper fast]
+    python bench/train.py --presets paper fast fast:ppo.batch_size=256,ppo.learning_rate=6e-4
+
+A preset may carry ``:key=value,...`` overrides (any ``infantroll train --set`` key).
 """
 
 from __future__ import annotations
@@ -21,8 +24,11 @@ MIMO_ANCHOR = 748.0
 _CHILD = """
 import json, sys, time
 from infantroll.train import make_config, train
-preset, steps, out = sys.argv[1], int(sys.argv[2]), sys.argv[3]
-cfg = make_config(9, preset=preset, steps=steps, checkpoint_every=10**9)
+variant, steps, out = sys.argv[1], int(sys.argv[2]), sys.argv[3]
+preset, _, extra = variant.partition(":")
+overrides = dict(kv.split("=") for kv in extra.split(",") if kv)
+overrides = {k: float(v) if "." in v or "e" in v else int(v) for k, v in overrides.items()}
+cfg = make_config(9, preset=preset, steps=steps, checkpoint_every=10**9).with_overrides(overrides)
 start = time.perf_counter()
 train(cfg, out, progress=False)
 print(json.dumps({"fps": steps / (time.perf_counter() - start)}))
@@ -48,10 +54,13 @@ def main() -> None:
         for preset in args.presets:
             rates[preset].append(measure(preset, args.steps))
     base = statistics.median(rates[args.presets[0]])
-    print(f"{'preset':8s} {'timesteps/s':>12s} {'x ' + args.presets[0]:>9s} {'x MIMo 748':>11s}")
+    width = max(len(p) for p in rates)
+    print(f"{'preset':{width}s} {'timesteps/s':>12s} {'x ' + args.presets[0]:>9s}"
+          f" {'x MIMo 748':>11s}")
     for preset, values in rates.items():
         median = statistics.median(values)
-        print(f"{preset:8s} {median:12.0f} {median / base:9.2f} {median / MIMO_ANCHOR:11.2f}")
+        print(f"{preset:{width}s} {median:12.0f} {median / base:9.2f}"
+              f" {median / MIMO_ANCHOR:11.2f}")
 
 
 if __name__ == "__main__":

@@ -206,3 +206,10 @@ def test_skipping_sensors_in_inner_substeps_changes_nothing(env):
     mujoco.mj_step(env.model, data, nstep=env.frame_skip)
     np.testing.assert_array_equal(env.data.sensordata, data.sensordata)
     np.testing.assert_array_equal(env.data.qpos, data.qpos)
+
+
+def test_nan_action_counts_as_divergence(env):
+    env.reset(seed=0)
+    action = np.full(46, np.nan, dtype=np.float32)
+    _, reward, terminated, truncated, info = env.step(action)
+    assert truncated and not terminated and info["diverged"] and np.isfinite(reward)

@@ -69,24 +69,34 @@ class ObservationReader:
         if self._sensors.stop - self._sensors.start != 3 * len(C.TORQUE_SENSORS) + 6:
             raise RuntimeError("torque and vestibular sensors are not contiguous in the model")
         self._buf = np.zeros(self.size, dtype=np.float32)
+        lay = self.layout
+        # Views of the buffer, made once so that read() only copies into them.
+        self._out_ctrl = self._buf[lay["ctrl"]]
+        self._out_torque = self._buf[lay["motor_torque"]]
+        self._out_limits = self._buf[lay["limits"]]
+        self._out_qpos = self._buf[lay["qpos"]]
+        self._out_qvel = self._buf[lay["qvel"]]
+        self._out_sensors = self._buf[lay["torques"].start: lay["vestibular"].stop]
+        self._qpos_view = data.qpos[self._qpos]
+        self._qvel_view = data.qvel[self._qvel]
+        self._sensor_view = data.sensordata[self._sensors]
         self._torque = np.zeros(model.nu)
         self._a = np.zeros(nhinge)
         self._b = np.zeros(nhinge)
 
     def read(self, ctrl: np.ndarray) -> np.ndarray:
         """Fill the buffer from the current state and return a copy (float32)."""
-        buf, lay, d = self._buf, self.layout, self.data
-        buf[lay["ctrl"]] = ctrl
+        q = self._qpos_view
+        self._out_ctrl[:] = ctrl
         np.multiply(self._gear, ctrl, out=self._torque)
-        buf[lay["motor_torque"]] = self._torque
-        q = d.qpos[self._qpos]
+        self._out_torque[:] = self._torque
         np.subtract(q, self._lo, out=self._a)
         np.subtract(self._hi, q, out=self._b)
         np.minimum(self._a, self._b, out=self._a)
         np.multiply(self._a, -1.0 / LIMIT_THRESHOLD, out=self._a)
         np.maximum(self._a, 0.0, out=self._a)
-        buf[lay["limits"]] = self._a
-        buf[lay["qpos"]] = q
-        buf[lay["qvel"]] = d.qvel[self._qvel]
-        buf[lay["torques"].start: lay["vestibular"].stop] = d.sensordata[self._sensors]
-        return buf.copy()
+        self._out_limits[:] = self._a
+        self._out_qpos[:] = q
+        self._out_qvel[:] = self._qvel_view
+        self._out_sensors[:] = self._sensor_view
+        return self._buf.copy()

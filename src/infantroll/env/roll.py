@@ -21,6 +21,7 @@ omits it there; with |u| <= 1 it is at most 0.92 against 500).
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import gymnasium as gym
@@ -33,12 +34,6 @@ from infantroll.body.pose import place_lying
 from infantroll.env.config import RollConfig
 from infantroll.env.observation import ObservationReader
 
-_DIVERGENCE_WARNINGS = (
-    mujoco.mjtWarning.mjWARN_BADQACC,
-    mujoco.mjtWarning.mjWARN_BADQVEL,
-    mujoco.mjtWarning.mjWARN_BADQPOS,
-    mujoco.mjtWarning.mjWARN_BADCTRL,
-)
 _SENSOR_BIT = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 
 
@@ -79,7 +74,6 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
         self._renderer: mujoco.Renderer | None = None
         self._steps = 0
         self._rho = 0.0
-        self._warnings_seen = 0
         self.divergences = 0
 
     # -- task quantities -------------------------------------------------------------
@@ -109,7 +103,6 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
         self.data.ctrl[:] = 0.0
         if cfg.settle_steps:
             mujoco.mj_step(self.model, self.data, nstep=cfg.settle_steps)
-        self._warnings_seen = self._warning_count()
         self._steps = 0
         self._rho = self.roll_progress()[0]
         return self.reader.read(self._ctrl), self._info(*self.roll_progress(), {}, False)
@@ -117,17 +110,21 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Hold the clipped command for ``frame_skip`` physics steps."""
         cfg = self.config
-        np.clip(action, self._low, self._high, out=self._ctrl)
+        # maximum/minimum rather than np.clip: same result, a fifth of the call overhead.
+        np.maximum(action, self._low, out=self._ctrl)
+        np.minimum(self._ctrl, self._high, out=self._ctrl)
         self.data.ctrl[:] = self._ctrl
+        start_time = self.data.time
         self._simulate()
         self._steps += 1
-        diverged = self._diverged()
+        effort = float(self._ctrl @ self._ctrl)
+        diverged = self._diverged(start_time, effort)
         rho, pelvis, torso = self.roll_progress()
         success = rho >= cfg.success_rho and not diverged
         terms = {
             "success": cfg.success_reward if success else 0.0,
             "progress": 0.0 if success or diverged else cfg.progress_scale * (rho - self._rho),
-            "effort": -cfg.alpha * float(self._ctrl @ self._ctrl),
+            "effort": 0.0 if diverged else -cfg.alpha * effort,
         }
         self._rho = rho
         truncated = diverged or (self._steps >= cfg.max_steps and not success)
@@ -184,15 +181,16 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
                 opt.disableflags &= ~_SENSOR_BIT
         mujoco.mj_step(self.model, self.data)
 
-    def _warning_count(self) -> int:
-        return sum(int(self.data.warning[w].number) for w in _DIVERGENCE_WARNINGS)
+    def _diverged(self, start_time: float, effort: float) -> bool:
+        """True if the physics blew up during this step, or the action was not finite.
 
-    def _diverged(self) -> bool:
-        """True if MuJoCo flagged instability (it then resets itself) or state is non-finite."""
-        count = self._warning_count()
-        flagged = count > self._warnings_seen
-        self._warnings_seen = count
-        return flagged or not np.isfinite(self.data.qacc).all()
+        When MuJoCo finds a NaN, infinite or huge position, velocity or acceleration it
+        warns and resets the state, which sends ``data.time`` back to 0; checking the
+        clock catches every such event for the price of one comparison. A NaN action
+        (a poisoned policy) shows up as a non-finite effort.
+        """
+        expected = start_time + self.frame_skip * self.model.opt.timestep
+        return self.data.time < expected - 1e-9 or not math.isfinite(effort)
 
 
 def _frame_skip(ctrl_dt: float, timestep: float) -> int:

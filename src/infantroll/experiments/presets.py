@@ -22,6 +22,7 @@ from types import MappingProxyType
 from typing import Any
 
 from infantroll.experiments.spec import ExperimentSpec, spec_from_dict
+from infantroll.train.config import ppo_preset
 
 
 def paper_values() -> dict[str, Any]:
@@ -60,7 +61,9 @@ def quick_values() -> dict[str, Any]:
             "episodes": 10, "embodiments": "grid", "grid_ages": [1, 3, 6, 9],
             "pattern_episodes": 20, "single_model_episodes": 40,
         },
-        "sweep": {"body_age": 9, "alpha": [0.02, 0.04], "lr": [3e-4, 1e-3], "seeds": [0, 1]},
+        # Each sweep's first value is the main condition's, so those runs are reused.
+        "sweep": {"body_age": 9, "alpha": [0.02, 0.04],
+                  "lr": [ppo_preset("fast").learning_rate, 1e-3], "seeds": [0, 1]},
     }
 
 

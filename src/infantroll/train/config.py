@@ -57,11 +57,12 @@ class PPOConfig:
 
 
 #: ``paper``: SB3 defaults, lr 3e-4, one env (the paper's set-up). ``fast``: eight envs
-#: in one process with the same 2048-step rollout and a larger minibatch, which cuts the
-#: fixed per-minibatch cost of the update (see README for its learning curve).
+#: in one process with the same 2048-step rollout, a 4x larger minibatch (a quarter of the
+#: fixed per-minibatch update cost) and a doubled learning rate to make up for the fewer
+#: gradient steps; measured against ``paper`` in the README (learning curve, speed).
 PPO_PRESETS: Mapping[str, PPOConfig] = MappingProxyType({
     "paper": PPOConfig(),
-    "fast": PPOConfig(n_envs=8, n_steps=256, batch_size=512),
+    "fast": PPOConfig(n_envs=8, n_steps=256, batch_size=256, learning_rate=6e-4),
 })
 
 
