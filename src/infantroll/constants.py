@@ -8,6 +8,9 @@ order the model and the observation use (spec §2.5, §3.1, §5).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from types import MappingProxyType
+
 SIDES = ("right", "left")
 
 ROOT_BODY = "mimo_location"
@@ -158,12 +161,12 @@ ANALYSIS_SITE_KEYS: tuple[str, ...] = tuple(k for k, _, _ in ANALYSIS_SITES)
 
 #: Actuators (without prefix, left side shown as ``{side}``) that form each body-part
 #: chain in the actuation analysis (the authors' grouping, real-infant-data §3.9).
-ACTUATION_CHAINS: dict[str, tuple[str, ...]] = {
+ACTUATION_CHAINS: Mapping[str, tuple[str, ...]] = MappingProxyType({
     "torso": ("chest_twist", "chest_lean"),
     "hip": ("hip_bend", "hip_twist", "hip_lean"),
     "arm": ("{side}_shoulder_horizontal", "{side}_shoulder_abduction",
             "{side}_shoulder_internal", "{side}_elbow"),
     "leg": ("{side}_hip_flex", "{side}_hip_abduction", "{side}_hip_rotation", "{side}_knee"),
-}
+})
 
 CAMERAS = ("side", "top", "corner", "closeup")

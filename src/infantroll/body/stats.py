@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 
 import mujoco
 import numpy as np
@@ -10,7 +12,7 @@ import numpy as np
 from infantroll import constants as C
 
 #: Motor groups reported by ``infantroll body`` (prefix-free motor names).
-STRENGTH_GROUPS: dict[str, tuple[str, ...]] = {
+STRENGTH_GROUPS: Mapping[str, tuple[str, ...]] = MappingProxyType({
     "trunk": ("hip_bend", "hip_twist", "hip_lean", "chest_twist", "chest_lean"),
     "neck": ("head_swivel", "head_tilt", "head_tilt_side"),
     "arms": tuple(m for m in C.MOTORS if "shoulder" in m or "elbow" in m),
@@ -18,7 +20,7 @@ STRENGTH_GROUPS: dict[str, tuple[str, ...]] = {
     "legs": tuple(m for m in C.MOTORS if "hip_" in m and m.split("_")[0] in C.SIDES
                   or "knee" in m),
     "feet": tuple(m for m in C.MOTORS if "foot" in m or "toes" in m),
-}
+})
 
 
 @dataclass(frozen=True)
