@@ -7,7 +7,6 @@ one line on stderr and a non-zero exit, without a traceback.
 from __future__ import annotations
 
 import functools
-import sys
 import tomllib
 from collections.abc import Callable
 from pathlib import Path
@@ -87,6 +86,10 @@ def body(
     head_chest_contact: bool = typer.Option(True, help="Keep the head-chest contact."),
 ) -> None:
     """Grow the infant and print its mass, height and strength per group."""
+    if png is not None:
+        from infantroll.render import check_gl
+
+        check_gl()  # before mujoco is imported, so it can still pick EGL or OSMesa
     from infantroll.atomic import atomic_write_text
     from infantroll.body import body_stats, build_spec
 
@@ -252,8 +255,3 @@ def report(exp_dir: Path = typer.Argument(..., help="An experiment folder.")) ->
 def main() -> None:
     """Entry point of the ``infantroll`` command."""
     app(prog_name="infantroll")
-
-
-if __name__ == "__main__":  # pragma: no cover
-    main()
-    sys.exit(0)

@@ -49,7 +49,6 @@ class ObservationReader:
     """Reads the observation of one ``(model, data)`` pair without per-sensor loops."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
-        self.data = data
         root = model.joint(C.ROOT_JOINT)
         hinge_q = int(model.jnt_qposadr[root.id]) + 7
         hinge_v = int(model.jnt_dofadr[root.id]) + 6

@@ -104,8 +104,9 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
         if cfg.settle_steps:
             mujoco.mj_step(self.model, self.data, nstep=cfg.settle_steps)
         self._steps = 0
-        self._rho = self.roll_progress()[0]
-        return self.reader.read(self._ctrl), self._info(*self.roll_progress(), {}, False)
+        rho, pelvis, torso = self.roll_progress()
+        self._rho = rho
+        return self.reader.read(self._ctrl), self._info(rho, pelvis, torso, {}, False)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Hold the clipped command for ``frame_skip`` physics steps."""

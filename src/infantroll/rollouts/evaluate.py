@@ -75,23 +75,33 @@ def summarize(episodes: pd.DataFrame) -> dict[str, Any]:
     }
 
 
-def embodiment_config(run_dir: Path, body_age: float | None = None,
-                      actuation_age: float | None = None) -> RollConfig:
-    """The trained task of ``run_dir`` on another embodiment.
-
-    Ages left as None keep the trained ones, so ``body_age`` alone changes only the
-    body size and keeps the trained strength.
-    """
+def trained_task(run_dir: Path) -> RollConfig:
+    """The task ``run_dir`` was trained on (its ``config.toml``)."""
     if not (run_dir / CONFIG_FILE).is_file():
         raise FileNotFoundError(f"{run_dir} is not a run folder (no {CONFIG_FILE}); "
                                 "train one with `infantroll train --out DIR`")
-    trained = load_config(run_dir / CONFIG_FILE).env
+    return load_config(run_dir / CONFIG_FILE).env
+
+
+def on_embodiment(task: RollConfig, body_age: float | None = None,
+                  actuation_age: float | None = None) -> RollConfig:
+    """``task`` with another body and/or actuation age.
+
+    Ages left as None keep the task's, so ``body_age`` alone changes only the body size
+    and keeps the trained strength.
+    """
     return replace(
-        trained,
-        body_age=trained.body_age if body_age is None else body_age,
-        actuation_age=(trained.resolved_actuation_age if actuation_age is None
+        task,
+        body_age=task.body_age if body_age is None else body_age,
+        actuation_age=(task.resolved_actuation_age if actuation_age is None
                        else actuation_age),
     )
+
+
+def embodiment_config(run_dir: Path, body_age: float | None = None,
+                      actuation_age: float | None = None) -> RollConfig:
+    """The trained task of ``run_dir`` on another embodiment (see :func:`on_embodiment`)."""
+    return on_embodiment(trained_task(run_dir), body_age, actuation_age)
 
 
 def evaluate(run_dir: Path | str, episodes: int = 40, *, body_age: float | None = None,
@@ -99,17 +109,19 @@ def evaluate(run_dir: Path | str, episodes: int = 40, *, body_age: float | None 
              model_path: Path | None = None) -> Path:
     """Evaluate ``run_dir``'s final policy; returns ``run_dir/eval/<embodiment>/``.
 
-    Ages as in :func:`embodiment_config`.
+    Ages as in :func:`on_embodiment`.
     """
     run_dir = Path(run_dir)
     if int(episodes) != episodes or episodes < 1:
         raise ValueError(f"episodes={episodes!r}; expected an integer >= 1")
-    env_config = embodiment_config(run_dir, body_age, actuation_age)
-    trained = load_config(run_dir / CONFIG_FILE).env
+    trained = trained_task(run_dir)
+    env_config = on_embodiment(trained, body_age, actuation_age)
     policy = load_policy(model_path or run_dir / MODEL_FILE)
     env = RollEnv(**env_config.to_dict())
-    traces = [run_episode(env, policy, first_seed + i) for i in range(episodes)]
-    env.close()
+    try:
+        traces = [run_episode(env, policy, first_seed + i) for i in range(episodes)]
+    finally:
+        env.close()
     record = _stack(traces)
     summary = summarize(record.episodes)
     summary.update(body_age=env_config.body_age, actuation_age=env_config.resolved_actuation_age,
