@@ -241,6 +241,24 @@ class RayBackend:
             self._ray.shutdown()
 
 
+def check_backend(name: str, *, address: str | None = None,
+                  workers: int | None = None) -> None:
+    """Check :func:`make_backend`'s arguments without starting a backend.
+
+    Raises
+    ------
+    ValueError
+        On an unknown name, ``workers < 1``, or an address given to a backend other
+        than ray.
+    """
+    if name not in BACKENDS:
+        raise ValueError(f"backend={name!r} is not allowed; expected one of {list(BACKENDS)}")
+    if workers is not None and workers < 1:
+        raise ValueError(f"workers={workers} is not allowed; expected an integer >= 1")
+    if address is not None and name != "ray":
+        raise ValueError(f"--address only applies to --backend ray (got backend={name!r})")
+
+
 def make_backend(name: str, *, address: str | None = None,
                  workers: int | None = None) -> Backend:
     """A backend by name (``local``, ``ray`` or ``inline``).
@@ -251,12 +269,7 @@ def make_backend(name: str, *, address: str | None = None,
         On an unknown name, ``workers < 1``, an address given to a backend other than
         ray, or if Ray is not installed.
     """
-    if name not in BACKENDS:
-        raise ValueError(f"backend={name!r} is not allowed; expected one of {list(BACKENDS)}")
-    if workers is not None and workers < 1:
-        raise ValueError(f"workers={workers} is not allowed; expected an integer >= 1")
-    if address is not None and name != "ray":
-        raise ValueError(f"--address only applies to --backend ray (got backend={name!r})")
+    check_backend(name, address=address, workers=workers)
     if name == "ray":
         return RayBackend(address, workers)
     if name == "inline":

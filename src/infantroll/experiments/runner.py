@@ -25,7 +25,7 @@ from rich.table import Table
 from rich.text import Text
 
 from infantroll.atomic import atomic_write_text
-from infantroll.experiments.backends import BACKENDS, Backend, make_backend
+from infantroll.experiments.backends import Backend, check_backend, make_backend
 from infantroll.experiments.jobs import (
     SPEC_FILE,
     Job,
@@ -276,12 +276,7 @@ def run_experiment(spec: str | Path | ExperimentSpec, out: str | Path, *,
     ExperimentFailed
         If jobs failed after their retries (the others finished; tables are written).
     """
-    if backend not in BACKENDS:
-        raise ValueError(f"backend={backend!r} is not allowed; expected one of {list(BACKENDS)}")
-    if workers is not None and workers < 1:
-        raise ValueError(f"workers={workers} is not allowed; expected an integer >= 1")
-    if address is not None and backend != "ray":
-        raise ValueError(f"--address only applies to --backend ray (got backend={backend!r})")
+    check_backend(backend, address=address, workers=workers)
     spec = spec if isinstance(spec, ExperimentSpec) else load_spec(spec)
     exp_dir = Path(out).resolve()
     console = console or Console()

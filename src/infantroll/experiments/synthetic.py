@@ -93,13 +93,14 @@ def synthetic_tables(spec: ExperimentSpec | None = None, *,
     spec = spec or synthetic_spec()
     rng = np.random.default_rng(seed)
     jobs = expand_jobs(spec, Path("synthetic"))
-    info = pd.DataFrame([_run_row(spec, job) for job in jobs])
+    single = spec.single_model_run()
+    info = pd.DataFrame([agg.run_row(spec, job, "done", single) for job in jobs])
     rows: list[dict[str, Any]] = []
     for job, run in zip(jobs, info.to_dict("records"), strict=True):
         run["direction"] = "left" if rng.random() < 0.5 else "right"
         for ev in job.evaluations:
             rows += _episode_rows(rng, run, ev.body_age, ev.actuation_age, ev.episodes)
-    ep = _flag(spec, pd.DataFrame(rows))
+    ep = agg.flag_episodes(spec, pd.DataFrame(rows))
     conditions = agg.conditions_table(spec, info, ep)
     return {
         "runs": agg.runs_table(info, ep), "episodes": ep, "conditions": conditions,
@@ -108,27 +109,6 @@ def synthetic_tables(spec: ExperimentSpec | None = None, *,
         "learning_curves": _curves(rng, info), "actuation": _actuation(rng, ep),
         "jobs": _jobs(rng, jobs), **agg.reference_tables(),
     }
-
-
-def _run_row(spec: ExperimentSpec, job: Any) -> dict[str, Any]:
-    c = spec.condition(job.condition)
-    return {"run": job.job_id, "condition": c.name, "role": job.role, "seed": job.seed,
-            "train_body_age": c.body_age, "train_actuation_age": c.actuation_age,
-            "alpha": c.alpha, "lr": c.lr, "preset": c.preset,
-            "timesteps": job.config.total_timesteps,
-            "single_model": spec.single_model_run() == (c.name, job.seed), "status": "done"}
-
-
-def _flag(spec: ExperimentSpec, ep: pd.DataFrame) -> pd.DataFrame:
-    plan = spec.evaluation
-    ep["matched"] = ((ep["body_age"] == ep["train_body_age"])
-                     & (ep["actuation_age"] == ep["train_actuation_age"]))
-    ep["success_set"] = ep["episode"] < plan.episodes
-    ep["pattern_set"] = ep["matched"] & (ep["episode"] < plan.analysed_episodes)
-    single = spec.single_model_run()
-    ep["single_model"] = ep["matched"] & (ep["run"] == f"{single[0]}_seed{single[1]}"
-                                          if single else False)
-    return ep
 
 
 def _curves(rng: np.random.Generator, info: pd.DataFrame) -> pd.DataFrame:

@@ -90,19 +90,21 @@ def _status(job: Job) -> str:
     return "interrupted" if status == "running" else status
 
 
+def run_row(spec: ExperimentSpec, job: Job, status: str,
+            single: tuple[str, int] | None) -> dict[str, Any]:
+    """One row of :func:`run_info` (``single``: :meth:`ExperimentSpec.single_model_run`)."""
+    c = spec.condition(job.condition)
+    return {"run": job.job_id, "condition": job.condition, "role": job.role,
+            "seed": job.seed, "train_body_age": c.body_age,
+            "train_actuation_age": c.actuation_age, "alpha": c.alpha, "lr": c.lr,
+            "preset": c.preset, "timesteps": job.config.total_timesteps,
+            "single_model": single == (job.condition, job.seed), "status": status}
+
+
 def run_info(spec: ExperimentSpec, jobs: Sequence[Job]) -> pd.DataFrame:
     """One row per job: what it trains and its status."""
     single = spec.single_model_run()
-    rows = []
-    for job in jobs:
-        c = spec.condition(job.condition)
-        rows.append({"run": job.job_id, "condition": job.condition, "role": job.role,
-                     "seed": job.seed, "train_body_age": c.body_age,
-                     "train_actuation_age": c.actuation_age, "alpha": c.alpha, "lr": c.lr,
-                     "preset": c.preset, "timesteps": job.config.total_timesteps,
-                     "single_model": single == (job.condition, job.seed),
-                     "status": _status(job)})
-    return pd.DataFrame(rows)
+    return pd.DataFrame([run_row(spec, job, _status(job), single) for job in jobs])
 
 
 def job_table(jobs: Sequence[Job]) -> pd.DataFrame:
@@ -156,7 +158,14 @@ def episode_frame(spec: ExperimentSpec, jobs: Sequence[Job],
         frames.append(frame)
     if not frames:
         return _empty_episodes()
-    ep = pd.concat(frames, ignore_index=True)
+    return flag_episodes(spec, pd.concat(frames, ignore_index=True))
+
+
+def flag_episodes(spec: ExperimentSpec, ep: pd.DataFrame) -> pd.DataFrame:
+    """Add the ``matched``, ``success_set``, ``pattern_set`` and ``single_model`` flags.
+
+    ``ep`` is changed in place and returned.
+    """
     plan = spec.evaluation
     ep["matched"] = ((ep["body_age"] == ep["train_body_age"])
                      & (ep["actuation_age"] == ep["train_actuation_age"]))

@@ -240,16 +240,24 @@ def single_model_varies(tables: Tables) -> Finding:
                    "consistent" if support > 1 and movement > 1 else "not reproduced")
 
 
+def _sweep_rows(tables: Tables, parameter: str) -> pd.DataFrame:
+    sweep = tables["sweep"]
+    return sweep[(sweep["parameter"] == parameter) & sweep["n_models"].fillna(0).gt(0)]
+
+
+def _sweep_listing(rows: pd.DataFrame) -> str:
+    return ", ".join(f"{r.value:g}: {pct(r.share_successful_models)}"
+                     for r in rows.itertuples())
+
+
 def alpha_choice(tables: Tables) -> Finding:
     """Fig. 7a: the highest alpha with > 90 % successful models is 0.02."""
-    sweep = tables["sweep"]
-    rows = sweep[(sweep["parameter"] == "alpha") & sweep["n_models"].fillna(0).gt(0)]
+    rows = _sweep_rows(tables, "alpha")
     claim = "alpha = 0.02 is the highest value with > 90 % successful models"
     if rows["value"].nunique() < 2:
         return Finding("7a", claim, "0.02 (94 %)", "n/a", NO_DATA)
     ok = rows[rows["share_successful_models"] > 0.9]
-    listing = ", ".join(f"{r.value:g}: {pct(r.share_successful_models)}"
-                        for r in rows.itertuples())
+    listing = _sweep_listing(rows)
     best = ok["value"].max() if not ok.empty else math.nan
     verdict = "consistent" if best == 0.02 else "not reproduced"
     return Finding("7a", claim, "0.02 (94 %)", f"{listing}; highest > 90 %: "
@@ -258,13 +266,11 @@ def alpha_choice(tables: Tables) -> Finding:
 
 def lr_choice(tables: Tables) -> Finding:
     """Fig. 7b: lr 3e-4 balances training speed and final performance."""
-    sweep = tables["sweep"]
-    rows = sweep[(sweep["parameter"] == "lr") & sweep["n_models"].fillna(0).gt(0)]
+    rows = _sweep_rows(tables, "lr")
     claim = "lr 3e-4 gives the best balance of training speed and end performance"
     if rows["value"].nunique() < 2:
         return Finding("7b", claim, "3e-4", "n/a", NO_DATA)
-    listing = ", ".join(f"{r.value:g}: {pct(r.share_successful_models)}"
-                        for r in rows.itertuples())
+    listing = _sweep_listing(rows)
     top = rows["share_successful_models"].max()
     chosen = rows.loc[rows["selected"].astype(bool), "share_successful_models"]
     if not top > 0:  # no learning rate produced a successful model: nothing to compare
