@@ -9,7 +9,8 @@ from infantroll.train.config import (
                                      ppo_preset,
                                      save_config,
 )
-from infantroll.train.run import RunError, resume, run_status, train
+from infantroll.train.run import RunError, make_agent, make_vec_env, resume, run_status, train
 
 __all__ = ["PPO_PRESETS", "PPOConfig", "RunError", "TrainConfig", "load_config",
-           "make_config", "ppo_preset", "resume", "run_status", "save_config", "train"]
+           "make_agent", "make_config", "make_vec_env", "ppo_preset", "resume", "run_status",
+           "save_config", "train"]

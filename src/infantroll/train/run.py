@@ -126,7 +126,8 @@ def run_status(run_dir: Path) -> RunStatus:
 
 
 # -- the training loop -----------------------------------------------------------------
-def _make_vec_env(config: TrainConfig) -> Any:
+def make_vec_env(config: TrainConfig) -> Any:
+    """The vectorised training env of ``config``: ``ppo.n_envs`` Monitor-wrapped envs."""
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv
 
@@ -140,7 +141,12 @@ def _make_vec_env(config: TrainConfig) -> Any:
     return DummyVecEnv([factory] * config.ppo.n_envs)
 
 
-def _new_model(config: TrainConfig, vec_env: Any, tb_dir: Path) -> Any:
+def make_agent(config: TrainConfig, vec_env: Any, tb_dir: Path | None = None) -> Any:
+    """The SB3 PPO agent the trainer uses for ``config`` on ``vec_env``.
+
+    This is the one place where ``config.ppo`` becomes an agent; ``tb_dir`` (optional)
+    is where TensorBoard logs go.
+    """
     from stable_baselines3 import PPO
 
     p = config.ppo
@@ -149,7 +155,8 @@ def _new_model(config: TrainConfig, vec_env: Any, tb_dir: Path) -> Any:
         batch_size=p.batch_size, n_epochs=p.n_epochs, gamma=p.gamma, gae_lambda=p.gae_lambda,
         clip_range=p.clip_range, ent_coef=p.ent_coef, vf_coef=p.vf_coef,
         max_grad_norm=p.max_grad_norm, policy_kwargs={"net_arch": list(p.net_arch)},
-        seed=config.seed, device=p.device, verbose=0, tensorboard_log=str(tb_dir))
+        seed=config.seed, device=p.device, verbose=0,
+        tensorboard_log=None if tb_dir is None else str(tb_dir))
 
 
 def _load_latest(run_dir: Path, vec_env: Any) -> tuple[Any, int] | None:
@@ -218,9 +225,9 @@ def _train_into(run_dir: Path, config: TrainConfig, *, progress: bool) -> Path:
     from infantroll.train.progress import ProgressLog, TrainingProgressBar
 
     torch.set_num_threads(config.ppo.torch_threads)
-    vec_env = _make_vec_env(config)
+    vec_env = make_vec_env(config)
     loaded = _load_latest(run_dir, vec_env)
-    model, start = loaded if loaded else (_new_model(config, vec_env, run_dir / "tb"), 0)
+    model, start = loaded if loaded else (make_agent(config, vec_env, run_dir / "tb"), 0)
     if loaded:
         model.tensorboard_log = str(run_dir / "tb")
     log = ProgressLog.load(run_dir / PROGRESS_FILE, up_to=start)
