@@ -110,6 +110,8 @@ def _write_fit_file() -> Path:
 
 def check_age(age_months: float, what: str = "body_age") -> float:
     """Return ``age_months`` as float or raise ``ValueError`` naming the allowed range."""
+    if isinstance(age_months, bool | str):  # float(True) == 1.0 would build a 1-month body
+        raise ValueError(f"{what}={age_months!r} is not a number of months")
     try:
         value = float(age_months)
     except (TypeError, ValueError):

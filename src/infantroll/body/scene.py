@@ -14,6 +14,8 @@ from typing import Any, Literal
 
 import mujoco
 
+from infantroll.typed import check_fields
+
 PhysicsPreset = Literal["fast", "strict"]
 PHYSICS_PRESETS: tuple[str, ...] = ("fast", "strict")
 
@@ -76,9 +78,8 @@ class SceneOptions:
     floor_friction: float = 1.0
 
     def __post_init__(self) -> None:
+        check_fields(self)  # "a" is a type error here, not a TypeError from the comparison
         solver_options(self.physics)
-        if not isinstance(self.head_chest_contact, bool):
-            raise ValueError(f"head_chest_contact={self.head_chest_contact!r}; allowed: True/False")
         if not (self.floor_friction >= 0):
             raise ValueError(f"floor_friction={self.floor_friction!r}; allowed: >= 0")
 

@@ -9,6 +9,7 @@ from typing import Any
 from infantroll.body.growth import check_age
 from infantroll.body.pose import check_posture
 from infantroll.body.scene import solver_options
+from infantroll.typed import check_fields
 
 
 @dataclass(frozen=True)
@@ -55,10 +56,11 @@ class RollConfig:
     head_chest_contact: bool = True
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "body_age", check_age(self.body_age, "body_age"))
+        check_fields(self, "env.")  # types first, so the range checks compare numbers
+        object.__setattr__(self, "body_age", check_age(self.body_age, "env.body_age"))
         if self.actuation_age is not None:
             object.__setattr__(self, "actuation_age",
-                               check_age(self.actuation_age, "actuation_age"))
+                               check_age(self.actuation_age, "env.actuation_age"))
         check_posture(self.start)
         solver_options(self.physics)
         _check(self.alpha >= 0 and math.isfinite(self.alpha), "alpha", self.alpha, ">= 0")
@@ -92,10 +94,11 @@ class RollConfig:
         allowed = {f.name for f in fields(cls)}
         unknown = sorted(set(values) - allowed)
         if unknown:
-            raise ValueError(f"unknown env setting(s) {unknown}; allowed: {sorted(allowed)}")
+            raise ValueError(f"unknown setting(s) {['env.' + u for u in unknown]}; allowed: "
+                             f"{sorted('env.' + a for a in allowed)}")
         return cls(**values)
 
 
 def _check(ok: bool, name: str, value: Any, allowed: str) -> None:
     if not ok:
-        raise ValueError(f"{name}={value!r} is not allowed; expected {allowed}")
+        raise ValueError(f"env.{name}={value!r} is not allowed; expected {allowed}")

@@ -13,10 +13,11 @@ import os
 import threading
 import time
 from collections import deque
-from collections.abc import Hashable
+from collections.abc import Hashable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor
 from concurrent.futures import wait as wait_futures
 from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager
 from typing import Any, Protocol
 
 from infantroll.experiments.jobs import Job, JobResult, run_job
@@ -161,6 +162,39 @@ class InlineBackend:
         self._queue.clear()
 
 
+#: Loopback address every service of a Ray instance started here binds to.
+LOOPBACK = "127.0.0.1"
+#: Ray reads this at import (every Ray process: driver, GCS, raylet, agents, workers):
+#: "0" makes its node address the loopback one instead of the machine's external address.
+_RAY_CLUSTER_ENV = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
+
+
+@contextmanager
+def _loopback_only(ray: Any) -> Iterator[None]:
+    """While a local instance starts: every Ray service binds to 127.0.0.1 only.
+
+    ``ray.init(address="local")`` otherwise binds its GCS, raylet and dashboard-agent
+    services to every interface (or the external address), so anyone who can reach this
+    machine could submit tasks. Ray's own switch for a loopback-only node is the
+    environment variable above; the processes it starts inherit it, and the driver's
+    copy of the constant (read when ``ray`` was imported) is set for the duration.
+    """
+    from ray._private import ray_constants
+
+    old_env = os.environ.get(_RAY_CLUSTER_ENV)
+    old_flag = ray_constants.ENABLE_RAY_CLUSTER
+    os.environ[_RAY_CLUSTER_ENV] = "0"
+    ray_constants.ENABLE_RAY_CLUSTER = False
+    try:
+        yield
+    finally:
+        ray_constants.ENABLE_RAY_CLUSTER = old_flag
+        if old_env is None:
+            os.environ.pop(_RAY_CLUSTER_ENV, None)
+        else:
+            os.environ[_RAY_CLUSTER_ENV] = old_env
+
+
 def import_ray() -> Any:
     """The ``ray`` module, or a ValueError that says how to install it."""
     try:
@@ -178,7 +212,8 @@ class RayBackend:
     ----------
     address : str or None
         Cluster address (``ray start --head`` prints it; ``"auto"`` finds a local
-        one). None starts a new local instance, shut down again by :meth:`close`.
+        one). None starts a new local instance, private to this machine (every service
+        on 127.0.0.1, no dashboard), shut down again by :meth:`close`.
     workers : int or None
         Most jobs in flight; None uses every CPU of the cluster (re-read as nodes
         join). On a multi-node cluster the experiment folder must be on a filesystem
@@ -192,8 +227,10 @@ class RayBackend:
         self._owns = False
         if not ray.is_initialized():
             if address is None:
-                ray.init(address="local", num_cpus=workers, include_dashboard=False,
-                         log_to_driver=False)
+                with _loopback_only(ray):
+                    ray.init(address="local", num_cpus=workers, include_dashboard=False,
+                             dashboard_host=LOOPBACK, _node_ip_address=LOOPBACK,
+                             log_to_driver=False)
             else:
                 ray.init(address=address, log_to_driver=False)
             self._owns = True
@@ -248,8 +285,8 @@ def check_backend(name: str, *, address: str | None = None,
     Raises
     ------
     ValueError
-        On an unknown name, ``workers < 1``, or an address given to a backend other
-        than ray.
+        On an unknown name, ``workers < 1``, an address given to a backend other
+        than ray, or if Ray is not installed (checked before anything is written).
     """
     if name not in BACKENDS:
         raise ValueError(f"backend={name!r} is not allowed; expected one of {list(BACKENDS)}")
@@ -257,6 +294,8 @@ def check_backend(name: str, *, address: str | None = None,
         raise ValueError(f"workers={workers} is not allowed; expected an integer >= 1")
     if address is not None and name != "ray":
         raise ValueError(f"--address only applies to --backend ray (got backend={name!r})")
+    if name == "ray":
+        import_ray()
 
 
 def make_backend(name: str, *, address: str | None = None,

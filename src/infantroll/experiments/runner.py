@@ -13,7 +13,6 @@ from __future__ import annotations
 import json
 import os
 import socket
-import tomllib
 from collections import deque
 from collections.abc import Hashable, Iterator, Sequence
 from contextlib import contextmanager
@@ -36,7 +35,7 @@ from infantroll.experiments.jobs import (
     write_state,
 )
 from infantroll.experiments.progress import ProgressView
-from infantroll.experiments.spec import ExperimentSpec, load_spec, save_spec, spec_from_dict
+from infantroll.experiments.spec import ExperimentSpec, load_spec, read_spec_file, save_spec
 from infantroll.experiments.tables import aggregate
 from infantroll.train.run import RunError
 
@@ -91,7 +90,7 @@ def claim_folder(exp_dir: Path, spec: ExperimentSpec) -> None:
         exp_dir.mkdir(parents=True, exist_ok=True)
         save_spec(path, spec)
         return
-    saved = spec_from_dict(tomllib.loads(path.read_text(encoding="utf-8")))
+    saved = read_spec_file(path)
     if saved.to_dict() != spec.to_dict():
         diff = _differences(saved.to_dict(), spec.to_dict())
         raise ValueError(f"{exp_dir} holds another experiment ({saved.name!r}; the specs "

@@ -536,15 +536,20 @@ def load_spec(source: str | Path) -> ExperimentSpec:
 
     path = Path(source)
     if path.is_file():
-        try:
-            values = tomllib.loads(path.read_text(encoding="utf-8"))
-        except tomllib.TOMLDecodeError as err:
-            raise ValueError(f"{path} is not valid TOML: {err}") from None
-        return spec_from_dict(values)
+        return read_spec_file(path)
     if str(source) in PRESETS:
         return preset(str(source))
     raise FileNotFoundError(f"{source} is neither a spec file nor a preset; presets: "
                             f"{sorted(PRESETS)}")
+
+
+def read_spec_file(path: Path) -> ExperimentSpec:
+    """The spec in the TOML file ``path``; a malformed file is a ValueError naming it."""
+    try:
+        values = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
+        raise ValueError(f"{path} is not valid TOML: {err}") from None
+    return spec_from_dict(values)
 
 
 def save_spec(path: Path, spec: ExperimentSpec) -> None:

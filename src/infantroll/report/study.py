@@ -7,7 +7,6 @@ absence is listed).
 
 from __future__ import annotations
 
-import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -19,7 +18,7 @@ from infantroll.experiments.costs import ANCHOR_COSTS, estimate_wall_time, measu
 from infantroll.experiments.jobs import SPEC_FILE
 from infantroll.experiments.presets import preset
 from infantroll.experiments.progress import format_seconds
-from infantroll.experiments.spec import ExperimentSpec, spec_from_dict
+from infantroll.experiments.spec import ExperimentSpec, read_spec_file
 from infantroll.experiments.tables import load_tables
 from infantroll.figures.embodiment import grid_shares
 from infantroll.figures.paper import infant_groups, paper_figures
@@ -234,7 +233,7 @@ def _load_spec(exp_dir: Path) -> ExperimentSpec:
     if not path.is_file():
         raise FileNotFoundError(f"{path} not found: {exp_dir} is not an experiment folder "
                                 "(run `infantroll experiment run SPEC --out DIR` first)")
-    return spec_from_dict(tomllib.loads(path.read_text(encoding="utf-8")))
+    return read_spec_file(path)
 
 
 def build_report(exp_dir: Path, tables: Tables, spec: ExperimentSpec, *,

@@ -12,6 +12,7 @@ from typing import Any
 import tomli_w
 
 from infantroll.env.config import RollConfig
+from infantroll.typed import check_fields
 
 
 @dataclass(frozen=True)
@@ -38,13 +39,20 @@ class PPOConfig:
     device: str = "cpu"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "net_arch", tuple(int(n) for n in self.net_arch))
+        check_fields(self, "ppo.")  # types first, so the range checks compare numbers
         for name in ("n_envs", "n_steps", "batch_size", "n_epochs", "torch_threads"):
             value = getattr(self, name)
-            if int(value) != value or value < 1:
+            if value < 1:
                 raise ValueError(f"ppo.{name}={value!r} is not allowed; expected an integer >= 1")
-        if not self.learning_rate > 0:
-            raise ValueError(f"ppo.learning_rate={self.learning_rate!r}; expected > 0")
+        if not self.net_arch or min(self.net_arch) < 1:
+            raise ValueError(f"ppo.net_arch={list(self.net_arch)!r} is not allowed; expected a "
+                             "non-empty list of layer widths >= 1 (e.g. [64, 64])")
+        _positive(self, "learning_rate", "clip_range", "max_grad_norm")
+        _non_negative(self, "ent_coef", "vf_coef")
+        for name in ("gamma", "gae_lambda"):
+            if not 0 <= getattr(self, name) <= 1:
+                raise ValueError(f"ppo.{name}={getattr(self, name)!r} is not allowed; "
+                                 "expected a number in [0, 1]")
         if (self.n_envs * self.n_steps) % self.batch_size:
             raise ValueError(
                 f"ppo.batch_size={self.batch_size} must divide the rollout "
@@ -54,6 +62,20 @@ class PPOConfig:
     def rollout_size(self) -> int:
         """Timesteps collected between two updates."""
         return self.n_envs * self.n_steps
+
+
+def _positive(config: PPOConfig, *names: str) -> None:
+    for name in names:
+        if not getattr(config, name) > 0:
+            raise ValueError(f"ppo.{name}={getattr(config, name)!r} is not allowed; expected "
+                             "a number > 0")
+
+
+def _non_negative(config: PPOConfig, *names: str) -> None:
+    for name in names:
+        if not getattr(config, name) >= 0:
+            raise ValueError(f"ppo.{name}={getattr(config, name)!r} is not allowed; expected "
+                             "a number >= 0")
 
 
 #: ``paper``: SB3 defaults, lr 3e-4, one env (the paper's set-up). ``fast``: eight envs
@@ -87,6 +109,8 @@ class TrainConfig:
     checkpoint_every: int = 100_000
 
     def __post_init__(self) -> None:
+        check_fields(self)
+        ppo_preset(self.preset)
         if int(self.total_timesteps) != self.total_timesteps or self.total_timesteps <= 0:
             raise ValueError(f"steps={self.total_timesteps!r} is not allowed; expected an "
                              "integer > 0")
@@ -114,16 +138,34 @@ class TrainConfig:
         return cls(env=env, ppo=PPOConfig(**ppo_values), **values)
 
     def with_overrides(self, overrides: dict[str, Any]) -> TrainConfig:
-        """Apply dotted overrides such as ``{"env.alpha": 0.04, "ppo.learning_rate": 1e-4}``."""
+        """Apply dotted overrides such as ``{"env.alpha": 0.04, "ppo.learning_rate": 1e-4}``.
+
+        ``preset`` re-bases every PPO setting on that preset first; the ``ppo.*`` keys
+        given with it then apply on top, so the saved config never carries a preset name
+        with another preset's settings.
+        """
         nested = self.to_dict()
+        overrides = dict(overrides)
+        if "preset" in overrides:
+            name = overrides.pop("preset")
+            nested["preset"] = name
+            nested["ppo"] = asdict(ppo_preset(name)) if isinstance(name, str) else {}
+            nested["ppo"]["net_arch"] = list(nested["ppo"].get("net_arch", []))
         for key, value in overrides.items():
             section, _, name = key.rpartition(".")
-            target = nested[section] if section else nested
-            if section not in ("", "env", "ppo") or name not in target:
+            target = nested.get(section) if section else nested
+            if (section not in ("", "env", "ppo") or not isinstance(target, dict)
+                    or name not in target or isinstance(target[name], dict)):
                 raise ValueError(f"unknown setting {key!r}; allowed: "
-                                 f"{sorted(_dotted_keys(nested))}")
+                                 f"{', '.join(sorted(_flatten(nested)))}")
             target[name] = value
         return TrainConfig.from_dict(nested)
+
+    def differences(self, other: TrainConfig) -> dict[str, tuple[Any, Any]]:
+        """Dotted keys whose values differ: ``{key: (self's value, other's value)}``."""
+        mine, theirs = _flatten(self.to_dict()), _flatten(other.to_dict())
+        return {k: (mine.get(k), theirs.get(k)) for k in sorted(set(mine) | set(theirs))
+                if mine.get(k) != theirs.get(k)}
 
 
 def _reject_unknown(values: dict[str, Any], cls: type, prefix: str) -> None:
@@ -134,14 +176,14 @@ def _reject_unknown(values: dict[str, Any], cls: type, prefix: str) -> None:
                          f"{sorted(prefix + a for a in allowed)}")
 
 
-def _dotted_keys(nested: dict[str, Any]) -> list[str]:
-    keys = []
+def _flatten(nested: dict[str, Any]) -> dict[str, Any]:
+    out = {}
     for key, value in nested.items():
         if isinstance(value, dict):
-            keys += [f"{key}.{k}" for k in value]
+            out.update({f"{key}.{k}": v for k, v in value.items()})
         else:
-            keys.append(key)
-    return keys
+            out[key] = value
+    return out
 
 
 def make_config(body_age: float = 9.0, actuation_age: float | None = None, *,
@@ -161,6 +203,19 @@ def save_config(path: Path, config: TrainConfig) -> None:
 
 
 def load_config(path: Path) -> TrainConfig:
-    """Read a ``config.toml`` written by :func:`save_config`."""
+    """Read a ``config.toml`` written by :func:`save_config`.
+
+    Raises
+    ------
+    ValueError
+        If the file is not valid TOML or holds a bad setting (the message names the file).
+    """
     with open(path, "rb") as fh:
-        return TrainConfig.from_dict(tomllib.load(fh))
+        try:
+            values = tomllib.load(fh)
+        except tomllib.TOMLDecodeError as err:
+            raise ValueError(f"{path} is not valid TOML: {err}") from None
+    try:
+        return TrainConfig.from_dict(values)
+    except ValueError as err:
+        raise ValueError(f"{path}: {err}") from None
