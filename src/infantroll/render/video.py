@@ -10,6 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
+from infantroll.atomic import current_umask
+
 #: imageio-ffmpeg settings: H.264 in yuv420p plays everywhere (browsers, slides) but
 #: needs even frame sizes; quality 7 of 10 keeps a 5 s clip at a few hundred kB.
 _CODEC = "libx264"
@@ -55,6 +57,7 @@ def write_mp4(path: Path, frames: Iterable[np.ndarray], fps: float) -> int:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+    os.fchmod(fd, 0o666 & ~current_umask())  # readable as the umask says, not mkstemp's 0600
     os.close(fd)
     count = 0
     try:
