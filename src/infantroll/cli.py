@@ -29,9 +29,11 @@ def _expected_errors() -> tuple[type[BaseException], ...]:
     # Imported only once something failed: importing the training or rendering modules
     # up front would import mujoco before rendering can choose its OpenGL backend.
     from infantroll.render.gl import RenderError
+    from infantroll.train.lock import RunLocked
     from infantroll.train.run import RunError
 
-    return (ValueError, FileNotFoundError, FileExistsError, KeyError, RunError, RenderError)
+    return (ValueError, FileNotFoundError, FileExistsError, KeyError, RunError, RenderError,
+            RunLocked)
 
 
 def _friendly_errors(func: F) -> F:
@@ -114,9 +116,22 @@ def body(
         console.print(f"wrote {render_body_png(png, body_age, actuation_age, ages=row)}")
 
 
+#: ``train`` options that a resumed run takes from its saved config.toml instead.
+_RUN_OPTIONS = ("body_age", "actuation_age", "seed", "steps", "checkpoint_every", "preset",
+                "config", "set_", "out", "overwrite")
+
+
+def _given(ctx: typer.Context, names: tuple[str, ...]) -> list[str]:
+    """The options among ``names`` that were typed on the command line."""
+    from click.core import ParameterSource
+
+    return [n for n in names if ctx.get_parameter_source(n) == ParameterSource.COMMANDLINE]
+
+
 @app.command()
 @_friendly_errors
 def train(
+    ctx: typer.Context,
     body_age: float = typer.Option(9.0, help="Body age in months."),
     actuation_age: float | None = typer.Option(None, help="Actuation age; default body age."),
     seed: int = typer.Option(0, help="Random seed of PPO and the environments."),
@@ -124,20 +139,28 @@ def train(
     checkpoint_every: int = typer.Option(100_000, help="Checkpoint period in timesteps."),
     preset: str = typer.Option("paper", help="PPO preset: paper | fast."),
     out: Path | None = typer.Option(None, help="Run folder (default runs/<condition>)."),
-    resume: Path | None = typer.Option(None, help="Continue this run folder instead."),
+    resume: Path | None = typer.Option(None, help="Continue this run folder instead (with "
+                                       "its saved settings)."),
     config: Path | None = typer.Option(None, help="Start from this config.toml."),
     set_: list[str] = typer.Option([], "--set", help="Override any setting, e.g. "
-                                   "--set env.alpha=0.04 --set ppo.learning_rate=1e-4."),
+                                   "--set env.alpha=0.04 --set ppo.learning_rate=1e-4; "
+                                   "--set preset=fast re-bases the PPO settings."),
     overwrite: bool = typer.Option(False, help="Replace an existing run folder."),
     progress: bool = typer.Option(True, help="Show a progress bar."),
+    trust: bool = typer.Option(False, help="With --resume: load a checkpoint whose hash is "
+                               "not the one meta.json recorded (it is unpickled: only for "
+                               "folders you trust)."),
 ) -> None:
     """Train a PPO policy (the paper's set-up by default)."""
     from infantroll.train import load_config, make_config
     from infantroll.train import resume as resume_run
     from infantroll.train import train as train_run
 
+    given = _given(ctx, _RUN_OPTIONS)
     if resume is not None:
-        console.print(f"resumed and finished {resume_run(resume, progress=progress)}")
+        expect = _resume_request(resume, given, locals())
+        done = resume_run(resume, progress=progress, trust=trust, expect=expect)
+        console.print(f"resumed and finished {done}")
         return
     cfg = load_config(config) if config else make_config(
         body_age, actuation_age, preset=preset, seed=seed, steps=steps,
@@ -146,6 +169,26 @@ def train(
     target = out or Path("runs") / (f"{cfg.preset}_body{cfg.env.body_age:g}_act"
                                     f"{cfg.env.resolved_actuation_age:g}_seed{cfg.seed}")
     console.print(f"finished {train_run(cfg, target, overwrite=overwrite, progress=progress)}")
+
+
+def _resume_request(run_dir: Path, given: list[str], options: dict[str, Any]) -> Any:
+    """The saved config with the explicitly given options applied (None: none given)."""
+    from infantroll.train import load_config
+    from infantroll.train.run import CONFIG_FILE
+
+    if not given or not (run_dir / CONFIG_FILE).is_file():
+        return None
+    if "out" in given or "overwrite" in given:
+        raise ValueError("--out and --overwrite do not apply to --resume (it continues "
+                         f"{run_dir} in place)")
+    saved = load_config(run_dir / CONFIG_FILE)
+    request = load_config(options["config"]) if "config" in given else saved
+    named = {"body_age": "env.body_age", "actuation_age": "env.actuation_age", "seed": "seed",
+             "steps": "total_timesteps", "checkpoint_every": "checkpoint_every",
+             "preset": "preset"}
+    overrides = {named[n]: options[n] for n in given if n in named}
+    overrides.update(_parse_overrides(options["set_"]))
+    return request.with_overrides(overrides)
 
 
 def _print_summary(title: str, summary: dict[str, Any]) -> None:

@@ -35,6 +35,9 @@ from infantroll.env.config import RollConfig
 from infantroll.env.observation import ObservationReader
 
 _SENSOR_BIT = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+#: Everything ``mj_step`` reads from ``mjData`` (time, qpos, qvel, act, ctrl, warm start,
+#: applied forces, ...): the MuJoCo state an exact continuation needs.
+_STATE_SPEC = int(mujoco.mjtState.mjSTATE_INTEGRATION)
 
 
 class RollEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -151,6 +154,42 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+
+    # -- exact resume --------------------------------------------------------------------
+    def get_state(self) -> dict[str, Any]:
+        """Everything a bit-identical continuation from here needs; no pickles.
+
+        Plain numpy arrays, ints, floats, strings and dicts of them: the MuJoCo
+        integration state, the held command, the step and divergence counters, the last
+        roll progress and the state of the reset RNG (``np_random``).
+        """
+        physics = np.empty(mujoco.mj_stateSize(self.model, _STATE_SPEC))
+        mujoco.mj_getState(self.model, self.data, physics, _STATE_SPEC)
+        rng = None if self._np_random is None else self._np_random.bit_generator.state
+        return {"physics": physics, "ctrl": self._ctrl.copy(), "steps": int(self._steps),
+                "rho": float(self._rho), "divergences": int(self.divergences),
+                "np_random": rng, "np_random_seed": self._np_random_seed}
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Restore a :meth:`get_state` of an env with the same configuration."""
+        physics = np.asarray(state["physics"], dtype=np.float64)
+        if physics.shape != (mujoco.mj_stateSize(self.model, _STATE_SPEC),):
+            raise ValueError(f"saved env state has {physics.size} values; this body needs "
+                             f"{mujoco.mj_stateSize(self.model, _STATE_SPEC)} (another "
+                             "body or MuJoCo version)")
+        mujoco.mj_setState(self.model, self.data, physics, _STATE_SPEC)
+        self._ctrl[:] = state["ctrl"]
+        self._steps = int(state["steps"])
+        self._rho = float(state["rho"])
+        self.divergences = int(state["divergences"])
+        rng = state["np_random"]
+        if rng is None:
+            self._np_random = None
+        else:
+            generator = getattr(np.random, rng["bit_generator"])()
+            generator.state = rng
+            self._np_random = np.random.Generator(generator)
+        self._np_random_seed = state["np_random_seed"]
 
     # -- helpers -----------------------------------------------------------------------
     def _info(self, rho: float, pelvis: float, torso: float, terms: dict[str, float],

@@ -264,6 +264,28 @@ def _limit_threads() -> None:
     torch.set_num_threads(1)
 
 
+def _run_lock(job: Job) -> Any:
+    from infantroll.train.lock import run_lock
+
+    # One writer per run folder: this job, from training through evaluation and analysis.
+    return run_lock(job.run_dir)
+
+
+def _stages(job: Job, t0: float, timings: dict[str, float],
+            stages: list[str]) -> tuple[str, int, list[str], int, bool]:
+    mode, steps = _train_stage(job)
+    timings["train_s"] = time.perf_counter() - t0
+    stages.append(f"train:{mode}")
+    evaluated, episodes = _eval_stage(job)
+    timings["eval_s"] = time.perf_counter() - t0 - timings["train_s"]
+    stages += [f"eval:{name}" for name in evaluated]
+    t_an = time.perf_counter()
+    analysed = _analysis_stage(job, bool(evaluated))
+    timings["analysis_s"] = time.perf_counter() - t_an
+    stages.append("analysis" if analysed else "analysis:skipped")
+    return mode, steps, evaluated, episodes, analysed
+
+
 def run_job(job: Job, attempt: int = 1) -> JobResult:
     """Train (or resume), evaluate and analyse one run; never raises for job errors.
 
@@ -288,16 +310,8 @@ def run_job(job: Job, attempt: int = 1) -> JobResult:
     stages: list[str] = []
     try:
         _limit_threads()
-        mode, steps = _train_stage(job)
-        timings["train_s"] = time.perf_counter() - t0
-        stages.append(f"train:{mode}")
-        evaluated, episodes = _eval_stage(job)
-        timings["eval_s"] = time.perf_counter() - t0 - timings["train_s"]
-        stages += [f"eval:{name}" for name in evaluated]
-        t_an = time.perf_counter()
-        analysed = _analysis_stage(job, bool(evaluated))
-        timings["analysis_s"] = time.perf_counter() - t_an
-        stages.append("analysis" if analysed else "analysis:skipped")
+        with _run_lock(job):
+            mode, steps, evaluated, episodes, analysed = _stages(job, t0, timings, stages)
     except Exception as err:  # a job must report, not crash the pool
         result = JobResult(job.job_id, ok=False, attempt=attempt,
                            error=f"{type(err).__name__}: {err}",

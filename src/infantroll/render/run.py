@@ -24,6 +24,29 @@ def _check_episode(episode: int) -> int:
     return episode
 
 
+def _check_evaluated(run_dir: Path, embodiment: str, episode: int) -> None:
+    """Refuse an episode index beyond what the run's evaluation of ``embodiment`` holds.
+
+    Rendering replays evaluation episode ``episode``; past the evaluated ones it would
+    silently show an episode no table or figure describes.
+    """
+    import json
+
+    from infantroll.rollouts.evaluate import EVAL_DIR
+
+    summary = Path(run_dir) / EVAL_DIR / embodiment / "summary.json"
+    if not summary.is_file():
+        return
+    try:
+        evaluated = int(json.loads(summary.read_text())["episodes"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return
+    if episode >= evaluated:
+        raise ValueError(f"episode={episode} is beyond the {evaluated} episodes evaluated on "
+                         f"{embodiment} (0 to {evaluated - 1}); evaluate more first "
+                         f"(`infantroll evaluate {run_dir} --episodes {episode + 1}`)")
+
+
 def render_run(run_dir: Path | str, *, episode: int = 0, camera: str = "side",
                out: Path | str | None = None, body_age: float | None = None,
                actuation_age: float | None = None, fps: float = 25, width: int = 640,
@@ -74,13 +97,14 @@ def render_run(run_dir: Path | str, *, episode: int = 0, camera: str = "side",
     from infantroll.rollouts.episode import FIRST_EVAL_SEED, load_policy
     from infantroll.rollouts.evaluate import embodiment_config
     from infantroll.rollouts.records import embodiment_name
-    from infantroll.train.run import MODEL_FILE
 
     config = embodiment_config(run_dir, body_age, actuation_age)
+    _check_evaluated(run_dir, embodiment_name(config.body_age, config.resolved_actuation_age),
+                     episode)
     env = RollEnv(**config.to_dict())
     try:
         check_camera(env.model, camera)  # fail before the (slow) policy load
-        policy = load_policy(run_dir / MODEL_FILE)
+        policy = load_policy(run_dir)
         folder = Path(out) if out is not None else default_out(
             run_dir, embodiment_name(config.body_age, config.resolved_actuation_age),
             episode, camera)

@@ -40,20 +40,26 @@ class EpisodeTrace:
         return float(hits[0] * self.dt) if hits.size else float("nan")
 
 
-def load_policy(model_path: Path) -> Policy:
-    """The deterministic action of a saved SB3 PPO policy, as a plain function."""
-    from stable_baselines3 import PPO
+def load_policy(run_dir: Path, model_path: Path | None = None) -> Policy:
+    """The deterministic action of a run's saved policy, as a plain function.
 
-    if not Path(model_path).is_file():
-        raise FileNotFoundError(f"{model_path} not found: train the run to the end first "
-                                "(`infantroll train --resume RUN_DIR`)")
-    try:
-        model = PPO.load(model_path, device="cpu")
-    except Exception as exc:  # SB3 raises assorted errors for a damaged zip
-        raise ValueError(f"{model_path} is not a readable PPO model: {exc}") from exc
+    Safe on folders from elsewhere: the network is built from ``run_dir/config.toml``
+    and only the weights are read from ``model_path`` (default ``run_dir/model.zip``),
+    without unpickling (:func:`infantroll.train.run.load_policy_weights`); the actions
+    equal those of SB3's ``PPO.load(...).predict(obs, deterministic=True)``.
+    """
+    from infantroll.train.config import load_config
+    from infantroll.train.run import CONFIG_FILE, MODEL_FILE, load_policy_weights
+
+    run_dir = Path(run_dir)
+    if not (run_dir / CONFIG_FILE).is_file():
+        raise FileNotFoundError(f"{run_dir} is not a run folder (no {CONFIG_FILE}); "
+                                "train one with `infantroll train --out DIR`")
+    policy = load_policy_weights(load_config(run_dir / CONFIG_FILE),
+                                 Path(model_path) if model_path else run_dir / MODEL_FILE)
 
     def act(obs: np.ndarray) -> np.ndarray:
-        action, _ = model.predict(obs, deterministic=True)
+        action, _ = policy.predict(obs, deterministic=True)
         return action
 
     return act

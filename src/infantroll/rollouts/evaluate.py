@@ -20,7 +20,7 @@ from infantroll.env import RollConfig, RollEnv
 from infantroll.rollouts.episode import FIRST_EVAL_SEED, EpisodeTrace, load_policy, run_episode
 from infantroll.rollouts.records import EvaluationRecord, embodiment_name, save_evaluation
 from infantroll.train.config import load_config
-from infantroll.train.run import CONFIG_FILE, MODEL_FILE
+from infantroll.train.run import CONFIG_FILE
 
 #: Share of rolled episodes for a model to count as successful (paper: 30 of 40).
 MODEL_SUCCESS_SHARE = 0.75
@@ -116,7 +116,7 @@ def evaluate(run_dir: Path | str, episodes: int = 40, *, body_age: float | None 
         raise ValueError(f"episodes={episodes!r}; expected an integer >= 1")
     trained = trained_task(run_dir)
     env_config = on_embodiment(trained, body_age, actuation_age)
-    policy = load_policy(model_path or run_dir / MODEL_FILE)
+    policy = load_policy(run_dir, model_path)
     env = RollEnv(**env_config.to_dict())
     try:
         traces = [run_episode(env, policy, first_seed + i) for i in range(episodes)]

@@ -21,6 +21,7 @@ An evaluation folder ``<run>/eval/<embodiment>/`` holds
 from __future__ import annotations
 
 import json
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -108,10 +109,24 @@ def load_evaluation(directory: Path) -> EvaluationRecord:
             raise FileNotFoundError(
                 f"{directory / name} not found: run `infantroll evaluate RUN_DIR` first"
             )
-    with np.load(directory / TRAJECTORIES_FILE) as z:
-        arrays = {k: z[k] for k in z.files}
+    path = directory / TRAJECTORIES_FILE
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as err:
+        # np.load reads a damaged archive as "pickled data"; say what is actually wrong.
+        raise ValueError(f"{path} is damaged or not an evaluation file ({type(err).__name__}); "
+                         "re-run `infantroll evaluate RUN_DIR` to rewrite it") from None
+    missing = sorted({"rho", "ctrl", "sites", "lateral_axis", "length", "dt"} - set(arrays))
+    if missing:
+        raise ValueError(f"{path} lacks {missing}; re-run `infantroll evaluate RUN_DIR`")
+    try:
+        episodes = pd.read_parquet(directory / EPISODES_FILE)
+    except (OSError, ValueError) as err:
+        raise ValueError(f"{directory / EPISODES_FILE} is damaged ({type(err).__name__}); "
+                         "re-run `infantroll evaluate RUN_DIR` to rewrite it") from None
     return EvaluationRecord(
-        episodes=pd.read_parquet(directory / EPISODES_FILE),
+        episodes=episodes,
         rho=arrays["rho"],
         ctrl=arrays["ctrl"],
         sites=arrays["sites"],

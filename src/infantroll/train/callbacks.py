@@ -32,6 +32,27 @@ class EpisodeMetricsCallback(BaseCallback):
         self._episodes: deque[dict[str, float]] = deque(maxlen=WINDOW)
         self._episode_count = 0
 
+    def get_state(self) -> dict[str, Any]:
+        """Episode counter, running episode sums and the recent-episode window."""
+        return {"rho_max": self._rho_max.copy(), "terms": [dict(t) for t in self._terms],
+                "episodes": [dict(e) for e in self._episodes],
+                "episode_count": int(self._episode_count)}
+
+    def continue_count(self, episodes: int) -> None:
+        """Number episodes on from ``episodes`` (a resume without saved metrics)."""
+        self._episode_count = int(episodes)
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Continue from a :meth:`get_state` (so ``progress.csv`` counts on after a resume)."""
+        rho_max = np.asarray(state["rho_max"], dtype=float)
+        if rho_max.shape != self._rho_max.shape:
+            raise ValueError(f"saved metrics are of {rho_max.size} envs, not "
+                             f"{self._rho_max.size}")
+        self._rho_max = rho_max.copy()
+        self._terms = [dict(t) for t in state["terms"]]
+        self._episodes = deque((dict(e) for e in state["episodes"]), maxlen=WINDOW)
+        self._episode_count = int(state["episode_count"])
+
     def _on_step(self) -> bool:
         infos: list[dict[str, Any]] = self.locals["infos"]
         dones = self.locals["dones"]

@@ -7,15 +7,26 @@ Run folder layout::
     body.xml           MJCF of the trained body (provenance; the env builds from MjSpec)
     progress.csv       one row per rollout (timesteps, fps, success rate, rho, reward terms)
     tb/                TensorBoard logs
-    checkpoints/       step_<timesteps>.zip every ``checkpoint_every`` timesteps
+    checkpoints/       step_<timesteps>.zip every ``checkpoint_every`` timesteps, each with
+                       step_<timesteps>.state.npz/.json (envs, RNGs, counters: exact resume)
     model.zip          the final policy
+    .lock, .lock.json  the writer lock and its holder (infantroll.train.lock)
 
 Checkpoints, ``progress.csv``, ``meta.json`` and ``model.zip`` are written atomically, so a
-kill -9 leaves the newest complete checkpoint to resume from.
+kill -9 leaves the newest complete checkpoint to resume from. A checkpoint's ``.zip``
+is written last, after its state files and the hash that ``meta.json`` records for it:
+a visible checkpoint is a complete one.
+
+Loading: ``model.zip`` is an SB3 archive, and SB3's loader unpickles (runs) code stored
+in it. Evaluation and rendering therefore never use it: :func:`load_policy_weights`
+builds the network from ``config.toml`` and reads only the tensors of ``policy.pth``
+(``torch.load(weights_only=True)``). Resuming does use SB3's loader, and first checks
+the file's sha256 against the one ``meta.json`` recorded when this code saved it.
 """
 
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 import platform
@@ -32,6 +43,7 @@ from typing import Any
 from infantroll.atomic import atomic_write_bytes, atomic_write_text
 from infantroll.body import build_spec
 from infantroll.train.config import TrainConfig, load_config, save_config
+from infantroll.train.lock import LOCK_FILES, run_lock
 
 CONFIG_FILE = "config.toml"
 META_FILE = "meta.json"
@@ -42,7 +54,7 @@ KEEP_CHECKPOINTS = 3
 
 
 class RunError(RuntimeError):
-    """A run folder cannot be used as asked (missing, finished, corrupt)."""
+    """A run folder cannot be used as asked (missing, finished, corrupt, untrusted)."""
 
 
 @dataclass(frozen=True)
@@ -109,11 +121,48 @@ def _readable(path: Path) -> bool:
         return False
 
 
-def save_model_atomic(model: Any, path: Path) -> None:
-    """``model.save`` into memory, then an atomic write of the bytes."""
+def model_bytes(model: Any) -> bytes:
+    """What ``model.save`` writes, in memory."""
     buffer = io.BytesIO()
     model.save(buffer)
-    atomic_write_bytes(path, buffer.getvalue())
+    return buffer.getvalue()
+
+
+def save_model_atomic(model: Any, path: Path) -> None:
+    """``model.save`` into memory, then an atomic write of the bytes."""
+    atomic_write_bytes(path, model_bytes(model))
+
+
+def sha256_file(path: Path) -> str:
+    """Hex sha256 of a file's bytes."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def check_trusted(run_dir: Path, path: Path, meta: dict[str, Any]) -> None:
+    """Refuse ``path`` unless its sha256 is the one ``meta.json`` recorded when it was saved.
+
+    SB3's loader unpickles the file, which can run any code put into it; a file this
+    package saved into this folder has its hash in ``meta.json``.
+
+    Raises
+    ------
+    RunError
+        If the hash is missing or differs (the message says how to override: ``--trust``).
+    """
+    key = path.relative_to(run_dir).as_posix()
+    recorded = meta.get("sha256", {}).get(key)
+    if recorded is None:
+        why = "has no hash recorded in meta.json"
+    elif recorded != sha256_file(path):
+        why = "differs from the sha256 recorded in meta.json when it was saved"
+    else:
+        return
+    raise RunError(f"{path} {why}; resuming unpickles it, which can run code stored in it. "
+                   "Pass --trust (trust=True) only if you trust where this folder came from")
 
 
 def run_status(run_dir: Path) -> RunStatus:
@@ -151,105 +200,245 @@ def make_agent(config: TrainConfig, vec_env: Any, tb_dir: Path | None = None) ->
 
     p = config.ppo
     return PPO(
-        "MlpPolicy", vec_env, learning_rate=p.learning_rate, n_steps=p.n_steps,
+        POLICY, vec_env, learning_rate=p.learning_rate, n_steps=p.n_steps,
         batch_size=p.batch_size, n_epochs=p.n_epochs, gamma=p.gamma, gae_lambda=p.gae_lambda,
         clip_range=p.clip_range, ent_coef=p.ent_coef, vf_coef=p.vf_coef,
-        max_grad_norm=p.max_grad_norm, policy_kwargs={"net_arch": list(p.net_arch)},
+        max_grad_norm=p.max_grad_norm, policy_kwargs=policy_kwargs(config),
         seed=config.seed, device=p.device, verbose=0,
         tensorboard_log=None if tb_dir is None else str(tb_dir))
 
 
-def _load_latest(run_dir: Path, vec_env: Any) -> tuple[Any, int] | None:
+#: The SB3 policy of :func:`make_agent` (its class is ``PPO.policy_aliases[POLICY]``).
+POLICY = "MlpPolicy"
+
+
+def policy_kwargs(config: TrainConfig) -> dict[str, Any]:
+    """``policy_kwargs`` of :func:`make_agent`'s policy."""
+    return {"net_arch": list(config.ppo.net_arch)}
+
+
+def load_policy_weights(config: TrainConfig, model_path: Path) -> Any:
+    """The policy :func:`make_agent` builds for ``config``, with ``model_path``'s weights.
+
+    Nothing is unpickled: the network comes from ``config`` (the observation and action
+    spaces from its task), and only the tensors of ``policy.pth`` inside the SB3 archive
+    are read, with ``torch.load(weights_only=True)``. Its deterministic actions equal
+    those of ``PPO.load(model_path)`` bit for bit.
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    ValueError
+        Not an SB3 archive with ``policy.pth``, or weights of another network.
+    """
+    import pickle
+
+    import torch
+    from stable_baselines3 import PPO
+
+    from infantroll.env import RollEnv
+
+    model_path = Path(model_path)
+    if not model_path.is_file():
+        raise FileNotFoundError(f"{model_path} not found: train the run to the end first "
+                                "(`infantroll train --resume RUN_DIR`)")
+    try:
+        with zipfile.ZipFile(model_path) as archive:
+            blob = archive.read("policy.pth")
+        weights = torch.load(io.BytesIO(blob), map_location="cpu", weights_only=True)
+    except (zipfile.BadZipFile, KeyError, OSError, RuntimeError, EOFError,
+            pickle.UnpicklingError) as exc:
+        raise ValueError(f"{model_path} is not a readable PPO model: {exc}") from None
+    env = RollEnv(**config.env.to_dict())
+    try:
+        spaces = env.observation_space, env.action_space
+    finally:
+        env.close()
+    # The learning rate only feeds the optimizer, which evaluation never steps.
+    policy = PPO.policy_aliases[POLICY](*spaces, lambda _: config.ppo.learning_rate,
+                                        **policy_kwargs(config))
+    try:
+        policy.load_state_dict(weights)
+    except (RuntimeError, TypeError, AttributeError) as exc:
+        raise ValueError(f"{model_path} does not hold the network config.toml describes "
+                         f"(net_arch {list(config.ppo.net_arch)}): {exc}") from None
+    policy.set_training_mode(False)
+    return policy
+
+
+def _load_latest(run_dir: Path, vec_env: Any, meta: dict[str, Any], *,
+                 trust: bool) -> tuple[Any, Path] | None:
     from stable_baselines3 import PPO
 
     found = checkpoints(run_dir)
     for _, path in reversed(found):
         if _readable(path):
-            model = PPO.load(path, env=vec_env, device="cpu")
-            return model, int(model.num_timesteps)
+            if not trust:
+                check_trusted(run_dir, path, meta)
+            return PPO.load(path, env=vec_env, device="cpu"), path
     if found:
         raise RunError(f"every checkpoint in {run_dir / CHECKPOINT_DIR} is corrupt; "
                        "delete them to restart the run from scratch")
     return None
 
 
-def prepare_run(config: TrainConfig, out: Path, *, overwrite: bool = False) -> Path:
-    """Create (or, with ``overwrite``, recreate) a run folder holding ``config``."""
-    out = Path(out)
-    if (out / CONFIG_FILE).exists():
-        status = run_status(out)
-        if status.finished and not overwrite:
-            raise RunError(f"{out} holds a finished run; pass --overwrite to replace it or "
-                           "choose another --out")
-        if not overwrite:
-            raise RunError(f"{out} holds an unfinished run; continue it with "
-                           f"`infantroll train --resume {out}` or pass --overwrite")
-        import shutil
+def _clear_run_folder(out: Path) -> None:
+    """Delete a run folder's contents, keeping the lock its writer (we) holds."""
+    import shutil
 
-        shutil.rmtree(out)
-    out.mkdir(parents=True, exist_ok=True)
-    save_config(out / CONFIG_FILE, config)
-    spec = build_spec(config.env.body_age, config.env.resolved_actuation_age,
-                      **config.env.scene())
-    atomic_write_text(out / "body.xml", spec.to_xml())
-    _write_meta(out, {"status": "created", "seed": config.seed, "created": _now(),
-                      "host": socket.gethostname(), "versions": _versions(),
-                      "git_commit": _git_commit(), "timesteps": 0,
-                      "total_timesteps": config.total_timesteps})
+    for child in out.iterdir():
+        if child.name in LOCK_FILES:
+            continue
+        if child.is_dir() and not child.is_symlink():
+            shutil.rmtree(child)
+        else:
+            child.unlink()
+
+
+def prepare_run(config: TrainConfig, out: Path, *, overwrite: bool = False) -> Path:
+    """Create (or, with ``overwrite``, recreate) a run folder holding ``config``.
+
+    Takes the folder's writer lock while it checks and writes (see :func:`train`).
+    """
+    out = Path(out)
+    with run_lock(out):
+        if (out / CONFIG_FILE).exists():
+            status = run_status(out)
+            if status.finished and not overwrite:
+                raise RunError(f"{out} holds a finished run; pass --overwrite to replace it "
+                               "or choose another --out")
+            if not overwrite:
+                raise RunError(f"{out} holds an unfinished run; continue it with "
+                               f"`infantroll train --resume {out}` or pass --overwrite")
+            _clear_run_folder(out)
+        save_config(out / CONFIG_FILE, config)
+        spec = build_spec(config.env.body_age, config.env.resolved_actuation_age,
+                          **config.env.scene())
+        atomic_write_text(out / "body.xml", spec.to_xml())
+        _write_meta(out, {"status": "created", "seed": config.seed, "created": _now(),
+                          "host": socket.gethostname(), "versions": _versions(),
+                          "git_commit": _git_commit(), "timesteps": 0,
+                          "total_timesteps": config.total_timesteps, "sha256": {}})
     return out
 
 
 def train(config: TrainConfig, out: Path | str = "runs/default", *, overwrite: bool = False,
           progress: bool = True) -> Path:
-    """Train a fresh run of ``config`` into ``out``; returns the run folder."""
-    run_dir = prepare_run(config, Path(out), overwrite=overwrite)
-    return _train_into(run_dir, config, progress=progress)
+    """Train a fresh run of ``config`` into ``out``; returns the run folder.
+
+    The folder's writer lock (:func:`infantroll.train.lock.run_lock`) is held from
+    before the folder is created until training ends; a second writer gets
+    :class:`~infantroll.train.lock.RunLocked` naming this one.
+    """
+    out = Path(out)
+    with run_lock(out):
+        run_dir = prepare_run(config, out, overwrite=overwrite)
+        return _train_into(run_dir, config, progress=progress, trust=True)
 
 
-def resume(run_dir: Path | str, *, progress: bool = True) -> Path:
-    """Continue an interrupted run from its newest readable checkpoint."""
+def resume(run_dir: Path | str, *, progress: bool = True, trust: bool = False,
+           expect: TrainConfig | None = None) -> Path:
+    """Continue an interrupted run from its newest readable checkpoint, exactly.
+
+    Parameters
+    ----------
+    run_dir
+        The run folder.
+    progress
+        Show a progress bar.
+    trust
+        Load a checkpoint whose sha256 is not the one recorded in ``meta.json``
+        (SB3's loader unpickles it: only for folders from a trusted source).
+    expect
+        The configuration the caller asked for; if it differs from the saved one, the
+        run is not touched and the error names every differing setting.
+
+    A checkpoint with its state files (written since exact resume exists) continues
+    bit for bit as the uninterrupted run would; an older one continues approximately
+    (fresh environments), and ``meta.json``'s ``resumed_at`` entry says which.
+    """
     run_dir = Path(run_dir)
     if not (run_dir / CONFIG_FILE).is_file():
         raise RunError(f"{run_dir} is not a run folder (no {CONFIG_FILE}); start one with "
                        "`infantroll train --out DIR`")
-    if run_status(run_dir).finished:
-        raise RunError(f"{run_dir} is already finished ({MODEL_FILE} exists)")
-    return _train_into(run_dir, load_config(run_dir / CONFIG_FILE), progress=progress)
+    with run_lock(run_dir):
+        config = load_config(run_dir / CONFIG_FILE)
+        if expect is not None and (diff := config.differences(expect)):
+            listing = ", ".join(f"{k} (saved {a!r}, given {b!r})" for k, (a, b) in diff.items())
+            raise RunError(f"--resume {run_dir} continues with its saved settings; these "
+                           f"options differ from its {CONFIG_FILE}: {listing}. Drop them, "
+                           "or start a new run with --out")
+        if run_status(run_dir).finished:
+            raise RunError(f"{run_dir} is already finished ({MODEL_FILE} exists)")
+        return _train_into(run_dir, config, progress=progress, trust=trust)
 
 
-def _train_into(run_dir: Path, config: TrainConfig, *, progress: bool) -> Path:
+def _record_hash(run_dir: Path, meta: dict[str, Any], path: Path, payload: bytes) -> None:
+    hashes = meta.setdefault("sha256", {})
+    present = {p.relative_to(run_dir).as_posix() for _, p in checkpoints(run_dir)}
+    for key in [k for k in hashes if k.startswith(f"{CHECKPOINT_DIR}/") and k not in present]:
+        del hashes[key]  # pruned checkpoints
+    hashes[path.relative_to(run_dir).as_posix()] = hashlib.sha256(payload).hexdigest()
+    _write_meta(run_dir, meta)
+
+
+def _prune_checkpoints(run_dir: Path) -> None:
+    from infantroll.train.state import state_paths
+
+    for _, old in checkpoints(run_dir)[:-KEEP_CHECKPOINTS]:
+        old.unlink(missing_ok=True)  # the zip first: it is what makes a checkpoint visible
+        for extra in state_paths(old.with_suffix("")):
+            extra.unlink(missing_ok=True)
+
+
+def _train_into(run_dir: Path, config: TrainConfig, *, progress: bool, trust: bool) -> Path:
     import torch
     from stable_baselines3.common.callbacks import CallbackList
 
+    from infantroll.train import state as exact
     from infantroll.train.callbacks import CheckpointCallback, EpisodeMetricsCallback
     from infantroll.train.progress import ProgressLog, TrainingProgressBar
 
     torch.set_num_threads(config.ppo.torch_threads)
     vec_env = make_vec_env(config)
-    loaded = _load_latest(run_dir, vec_env)
-    model, start = loaded if loaded else (make_agent(config, vec_env, run_dir / "tb"), 0)
-    if loaded:
-        model.tensorboard_log = str(run_dir / "tb")
-    log = ProgressLog.load(run_dir / PROGRESS_FILE, up_to=start)
     meta = read_meta(run_dir)
-    meta.update(status="running", started=meta.get("started", _now()))
-    meta.setdefault("resumed_at", [])
-    if start:
-        meta["resumed_at"].append({"timesteps": start, "time": _now()})
-    _write_meta(run_dir, meta)
-
-    def on_checkpoint(model: Any, steps: int) -> None:
-        path = run_dir / CHECKPOINT_DIR / f"step_{steps:09d}.zip"
-        save_model_atomic(model, path)
-        for _, old in checkpoints(run_dir)[:-KEEP_CHECKPOINTS]:
-            old.unlink(missing_ok=True)
-        log.save()
-        meta["timesteps"] = steps
-        _write_meta(run_dir, meta)
-
+    loaded = _load_latest(run_dir, vec_env, meta, trust=trust)
+    if loaded:
+        model, checkpoint = loaded
+        model.tensorboard_log = str(run_dir / "tb")
+        start = int(model.num_timesteps)
+    else:
+        model, checkpoint, start = make_agent(config, vec_env, run_dir / "tb"), None, 0
+    log = ProgressLog.load(run_dir / PROGRESS_FILE, up_to=start)
     remaining = config.total_timesteps - start
     bar = TrainingProgressBar(config.total_timesteps, start, enabled=progress)
     metrics = EpisodeMetricsCallback(log, bar, n_envs=config.ppo.n_envs)
+    exact_resume = checkpoint is not None and exact.has_state(checkpoint.with_suffix(""))
+    if exact_resume:
+        exact.restore(model, vec_env, metrics, exact.load_state(checkpoint.with_suffix("")))
+    elif log.rows:
+        metrics.continue_count(int(log.rows[-1].get("episodes", 0)))
+    meta.update(status="running", started=meta.get("started", _now()))
+    meta.setdefault("resumed_at", [])
+    if start:
+        meta["resumed_at"].append({"timesteps": start, "time": _now(), "exact": exact_resume,
+                                   "checkpoint": checkpoint.name if checkpoint else None})
+    _write_meta(run_dir, meta)
+
+    def on_checkpoint(model: Any, steps: int) -> None:
+        # Order matters: state files, then the zip's hash, then the zip itself, so that
+        # a checkpoint whose zip is visible has everything a resume needs on disk.
+        path = run_dir / CHECKPOINT_DIR / f"step_{steps:09d}.zip"
+        exact.save_state(path.with_suffix(""), exact.capture(model, vec_env, metrics))
+        payload = model_bytes(model)
+        log.save()
+        _record_hash(run_dir, meta, path, payload)
+        atomic_write_bytes(path, payload)
+        _prune_checkpoints(run_dir)
+        meta["timesteps"] = steps
+        _write_meta(run_dir, meta)
+
     ckpt = CheckpointCallback(config.checkpoint_every, on_checkpoint)
     wall = time.perf_counter()
     with bar:
@@ -257,7 +446,9 @@ def _train_into(run_dir: Path, config: TrainConfig, *, progress: bool) -> Path:
             model.learn(total_timesteps=remaining, callback=CallbackList([metrics, ckpt]),
                         reset_num_timesteps=not loaded, tb_log_name="ppo",
                         progress_bar=False)
-    save_model_atomic(model, run_dir / MODEL_FILE)
+    payload = model_bytes(model)
+    _record_hash(run_dir, meta, run_dir / MODEL_FILE, payload)
+    atomic_write_bytes(run_dir / MODEL_FILE, payload)
     log.save()
     meta.update(status="finished", finished=_now(), timesteps=int(model.num_timesteps),
                 wall_s_last_session=round(time.perf_counter() - wall, 1))

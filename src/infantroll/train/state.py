@@ -1,0 +1,192 @@
+"""What a checkpoint needs beyond SB3's model file for a bit-identical continuation.
+
+SB3's ``model.zip`` holds the weights, the optimizer and the learner's counters. An
+exact continuation also needs the environments (each world's MuJoCo state, reset RNG,
+step counters, Monitor episode sums), the global torch / numpy / Python RNG states and
+the training log's episode counters. :func:`capture` collects them into a nested dict of
+numpy arrays, numbers, strings, lists and dicts; :func:`save_state` writes that as an
+``.npz`` of arrays (read back with ``allow_pickle=False``) plus a ``.json`` of the rest,
+so loading a checkpoint's state never unpickles anything.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import random
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from infantroll.atomic import atomic_write_bytes, atomic_write_text
+
+STATE_FORMAT = 1
+_ARRAY = "__array__"
+
+
+class StateError(ValueError):
+    """A checkpoint's state files are missing, corrupt or do not fit this run."""
+
+
+# -- files -----------------------------------------------------------------------------
+def _split(value: Any, arrays: dict[str, np.ndarray], path: str) -> Any:
+    if isinstance(value, np.ndarray):
+        arrays[path] = value
+        return {_ARRAY: path}
+    if isinstance(value, dict):
+        return {str(k): _split(v, arrays, f"{path}.{k}") for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_split(v, arrays, f"{path}.{i}") for i, v in enumerate(value)]
+    if isinstance(value, np.generic):
+        return value.item()
+    if value is None or isinstance(value, bool | int | float | str):
+        return value
+    raise TypeError(f"cannot store {type(value).__name__} at {path} without pickling")
+
+
+def _join(value: Any, arrays: Any) -> Any:
+    if isinstance(value, dict):
+        if set(value) == {_ARRAY}:
+            return arrays[value[_ARRAY]]
+        return {k: _join(v, arrays) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_join(v, arrays) for v in value]
+    return value
+
+
+def state_paths(stem: Path) -> tuple[Path, Path]:
+    """The ``.npz`` and ``.json`` files of the state saved under ``stem``."""
+    return stem.with_name(stem.name + ".state.npz"), stem.with_name(stem.name + ".state.json")
+
+
+def save_state(stem: Path, state: dict[str, Any]) -> None:
+    """Write ``state`` as ``<stem>.state.npz`` (arrays) and ``<stem>.state.json`` (the rest)."""
+    arrays: dict[str, np.ndarray] = {}
+    tree = _split(state, arrays, "s")
+    npz, js = state_paths(stem)
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)
+    atomic_write_bytes(npz, buffer.getvalue())
+    # The JSON goes last: its presence says the arrays are complete.
+    atomic_write_text(js, json.dumps({"format": STATE_FORMAT, "state": tree}))
+
+
+def has_state(stem: Path) -> bool:
+    """True if both state files of ``stem`` exist."""
+    return all(p.is_file() for p in state_paths(stem))
+
+
+def load_state(stem: Path) -> dict[str, Any]:
+    """Read a :func:`save_state` back; no pickles are loaded.
+
+    Raises
+    ------
+    StateError
+        If a file is missing or unreadable.
+    """
+    npz, js = state_paths(stem)
+    try:
+        doc = json.loads(js.read_text())
+        with np.load(npz, allow_pickle=False) as archive:
+            arrays = {k: archive[k] for k in archive.files}
+        return _join(doc["state"], arrays)
+    except (OSError, ValueError, KeyError) as err:
+        raise StateError(f"the resume state of {stem} is unreadable: {err}") from None
+
+
+# -- global RNGs -----------------------------------------------------------------------
+def rng_state() -> dict[str, Any]:
+    """The global torch, numpy and Python RNG states (PPO samples actions and minibatches)."""
+    import torch
+
+    name, keys, pos, has_gauss, gauss = np.random.get_state()
+    version, internal, gauss_next = random.getstate()
+    return {"torch": torch.get_rng_state().numpy().copy(),
+            "numpy": {"name": name, "keys": keys, "pos": int(pos), "has_gauss": int(has_gauss),
+                      "gauss": float(gauss)},
+            "python": {"version": version, "internal": np.array(internal, dtype=np.int64),
+                       "gauss_next": gauss_next}}
+
+
+def set_rng_state(state: dict[str, Any]) -> None:
+    """Restore :func:`rng_state`."""
+    import torch
+
+    torch.set_rng_state(torch.from_numpy(np.asarray(state["torch"], dtype=np.uint8)))
+    n = state["numpy"]
+    np.random.set_state((n["name"], np.asarray(n["keys"], dtype=np.uint32), n["pos"],
+                         n["has_gauss"], n["gauss"]))
+    p = state["python"]
+    random.setstate((p["version"], tuple(int(v) for v in p["internal"]), p["gauss_next"]))
+
+
+# -- vectorised envs -------------------------------------------------------------------
+_MONITOR_FIELDS = ("rewards", "needs_reset", "episode_returns", "episode_lengths",
+                   "episode_times", "total_steps")
+
+
+def vec_env_state(vec_env: Any) -> dict[str, Any]:
+    """State of every world of ``vec_env``.
+
+    A vec env with its own ``get_state()`` (e.g. a batched one) describes itself; a
+    ``DummyVecEnv`` of ``Monitor``-wrapped :class:`~infantroll.env.RollEnv` is read env by
+    env (MuJoCo and RNG state, and the Monitor's episode sums).
+    """
+    if callable(getattr(vec_env, "get_state", None)):
+        return {"kind": "own", "state": vec_env.get_state()}
+    envs = getattr(vec_env, "envs", None)
+    if envs is None:
+        raise StateError(f"{type(vec_env).__name__} offers no get_state(); cannot save an "
+                         "exact resume point")
+    out = []
+    for env in envs:
+        monitor = {name: getattr(env, name) for name in _MONITOR_FIELDS if hasattr(env, name)}
+        monitor["rewards"] = [float(r) for r in monitor.get("rewards", [])]
+        out.append({"monitor": monitor, "env": env.unwrapped.get_state()})
+    return {"kind": "envs", "envs": out}
+
+
+def set_vec_env_state(vec_env: Any, state: dict[str, Any]) -> None:
+    """Restore :func:`vec_env_state` into a freshly made ``vec_env`` of the same config."""
+    if state["kind"] == "own":
+        vec_env.set_state(state["state"])
+    else:
+        envs = getattr(vec_env, "envs", [])
+        if len(envs) != len(state["envs"]):
+            raise StateError(f"the checkpoint holds {len(state['envs'])} envs; this run has "
+                             f"{len(envs)}")
+        for env, saved in zip(envs, state["envs"], strict=True):
+            for name, value in saved["monitor"].items():
+                setattr(env, name, list(value) if isinstance(value, list) else value)
+            env.unwrapped.set_state(saved["env"])
+    # Loading a model re-seeds its env for the *next* reset; the run being continued had
+    # used its seeds up at its first reset already.
+    for reset in ("_reset_seeds", "_reset_options"):
+        if callable(getattr(vec_env, reset, None)):
+            getattr(vec_env, reset)()
+
+
+# -- the learner -----------------------------------------------------------------------
+def capture(model: Any, vec_env: Any, metrics: Any) -> dict[str, Any]:
+    """Everything :func:`restore` needs, taken at a rollout boundary."""
+    return {"num_timesteps": int(model.num_timesteps),
+            "last_obs": np.asarray(model._last_obs).copy(),
+            "last_episode_starts": np.asarray(model._last_episode_starts).copy(),
+            "rng": rng_state(), "vec_env": vec_env_state(vec_env),
+            "metrics": metrics.get_state()}
+
+
+def restore(model: Any, vec_env: Any, metrics: Any, state: dict[str, Any]) -> None:
+    """Put a just-loaded ``model``, its fresh ``vec_env`` and ``metrics`` back in ``state``.
+
+    Call it last before ``model.learn``: loading a model re-seeds the global RNGs.
+    """
+    if int(state["num_timesteps"]) != int(model.num_timesteps):
+        raise StateError(f"the resume state is of timestep {state['num_timesteps']}, the "
+                         f"model of {model.num_timesteps}")
+    set_vec_env_state(vec_env, state["vec_env"])
+    model._last_obs = np.asarray(state["last_obs"]).copy()
+    model._last_episode_starts = np.asarray(state["last_episode_starts"]).copy()
+    metrics.set_state(state["metrics"])
+    set_rng_state(state["rng"])
