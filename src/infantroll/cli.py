@@ -123,9 +123,9 @@ _RUN_OPTIONS = ("body_age", "actuation_age", "seed", "steps", "checkpoint_every"
 
 def _given(ctx: typer.Context, names: tuple[str, ...]) -> list[str]:
     """The options among ``names`` that were typed on the command line."""
-    from click.core import ParameterSource
-
-    return [n for n in names if ctx.get_parameter_source(n) == ParameterSource.COMMANDLINE]
+    # By name: typer may bring its own copy of click's ParameterSource enum.
+    return [n for n in names
+            if getattr(ctx.get_parameter_source(n), "name", None) == "COMMANDLINE"]
 
 
 @app.command()

@@ -184,3 +184,10 @@ def test_any_age_in_range_builds_and_grows_monotonically():
     masses = [body_stats(build_model(a)).total_mass for a in (0.5, 2, 4.5, 12, 18, 24)]
     assert all(a < b for a, b in zip(masses, masses[1:]))
     assert math.isfinite(masses[-1])
+
+
+def test_a_bool_is_not_an_age_and_a_string_is_not_a_friction():
+    with pytest.raises(ValueError, match="body_age=True is not a number of months"):
+        build_model(True)
+    with pytest.raises(ValueError, match="floor_friction='a' is not allowed; expected a finite"):
+        build_model(9, floor_friction="a")

@@ -49,3 +49,13 @@ def test_a_worker_that_dies_comes_back_as_a_failed_result(tmp_path):
         assert backend.running() == 0
     finally:
         backend.close()
+
+
+def test_ray_missing_is_an_error_before_anything_is_written(monkeypatch, tmp_path):
+    from infantroll.experiments import run_experiment
+
+    monkeypatch.setitem(sys.modules, "ray", None)
+    spec = spec_from_dict(tiny_values(ages=(3,)))
+    with pytest.raises(ValueError, match="the ray backend needs Ray"):
+        run_experiment(spec, tmp_path / "exp", backend="ray")
+    assert not (tmp_path / "exp").exists()

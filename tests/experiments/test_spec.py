@@ -118,3 +118,19 @@ def test_load_spec_accepts_preset_names_and_explains_unknown_sources(tmp_path):
     (tmp_path / "broken.toml").write_text("name = ")
     with pytest.raises(ValueError, match="not valid TOML"):
         load_spec(tmp_path / "broken.toml")
+
+
+def test_a_wrongly_typed_env_value_is_one_line_naming_it():
+    values = tiny_values()
+    values["env"] = {"hinge_noise": "abc"}
+    with pytest.raises(ValueError, match=r"env.hinge_noise='abc' is not allowed; expected a "
+                                         "finite number"):
+        spec_from_dict(values)
+
+
+def test_a_corrupt_saved_spec_names_its_file(tmp_path):
+    from infantroll.experiments.runner import claim_folder
+
+    (tmp_path / "experiment.toml").write_text("name = [\n")
+    with pytest.raises(ValueError, match=rf"{tmp_path / 'experiment.toml'} is not valid TOML"):
+        claim_folder(tmp_path, spec_from_dict(tiny_values()))

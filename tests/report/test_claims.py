@@ -1,4 +1,4 @@
-from infantroll.report.claims import NO_DATA, findings
+from infantroll.report.claims import NO_CONTRAST, NO_DATA, NOT_TESTED, findings
 
 
 def by_claim(tables):
@@ -23,3 +23,54 @@ def test_missing_data_is_said_not_guessed(tables):
     empty = {k: v.iloc[0:0] for k, v in tables.items()}
     empty["reference_durations"] = tables["reference_durations"]
     assert {f.verdict for f in findings(empty)} == {NO_DATA}
+
+
+def _grid(tables, *, actuation_ages=None, share=None):
+    """``tables`` with the grid limited to some actuation ages and/or every model alike."""
+    out = dict(tables)
+    grid = tables["grid"].copy()
+    if actuation_ages is not None:
+        grid = grid[grid["actuation_age"].isin(actuation_ages)]
+    if share is not None:
+        grid["successful_model"] = share
+        grid["success_rate"] = float(share)
+    out["grid"] = grid
+    return out
+
+
+def test_a_claim_about_missing_conditions_is_not_tested(tables):
+    # No 1-month actuation in the grid: 3-month data must not stand in for it.
+    found = by_claim(_grid(tables, actuation_ages=[3.0, 6.0, 9.0]))
+    weak = found["Actuation age 1 mo gives low success across all body sizes"]
+    assert weak.verdict == NOT_TESTED and weak.ours == "n/a"
+    found = by_claim(_grid(tables, actuation_ages=[1.0, 3.0]))
+    assert found["With actuation age 6 or 9 mo, body size has little impact"].verdict == \
+        NOT_TESTED
+    sweep = tables["sweep"]
+    no_selected = dict(tables, sweep=sweep[~sweep["value"].isin([0.02, 3e-4])])
+    found = by_claim(no_selected)
+    assert found["alpha = 0.02 is the highest value with > 90 % successful models"].verdict \
+        == NOT_TESTED
+    assert found["lr 3e-4 gives the best balance of training speed and end performance"] \
+        .verdict == NOT_TESTED
+
+
+def test_a_direction_claim_without_contrast_says_so(tables):
+    # As in the `quick` grid: no model rolls on any embodiment.
+    flat = _grid(tables, share=False)
+    found = by_claim(flat)
+    assert found["Actuation age 1 mo gives low success across all body sizes"].verdict == \
+        NO_CONTRAST
+    assert found["With actuation age 6 or 9 mo, body size has little impact"].verdict == \
+        NO_CONTRAST
+    conditions = tables["conditions"].copy()
+    conditions["share_successful_models"] = 0.0
+    found = by_claim(dict(tables, conditions=conditions))
+    assert found["Increasingly older bodies reach higher success rates"].verdict == NO_CONTRAST
+    sweep = tables["sweep"].copy()
+    sweep["share_successful_models"] = 0.0
+    found = by_claim(dict(tables, sweep=sweep))
+    assert found["alpha = 0.02 is the highest value with > 90 % successful models"].verdict \
+        == NO_CONTRAST
+    assert found["lr 3e-4 gives the best balance of training speed and end performance"] \
+        .verdict == NO_CONTRAST

@@ -40,3 +40,51 @@ def test_bad_values_raise(kwargs, name):
 def test_batch_must_divide_rollout():
     with pytest.raises(ValueError, match="batch_size"):
         make_config(9).with_overrides({"ppo.batch_size": 300})
+
+
+@pytest.mark.parametrize(("key", "value", "message"), [
+    ("env.alpha", "abc", "env.alpha='abc' is not allowed; expected a finite number"),
+    ("ppo.learning_rate", "abc", "ppo.learning_rate='abc' is not allowed; expected a finite"),
+    ("ppo.n_steps", "abc", "ppo.n_steps='abc' is not allowed; expected an integer"),
+    ("env.hinge_noise", "abc", "env.hinge_noise='abc' is not allowed"),
+    ("env.head_chest_contact", 1, "env.head_chest_contact=1 is not allowed; expected true"),
+    ("ppo.net_arch", [0], "ppo.net_arch=[0] is not allowed; expected a non-empty list of "
+                          "layer widths >= 1"),
+    ("ppo.gamma", 1.5, "ppo.gamma=1.5 is not allowed; expected a number in [0, 1]"),
+])
+def test_overrides_are_type_and_range_checked(key, value, message):
+    with pytest.raises(ValueError) as err:
+        make_config(9).with_overrides({key: value})
+    assert str(err.value).startswith(message)
+
+
+def test_an_unknown_key_lists_the_valid_ones():
+    for key in ("foo.bar", "env", "ppo.net_arch.x"):
+        with pytest.raises(ValueError, match=rf"unknown setting '{key}'; allowed: .*env\.alpha"):
+            make_config(9).with_overrides({key: 1})
+
+
+def test_set_preset_rebases_the_ppo_settings():
+    fast = make_config(9).with_overrides({"preset": "fast"})
+    assert fast.preset == "fast" and fast.ppo == PPO_PRESETS["fast"]
+    tuned = make_config(9).with_overrides({"ppo.n_steps": 512, "preset": "fast"})
+    assert tuned.ppo.n_steps == 512 and tuned.ppo.n_envs == PPO_PRESETS["fast"].n_envs
+    with pytest.raises(ValueError, match="preset='turbo' is not a PPO preset"):
+        make_config(9).with_overrides({"preset": "turbo"})
+
+
+def test_differences_name_the_dotted_keys():
+    a = make_config(9)
+    b = a.with_overrides({"total_timesteps": 5000, "env.alpha": 0.04})
+    assert a.differences(b) == {"env.alpha": (0.02, 0.04), "total_timesteps": (1_000_000, 5000)}
+    assert a.differences(a) == {}
+
+
+def test_a_corrupt_config_names_its_file(tmp_path):
+    path = tmp_path / "config.toml"
+    path.write_text("seed = [\n")
+    with pytest.raises(ValueError, match=rf"{path} is not valid TOML"):
+        load_config(path)
+    path.write_text("seed = 'x'\n")
+    with pytest.raises(ValueError, match=rf"{path}: seed='x' is not allowed"):
+        load_config(path)

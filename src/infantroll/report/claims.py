@@ -2,8 +2,12 @@
 
 Paper numbers come from the paper's text (its figures are not available) and, where
 marked, from the authors' code as recorded in ``real-infant-data.md`` (§5). Verdicts:
-``consistent``, ``partly``, ``not reproduced``, or ``no data`` where the experiment
-does not (yet) hold what the claim needs.
+``consistent``, ``partly``, ``not reproduced``; ``no data`` where the experiment does
+not (yet) hold results; ``not tested in this grid`` where the conditions a claim is
+about (e.g. actuation age 1 month) are not among the experiment's conditions, so
+nothing else stands in for them; ``no contrast`` where a claim about a difference
+compares conditions that all sit at the same value (e.g. no model rolls anywhere), so
+the data cannot speak for or against it.
 """
 
 from __future__ import annotations
@@ -21,6 +25,8 @@ from infantroll.figures.statistics import main_conditions
 
 Tables = Mapping[str, pd.DataFrame]
 NO_DATA = "no data"
+NOT_TESTED = "not tested in this grid"
+NO_CONTRAST = "no contrast"
 #: Normalised torso velocity (1/s) per age in the authors' figure data (§5.1).
 PAPER_TR_VELOCITY = {1.0: 2.46, 3.0: 3.54, 6.0: 5.76, 9.0: 5.67}
 #: The paper's claim is in the authors' unit (natural log; §3.7).
@@ -47,15 +53,28 @@ def _ms(value: float) -> str:
     return "n/a" if pd.isna(value) else f"{1000 * float(value):.0f} ms"
 
 
+def _absent(table: pd.DataFrame) -> str:
+    """Verdict of a claim whose conditions ``table`` lacks: no data at all, or untested."""
+    return NO_DATA if table.empty else NOT_TESTED
+
+
 def _age_rows(tables: Tables) -> pd.DataFrame:
     rows = main_conditions(tables["conditions"])
     return rows[rows["n_models"].fillna(0) > 0]
+
+
+def _flat(values: pd.Series | list[float]) -> bool:
+    """True if every (non-missing) value is the same: nothing to contrast."""
+    v = pd.Series(values, dtype=float).dropna()
+    return len(v) > 0 and bool(np.isclose(v.max(), v.min(), rtol=0, atol=1e-12))
 
 
 def _trend(values: list[float], increasing: bool) -> str:
     v = [x for x in values if not pd.isna(x)]
     if len(v) < 2:
         return NO_DATA
+    if _flat(v):
+        return NO_CONTRAST
     steps = np.diff(v) if increasing else -np.diff(v)
     if np.all(steps >= 0) and steps.sum() > 0:
         return "consistent"
@@ -79,7 +98,7 @@ def selected_alpha_success(tables: Tables) -> Finding:
     nine = rows[(rows["train_body_age"] == 9.0) & (rows["alpha"] == 0.02)]
     if nine.empty:
         return Finding("2a/7", "alpha = 0.02 gives > 90 % successful 9-month models",
-                       "94 %", "n/a", NO_DATA)
+                       "94 %", "n/a", _absent(tables["conditions"]))
     r = nine.iloc[0]
     verdict = "consistent" if r["share_successful_models"] > 0.9 else "not reproduced"
     return Finding("2a/7", "alpha = 0.02 gives > 90 % successful 9-month models", "94 %",
@@ -105,6 +124,8 @@ def faster_than_infants(tables: Tables) -> Finding:
     six = rows[rows["train_body_age"] == 6.0]
     claim = "MIMo is much faster than real infants (S24: 3.6 ± 2.8 s)"
     paper = "6-mo median ≈ 500 ms, roughly 6× faster"
+    if six.empty and not (main_conditions(tables["conditions"])["train_body_age"] == 6.0).any():
+        return Finding("2b", claim, paper, "n/a", _absent(tables["conditions"]))
     if six.empty or pd.isna(six["duration_s_median"].iloc[0]):
         return Finding("2b", claim, paper, "n/a", NO_DATA)
     median = float(six["duration_s_median"].iloc[0])
@@ -124,8 +145,9 @@ def velocities_rise(tables: Tables) -> Finding:
         return Finding("2c", "Normalised velocities rise with age (TR, 1/s)", paper,
                        ours or "n/a", NO_DATA)
     first, last = rows["v_TR_mean"].iloc[0], rows["v_TR_mean"].iloc[-1]
-    return Finding("2c", "Normalised velocities rise with age (TR, 1/s)", paper, ours,
-                   "consistent" if last > first else "not reproduced")
+    verdict = (NO_CONTRAST if _flat(rows["v_TR_mean"])
+               else "consistent" if last > first else "not reproduced")
+    return Finding("2c", "Normalised velocities rise with age (TR, 1/s)", paper, ours, verdict)
 
 
 def _cells(tables: Tables) -> pd.DataFrame:
@@ -136,14 +158,19 @@ def weak_actuation_fails(tables: Tables) -> Finding:
     """Fig. 3: actuation age 1 gives low success on every body size."""
     cells = _cells(tables)
     claim = "Actuation age 1 mo gives low success across all body sizes"
-    if cells.empty or cells["actuation_age"].nunique() < 2:
+    if cells.empty:
         return Finding("3", claim, "qualitative", "n/a", NO_DATA)
-    youngest = cells[cells["actuation_age"] == cells["actuation_age"].min()]
+    youngest = cells[cells["actuation_age"] == 1.0]
+    if youngest.empty or cells["actuation_age"].nunique() < 2:
+        # Another age is no stand-in for 1 month: the claim is about that age.
+        return Finding("3", claim, "qualitative", "n/a", NOT_TESTED)
     shares = youngest["share_successful_models"]
     mean, top = shares.mean(), shares.max()
-    return Finding("3", claim, "qualitative",
-                   f"actuation {youngest['actuation_age'].iloc[0]:g} mo: mean {pct(mean)}, "
-                   f"best cell {pct(top)} successful models",
+    ours = f"actuation 1 mo: mean {pct(mean)}, best cell {pct(top)} successful models"
+    if _flat(cells["share_successful_models"]):
+        return Finding("3", claim, "qualitative",
+                       f"{ours}; every cell at {pct(shares.iloc[0])}", NO_CONTRAST)
+    return Finding("3", claim, "qualitative", ours,
                    "consistent" if mean <= 0.25 else "not reproduced")
 
 
@@ -151,9 +178,17 @@ def body_size_matters_little(tables: Tables) -> Finding:
     """Fig. 3: with actuation 6 or 9 months, body size changes little."""
     cells = _cells(tables)
     claim = "With actuation age 6 or 9 mo, body size has little impact"
-    strong = cells[cells["actuation_age"] >= 6.0] if not cells.empty else cells
-    if strong.empty or strong["body_age"].nunique() < 2:
+    if cells.empty:
         return Finding("3", claim, "qualitative", "n/a", NO_DATA)
+    strong = cells[cells["actuation_age"].isin([6.0, 9.0])]
+    if strong.empty or strong["body_age"].nunique() < 2:
+        return Finding("3", claim, "qualitative", "n/a", NOT_TESTED)
+    if _flat(cells["share_successful_models"]):
+        # One value over the whole grid, weak actuation included: the measure does not
+        # discriminate here, so a zero spread says nothing about body size.
+        return Finding("3", claim, "qualitative",
+                       f"every cell at {pct(cells['share_successful_models'].iloc[0])} "
+                       "successful models", NO_CONTRAST)
     spread = strong.groupby(["condition", "actuation_age"])["share_successful_models"].agg(
         lambda s: s.max() - s.min())
     level = strong["share_successful_models"].mean()
@@ -256,8 +291,12 @@ def alpha_choice(tables: Tables) -> Finding:
     claim = "alpha = 0.02 is the highest value with > 90 % successful models"
     if rows["value"].nunique() < 2:
         return Finding("7a", claim, "0.02 (94 %)", "n/a", NO_DATA)
-    ok = rows[rows["share_successful_models"] > 0.9]
     listing = _sweep_listing(rows)
+    if not np.isclose(rows["value"], 0.02).any():
+        return Finding("7a", claim, "0.02 (94 %)", listing, NOT_TESTED)
+    if _flat(rows["share_successful_models"]):
+        return Finding("7a", claim, "0.02 (94 %)", listing, NO_CONTRAST)
+    ok = rows[rows["share_successful_models"] > 0.9]
     best = ok["value"].max() if not ok.empty else math.nan
     verdict = "consistent" if best == 0.02 else "not reproduced"
     return Finding("7a", claim, "0.02 (94 %)", f"{listing}; highest > 90 %: "
@@ -271,10 +310,12 @@ def lr_choice(tables: Tables) -> Finding:
     if rows["value"].nunique() < 2:
         return Finding("7b", claim, "3e-4", "n/a", NO_DATA)
     listing = _sweep_listing(rows)
+    if not np.isclose(rows["value"], 3e-4).any():
+        return Finding("7b", claim, "3e-4", listing, NOT_TESTED)
     top = rows["share_successful_models"].max()
     chosen = rows.loc[rows["selected"].astype(bool), "share_successful_models"]
-    if not top > 0:  # no learning rate produced a successful model: nothing to compare
-        return Finding("7b", claim, "3e-4", listing, NO_DATA)
+    if _flat(rows["share_successful_models"]):  # e.g. no learning rate gave a rolling model
+        return Finding("7b", claim, "3e-4", listing, NO_CONTRAST)
     verdict = "consistent" if not chosen.empty and chosen.iloc[0] >= top else "partly"
     return Finding("7b", claim, "3e-4", listing, verdict)
 

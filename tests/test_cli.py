@@ -1,0 +1,46 @@
+"""Bad input on the command line: one line naming the problem, nothing written."""
+
+import pytest
+from typer.testing import CliRunner
+
+from infantroll.cli import app
+from infantroll.train import make_config
+from infantroll.train.run import prepare_run
+
+
+def _run(args):
+    result = CliRunner().invoke(app, args)
+    return result.exit_code, result.output.strip().splitlines()
+
+
+@pytest.mark.parametrize(("setting", "message"), [
+    ("env.alpha=abc", "error: env.alpha='abc' is not allowed; expected a finite number"),
+    ("ppo.learning_rate=abc", "error: ppo.learning_rate='abc' is not allowed; expected a "
+                              "finite number"),
+    ("ppo.n_steps=abc", "error: ppo.n_steps='abc' is not allowed; expected an integer"),
+    ("ppo.net_arch=[0]", "error: ppo.net_arch=[0] is not allowed; expected a non-empty list "
+                         "of layer widths >= 1 (e.g. [64, 64])"),
+])
+def test_bad_set_values_are_one_line_and_write_nothing(tmp_path, setting, message):
+    code, lines = _run(["train", "--out", str(tmp_path / "run"), "--set", setting])
+    assert code == 2 and lines == [message]
+    assert not (tmp_path / "run").exists()
+
+
+def test_an_unknown_set_key_lists_the_valid_ones(tmp_path):
+    code, lines = _run(["train", "--out", str(tmp_path / "run"), "--set", "foo.bar=1"])
+    assert code == 2 and len(lines) == 1
+    assert lines[0].startswith("error: unknown setting 'foo.bar'; allowed: ")
+    assert "env.alpha" in lines[0] and "ppo.n_steps" in lines[0]
+
+
+def test_resume_with_options_that_differ_from_the_saved_config_is_an_error(tmp_path):
+    run = prepare_run(make_config(9, steps=2048, checkpoint_every=1024), tmp_path / "run")
+    code, lines = _run(["train", "--resume", str(run), "--steps", "4096", "--body-age", "6",
+                        "--set", "env.alpha=0.04"])
+    assert code == 2 and len(lines) == 1
+    for part in ("env.body_age (saved 9.0, given 6.0)", "env.alpha (saved 0.02, given 0.04)",
+                 "total_timesteps (saved 2048, given 4096)"):
+        assert part in lines[0]
+    code, lines = _run(["train", "--resume", str(run), "--out", str(tmp_path / "x")])
+    assert code == 2 and "--out and --overwrite do not apply to --resume" in lines[0]
