@@ -2,13 +2,16 @@
 
 import ipaddress
 import os
+import secrets
+import signal
 import socket
 import struct
+import subprocess
+import sys
+import textwrap
 from pathlib import Path
 
 import pytest
-
-from infantroll.experiments.backends import RayBackend
 
 pytest.importorskip("ray")
 pytestmark = pytest.mark.skipif(not Path("/proc/net/tcp").is_file(),
@@ -76,19 +79,43 @@ def _loopback(address: str) -> bool:
     return ip.is_loopback
 
 
-def test_a_local_ray_instance_listens_on_loopback_only():
+# Starts the backend as `experiment run --backend ray` does without --address, runs a task,
+# reports, and waits: the socket table is read from outside, while everything is up. A
+# separate process keeps Ray's per-process state (auth token, node address) out of the
+# other tests.
+SERVE = textwrap.dedent("""
+    import os, sys
     import ray
-
-    if ray.is_initialized():
-        pytest.skip("another test left Ray running")
+    from infantroll.experiments.backends import RayBackend
     backend = RayBackend(address=None, workers=1)
+    assert ray.get(ray.remote(lambda: 1).remote()) == 1  # workers and agents are up
+    print("ready", os.environ.get("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"), flush=True)
+    sys.stdin.readline()
+    backend.close()
+""")
+
+
+def test_a_local_ray_instance_listens_on_loopback_only(tmp_path):
+    token = tmp_path / "token"
+    token.write_text(secrets.token_hex(32))  # a private token: ~/.ray stays untouched
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path),
+           "RAY_AUTH_TOKEN_PATH": str(token)}
+    env.pop("RAY_ADDRESS", None)
+    proc = subprocess.Popen([sys.executable, "-c", SERVE], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, env=env, start_new_session=True)
     try:
-        assert ray.get(ray.remote(lambda: 1).remote()) == 1  # workers and agents are up
-        owners = _socket_owners(_process_tree(os.getpid()))
+        line = proc.stdout.readline().decode().split()
+        assert line and line[0] == "ready", "the Ray backend did not start"
+        assert line[1:] == ["None"]  # the loopback switch is not left set in the driver
+        owners = _socket_owners(_process_tree(proc.pid))
         ours = [(a, p, owners[i]) for a, p, i in _listening() if i in owners]
         assert len(ours) >= 3  # GCS, raylet, agents: the table was read
         exposed = [(a, p, pid) for a, p, pid in ours if not _loopback(a)]
         assert not exposed, f"Ray services listening beyond loopback: {exposed}"
+        proc.stdin.write(b"\n")
+        proc.stdin.flush()
+        assert proc.wait(timeout=60) == 0
     finally:
-        backend.close()
-    assert os.environ.get("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER") is None
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)  # this test's Ray processes only
+            proc.wait()
