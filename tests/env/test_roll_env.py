@@ -213,3 +213,19 @@ def test_nan_action_counts_as_divergence(env):
     action = np.full(46, np.nan, dtype=np.float32)
     _, reward, terminated, truncated, info = env.step(action)
     assert truncated and not terminated and info["diverged"] and np.isfinite(reward)
+
+
+def test_get_state_and_set_state_continue_bit_for_bit():
+    a, b = RollEnv(max_steps=80), RollEnv(max_steps=80)
+    a.reset(seed=3)
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, (200, *a.action_space.shape)).astype(np.float32)
+    for action in actions[:37]:
+        a.step(action)
+    b.set_state(a.get_state())
+    for action in actions[37:]:
+        sa, sb = a.step(action), b.step(action)
+        np.testing.assert_array_equal(sa[0], sb[0])
+        assert sa[1:4] == sb[1:4]
+        if sa[2] or sa[3]:  # the next reset draws the same jitter from the restored RNG
+            np.testing.assert_array_equal(a.reset()[0], b.reset()[0])

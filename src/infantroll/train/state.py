@@ -141,6 +141,9 @@ def vec_env_state(vec_env: Any) -> dict[str, Any]:
                          "exact resume point")
     out = []
     for env in envs:
+        if not callable(getattr(env.unwrapped, "get_state", None)):
+            raise StateError(f"{type(env.unwrapped).__name__} offers no get_state(); cannot "
+                             "save an exact resume point")
         monitor = {name: getattr(env, name) for name in _MONITOR_FIELDS if hasattr(env, name)}
         monitor["rewards"] = [float(r) for r in monitor.get("rewards", [])]
         out.append({"monitor": monitor, "env": env.unwrapped.get_state()})
