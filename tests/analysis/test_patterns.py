@@ -14,6 +14,7 @@ from infantroll.analysis.patterns import (
     timing_label,
     window_mean_speed,
 )
+from infantroll.analysis.sigmoid import logistic
 from infantroll.analysis.synthetic import PATTERN_LIMBS, RollShape, synthetic_roll
 
 DIRECTIONS = ("left", "right")
@@ -55,7 +56,7 @@ def test_noise_torso_is_excluded(seed):
     assert result.excluded
     assert "torso" in result.exclusion_reason
     assert result.support in SUPPORT_PATTERNS
-    assert result.movement in (*MOVEMENT_PATTERNS, "other")
+    assert result.movement in (*MOVEMENT_PATTERNS, "other", "undetermined")
 
 
 @pytest.mark.parametrize("tau", [0.05, 0.1])
@@ -217,3 +218,121 @@ def test_torso_peak_outside_the_recording_is_excluded():
     assert result.excluded
     assert "outside the recording" in result.exclusion_reason
     assert result.t_torso > t[-1]
+
+
+# -- timing sources: never a timing from an undetermined fit ---------------------------
+
+
+def _with_limb(limb: str, curve: np.ndarray, pattern: str = "A", direction: str = "left"):
+    from infantroll.analysis.patterns import LIMB_SITES
+
+    t, lateral = synthetic_roll(pattern, direction=direction)
+    sign = 1.0 if direction == "left" else -1.0
+    lateral = dict(lateral)
+    lateral[LIMB_SITES[direction][limb]] = sign * curve(t)
+    return t, lateral
+
+
+@pytest.mark.parametrize("direction", DIRECTIONS)
+def test_clean_rolls_take_every_timing_from_fits(direction):
+    t, lateral = synthetic_roll("B", direction=direction)
+    result = classify_roll(t, lateral)
+    assert result.timing_source == {"IA": "stationary", "IL": "stationary", "CA": "fit",
+                                    "CL": "fit"}
+    assert all(f.determined for k, f in result.fits.items() if k in ("TR", "CA", "CL"))
+    # The model-free cross-check agrees on a clean roll.
+    assert result.model_free_timing == result.timing
+
+
+@pytest.mark.parametrize("direction", DIRECTIONS)
+def test_non_sigmoid_limb_with_synchronous_velocity_peak(direction):
+    # CA rises with the torso (peak velocity at 0.30 s) and falls back: a bump.
+    def bump(t):
+        return (logistic(t, t_mid=0.30, tau=0.03, amplitude=60.0)
+                - logistic(t, t_mid=0.42, tau=0.04, amplitude=55.0))
+
+    t, lateral = _with_limb("CA", bump, direction=direction)
+    result = classify_roll(t, lateral)
+    assert not result.fits["CA"].determined
+    assert result.timing_source["CA"] == "velocity_peak"
+    assert result.timing["CA"] == "synchronous"
+    assert result.velocity_peak_time["CA"] == pytest.approx(0.30, abs=0.015)
+    assert result.peak_time["CA"] == result.velocity_peak_time["CA"]
+    assert result.movement == "A"
+
+
+@pytest.mark.parametrize("direction", DIRECTIONS)
+def test_limb_still_rising_at_the_crop_end_is_undetermined(direction):
+    # A convex rise: no velocity peak inside the crop, the fit needs a huge amplitude.
+    def convex(t):
+        return 60.0 * np.exp((t - t[-1]) / 0.1)
+
+    t, lateral = _with_limb("CL", convex, direction=direction)
+    result = classify_roll(t, lateral)
+    assert np.isnan(result.velocity_peak_time["CL"])
+    assert not result.fits["CL"].determined
+    assert result.timing_source["CL"] == "undetermined"
+    assert result.timing["CL"] == "undetermined"
+    assert result.movement == "undetermined"
+    assert result.movement_by_convention == {"paper": "undetermined", "code": "undetermined"}
+    assert not result.excluded  # counted as undetermined, not dropped
+
+
+def test_clean_late_cl_just_after_the_crop_follows_via_fit():
+    # Pattern B cropped 20 ms before the CL midpoint (0.45 s; last sample 0.43 s): the
+    # fit extrapolates past the crop, as the old analysis did.
+    t, lateral = synthetic_roll("B")
+    n = 44
+    result = classify_roll(t[:n], {k: v[:n] for k, v in lateral.items()})
+    assert result.fits["CL"].determined
+    assert result.fits["CL"].t_mid > max(t[n - 1], result.t_torso + 0.083)
+    assert result.timing_source["CL"] == "fit"
+    assert result.timing["CL"] == "following"
+    assert result.movement == "B"
+
+
+def test_velocity_peak_on_the_crop_edge_is_no_peak():
+    from infantroll.analysis.patterns import velocity_peak
+
+    t = np.arange(50) / 100.0
+    assert np.isnan(velocity_peak(t, t**2))            # still accelerating at the end
+    assert np.isnan(velocity_peak(t, -(t**2)))         # never towards the rolling side
+    assert np.isnan(velocity_peak(t, np.sqrt(t + 0.01)))  # fastest at the start
+    assert velocity_peak(t, logistic(t, t_mid=0.2, tau=0.03)) == pytest.approx(0.2)
+
+
+def test_undetermined_torso_fit_excludes_the_roll():
+    from dataclasses import replace
+
+    from infantroll.analysis import patterns
+
+    t, lateral = synthetic_roll("A")
+    real_fit = patterns.fit_sigmoid
+
+    def undetermined_torso(t, y, **kw):
+        fit = real_fit(t, y, **kw)
+        if kw.get("min_r2") == -np.inf:  # the torso is fitted without the R² rule
+            return replace(fit, determined=False, reason="midpoint on the search bound")
+        return fit
+
+    patterns.fit_sigmoid = undetermined_torso
+    try:
+        result = classify_roll(t, lateral)
+    finally:
+        patterns.fit_sigmoid = real_fit
+    assert result.excluded
+    assert "torso fit not determined: midpoint on the search bound" in result.exclusion_reason
+
+
+def test_loose_f_takes_every_no_stationary_roll():
+    t, lateral = synthetic_roll(("synchronous", "synchronous", "synchronous", "following"))
+    assert classify_roll(t, lateral).movement == "other"
+    assert classify_roll(t, lateral, f_rule="loose").movement == "F"
+    with pytest.raises(ValueError, match="f_rule"):
+        classify_roll(t, lateral, f_rule="lax")
+
+
+def test_logit_fit_classifies_clean_patterns():
+    for pattern in MOVEMENT_PATTERNS:
+        t, lateral = synthetic_roll(pattern)
+        assert classify_roll(t, lateral, fit_method="logit").movement == pattern

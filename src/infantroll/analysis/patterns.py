@@ -13,13 +13,19 @@ Movement patterns (timing of each limb's peak velocity relative to the torso's),
     as (IL, IA, CA, CL): ``A`` (stat, stat, sync, sync), ``B`` (stat, stat, sync, foll),
     ``C`` (sync, stat, sync, sync), ``D`` (sync, stat, sync, foll),
     ``E`` (stat, sync, sync, foll), ``F`` (sync, sync, sync, sync); every other
-    combination is ``"other"``.
+    combination is ``"other"``; a roll in which some limb's timing cannot be determined
+    is ``"undetermined"``, a separate category.
+Timing sources (where each limb's timing comes from)
+    ``fit``: the midpoint of a *determined* sigmoid fit; ``velocity_peak``: the fit is
+    not determined, so the time of the largest lateral velocity towards the rolling
+    side inside the crop is used (model-free); ``stationary``: the limb is judged
+    stationary or does not move, so it needs no peak; ``undetermined``: neither.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
 
@@ -28,7 +34,13 @@ from scipy.integrate import trapezoid
 
 from infantroll.analysis._checks import as_float_array, one_of, positive, sample_rate
 from infantroll.analysis.filtering import lowpass, min_filter_length
-from infantroll.analysis.sigmoid import MIN_FIT_SAMPLES, SigmoidFit, fit_sigmoid
+from infantroll.analysis.sigmoid import (
+    FIT_METHODS,
+    MIN_FIT_SAMPLES,
+    SigmoidFit,
+    fit_logit_sigmoid,
+    fit_sigmoid,
+)
 from infantroll.constants import ANALYSIS_SITE_KEYS
 
 LIMBS: tuple[str, ...] = ("TR", "IA", "CA", "IL", "CL")
@@ -38,7 +50,20 @@ SUPPORT_LIMBS: tuple[str, ...] = ("IA", "IL")
 SUPPORT_PATTERNS: tuple[str, ...] = ("TS", "IA", "IAb", "IL", "ILb", "NS")
 MOVEMENT_PATTERNS: tuple[str, ...] = ("A", "B", "C", "D", "E", "F")
 OTHER_MOVEMENT = "other"
+#: Movement label of a roll in which some limb's timing could not be determined (never
+#: folded into ``"other"``).
+UNDETERMINED = "undetermined"
 TIMINGS: tuple[str, ...] = ("stationary", "leading", "synchronous", "following")
+#: Every timing a limb can get, ``"undetermined"`` included.
+TIMING_LABELS: tuple[str, ...] = (*TIMINGS, UNDETERMINED)
+TIMING_SOURCES: tuple[str, ...] = ("fit", "velocity_peak", "stationary", UNDETERMINED)
+#: ``"strict"``: F needs four synchronous limbs (paper, older code). ``"loose"``: every
+#: roll without a stationary ipsilateral limb is F (the authors' newest code).
+F_RULES: tuple[str, ...] = ("strict", "loose")
+#: A model-free velocity peak must stand this fraction of its height above the
+#: velocity at both crop ends: a velocity still on its plateau when the crop ends (or
+#: already there when it starts) has not shown its peak.
+PEAK_MIN_DROP = 0.05
 DIRECTIONS: tuple[str, ...] = ("left", "right")
 #: ``"paper"``: a limb peaking before the torso window is leading, after it following
 #: (the paper's wording). ``"code"``: the reverse, as the authors' analysis code labels it.
@@ -76,8 +101,8 @@ class RollPatterns:
     support : str
         One of :data:`SUPPORT_PATTERNS`.
     movement : str
-        One of :data:`MOVEMENT_PATTERNS` or ``"other"``, under the chosen timing
-        convention.
+        One of :data:`MOVEMENT_PATTERNS`, ``"other"`` or ``"undetermined"`` (some limb
+        has no trustworthy timing), under the chosen timing convention.
     movement_by_convention : dict of str to str
         The movement pattern under each of :data:`TIMING_CONVENTIONS`, so that the
         effect of the authors' reversed labels can be read off without re-running.
@@ -99,18 +124,31 @@ class RollPatterns:
         sigmoid fitted to that limb's displacement, signed (> 0 = towards the rolling
         side). NaN for a stationary IA or IL and for a limb that does not move at all.
     timing : dict of str to str
-        Per limb in :data:`TIMED_LIMBS`, one of :data:`TIMINGS`, under the chosen
+        Per limb in :data:`TIMED_LIMBS`, one of :data:`TIMING_LABELS`, under the chosen
         timing convention.
+    timing_source : dict of str to str
+        Per limb in :data:`TIMED_LIMBS`, one of :data:`TIMING_SOURCES`: where its timing
+        came from.
+    model_free_timing : dict of str to str
+        Per limb in :data:`TIMED_LIMBS`, the timing from the velocity peak alone (one of
+        :data:`TIMING_LABELS`, chosen convention): the independent cross-check of the
+        fit-based timing.
     peak_time : dict of str to float
-        Per limb in :data:`LIMBS`, the fitted midpoint in s (NaN where not fitted).
+        Per limb in :data:`LIMBS`, the time in s the timing used: the fitted midpoint
+        (torso, and limbs timed by ``fit``) or the velocity peak (NaN where neither).
+    velocity_peak_time : dict of str to float
+        Per limb in :data:`LIMBS`, the model-free peak (:func:`velocity_peak`) in s,
+        NaN where there is none inside the crop.
     mean_speed : dict of str to float
         For IA and IL, mean lateral speed in mm/s over the window around T_TR.
     forward : dict of str to bool
-        Per limb in :data:`LIMBS`, True if the fitted transition goes towards the rolling
-        side (decides IAb/ILb).
+        Per limb in :data:`LIMBS`, True if the limb moves towards the rolling side
+        (decides IAb/ILb): the sign of a determined fit's amplitude, else of the limb's
+        net displacement over the crop (model-free).
     fits : dict of str to SigmoidFit
         The sigmoid fit of each limb (on the oriented, filtered displacement in mm); its
-        ``r2`` is scored against the unfiltered displacement.
+        ``r2`` is scored against the unfiltered displacement, its ``determined`` says
+        whether its midpoint may be used.
     """
 
     direction: str
@@ -127,6 +165,9 @@ class RollPatterns:
     mean_speed: dict[str, float]
     forward: dict[str, bool]
     fits: dict[str, SigmoidFit]
+    timing_source: dict[str, str]
+    model_free_timing: dict[str, str]
+    velocity_peak_time: dict[str, float]
 
     def to_record(self) -> dict[str, Any]:
         """Flat dict of scalars for one table row (``v_TR``, ``timing_IA``, ...)."""
@@ -142,9 +183,14 @@ class RollPatterns:
         }
         row.update({f"v_{k}": v for k, v in self.normalized_velocity.items()})
         row.update({f"timing_{k}": v for k, v in self.timing.items()})
+        row.update({f"timing_source_{k}": v for k, v in self.timing_source.items()})
+        row.update({f"timing_mf_{k}": v for k, v in self.model_free_timing.items()})
         row.update({f"t_peak_{k}": v for k, v in self.peak_time.items()})
+        row.update({f"t_vpeak_{k}": v for k, v in self.velocity_peak_time.items()})
         row.update({f"speed_{k}": v for k, v in self.mean_speed.items()})
         row.update({f"r2_{k}": f.r2 for k, f in self.fits.items()})
+        row.update({f"fit_determined_{k}": f.determined for k, f in self.fits.items()})
+        row.update({f"fit_reason_{k}": f.reason for k, f in self.fits.items()})
         return row
 
 
@@ -237,6 +283,34 @@ def window_mean_speed(t: np.ndarray, x: np.ndarray, t_center: float, half_width:
     return float(trapezoid(np.interp(grid, t, speed), grid) / (hi - lo))
 
 
+def velocity_peak(t: np.ndarray, x: np.ndarray) -> float:
+    """Model-free time of a limb's peak velocity towards the rolling side.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Times in s, shape (n,), uniform.
+    x : numpy.ndarray
+        Oriented (positive = rolling side), low-pass-filtered displacement in mm.
+
+    Returns
+    -------
+    float
+        The time of the largest ``numpy.gradient(x, t)``, or NaN if that maximum lies
+        on the first or last sample (the velocity may still be rising outside the
+        crop: no peak was seen), is not at least :data:`PEAK_MIN_DROP` of its height
+        above the velocity at both ends, or is not positive (the limb never moves
+        towards the rolling side).
+    """
+    v = np.gradient(np.asarray(x, dtype=np.float64), t)
+    i = int(np.argmax(v))
+    if i in (0, v.size - 1) or not v[i] > 0:
+        return float("nan")
+    if v[i] - max(v[0], v[-1]) < PEAK_MIN_DROP * v[i]:
+        return float("nan")
+    return float(t[i])
+
+
 def timing_label(t_limb: float, t_torso: float, half_width: float) -> str:
     """Timing of a moving limb's peak velocity relative to the torso's.
 
@@ -269,9 +343,18 @@ def swap_leading_following(timing: Mapping[str, str]) -> dict[str, str]:
     return {limb: _SWAPPED.get(label, label) for limb, label in timing.items()}
 
 
-def movement_pattern(timing: Mapping[str, str]) -> str:
-    """Movement pattern A-F from the timing of IL, IA, CA, CL, else ``"other"``."""
+def movement_pattern(timing: Mapping[str, str], *, f_rule: str = "strict") -> str:
+    """Movement pattern A-F from the timing of IL, IA, CA, CL, else ``"other"``.
+
+    A tuple with an ``"undetermined"`` limb is ``"undetermined"``. With
+    ``f_rule="loose"`` every roll in which neither IA nor IL is stationary is F,
+    whatever the timings (the authors' newest code).
+    """
+    if f_rule == "loose" and _STAT not in (timing["IA"], timing["IL"]):
+        return "F"
     key = (timing["IL"], timing["IA"], timing["CA"], timing["CL"])
+    if UNDETERMINED in key:
+        return UNDETERMINED
     return MOVEMENT_BY_TIMING.get(key, OTHER_MOVEMENT)
 
 
@@ -293,33 +376,45 @@ def _exclusion_reasons(torso: SigmoidFit, t: np.ndarray, window_s: float,
     reasons = []
     if not torso.r2 >= r2_min:
         reasons.append(f"torso fit R2 below r2_min: {torso.r2:.3f} < {r2_min:g}")
+    if not torso.determined:
+        reasons.append(f"torso fit not determined: {torso.reason}")
     if not t[0] - window_s < torso.t_mid < t[-1] + window_s:
         reasons.append(f"torso peak outside the recording: at {torso.t_mid:.3f} s, samples "
                        f"{t[0]:.3f}..{t[-1]:.3f} s")
     return reasons
 
 
-def _timings(fits: Mapping[str, SigmoidFit], stationary: Mapping[str, bool], t_torso: float,
-             window_s: float) -> dict[str, str]:
-    timing = {}
+def _timings(fits: Mapping[str, SigmoidFit], vpeak: Mapping[str, float],
+             stationary: Mapping[str, bool], t_torso: float, window_s: float
+             ) -> tuple[dict[str, str], dict[str, str], dict[str, str], dict[str, float]]:
+    """Timing, its source, the model-free timing and the time used, per timed limb."""
+    timing, source, model_free, used = {}, {}, {}, {}
+    nan = float("nan")
     for limb in TIMED_LIMBS:
+        fit, peak = fits[limb], vpeak[limb]
         # A limb without any movement has no peak: it counts as stationary.
-        if stationary[limb] or not np.isfinite(fits[limb].t_mid):
-            timing[limb] = "stationary"
+        if stationary[limb] or not np.isfinite(fit.t_mid):
+            timing[limb] = model_free[limb] = source[limb] = _STAT
+            used[limb] = nan
+            continue
+        model_free[limb] = (timing_label(peak, t_torso, window_s) if np.isfinite(peak)
+                            else UNDETERMINED)
+        if fit.determined:
+            timing[limb], source[limb], used[limb] = (
+                timing_label(fit.t_mid, t_torso, window_s), "fit", fit.t_mid)
+        elif np.isfinite(peak):
+            timing[limb], source[limb], used[limb] = model_free[limb], "velocity_peak", peak
         else:
-            timing[limb] = timing_label(fits[limb].t_mid, t_torso, window_s)
-    return timing
+            timing[limb] = source[limb] = UNDETERMINED
+            used[limb] = nan
+    return timing, source, model_free, used
 
 
-def _fit_scored(t: np.ndarray, smooth: np.ndarray, recorded: np.ndarray) -> SigmoidFit:
-    """Fit the smoothed series, score R² against the recorded one."""
-    fit = fit_sigmoid(t, smooth)
-    if not np.isfinite(fit.t_mid):
-        return fit
-    ss_tot = float(np.sum((recorded - recorded.mean()) ** 2))
-    if ss_tot == 0:
-        return replace(fit, r2=float("nan"))
-    return replace(fit, r2=1.0 - float(np.sum((recorded - fit(t)) ** 2)) / ss_tot)
+def _forward(fit: SigmoidFit, x: np.ndarray) -> bool:
+    """Direction of a limb: a determined fit's, else its net displacement (model-free)."""
+    if fit.determined:
+        return bool(fit.amplitude > 0)
+    return bool(x[-1] > x[0])
 
 
 def classify_roll(
@@ -332,6 +427,8 @@ def classify_roll(
     cutoff_hz: float | None = 6.0,
     direction: str | None = None,
     timing_convention: str = "paper",
+    fit_method: str = "least_squares",
+    f_rule: str = "strict",
 ) -> RollPatterns:
     """Classify one roll into support and movement patterns.
 
@@ -360,6 +457,13 @@ def classify_roll(
         ``"paper"``: peaking before the window is leading, after it following (the
         paper's text). ``"code"``: the reverse, which is how the authors' code labelled
         the rolls behind the paper's figures; use it only to reproduce those.
+    fit_method : {"least_squares", "logit"}, default "least_squares"
+        Our bounded sigmoid fit (:func:`~infantroll.analysis.sigmoid.fit_sigmoid`) or
+        the authors' logit regression
+        (:func:`~infantroll.analysis.sigmoid.fit_logit_sigmoid`), for sensitivity runs.
+    f_rule : {"strict", "loose"}, default "strict"
+        F needs four synchronous limbs (paper), or is every no-stationary roll (the
+        authors' newest code).
 
     Returns
     -------
@@ -389,13 +493,19 @@ def classify_roll(
     3. IA and IL are stationary if their mean lateral speed over
        ``T_TR ± window_s`` is below ``threshold_mm_s``. CA and CL are never tested
        (only the ipsilateral limbs define support patterns).
-    4. Each moving limb's midpoint is compared with ``T_TR``: within ``window_s`` it is
-       synchronous, earlier leading, later following (paper wording; ``"code"`` swaps
-       the last two). A CA/CL that does not move at all has no midpoint and is
-       labelled stationary.
-    5. Support pattern from the stationary flags and the fitted direction of the other
-       ipsilateral limb; movement pattern from the (IL, IA, CA, CL) timing tuple; F needs
-       all four limbs synchronous; any other tuple is ``"other"``.
+    4. Each moving limb's peak time is compared with ``T_TR``: within ``window_s`` it
+       is synchronous, earlier leading, later following (paper wording; ``"code"``
+       swaps the last two). The peak time is the midpoint of the limb's fit if that fit
+       is determined (``SigmoidFit.determined``), otherwise the model-free velocity
+       peak (:func:`velocity_peak`); if neither exists the limb's timing is
+       ``"undetermined"`` (``timing_source`` records which). A CA/CL that does not
+       move at all has no peak and is labelled stationary. An undetermined torso fit
+       excludes the roll.
+    5. Support pattern from the stationary flags and the direction of the other
+       ipsilateral limb (a determined fit's, else its net displacement); movement
+       pattern from the (IL, IA, CA, CL) timing tuple; F needs all four limbs
+       synchronous; a tuple with an undetermined limb is ``"undetermined"``, any other
+       tuple ``"other"``.
 
     The defaults are the paper's rescaled values (K16 used 250 ms and 100 mm/s for
     real infants, who roll about 6 times slower). Differences from the authors' code:
@@ -407,6 +517,8 @@ def classify_roll(
     no-stationary roll in F).
     """
     one_of(timing_convention, "timing_convention", TIMING_CONVENTIONS)
+    one_of(fit_method, "fit_method", FIT_METHODS)
+    one_of(f_rule, "f_rule", F_RULES)
     window_s = positive(window_s, "window_s")
     threshold_mm_s = positive(threshold_mm_s, "threshold_mm_s")
     if not float(r2_min) <= 1.0:
@@ -426,7 +538,12 @@ def classify_roll(
     one_of(direction, "direction", DIRECTIONS)
     limbs = ipsi_contra(smooth, direction)
     recorded = ipsi_contra(series, direction)
-    fits = {limb: _fit_scored(t, x, recorded[limb]) for limb, x in limbs.items()}
+    fit = fit_sigmoid if fit_method == "least_squares" else fit_logit_sigmoid
+    # The torso's R² is judged by r2_min (K16's exclusion) below, not twice.
+    fits = {limb: fit(t, x, r2_against=recorded[limb],
+                      **({"min_r2": -np.inf} if limb == "TR" else {}))
+            for limb, x in limbs.items()}
+    vpeak = {limb: velocity_peak(t, x) for limb, x in limbs.items()}
     t_torso = fits["TR"].t_mid
     if not np.isfinite(t_torso):
         raise ValueError("the torso marker does not move; no roll to classify")
@@ -438,19 +555,23 @@ def classify_roll(
     t_ref = t_torso if overlaps else float(np.clip(t_torso, t[0], t[-1]))
     speed = {k: window_mean_speed(t, limbs[k], t_ref, window_s) for k in SUPPORT_LIMBS}
     stationary = {k: speed.get(k, np.inf) < threshold_mm_s for k in LIMBS}
-    paper_timing = _timings(fits, stationary, t_ref, window_s)
+    paper_timing, source, paper_mf, used = _timings(fits, vpeak, stationary, t_ref, window_s)
     by_convention = {"paper": paper_timing, "code": swap_leading_following(paper_timing)}
     timing = by_convention[timing_convention]
-    forward = {limb: bool(f.amplitude > 0) for limb, f in fits.items()}
+    model_free = paper_mf if timing_convention == "paper" else swap_leading_following(paper_mf)
+    forward = {limb: _forward(f, limbs[limb]) for limb, f in fits.items()}
     nan = float("nan")
-    velocity = {k: nan if stationary[k] else f.normalized_velocity for k, f in fits.items()}
-    peak = {k: nan if stationary[k] else f.t_mid for k, f in fits.items()}
+    # The normalised velocity of an undetermined fit is as untrustworthy as its midpoint.
+    velocity = {k: nan if stationary[k] or not f.determined else f.normalized_velocity
+                for k, f in fits.items()}
+    peak = {"TR": t_torso, **used}
     return RollPatterns(
         direction=direction,
         support=support_pattern(stationary["IA"], stationary["IL"],
                                 ia_forward=forward["IA"], il_forward=forward["IL"]),
-        movement=movement_pattern(timing),
-        movement_by_convention={k: movement_pattern(v) for k, v in by_convention.items()},
+        movement=movement_pattern(timing, f_rule=f_rule),
+        movement_by_convention={k: movement_pattern(v, f_rule=f_rule)
+                                for k, v in by_convention.items()},
         excluded=bool(reasons),
         exclusion_reason="; ".join(reasons) or None,
         r2=fits["TR"].r2,
@@ -461,4 +582,7 @@ def classify_roll(
         mean_speed=speed,
         forward=forward,
         fits=fits,
+        timing_source=source,
+        model_free_timing=model_free,
+        velocity_peak_time=vpeak,
     )

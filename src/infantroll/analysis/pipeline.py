@@ -180,9 +180,14 @@ def _blank_analysis() -> dict[str, Any]:
     row.update({f"movement_{k}_timing": None for k in TIMING_CONVENTIONS})
     row.update({f"v_{k}": nan for k in LIMBS})
     row.update({f"timing_{k}": None for k in TIMED_LIMBS})
+    row.update({f"timing_source_{k}": None for k in TIMED_LIMBS})
+    row.update({f"timing_mf_{k}": None for k in TIMED_LIMBS})
     row.update({f"t_peak_{k}": nan for k in LIMBS})
+    row.update({f"t_vpeak_{k}": nan for k in LIMBS})
     row.update({f"speed_{k}": nan for k in SUPPORT_LIMBS})
     row.update({f"r2_{k}": nan for k in LIMBS})
+    row.update({f"fit_determined_{k}": None for k in LIMBS})
+    row.update({f"fit_reason_{k}": None for k in LIMBS})
     return row
 
 

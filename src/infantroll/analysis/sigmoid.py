@@ -25,6 +25,27 @@ _TAU_HI = 1.0
 # rise needs more than the observed range, but not unboundedly more.
 _AMP_HI = 20.0
 _GRID_MID = 31
+
+# -- when a fit is *determined* (its midpoint can be trusted) ---------------------------
+# The search box above stays as it is; instead every fit says whether its optimum is
+# a property of the data or of the box. These are the only knobs of that judgement.
+#: A parameter closer to a bound than this fraction of its box width sits *on* the
+#: bound: the optimiser wanted to go further, so the value reflects the box.
+BOUND_RTOL = 1e-3
+#: Largest fitted amplitude, in units of the observed range, that counts as seen. The
+#: data must cover at least a fifth of the fitted transition (a midpoint at most about
+#: 1.4 time constants beyond the samples): a limb peaking just after the crop (ratio
+#: 2-3) keeps its extrapolated midpoint, a curve bent into a bump or a convex rise
+#: (ratios of 10 and more on the shipped policy) does not.
+MAX_AMPLITUDE_RATIO = 5.0
+#: Lowest R² of a fit against the limb's own data for its midpoint to count; the value
+#: K16 use to exclude torso fits, applied to every limb.
+DETERMINED_R2_MIN = 0.6
+#: Clip of the normalised series before the logit (the authors' value).
+_LOGIT_CLIP = 1e-5
+#: Sigmoid fits by name: ours (:func:`fit_sigmoid`) and the authors' logit regression
+#: (:func:`fit_logit_sigmoid`), for the sensitivity analysis.
+FIT_METHODS: tuple[str, ...] = ("least_squares", "logit")
 _GRID_TAU = 18
 # Below this range (relative to the data scale) a series counts as constant.
 _FLAT_RTOL = 1e-12
@@ -47,6 +68,14 @@ class SigmoidFit:
         Time constant in s (> 0). NaN if ``y`` is constant.
     r2 : float
         Coefficient of determination of the fit on ``y``; NaN if ``y`` is constant.
+    determined : bool
+        True if the midpoint is a property of the data: the optimum lies on no search
+        bound, the amplitude is at most :data:`MAX_AMPLITUDE_RATIO` times the observed
+        range and R² reaches :data:`DETERMINED_R2_MIN` (or the caller's minimum). An
+        undetermined fit still holds its parameters, but its ``t_mid`` and direction
+        must not be used as a timing.
+    reason : str or None
+        Why the fit is not determined ("; "-joined); None when it is.
     """
 
     offset: float
@@ -54,6 +83,8 @@ class SigmoidFit:
     t_mid: float
     tau: float
     r2: float
+    determined: bool = True
+    reason: str | None = None
 
     @property
     def normalized_velocity(self) -> float:
@@ -107,7 +138,8 @@ def logistic(
     return offset + amplitude * expit((np.asarray(t, dtype=np.float64) - t_mid) / tau)
 
 
-def fit_sigmoid(t: np.ndarray, y: np.ndarray) -> SigmoidFit:
+def fit_sigmoid(t: np.ndarray, y: np.ndarray, *, r2_against: np.ndarray | None = None,
+                min_r2: float = DETERMINED_R2_MIN) -> SigmoidFit:
     """Fit a four-parameter logistic to a uniformly sampled series.
 
     Parameters
@@ -116,6 +148,11 @@ def fit_sigmoid(t: np.ndarray, y: np.ndarray) -> SigmoidFit:
         Times in s, shape (n,), strictly increasing and uniform, n >= 6.
     y : numpy.ndarray
         Values (e.g. lateral displacement in mm), shape (n,), finite.
+    r2_against : numpy.ndarray or None
+        Score R² against this series instead of ``y`` (e.g. the unfiltered recording
+        when ``y`` is low-passed); same shape as ``y``.
+    min_r2 : float, default :data:`DETERMINED_R2_MIN`
+        A fit with a lower R² is not determined.
 
     Returns
     -------
@@ -144,8 +181,16 @@ def fit_sigmoid(t: np.ndarray, y: np.ndarray) -> SigmoidFit:
       ``tau`` between a quarter sample and the window length, ``|b|`` up to 20 times the
       data range.
 
-    R² is ``1 - SS_res / SS_tot`` on ``y``. A constant ``y`` has no transition: the result
-    has ``amplitude = 0`` and NaN for ``t_mid``, ``tau`` and ``r2``. The authors' code
+    R² is ``1 - SS_res / SS_tot`` on ``y`` (or ``r2_against``). A constant ``y`` has no
+    transition: the result has ``amplitude = 0``, NaN for ``t_mid``, ``tau`` and ``r2``
+    and is not determined.
+
+    ``determined`` (see :class:`SigmoidFit`) is False when a parameter lies within
+    :data:`BOUND_RTOL` of its box width from a bound, when ``|amplitude|`` exceeds
+    :data:`MAX_AMPLITUDE_RATIO` times the observed range of ``y``, or when R² is below
+    ``min_r2``. The box is not moved: a limb whose path inside the window is not
+    sigmoid-shaped (a bump, a dip, a convex rise) drives the optimum to a bound or to
+    a huge amplitude, and the midpoint it reports is then an artefact of the box. The authors' code
     instead regresses the logit of the min-max normalised series on time; that
     linearisation weights samples near 0 and 1 heavily and is undefined at the clip
     limits, so it is not used here.
@@ -154,6 +199,9 @@ def fit_sigmoid(t: np.ndarray, y: np.ndarray) -> SigmoidFit:
     y = as_float_array(y, "y", ndim=1)
     if t.shape != y.shape:
         raise ValueError(f"t and y must have the same shape, got {t.shape} and {y.shape}")
+    scored = y if r2_against is None else as_float_array(r2_against, "r2_against", ndim=1)
+    if scored.shape != y.shape:
+        raise ValueError(f"r2_against must have the shape of y {y.shape}, got {scored.shape}")
     if t.size < MIN_FIT_SAMPLES:
         raise ValueError(f"a sigmoid fit needs at least {MIN_FIT_SAMPLES} samples, got {t.size}")
     fs = sample_rate(t)
@@ -161,7 +209,8 @@ def fit_sigmoid(t: np.ndarray, y: np.ndarray) -> SigmoidFit:
     y_range = float(np.ptp(y))
     if y_range <= _FLAT_RTOL * max(1.0, float(np.max(np.abs(y)))):
         nan = float("nan")
-        return SigmoidFit(offset=y_mean, amplitude=0.0, t_mid=nan, tau=nan, r2=nan)
+        return SigmoidFit(offset=y_mean, amplitude=0.0, t_mid=nan, tau=nan, r2=nan,
+                          determined=False, reason="no transition: the series is constant")
     span = float(t[-1] - t[0])
     u = (t - t[0]) / span
     z = (y - y_mean) / y_range
@@ -177,9 +226,96 @@ def fit_sigmoid(t: np.ndarray, y: np.ndarray) -> SigmoidFit:
         tau=float(s * span),
         r2=float("nan"),
     )
-    ss_res = float(np.sum((y - fit(t)) ** 2))
-    ss_tot = float(np.sum((y - y_mean) ** 2))
-    return SigmoidFit(fit.offset, fit.amplitude, fit.t_mid, fit.tau, 1.0 - ss_res / ss_tot)
+    r2 = r_squared(scored, fit(t))
+    reasons = _bound_reasons(params, tau_lo)
+    ratio = abs(b)
+    if ratio > MAX_AMPLITUDE_RATIO:
+        reasons.append(f"amplitude {ratio:.1f} x the observed range (max "
+                       f"{MAX_AMPLITUDE_RATIO:g})")
+    reasons += _r2_reasons(r2, min_r2)
+    return SigmoidFit(fit.offset, fit.amplitude, fit.t_mid, fit.tau, r2,
+                      determined=not reasons, reason="; ".join(reasons) or None)
+
+
+def r_squared(y: np.ndarray, model: np.ndarray) -> float:
+    """``1 - SS_res / SS_tot`` of ``model`` against ``y``; NaN for a constant ``y``."""
+    ss_tot = float(np.sum((y - np.mean(y)) ** 2))
+    if ss_tot == 0:
+        return float("nan")
+    return 1.0 - float(np.sum((y - model) ** 2)) / ss_tot
+
+
+def _r2_reasons(r2: float, min_r2: float) -> list[str]:
+    if not r2 >= min_r2:
+        return [f"R2 {r2:.3f} below {min_r2:g}"]
+    return []
+
+
+def _bound_reasons(params: np.ndarray, tau_lo: float) -> list[str]:
+    """Which fitted parameters sit on the search box (normalised units)."""
+    _, b, m, s = params
+    reasons = []
+    mid_tol = BOUND_RTOL * (_MID_HI - _MID_LO)
+    if m <= _MID_LO + mid_tol or m >= _MID_HI - mid_tol:
+        reasons.append(f"midpoint on the search bound ({m:+.3f} windows from the start, "
+                       f"box {_MID_LO:g}..{_MID_HI:g})")
+    # tau spans orders of magnitude: judge it on a log scale.
+    log_tol = BOUND_RTOL * np.log(_TAU_HI / tau_lo)
+    if np.log(s) <= np.log(tau_lo) + log_tol or np.log(s) >= np.log(_TAU_HI) - log_tol:
+        reasons.append(f"time constant on the search bound ({s:.4f} windows, box "
+                       f"{tau_lo:.4f}..{_TAU_HI:g})")
+    if abs(b) >= _AMP_HI * (1.0 - BOUND_RTOL):
+        reasons.append(f"amplitude at or beyond the search bound ({abs(b):.1f} x range)")
+    return reasons
+
+
+def fit_logit_sigmoid(t: np.ndarray, y: np.ndarray, *,
+                      r2_against: np.ndarray | None = None,
+                      min_r2: float = DETERMINED_R2_MIN) -> SigmoidFit:
+    """The authors' sigmoid fit: a straight line through the logit of the normalised data.
+
+    Written from its description (reference notes, section 3.3), for the sensitivity
+    analysis: min-max normalise ``y`` to [0, 1], clip to [1e-5, 1 - 1e-5], take the
+    logit and fit ``logit ~ beta0 + beta1 t`` by ordinary least squares; the midpoint
+    is ``-beta0 / beta1`` and the time constant ``1 / |beta1|``. Amplitude and offset
+    are the observed range and end level, so the curve is scaled back to ``y`` for R².
+
+    Parameters and result as :func:`fit_sigmoid`. The fit is determined if R² reaches
+    ``min_r2`` and the midpoint lies within the box :func:`fit_sigmoid` searches (half
+    a window before the first to half a window after the last sample); the amplitude
+    rule does not apply (the amplitude is the observed range by construction).
+    """
+    t = as_float_array(t, "t", ndim=1)
+    y = as_float_array(y, "y", ndim=1)
+    if t.shape != y.shape or t.size < MIN_FIT_SAMPLES:
+        raise ValueError(f"t and y must have the same shape with at least {MIN_FIT_SAMPLES} "
+                         f"samples, got {t.shape} and {y.shape}")
+    scored = y if r2_against is None else as_float_array(r2_against, "r2_against", ndim=1)
+    lo, span_y = float(np.min(y)), float(np.ptp(y))
+    if span_y <= _FLAT_RTOL * max(1.0, float(np.max(np.abs(y)))):
+        nan = float("nan")
+        return SigmoidFit(offset=float(np.mean(y)), amplitude=0.0, t_mid=nan, tau=nan,
+                          r2=nan, determined=False,
+                          reason="no transition: the series is constant")
+    z = np.clip((y - lo) / span_y, _LOGIT_CLIP, 1.0 - _LOGIT_CLIP)
+    slope, intercept = np.polyfit(t, np.log(z / (1.0 - z)), 1)
+    nan = float("nan")
+    if slope == 0 or not np.isfinite(slope):
+        return SigmoidFit(offset=lo, amplitude=0.0, t_mid=nan, tau=nan, r2=nan,
+                          determined=False, reason="logit regression has no slope")
+    t_mid, tau = float(-intercept / slope), float(1.0 / abs(slope))
+    # A falling series is the mirror image: start at the top and go down by the range.
+    offset, amp = (lo, span_y) if slope > 0 else (lo + span_y, -span_y)
+    fit = SigmoidFit(offset=offset, amplitude=amp, t_mid=t_mid, tau=tau, r2=nan)
+    r2 = r_squared(scored, fit(t))
+    span = float(t[-1] - t[0])
+    reasons = _r2_reasons(r2, min_r2)
+    if not t[0] + _MID_LO * span <= t_mid <= t[0] + _MID_HI * span:
+        reasons.append(f"midpoint {t_mid:.3f} s outside the box "
+                       f"{t[0] + _MID_LO * span:.3f}..{t[0] + _MID_HI * span:.3f} s")
+    return SigmoidFit(offset, amp, t_mid, tau, r2, determined=not reasons,
+                      reason="; ".join(reasons) or None)
+
 
 
 def _grid_guess(u: np.ndarray, z: np.ndarray, tau_lo: float) -> np.ndarray:

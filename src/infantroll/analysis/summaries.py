@@ -35,6 +35,7 @@ from infantroll.analysis.patterns import (
     MOVEMENT_PATTERNS,
     OTHER_MOVEMENT,
     SUPPORT_PATTERNS,
+    UNDETERMINED,
 )
 from infantroll.analysis.reference import (
     DEFAULT_ASSIGNMENT,
@@ -84,11 +85,15 @@ def laterality_index(directions: Iterable[str]) -> float:
 
 
 def pattern_categories(kind: str, *, drop_other: bool = False) -> tuple[str, ...]:
-    """Category order for ``kind``: support codes, or A-F plus ``"other"``."""
+    """Category order for ``kind``: support codes, or A-F, ``"other"``, ``"undetermined"``.
+
+    ``drop_other`` leaves only A-F (what is compared with real infants).
+    """
     one_of(kind, "kind", PATTERN_KINDS)
     if kind == "support":
         return SUPPORT_PATTERNS
-    return MOVEMENT_PATTERNS if drop_other else (*MOVEMENT_PATTERNS, OTHER_MOVEMENT)
+    return (MOVEMENT_PATTERNS if drop_other
+            else (*MOVEMENT_PATTERNS, OTHER_MOVEMENT, UNDETERMINED))
 
 
 def pattern_counts(labels: Iterable[str], kind: str, *, drop_other: bool = False) -> pd.Series:
@@ -108,7 +113,7 @@ def pattern_counts(labels: Iterable[str], kind: str, *, drop_other: bool = False
     counts = counts.astype(int).rename("count")
     counts.index.name = "pattern"
     if drop_other and kind == "movement":
-        counts = counts.drop(OTHER_MOVEMENT)
+        counts = counts.drop([OTHER_MOVEMENT, UNDETERMINED])
     return counts
 
 
