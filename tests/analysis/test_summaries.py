@@ -83,7 +83,7 @@ def test_condition_summary(episodes):
 def test_pattern_distribution(episodes):
     dist = pattern_distribution(episodes, "movement", by=["embodiment"])
     nine = dist[dist.embodiment == "body9_act9"].set_index("pattern")
-    assert list(nine.index) == ["A", "B", "C", "D", "E", "F", "other"]
+    assert list(nine.index) == ["A", "B", "C", "D", "E", "F", "other", "undetermined"]
     assert nine.loc["C", "count"] == 2 and nine.loc["C", "share"] == 0.5
     assert (nine["kind"] == "movement").all()
     dropped = pattern_distribution(episodes, "movement", drop_other=True)
