@@ -212,12 +212,16 @@ def evaluate(
     episodes: int = typer.Option(40, help="Evaluation episodes (seeds 1000, 1001, ...)."),
     body_age: float | None = typer.Option(None, help="Evaluate on this body age."),
     actuation_age: float | None = typer.Option(None, help="... and this actuation age."),
+    stochastic: bool = typer.Option(False, "--stochastic", help="Sample actions from the "
+                                    "policy (seeded per episode) instead of its mean; "
+                                    "writes eval/<embodiment>_sampled/."),
 ) -> None:
-    """Evaluate the frozen deterministic policy and record every episode."""
+    """Evaluate the frozen policy (deterministic by default) and record every episode."""
     from infantroll.rollouts.evaluate import evaluate as evaluate_run
     from infantroll.rollouts.records import load_summary
 
-    out = evaluate_run(run_dir, episodes, body_age=body_age, actuation_age=actuation_age)
+    out = evaluate_run(run_dir, episodes, body_age=body_age, actuation_age=actuation_age,
+                       actions="sampled" if stochastic else "deterministic")
     _print_summary(f"evaluation: {out}", load_summary(out))
 
 

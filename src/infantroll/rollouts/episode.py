@@ -14,6 +14,9 @@ Policy = Callable[[np.ndarray], np.ndarray]
 Observer = Callable[[RollEnv], None]
 #: Evaluation episode ``i`` is reset with seed ``FIRST_EVAL_SEED + i`` (as the authors do).
 FIRST_EVAL_SEED = 1000
+#: How actions are chosen: the policy's mean (the paper's success rates) or sampled from
+#: its Gaussian (the authors' pattern collector).
+ACTION_MODES: tuple[str, ...] = ("deterministic", "sampled")
 
 
 @dataclass(frozen=True)
@@ -40,23 +43,66 @@ class EpisodeTrace:
         return float(hits[0] * self.dt) if hits.size else float("nan")
 
 
-def load_policy(run_dir: Path, model_path: Path | None = None) -> Policy:
-    """The deterministic action of a run's saved policy, as a plain function.
+class SampledPolicy:
+    """Actions sampled from a PPO policy's Gaussian with its own, reseedable generator.
+
+    SB3's ``predict(deterministic=False)`` draws from torch's global generator, so an
+    episode's actions would depend on everything run before it. Here every episode
+    reseeds a private generator (:meth:`reseed`, called with the episode seed), so the
+    same seed gives the same sampled episode, run after run. Actions are clipped to the
+    action space, as ``predict`` does.
+    """
+
+    def __init__(self, policy: object) -> None:
+        import torch
+
+        self._policy = policy
+        self._generator = torch.Generator(device="cpu")
+        space = policy.action_space  # type: ignore[attr-defined]
+        self._low, self._high, self._shape = space.low, space.high, space.shape
+
+    def reseed(self, seed: int) -> None:
+        """Restart the action noise from ``seed``."""
+        self._generator.manual_seed(int(seed))
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        """One sampled action for ``obs``."""
+        import torch
+
+        policy = self._policy
+        with torch.no_grad():
+            tensor, _ = policy.obs_to_tensor(obs)  # type: ignore[attr-defined]
+            dist = policy.get_distribution(tensor).distribution  # type: ignore[attr-defined]
+            noise = torch.randn(dist.mean.shape, generator=self._generator)
+            action = (dist.mean + dist.stddev * noise).cpu().numpy().reshape(self._shape)
+        return np.clip(action, self._low, self._high)
+
+
+def load_policy(run_dir: Path, model_path: Path | None = None,
+                actions: str = "deterministic") -> Policy:
+    """A run's saved policy as a plain ``obs -> action`` function.
 
     Safe on folders from elsewhere: the network is built from ``run_dir/config.toml``
     and only the weights are read from ``model_path`` (default ``run_dir/model.zip``),
-    without unpickling (:func:`infantroll.train.run.load_policy_weights`); the actions
-    equal those of SB3's ``PPO.load(...).predict(obs, deterministic=True)``.
+    without unpickling (:func:`infantroll.train.run.load_policy_weights`).
+    ``actions="deterministic"`` returns the mean action, equal to SB3's
+    ``PPO.load(...).predict(obs, deterministic=True)``; ``"sampled"`` a
+    :class:`SampledPolicy` (reseeded per episode by :func:`run_episode`).
     """
     from infantroll.train.config import load_config
     from infantroll.train.run import CONFIG_FILE, MODEL_FILE, load_policy_weights
 
+    if actions not in ACTION_MODES:
+        raise ValueError(f"actions={actions!r} is not allowed; expected one of "
+                         f"{list(ACTION_MODES)}")
     run_dir = Path(run_dir)
     if not (run_dir / CONFIG_FILE).is_file():
         raise FileNotFoundError(f"{run_dir} is not a run folder (no {CONFIG_FILE}); "
                                 "train one with `infantroll train --out DIR`")
     policy = load_policy_weights(load_config(run_dir / CONFIG_FILE),
                                  Path(model_path) if model_path else run_dir / MODEL_FILE)
+    if actions == "sampled":
+        return SampledPolicy(policy)
 
     def act(obs: np.ndarray) -> np.ndarray:
         action, _ = policy.predict(obs, deterministic=True)
@@ -70,7 +116,12 @@ def run_episode(env: RollEnv, policy: Policy, seed: int,
     """Reset with ``seed``, act until the episode ends, and record it.
 
     ``observer(env)`` is called after the reset and after every step (e.g. to render).
+    A policy with a ``reseed`` method (:class:`SampledPolicy`) is reseeded with
+    ``seed`` first, so a sampled episode depends only on its seed.
     """
+    reseed = getattr(policy, "reseed", None)
+    if reseed is not None:
+        reseed(seed)
     steps = env.config.max_steps
     rho = np.full(steps + 1, np.nan)
     ctrl = np.zeros((steps + 1, env.model.nu), dtype=np.float32)

@@ -1,4 +1,4 @@
-"""Evaluate a trained run: deterministic policy, fixed seeds, any embodiment.
+"""Evaluate a trained run: deterministic (or sampled) actions, fixed seeds, any embodiment.
 
 As in the paper, a model counts as *successful* if it rolls in at least 75 % of its
 evaluation episodes (30 of 40). The roll duration is the time from the first
@@ -17,7 +17,13 @@ import numpy as np
 import pandas as pd
 
 from infantroll.env import RollConfig, RollEnv
-from infantroll.rollouts.episode import FIRST_EVAL_SEED, EpisodeTrace, load_policy, run_episode
+from infantroll.rollouts.episode import (
+    ACTION_MODES,
+    FIRST_EVAL_SEED,
+    EpisodeTrace,
+    load_policy,
+    run_episode,
+)
 from infantroll.rollouts.records import EvaluationRecord, embodiment_name, save_evaluation
 from infantroll.train.config import load_config
 from infantroll.train.run import CONFIG_FILE
@@ -106,17 +112,23 @@ def embodiment_config(run_dir: Path, body_age: float | None = None,
 
 def evaluate(run_dir: Path | str, episodes: int = 40, *, body_age: float | None = None,
              actuation_age: float | None = None, first_seed: int = FIRST_EVAL_SEED,
-             model_path: Path | None = None) -> Path:
+             model_path: Path | None = None, actions: str = "deterministic") -> Path:
     """Evaluate ``run_dir``'s final policy; returns ``run_dir/eval/<embodiment>/``.
 
-    Ages as in :func:`on_embodiment`.
+    Ages as in :func:`on_embodiment`. ``actions="sampled"`` draws every action from the
+    policy's Gaussian (as the authors' pattern collector did), reseeded per episode so
+    that a seed always gives the same episode, and writes ``<embodiment>_sampled/``;
+    the mode is recorded as ``"actions"`` in ``summary.json``.
     """
     run_dir = Path(run_dir)
     if int(episodes) != episodes or episodes < 1:
         raise ValueError(f"episodes={episodes!r}; expected an integer >= 1")
+    if actions not in ACTION_MODES:
+        raise ValueError(f"actions={actions!r} is not allowed; expected one of "
+                         f"{list(ACTION_MODES)}")
     trained = trained_task(run_dir)
     env_config = on_embodiment(trained, body_age, actuation_age)
-    policy = load_policy(run_dir, model_path)
+    policy = load_policy(run_dir, model_path, actions)
     env = RollEnv(**env_config.to_dict())
     try:
         traces = [run_episode(env, policy, first_seed + i) for i in range(episodes)]
@@ -127,8 +139,9 @@ def evaluate(run_dir: Path | str, episodes: int = 40, *, body_age: float | None 
     summary.update(body_age=env_config.body_age, actuation_age=env_config.resolved_actuation_age,
                    trained_body_age=trained.body_age,
                    trained_actuation_age=trained.resolved_actuation_age,
-                   first_seed=first_seed, deterministic=True)
+                   first_seed=first_seed, deterministic=actions == "deterministic",
+                   actions=actions)
     out = run_dir / EVAL_DIR / embodiment_name(env_config.body_age,
-                                               env_config.resolved_actuation_age)
+                                               env_config.resolved_actuation_age, actions)
     save_evaluation(out, record, summary)
     return out

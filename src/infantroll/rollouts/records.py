@@ -144,15 +144,29 @@ def load_summary(directory: Path) -> dict[str, Any]:
     return json.loads(path.read_text())
 
 
-def embodiment_name(body_age: float, actuation_age: float) -> str:
-    """Folder name of an embodiment, e.g. ``body9_act9`` or ``body6_act1.5``."""
-    return f"body{body_age:g}_act{actuation_age:g}"
+#: Suffix of the evaluation folder of sampled-action episodes (``body9_act9_sampled``).
+SAMPLED_SUFFIX = "_sampled"
+
+
+def embodiment_name(body_age: float, actuation_age: float,
+                    actions: str = "deterministic") -> str:
+    """Folder name of an embodiment, e.g. ``body9_act9`` or ``body6_act1.5``.
+
+    Sampled-action evaluations get their own folder, ``body9_act9_sampled``.
+    """
+    base = f"body{body_age:g}_act{actuation_age:g}"
+    return base + SAMPLED_SUFFIX if actions == "sampled" else base
+
+
+def actions_of(name: str) -> str:
+    """``"sampled"`` for a sampled-action evaluation folder name, else ``"deterministic"``."""
+    return "sampled" if name.endswith(SAMPLED_SUFFIX) else "deterministic"
 
 
 def parse_embodiment(name: str) -> tuple[float, float]:
-    """Inverse of :func:`embodiment_name`."""
+    """Inverse of :func:`embodiment_name` (the ``_sampled`` suffix is ignored)."""
     try:
-        body, act = name.split("_")
+        body, act = name.removesuffix(SAMPLED_SUFFIX).split("_")
         return float(body.removeprefix("body")), float(act.removeprefix("act"))
     except ValueError:
         raise ValueError(
