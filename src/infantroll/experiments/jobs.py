@@ -45,11 +45,17 @@ class Evaluation:
     body_age: float
     actuation_age: float
     episodes: int
+    actions: str = "deterministic"
 
     @property
     def embodiment(self) -> str:
-        """Folder name, e.g. ``body9_act1``."""
-        return embodiment_name(self.body_age, self.actuation_age)
+        """Folder name, e.g. ``body9_act1`` (``body9_act9_sampled`` for sampled actions)."""
+        return embodiment_name(self.body_age, self.actuation_age, self.actions)
+
+    def key(self) -> tuple:
+        """What identifies the evaluation in a fingerprint (unchanged for deterministic)."""
+        base = (self.body_age, self.actuation_age, self.episodes)
+        return base if self.actions == "deterministic" else (*base, self.actions)
 
 
 @dataclass(frozen=True)
@@ -82,8 +88,7 @@ class Job:
     def fingerprint(self) -> str:
         """Hash of what the job computes (not where), to notice a changed spec."""
         payload = {"config": self.config.to_dict(),
-                   "evaluations": [(e.body_age, e.actuation_age, e.episodes)
-                                   for e in self.evaluations]}
+                   "evaluations": [e.key() for e in self.evaluations]}
         blob = json.dumps(payload, sort_keys=True, default=str).encode()
         return hashlib.sha256(blob).hexdigest()[:16]
 
@@ -131,13 +136,17 @@ def _evaluations(spec: ExperimentSpec, condition: Condition, role: str,
         own = max(own, plan.single_model_episodes)
     # Sweep runs only answer "how often does it roll", so they skip pattern episodes.
     own = own if role == "main" else plan.episodes
-    first = Evaluation(condition.body_age, condition.actuation_age, own)
+    first: tuple[Evaluation, ...] = (Evaluation(condition.body_age, condition.actuation_age, own),)
+    if role == "main" and plan.actions == "sampled":
+        # Success rates from the policy's mean, patterns from sampled actions.
+        first = (Evaluation(condition.body_age, condition.actuation_age, plan.episodes),
+                 Evaluation(condition.body_age, condition.actuation_age, own, "sampled"))
     if role != "main" or plan.embodiments != "grid" or not condition.matched:
-        return (first,)
+        return first
     others = tuple(Evaluation(b, a, plan.episodes) for a in plan.grid_ages
                    for b in plan.grid_ages
                    if (b, a) != (condition.body_age, condition.actuation_age))
-    return (first, *others)
+    return (*first, *others)
 
 
 def expand_jobs(spec: ExperimentSpec, exp_dir: Path) -> list[Job]:
@@ -232,7 +241,7 @@ def _eval_stage(job: Job) -> tuple[list[str], int]:
         if _evaluated(job.run_dir / EVAL_DIR / ev.embodiment, ev.episodes):
             continue
         evaluate(job.run_dir, ev.episodes, body_age=ev.body_age,
-                 actuation_age=ev.actuation_age)
+                 actuation_age=ev.actuation_age, actions=ev.actions)
         done.append(ev.embodiment)
         episodes += ev.episodes
     return done, episodes

@@ -14,7 +14,8 @@ A spec is a TOML file (or a built-in preset, :mod:`infantroll.experiments.preset
     [evaluation]
     episodes = 2
     # optional: embodiments ("matched" | "grid"), grid_ages, pattern_episodes,
-    # single_model_episodes, single_model, single_model_seed
+    # single_model_episodes, single_model, single_model_seed,
+    # actions ("deterministic" | "sampled": how pattern episodes choose actions)
     # optional tables:
     # [sweep]  body_age, actuation_age, alpha = [...], lr = [...], seeds, preset
     # [env]    task settings for every run (e.g. max_steps); see RollConfig
@@ -43,6 +44,8 @@ from infantroll.train.config import PPOConfig, TrainConfig, make_config, ppo_pre
 #: Ages of the cross-embodiment grid (paper Fig. 3).
 GRID_AGES: tuple[float, ...] = (1.0, 3.0, 6.0, 9.0)
 EMBODIMENT_PLANS: tuple[str, ...] = ("matched", "grid")
+#: How pattern episodes choose actions (success rates always use the policy's mean).
+ACTION_PLANS: tuple[str, ...] = ("deterministic", "sampled")
 #: Task settings that a condition owns; they may not be set for all runs in ``[env]``.
 _CONDITION_ENV_KEYS = frozenset({"body_age", "actuation_age", "alpha"})
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
@@ -197,6 +200,12 @@ class EvaluationPlan:
         (else the oldest).
     single_model_seed : int or None
         Seed of that model; None picks the condition's first seed.
+    actions : {"deterministic", "sampled"}
+        How the pattern (and single-model) episodes choose actions. ``"sampled"`` (as
+        the authors' pattern collector did) adds a sampled-action evaluation of the
+        trained embodiment, ``eval/<embodiment>_sampled/``, from which patterns are
+        taken; success rates and durations always come from the deterministic policy
+        (the paper's).
     """
 
     episodes: int = 40
@@ -206,6 +215,7 @@ class EvaluationPlan:
     single_model_episodes: int = 0
     single_model: str = ""
     single_model_seed: int | None = None
+    actions: str = "deterministic"
 
     @property
     def analysed_episodes(self) -> int:
@@ -218,7 +228,8 @@ class EvaluationPlan:
                                "grid_ages": list(self.grid_ages),
                                "pattern_episodes": self.pattern_episodes,
                                "single_model_episodes": self.single_model_episodes,
-                               "single_model": self.single_model}
+                               "single_model": self.single_model,
+                               "actions": self.actions}
         if self.single_model_seed is not None:
             out["single_model_seed"] = self.single_model_seed
         return out
@@ -411,6 +422,10 @@ def _evaluation(values: Any) -> EvaluationPlan:
     if not isinstance(ages, list) or not ages:
         raise ValueError(f"evaluation.grid_ages={ages!r}; expected a non-empty list of ages")
     seed = values.get("single_model_seed")
+    actions = _str(values.get("actions", d.actions), "evaluation.actions")
+    if actions not in ACTION_PLANS:
+        raise ValueError(f"evaluation.actions={actions!r} is not allowed; expected one of "
+                         f"{list(ACTION_PLANS)}")
     return EvaluationPlan(
         episodes=_int(values.get("episodes", d.episodes), "evaluation.episodes", minimum=1),
         embodiments=plan,
@@ -420,6 +435,7 @@ def _evaluation(values: Any) -> EvaluationPlan:
                                    "evaluation.single_model_episodes"),
         single_model=_str(values.get("single_model", ""), "evaluation.single_model"),
         single_model_seed=None if seed is None else _int(seed, "evaluation.single_model_seed"),
+        actions=actions,
     )
 
 

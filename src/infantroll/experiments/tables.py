@@ -15,8 +15,10 @@ Tables
 ``episodes``
     Every analysed episode of every embodiment (``seed`` is the episode's reset seed,
     ``train_seed`` the run's), with flags ``matched`` (trained
-    embodiment), ``success_set`` (one of the first ``episodes``), ``pattern_set``
-    (trained embodiment, one of the first ``pattern_episodes``) and ``single_model``.
+    embodiment), ``success_set`` (one of the first ``episodes``, deterministic actions),
+    ``pattern_set`` (trained embodiment, one of the first ``pattern_episodes``, with the
+    spec's ``evaluation.actions``) and ``single_model``; ``actions`` says how each
+    episode chose its actions.
 ``conditions``
     One row per condition: share of successful models, pooled durations, velocities,
     laterality and unique-pattern shares, runs planned / done / failed.
@@ -169,11 +171,14 @@ def flag_episodes(spec: ExperimentSpec, ep: pd.DataFrame) -> pd.DataFrame:
     plan = spec.evaluation
     ep["matched"] = ((ep["body_age"] == ep["train_body_age"])
                      & (ep["actuation_age"] == ep["train_actuation_age"]))
-    ep["success_set"] = ep["episode"] < plan.episodes
-    ep["pattern_set"] = ep["matched"] & (ep["episode"] < plan.analysed_episodes)
+    # Tables written before sampled evaluations existed have no ``actions`` column.
+    actions = ep["actions"] if "actions" in ep else pd.Series("deterministic", index=ep.index)
+    ep["success_set"] = (ep["episode"] < plan.episodes) & (actions == "deterministic")
+    ep["pattern_set"] = (ep["matched"] & (ep["episode"] < plan.analysed_episodes)
+                         & (actions == plan.actions))
     single = spec.single_model_run()
     single_id = f"{single[0]}_seed{single[1]}" if single else None
-    ep["single_model"] = ep["matched"] & (ep["run"] == single_id)
+    ep["single_model"] = ep["matched"] & (ep["run"] == single_id) & (actions == plan.actions)
     return ep
 
 
