@@ -20,6 +20,10 @@ Timing sources (where each limb's timing comes from)
     not determined, so the time of the largest lateral velocity towards the rolling
     side inside the crop is used (model-free); ``stationary``: the limb is judged
     stationary or does not move, so it needs no peak; ``undetermined``: neither.
+    The velocity peak is taken in the direction of the limb's main excursion, which is
+    "towards the rolling side" for every limb that moves that way; an ipsilateral
+    limb that moves backward (IAb, ILb) is timed by its backward peak, as its fit
+    midpoint would time its backward transition.
 """
 
 from __future__ import annotations
@@ -144,7 +148,7 @@ class RollPatterns:
     forward : dict of str to bool
         Per limb in :data:`LIMBS`, True if the limb moves towards the rolling side
         (decides IAb/ILb): the sign of a determined fit's amplitude, else of the limb's
-        net displacement over the crop (model-free).
+        main excursion over the crop (model-free, :func:`main_excursion`).
     fits : dict of str to SigmoidFit
         The sigmoid fit of each limb (on the oriented, filtered displacement in mm); its
         ``r2`` is scored against the unfiltered displacement, its ``determined`` says
@@ -283,7 +287,17 @@ def window_mean_speed(t: np.ndarray, x: np.ndarray, t_center: float, half_width:
     return float(trapezoid(np.interp(grid, t, speed), grid) / (hi - lo))
 
 
-def velocity_peak(t: np.ndarray, x: np.ndarray) -> float:
+def main_excursion(x: np.ndarray) -> int:
+    """Model-free direction of a limb: the sign of its largest excursion.
+
+    +1 if the largest displacement from the first sample is towards the rolling side,
+    -1 if away from it, 0 if the limb never moves.
+    """
+    d = np.asarray(x, dtype=np.float64) - float(x[0])
+    return int(np.sign(d[int(np.argmax(np.abs(d)))]))
+
+
+def velocity_peak(t: np.ndarray, x: np.ndarray, direction: int = 1) -> float:
     """Model-free time of a limb's peak velocity towards the rolling side.
 
     Parameters
@@ -292,17 +306,20 @@ def velocity_peak(t: np.ndarray, x: np.ndarray) -> float:
         Times in s, shape (n,), uniform.
     x : numpy.ndarray
         Oriented (positive = rolling side), low-pass-filtered displacement in mm.
+    direction : {1, -1}, default 1
+        1 looks for the peak towards the rolling side; -1 for the peak away from it
+        (a limb moving backward, see :func:`main_excursion`).
 
     Returns
     -------
     float
-        The time of the largest ``numpy.gradient(x, t)``, or NaN if that maximum lies
-        on the first or last sample (the velocity may still be rising outside the
-        crop: no peak was seen), is not at least :data:`PEAK_MIN_DROP` of its height
-        above the velocity at both ends, or is not positive (the limb never moves
-        towards the rolling side).
+        The time of the largest ``direction * numpy.gradient(x, t)``, or NaN if that
+        maximum lies on the first or last sample (the velocity may still be rising
+        outside the crop: no peak was seen), is not at least :data:`PEAK_MIN_DROP` of
+        its height above the velocity at both ends, or is not positive (the limb never
+        moves that way).
     """
-    v = np.gradient(np.asarray(x, dtype=np.float64), t)
+    v = (1.0 if direction >= 0 else -1.0) * np.gradient(np.asarray(x, dtype=np.float64), t)
     i = int(np.argmax(v))
     if i in (0, v.size - 1) or not v[i] > 0:
         return float("nan")
@@ -411,10 +428,10 @@ def _timings(fits: Mapping[str, SigmoidFit], vpeak: Mapping[str, float],
 
 
 def _forward(fit: SigmoidFit, x: np.ndarray) -> bool:
-    """Direction of a limb: a determined fit's, else its net displacement (model-free)."""
+    """Direction of a limb: a determined fit's, else its main excursion (model-free)."""
     if fit.determined:
         return bool(fit.amplitude > 0)
-    return bool(x[-1] > x[0])
+    return main_excursion(x) > 0
 
 
 def classify_roll(
@@ -543,7 +560,7 @@ def classify_roll(
     fits = {limb: fit(t, x, r2_against=recorded[limb],
                       **({"min_r2": -np.inf} if limb == "TR" else {}))
             for limb, x in limbs.items()}
-    vpeak = {limb: velocity_peak(t, x) for limb, x in limbs.items()}
+    vpeak = {limb: velocity_peak(t, x, main_excursion(x) or 1) for limb, x in limbs.items()}
     t_torso = fits["TR"].t_mid
     if not np.isfinite(t_torso):
         raise ValueError("the torso marker does not move; no roll to classify")

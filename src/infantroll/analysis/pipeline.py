@@ -6,18 +6,29 @@
 ``episodes.parquet``
     One row per episode and embodiment: the evaluation columns, then ``run``,
     ``embodiment``, ``body_age``, ``actuation_age``, ``n_samples`` (samples analysed),
-    ``classified``, ``excluded``, ``included``, ``reason`` (why a row is not included)
+    ``classified``, ``excluded``, ``included``, ``reason`` (why a row is not included),
+    ``actions`` (``deterministic`` or ``sampled``: how the evaluation chose actions)
     and every field of :class:`~infantroll.analysis.patterns.RollPatterns`
     (``direction``, ``support``, ``movement``, ``movement_paper_timing``,
     ``movement_code_timing``, ``r2``, ``t_torso``, ``v_<limb>``,
-    ``timing_<limb>``, ``t_peak_<limb>``, ``speed_IA``, ``speed_IL``, ``r2_<limb>``).
+    ``timing_<limb>``, ``timing_source_<limb>``, ``timing_mf_<limb>`` (model-free
+    timing), ``t_peak_<limb>``, ``t_vpeak_<limb>`` (velocity peak), ``speed_IA``,
+    ``speed_IL``, ``r2_<limb>``, ``fit_determined_<limb>``, ``fit_reason_<limb>``).
 ``summary.json``
     Settings, the real-infant assignment used, and per embodiment the model summary,
-    both pattern distributions (plus the movement distribution under the other
-    leading/following convention) and the JSDs.
+    ``actions``, the number of classified rolls behind each distribution, both pattern
+    distributions (plus the movement distribution under the other leading/following
+    convention; ``undetermined`` is a category of its own), ``timing_tuples`` and
+    ``timing_shares`` (``{limb: {timing: share}}``) under both conventions, the
+    timing-source counts and fit/model-free agreement per limb (``timing_cross_check``)
+    and the JSDs.
 ``jsd.csv``
-    JSD of every embodiment against every real-infant distribution (log base in the
-    ``base`` column).
+    JSD of every embodiment against every real-infant distribution, with its 95 %
+    bootstrap interval (``jsd_low``, ``jsd_high``), ``few_rolls`` (fewer than 20 model
+    rolls) and the log base in the ``base`` column.
+
+Evaluation folders ``eval/<embodiment>_sampled/`` (``infantroll evaluate --stochastic``)
+are analysed as one more embodiment.
 
 Pre-processing per episode (authors' code unless noted)
 ------------------------------------------------------
@@ -29,7 +40,8 @@ Pre-processing per episode (authors' code unless noted)
    first sample: no onset detection (code; ``crop="full"`` keeps the whole episode).
 4. Skip episodes with 26 or fewer samples left (code: 260 ms at 100 Hz).
 5. Classify with :func:`~infantroll.analysis.patterns.classify_roll` at the native
-   100 Hz (the code resamples to 60 Hz first, imitating K16's camera; we do not).
+   100 Hz (the code resamples to 60 Hz first, imitating K16's camera; we do not unless
+   ``resample_hz`` asks for it).
 """
 
 from __future__ import annotations
@@ -48,7 +60,9 @@ import pandas as pd
 from infantroll.analysis._checks import as_float_array, one_of
 from infantroll.analysis.divergence import JSD_BASE
 from infantroll.analysis.patterns import (
+    F_RULES,
     LIMBS,
+    MOVEMENT_PATTERNS,
     SUPPORT_LIMBS,
     TIMED_LIMBS,
     TIMING_CONVENTIONS,
@@ -62,16 +76,21 @@ from infantroll.analysis.reference import (
     assignment_note,
     real_infant_durations,
 )
+from infantroll.analysis.sigmoid import FIT_METHODS
 from infantroll.analysis.summaries import (
     SUCCESS_LINE,
     jsd_table,
     model_summary,
     pattern_distribution,
+    timing_cross_check,
+    timing_shares,
+    timing_tuples,
 )
 from infantroll.atomic import atomic_write_bytes, atomic_write_text
 from infantroll.rollouts.records import (
     SITE_KEYS,
     EvaluationRecord,
+    actions_of,
     embodiment_name,
     load_evaluation,
     parse_embodiment,
@@ -91,8 +110,11 @@ class AnalysisOptions:
 
     Attributes
     ----------
-    window_s, threshold_mm_s, r2_min, cutoff_hz, timing_convention
+    window_s, threshold_mm_s, r2_min, cutoff_hz, timing_convention, fit_method, f_rule
         Passed to :func:`~infantroll.analysis.patterns.classify_roll`.
+    resample_hz : float or None
+        None analyses the native 100 Hz samples; a rate (the authors: 60, K16's
+        camera) first resamples every cropped series linearly onto ``k / resample_hz``.
     crop : {"side_lying", "full"}
         Analyse up to side-lying (authors' default) or the whole episode.
     side_lying_rho : float
@@ -110,6 +132,9 @@ class AnalysisOptions:
     r2_min: float = 0.6
     cutoff_hz: float | None = 6.0
     timing_convention: str = "paper"
+    fit_method: str = "least_squares"
+    f_rule: str = "strict"
+    resample_hz: float | None = None
     crop: str = "side_lying"
     side_lying_rho: float = 0.5
     min_samples: int = 27
@@ -120,6 +145,11 @@ class AnalysisOptions:
         """Reject settings that cannot work."""
         one_of(self.crop, "crop", CROPS)
         one_of(self.timing_convention, "timing_convention", TIMING_CONVENTIONS)
+        one_of(self.fit_method, "fit_method", FIT_METHODS)
+        one_of(self.f_rule, "f_rule", F_RULES)
+        if self.resample_hz is not None and not float(self.resample_hz) > 0:
+            raise ValueError(f"resample_hz must be None or a rate > 0 Hz, got "
+                             f"{self.resample_hz!r}")
         if int(self.min_samples) != self.min_samples or self.min_samples < 1:
             raise ValueError(f"min_samples must be a positive integer, got {self.min_samples!r}")
 
@@ -225,10 +255,13 @@ def analyze_episode(
             row["reason"] = too_short
             return row
         t = np.arange(n) * record.dt
+        if opts.resample_hz is not None:
+            t, lateral = resample(t, lateral, opts.resample_hz)
         result = classify_roll(t, lateral, window_s=opts.window_s,
                                threshold_mm_s=opts.threshold_mm_s, r2_min=opts.r2_min,
                                cutoff_hz=opts.cutoff_hz,
-                               timing_convention=opts.timing_convention)
+                               timing_convention=opts.timing_convention,
+                               fit_method=opts.fit_method, f_rule=opts.f_rule)
     except (ValueError, ArithmeticError, np.linalg.LinAlgError) as err:
         row["reason"] = f"classification failed: {err}"
         return row
@@ -237,6 +270,17 @@ def analyze_episode(
     row.update(fields)
     row.update({"classified": True, "included": not result.excluded, "reason": reason})
     return row
+
+
+def resample(t: np.ndarray, series: Mapping[str, np.ndarray],
+             rate_hz: float) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Series resampled linearly onto ``t[0] + k / rate_hz`` within ``t``'s span.
+
+    The authors resample the 100 Hz recordings to 60 Hz (K16's camera rate) before
+    filtering and fitting; this is that step, for the sensitivity analysis.
+    """
+    grid = t[0] + np.arange(int(np.floor((t[-1] - t[0]) * rate_hz + 1e-9)) + 1) / rate_hz
+    return grid, {k: np.interp(grid, t, v) for k, v in series.items()}
 
 
 def episode_table(
@@ -271,6 +315,7 @@ def episode_table(
     table.insert(1, "embodiment", embodiment)
     table.insert(2, "body_age", body)
     table.insert(3, "actuation_age", act)
+    table.insert(4, "actions", actions_of(embodiment or ""))
     table["success"] = table["success"].astype(bool)
     return pd.concat([table, analysis.reset_index(drop=True)], axis=1)
 
@@ -417,11 +462,25 @@ def _summary(
         alternative = next(c for c in TIMING_CONVENTIONS if c != opts.timing_convention)
         other = pattern_distribution(
             sub.assign(movement=sub[f"movement_{alternative}_timing"]), "movement")
+        cross = timing_cross_check(sub, window_s=opts.window_s)
         per_embodiment[name] = {
             "model": row,
+            "actions": actions_of(name),
+            # Every distribution below is over this many classified (included) rolls.
+            "n_classified_rolls": {
+                "support": int(support["count"].sum()),
+                "movement": int(movement["count"].sum()),
+                "movement_a_to_f": int(movement.loc[movement["pattern"].isin(
+                    MOVEMENT_PATTERNS), "count"].sum()),
+            },
             "support_distribution": _distribution_dict(support),
             "movement_distribution": _distribution_dict(movement),
             f"movement_distribution_{alternative}_timing": _distribution_dict(other),
+            "timing_tuples": timing_tuples(sub),
+            f"timing_tuples_{alternative}_timing": timing_tuples(sub, swap=True),
+            "timing_shares": timing_shares(sub),
+            f"timing_shares_{alternative}_timing": timing_shares(sub, swap=True),
+            "timing_cross_check": cross.to_dict(orient="records"),
             "not_included": sub.loc[~sub["included"], "reason"].fillna("").map(_reason_kind)
             .value_counts().to_dict(),
             "jsd": jsd[jsd["embodiment"] == name].drop(columns="embodiment")
@@ -440,7 +499,17 @@ def _summary(
                         "listed per embodiment for comparison",
             },
             "r2_scored_against": "unfiltered displacement",
-            "movement_jsd_categories": "A-F renormalised, 'other' dropped",
+            "movement_jsd_categories": "A-F renormalised, 'other' and 'undetermined' "
+                                       "dropped",
+            "timing_sources": {
+                "fit": "midpoint of a determined sigmoid fit",
+                "velocity_peak": "fit not determined: time of the largest lateral "
+                                 "velocity towards the rolling side inside the crop",
+                "stationary": "limb stationary or not moving: no peak needed",
+                "undetermined": "neither; the roll's movement label is 'undetermined'",
+            },
+            "jsd_interval": "95 % percentile bootstrap, model rolls and real-infant "
+                            "rolls (implied by N) resampled; few_rolls: under 20 rolls",
         },
         "jsd_base": opts.jsd_base,
         "real_infant_assignment": assignment_note(assignment),

@@ -28,14 +28,18 @@ import numpy as np
 import pandas as pd
 
 from infantroll.analysis._checks import one_of
-from infantroll.analysis.divergence import JSD_BASE, jensen_shannon
+from infantroll.analysis.divergence import JSD_BASE, bootstrap_jsd, jensen_shannon
 from infantroll.analysis.patterns import (
     DIRECTIONS,
     LIMBS,
     MOVEMENT_PATTERNS,
     OTHER_MOVEMENT,
     SUPPORT_PATTERNS,
+    TIMED_LIMBS,
+    TIMING_LABELS,
+    TIMING_SOURCES,
     UNDETERMINED,
+    swap_leading_following,
 )
 from infantroll.analysis.reference import (
     DEFAULT_ASSIGNMENT,
@@ -47,6 +51,9 @@ from infantroll.analysis.reference import (
 #: A model counts as successful if at least this share of its episodes roll (paper: 30/40).
 SUCCESS_LINE = 0.75
 PATTERN_KINDS: tuple[str, ...] = ("support", "movement")
+#: A JSD from fewer model rolls than this is flagged ``few_rolls``: with so few rolls a
+#: six-category distribution is mostly sampling noise.
+MIN_JSD_ROLLS = 20
 
 
 def laterality_index(directions: Iterable[str]) -> float:
@@ -355,7 +362,11 @@ def jsd_table(
     pandas.DataFrame
         ``by`` columns, ``kind``, ``study``, ``infant_group``, ``assignment``, ``n_model``
         (rolls of the group in the compared categories), ``n_reference`` (real rolls),
-        ``jsd`` (NaN if the group has no rolls in those categories) and ``base``.
+        ``jsd`` (NaN if the group has no rolls in those categories), ``jsd_low`` and
+        ``jsd_high`` (95 % percentile bootstrap interval,
+        :func:`~infantroll.analysis.divergence.bootstrap_jsd`: the model's included
+        rolls and the real-infant rolls implied by their N resampled), ``few_rolls``
+        (``n_model`` below :data:`MIN_JSD_ROLLS`) and ``base``.
 
     Notes
     -----
@@ -368,18 +379,134 @@ def jsd_table(
     for key, sub in _groups(episodes, by):
         labels = {k: sub.loc[sub["included"].astype(bool), k] for k in PATTERN_KINDS}
         for study, group, kind in reference_sets(assignment):
+            everything = pattern_counts(labels[kind], kind)
             ours = pattern_counts(labels[kind], kind, drop_other=True)
             ref = real_infant_distribution(study, group, kind, assignment=assignment)
             n_model = int(ours.sum())
             jsd = jensen_shannon(ours.to_numpy(), ref.to_numpy(), base) if n_model else np.nan
+            n_ref = _reference_rolls(study, group, kind, assignment)
+            low, high = bootstrap_jsd(everything.to_numpy(),
+                                      reference_counts(ref.to_numpy(), n_ref), len(ours),
+                                      base=base)
             rows.append({**key, "kind": kind, "study": study, "infant_group": group,
                          "assignment": assignment, "n_model": n_model,
-                         "n_reference": _reference_rolls(study, group, kind, assignment),
-                         "jsd": jsd, "base": float(base)})
+                         "n_reference": n_ref, "jsd": jsd, "jsd_low": low, "jsd_high": high,
+                         "few_rolls": bool(n_model < MIN_JSD_ROLLS), "base": float(base)})
     return pd.DataFrame(rows)
+
+
+def reference_counts(percent: np.ndarray, n_rolls: int) -> np.ndarray:
+    """Real-infant roll counts implied by published percentages and N, plus the rest.
+
+    ``round(percent / 100 * n_rolls)`` per category (the derivation in the reference
+    notes), followed by one entry for the rolls the categories leave out (movement
+    studies report A-F of all rolls; the remainder is their "other"), at least 0.
+    """
+    counts = np.rint(np.nan_to_num(np.asarray(percent, dtype=float)) / 100.0 * n_rolls)
+    counts = counts.astype(np.int64)
+    return np.append(counts, max(int(n_rolls) - int(counts.sum()), 0))
 
 
 def _reference_rolls(study: str, group: str, kind: str, assignment: str) -> int:
     rows = real_infant_patterns(assignment)
     sel = rows[(rows.study == study) & (rows.infant_group == group) & (rows.kind == kind)]
     return int(sel["n_rolls"].iloc[0])
+
+
+# -- timings: why a roll is "other", and the model-free cross-check ---------------------
+#: Order of the limbs in a timing tuple (as in the pattern table): IL, IA, CA, CL.
+TUPLE_LIMBS: tuple[str, ...] = ("IL", "IA", "CA", "CL")
+
+
+def _included(episodes: pd.DataFrame) -> pd.DataFrame:
+    return episodes[episodes["included"].astype(bool)]
+
+
+def _timing_frame(episodes: pd.DataFrame, swap: bool) -> pd.DataFrame:
+    frame = _included(episodes)[[f"timing_{k}" for k in TUPLE_LIMBS]]
+    frame.columns = list(TUPLE_LIMBS)
+    if swap:
+        frame = frame.apply(lambda col: col.map(lambda v: swap_leading_following({"x": v})["x"]))
+    return frame
+
+
+def timing_tuples(episodes: pd.DataFrame, *, swap: bool = False) -> dict[str, dict[str, Any]]:
+    """Distribution of (IL, IA, CA, CL) timing tuples over included rolls.
+
+    Parameters
+    ----------
+    episodes : pandas.DataFrame
+        Episode table with ``timing_<limb>`` columns.
+    swap : bool, default False
+        Exchange leading and following (the other timing convention).
+
+    Returns
+    -------
+    dict
+        ``"IL/IA/CA/CL"`` string (e.g. ``"stationary/stationary/synchronous/leading"``)
+        to ``{"count", "share"}``, most frequent first.
+    """
+    frame = _timing_frame(episodes, swap)
+    keys = frame.astype(str).agg("/".join, axis=1) if len(frame) else pd.Series(dtype=str)
+    counts = keys.value_counts()
+    total = int(counts.sum())
+    return {str(k): {"count": int(v), "share": v / total} for k, v in counts.items()}
+
+
+def timing_shares(episodes: pd.DataFrame, *, swap: bool = False) -> dict[str, dict[str, float]]:
+    """Per timed limb, the share of included rolls with each timing.
+
+    Returns ``{limb: {timing: share}}`` over :data:`TIMING_LABELS` (stationary,
+    leading, synchronous, following, undetermined); shares are NaN without rolls.
+    """
+    frame = _timing_frame(episodes, swap)
+    out = {}
+    for limb in TUPLE_LIMBS:
+        counts = frame[limb].value_counts().reindex(list(TIMING_LABELS), fill_value=0)
+        total = int(counts.sum())
+        out[limb] = {k: (int(v) / total if total else float("nan")) for k, v in counts.items()}
+    return out
+
+
+def timing_cross_check(episodes: pd.DataFrame, *, window_s: float) -> pd.DataFrame:
+    """How often fit-based and model-free timings agree, and where labels came from.
+
+    Parameters
+    ----------
+    episodes : pandas.DataFrame
+        Episode table of one group (included rolls are used).
+    window_s : float
+        Half-width of the timing window the analysis used (s).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per limb (TR, IA, CA, IL, CL): ``n_rolls``; ``n_<source>`` per
+        :data:`~infantroll.analysis.patterns.TIMING_SOURCES` (timed limbs only);
+        ``n_compared`` (rolls where both timings exist: a determined fit and a velocity
+        peak, limb not stationary), ``n_agree`` and ``agreement`` (share of those with
+        the same timing label). For TR, compared rolls have a velocity peak, and
+        agreement means it lies within ``window_s`` of T_TR; ``median_offset_s`` is the
+        median of (fit midpoint - velocity peak) over the compared rolls.
+    """
+    inc = _included(episodes)
+    rows = []
+    torso = inc["t_torso"] - inc["t_vpeak_TR"] if len(inc) else pd.Series(dtype=float)
+    torso = torso.dropna()
+    rows.append({"limb": "TR", "n_rolls": len(inc), "n_compared": int(torso.size),
+                 "n_agree": int((torso.abs() <= window_s).sum()),
+                 "median_offset_s": float(torso.median()) if torso.size else float("nan")})
+    for limb in TIMED_LIMBS:
+        source = inc[f"timing_source_{limb}"]
+        model_free = inc[f"timing_mf_{limb}"]
+        both = (source == "fit") & model_free.isin(("leading", "synchronous", "following"))
+        offset = (inc[f"t_peak_{limb}"] - inc[f"t_vpeak_{limb}"])[both]
+        row: dict[str, Any] = {"limb": limb, "n_rolls": len(inc)}
+        row.update({f"n_{s}": int((source == s).sum()) for s in TIMING_SOURCES})
+        row.update({"n_compared": int(both.sum()),
+                    "n_agree": int((inc[f"timing_{limb}"] == model_free)[both].sum()),
+                    "median_offset_s": float(offset.median()) if both.any() else float("nan")})
+        rows.append(row)
+    out = pd.DataFrame(rows)
+    out["agreement"] = out["n_agree"] / out["n_compared"].where(out["n_compared"] > 0)
+    return out
