@@ -232,11 +232,40 @@ def analyze(
     embodiment: str | None = typer.Option(None, help="e.g. body9_act9 (default: all)."),
     assignment: str = typer.Option("corrected", help="Kobayashi 2016 age rows: corrected "
                                    "(default, consistent with its roll counts) | paper."),
+    sensitivity: bool = typer.Option(False, "--sensitivity", help="Also re-analyse under "
+                                     "every variant of window, threshold, convention, F "
+                                     "rule, fit and rate: analysis/sensitivity.csv."),
 ) -> None:
     """Classify rolls (support/movement patterns, velocities) and compare to real infants."""
-    from infantroll.analysis.pipeline import analyze_run
+    import json
 
-    console.print(f"wrote {analyze_run(run_dir, embodiment, real_infant_assignment=assignment)}")
+    from infantroll.analysis.pipeline import SUMMARY_FILE, analyze_run
+
+    out = analyze_run(run_dir, embodiment, real_infant_assignment=assignment)
+    summary = json.loads((out / SUMMARY_FILE).read_text())
+    for name, emb in summary["per_embodiment"].items():
+        _print_cross_check(name, emb)
+    console.print(f"wrote {out}")
+    if sensitivity:
+        from infantroll.analysis.sensitivity import write_sensitivity
+
+        console.print(f"wrote {write_sensitivity(run_dir, embodiment, assignment=assignment)}")
+
+
+def _print_cross_check(name: str, emb: dict[str, Any]) -> None:
+    n = emb["n_classified_rolls"]
+    movement = {k: v["count"] for k, v in emb["movement_distribution"].items() if v["count"]}
+    console.print(f"[bold]{name}[/bold] ({emb['actions']} actions): {n['movement']} classified "
+                  f"rolls, {n['movement_a_to_f']} in A-F; movement {movement}")
+    table = Table(title=f"{name}: timing sources and fit vs model-free agreement")
+    for col in ("limb", "fit", "velocity peak", "stationary", "undetermined", "agree"):
+        table.add_column(col, justify="right")
+    for row in emb["timing_cross_check"]:
+        agree = (f"{row['n_agree']}/{row['n_compared']}" if row["n_compared"] else "-")
+        counts = [str(row.get(f"n_{s}", "-"))
+                  for s in ("fit", "velocity_peak", "stationary", "undetermined")]
+        table.add_row(row["limb"], *counts, agree)
+    console.print(table)
 
 
 @app.command()

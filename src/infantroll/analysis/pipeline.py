@@ -480,7 +480,7 @@ def _summary(
             f"timing_tuples_{alternative}_timing": timing_tuples(sub, swap=True),
             "timing_shares": timing_shares(sub),
             f"timing_shares_{alternative}_timing": timing_shares(sub, swap=True),
-            "timing_cross_check": cross.to_dict(orient="records"),
+            "timing_cross_check": [_counts_as_ints(r) for r in cross.to_dict(orient="records")],
             "not_included": sub.loc[~sub["included"], "reason"].fillna("").map(_reason_kind)
             .value_counts().to_dict(),
             "jsd": jsd[jsd["embodiment"] == name].drop(columns="embodiment")
@@ -517,6 +517,18 @@ def _summary(
         "files": {"episodes": EPISODES_FILE, "jsd": JSD_FILE},
         "per_embodiment": per_embodiment,
     }
+
+
+def _counts_as_ints(row: dict[str, Any]) -> dict[str, Any]:
+    """Counts (``n_*``) as ints; fields that do not apply to the row (NaN counts) left out."""
+    out = {}
+    for key, value in row.items():
+        if key.startswith("n_"):
+            if pd.isna(value):
+                continue
+            value = int(value)
+        out[key] = value
+    return out
 
 
 def _reason_kind(reason: str) -> str:
