@@ -62,3 +62,31 @@ def test_bad_base_raises(base):
 
 def test_as_distribution_normalises():
     np.testing.assert_allclose(as_distribution([2, 6]), [0.25, 0.75])
+
+
+# -- bootstrap intervals ---------------------------------------------------------------
+from infantroll.analysis.divergence import bootstrap_jsd  # noqa: E402
+
+
+def test_bootstrap_is_reproducible_and_brackets_a_large_sample():
+    model = np.array([400, 300, 200, 100, 0, 0, 50])
+    ref = np.array([300, 300, 250, 150, 0, 0])
+    first = bootstrap_jsd(model, ref, 6)
+    assert first == bootstrap_jsd(model, ref, 6)
+    point = jensen_shannon(model[:6], ref)
+    low, high = first
+    assert low <= point <= high
+    assert high - low < 0.05
+
+
+def test_bootstrap_interval_widens_with_fewer_rolls():
+    ref = np.array([30, 20, 10, 10, 5, 5])
+    wide = bootstrap_jsd(np.array([4, 3, 2, 1, 0, 0]), ref, 6)
+    narrow = bootstrap_jsd(np.array([400, 300, 200, 100, 0, 0]), ref, 6)
+    assert wide[1] - wide[0] > narrow[1] - narrow[0]
+
+
+def test_bootstrap_without_rolls_is_nan_and_checks_compared():
+    assert all(np.isnan(bootstrap_jsd(np.array([0, 0, 5]), np.array([1, 2, 3]), 2)))
+    with pytest.raises(ValueError, match="compared"):
+        bootstrap_jsd(np.array([1, 2]), np.array([1, 2]), 3)

@@ -155,3 +155,49 @@ def test_unknown_embodiment(run_dir):
 def test_bad_assignment(run_dir):
     with pytest.raises(ValueError, match="real_infant_assignment"):
         analyze_run(run_dir, real_infant_assignment="swapped")
+
+
+def test_summary_reports_counts_timings_and_cross_check(run_dir):
+    out = analyze_run(run_dir)
+    emb = json.loads((out / "summary.json").read_text())["per_embodiment"]["body9_act9"]
+    assert emb["actions"] == "deterministic"
+    assert emb["n_classified_rolls"] == {"support": 8, "movement": 8, "movement_a_to_f": 8}
+    assert set(emb["timing_shares"]) == {"IL", "IA", "CA", "CL"}
+    assert emb["timing_shares"]["CA"]["synchronous"] == 1.0
+    assert emb["timing_shares_code_timing"]["CL"]["leading"] == pytest.approx(
+        emb["timing_shares"]["CL"]["following"])
+    assert sum(v["count"] for v in emb["timing_tuples"].values()) == 8
+    assert "timing_tuples_code_timing" in emb
+    limbs = {r["limb"]: r for r in emb["timing_cross_check"]}
+    assert limbs["CA"]["n_fit"] == 8 and limbs["CA"]["n_agree"] == limbs["CA"]["n_compared"]
+    assert "n_fit" not in limbs["TR"]
+    jsd = pd.read_csv(out / "jsd.csv")
+    assert {"jsd_low", "jsd_high", "few_rolls"} <= set(jsd.columns)
+    assert jsd["few_rolls"].all()  # 8 rolls
+
+
+def test_sampled_evaluations_are_one_more_embodiment(run_dir):
+    record = synthetic_evaluation(["A", "B"])
+    save_evaluation(run_dir / "eval" / "body9_act9_sampled", record, {"actions": "sampled"})
+    out = analyze_run(run_dir)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["embodiments"] == ["body9_act9", "body9_act9_sampled"]
+    sampled = summary["per_embodiment"]["body9_act9_sampled"]
+    assert sampled["actions"] == "sampled"
+    episodes = pd.read_parquet(out / "episodes.parquet")
+    assert set(episodes.loc[episodes.embodiment == "body9_act9_sampled", "actions"]) == {"sampled"}
+    assert episodes.loc[episodes.embodiment == "body9_act9_sampled", "body_age"].eq(9).all()
+
+
+def test_resampled_to_60_hz_still_classifies_clean_rolls():
+    record = synthetic_evaluation(["A", "B", "C", "D", "E", "F"])
+    table = episode_table(record, embodiment="body9_act9",
+                          options=AnalysisOptions(resample_hz=60.0))
+    assert list(table["movement"]) == ["A", "B", "C", "D", "E", "F"]
+
+
+@pytest.mark.parametrize(("field", "value"), [("fit_method", "spline"), ("f_rule", "lax"),
+                                              ("resample_hz", -60.0)])
+def test_bad_analysis_options_name_the_field(field, value):
+    with pytest.raises(ValueError, match=field):
+        AnalysisOptions(**{field: value})

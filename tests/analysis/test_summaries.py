@@ -130,3 +130,47 @@ def test_jsd_table_base_two_and_missing_rolls(episodes):
 def test_missing_grouping_column_raises(episodes):
     with pytest.raises(ValueError, match="grouping columns"):
         model_summary(episodes, by=["seed"])
+
+
+def test_jsd_table_has_intervals_and_flags_few_rolls(episodes):
+    table = jsd_table(episodes, by=("embodiment",))
+    for col in ("jsd_low", "jsd_high", "few_rolls"):
+        assert col in table
+    assert table["few_rolls"].all()  # a handful of rolls per embodiment
+    ok = table.dropna(subset=["jsd"])
+    assert (ok["jsd_low"] <= ok["jsd_high"]).all()
+
+
+def test_reference_counts_are_the_ones_implied_by_n():
+    from infantroll.analysis.reference import real_infant_distribution
+    from infantroll.analysis.summaries import reference_counts
+
+    support = reference_counts(real_infant_distribution("K16", "younger", "support"), 86)
+    assert support.tolist() == [54, 28, 0, 1, 0, 3, 0]
+    movement = reference_counts(real_infant_distribution("K21", "older", "movement"), 129)
+    assert movement.tolist() == [11, 20, 18, 17, 8, 8, 47]  # the rest: K21's "other"
+
+
+def test_timing_tuples_shares_and_cross_check():
+    from infantroll.analysis.pipeline import episode_table
+    from infantroll.analysis.summaries import (
+        timing_cross_check,
+        timing_shares,
+        timing_tuples,
+    )
+    from infantroll.analysis.synthetic import synthetic_evaluation
+
+    table = episode_table(synthetic_evaluation(["B", "B", "A"]), embodiment="body9_act9")
+    tuples = timing_tuples(table)
+    assert tuples["stationary/stationary/synchronous/following"]["count"] == 2
+    assert tuples["stationary/stationary/synchronous/synchronous"]["share"] == pytest.approx(1 / 3)
+    code = timing_tuples(table, swap=True)
+    assert code["stationary/stationary/synchronous/leading"]["count"] == 2
+    shares = timing_shares(table)
+    assert shares["CL"]["following"] == pytest.approx(2 / 3)
+    assert shares["IA"]["stationary"] == 1.0
+    assert set(shares["CA"]) == {"stationary", "leading", "synchronous", "following",
+                                 "undetermined"}
+    cross = timing_cross_check(table, window_s=0.083).set_index("limb")
+    assert cross.loc["CA", "n_fit"] == 3 and cross.loc["IA", "n_stationary"] == 3
+    assert cross.loc["CL", "agreement"] == 1.0

@@ -95,3 +95,17 @@ def test_a_run_folder_with_another_config_is_not_touched(tmp_path):
     prepare_run(job.config.with_overrides({"env.alpha": 0.5}), job.run_dir)
     result = run_job(job)
     assert not result.ok and "another configuration" in result.error
+
+
+def test_sampled_actions_add_a_sampled_pattern_evaluation(tmp_path):
+    det = expand_jobs(spec_from_dict(tiny_values(evaluation={"episodes": 1,
+                                                             "pattern_episodes": 3})), tmp_path)
+    spec = spec_from_dict(tiny_values(evaluation={"episodes": 1, "pattern_episodes": 3,
+                                                  "actions": "sampled"}))
+    jobs = expand_jobs(spec, tmp_path)
+    evals = jobs[0].evaluations
+    assert [(e.embodiment, e.episodes, e.actions) for e in evals] == [
+        ("body3_act3", 1, "deterministic"), ("body3_act3_sampled", 3, "sampled")]
+    assert jobs[0].fingerprint() != det[0].fingerprint()
+    # Deterministic plans keep their old fingerprints (finished experiments stay done).
+    assert det[0].evaluations[0].key() == (3.0, 3.0, 3)

@@ -134,3 +134,14 @@ def test_a_corrupt_saved_spec_names_its_file(tmp_path):
     (tmp_path / "experiment.toml").write_text("name = [\n")
     with pytest.raises(ValueError, match=rf"{tmp_path / 'experiment.toml'} is not valid TOML"):
         claim_folder(tmp_path, spec_from_dict(tiny_values()))
+
+
+def test_evaluation_actions_default_and_validation():
+    from .helpers import tiny_values
+
+    assert spec_from_dict(tiny_values()).evaluation.actions == "deterministic"
+    spec = spec_from_dict(tiny_values(evaluation={"episodes": 1, "actions": "sampled"}))
+    assert spec.evaluation.actions == "sampled"
+    assert spec.to_dict()["evaluation"]["actions"] == "sampled"
+    with pytest.raises(ValueError, match="evaluation.actions='greedy'.*deterministic"):
+        spec_from_dict(tiny_values(evaluation={"episodes": 1, "actions": "greedy"}))
