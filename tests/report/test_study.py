@@ -15,8 +15,8 @@ def test_report_writes_every_figure_as_png_and_pdf(report):
         files = sorted((report / "figures").glob(f"*.{fmt}"))
         assert [f.stem for f in files] == [
             "fig2a_success", "fig2b_durations", "fig2c_velocities", "fig3_cross_embodiment",
-            "fig4_patterns", "fig5_unique_patterns", "fig6a_single_model", "fig6b_actuation",
-            "fig7_sweep"]
+            "fig4_jsd_intervals", "fig4_patterns", "fig5_unique_patterns",
+            "fig6a_single_model", "fig6b_actuation", "fig7_sweep"]
         assert all(f.stat().st_size > 0 for f in files)
 
 
@@ -36,9 +36,19 @@ def test_html_has_the_same_content(report):
     headings = re.findall(r"^#{2,4} (.+)$", md, flags=re.M)
     assert headings and all(h.replace("&", "&amp;").replace("'", "&#x27;") in html
                             for h in headings)
-    assert html.count("<img ") == md.count("![") == 9
+    assert html.count("<img ") == md.count("![") == 10  # 9 paper figures + JSD intervals
 
 
 def test_report_needs_an_experiment_folder(tmp_path):
     with pytest.raises(FileNotFoundError, match="experiment run"):
         write_report(tmp_path)
+
+
+def test_report_shows_timing_sources_tuples_and_jsd_intervals(report):
+    md = (report / "report.md").read_text()
+    assert "## Timing labels: sources, cross-check, and why rolls are 'other'" in md
+    assert "Timing tuples (IL, IA, CA, CL), paper convention:" in md
+    assert "authors' code convention" in md
+    assert "95 % interval (bits)" in md
+    assert "pattern episodes deterministic" in md
+    assert "## Sensitivity of the pattern conclusions" in md

@@ -25,6 +25,16 @@ _SUPPORT = ("TS", "IA", "IAb", "IL", "ILb", "NS")
 _MOVEMENT = ("A", "B", "C", "D", "E", "F", "other")
 _SUPPORT_P = (0.45, 0.25, 0.02, 0.05, 0.15, 0.08)
 _MOVEMENT_P = (0.25, 0.2, 0.1, 0.08, 0.07, 0.05, 0.25)
+#: Timing tuple (IL, IA, CA, CL) behind each synthetic movement label; "other" gets the
+#: contralateral leg leading, the commonest reason on real policies.
+_TIMINGS = {"A": ("stationary", "stationary", "synchronous", "synchronous"),
+            "B": ("stationary", "stationary", "synchronous", "following"),
+            "C": ("synchronous", "stationary", "synchronous", "synchronous"),
+            "D": ("synchronous", "stationary", "synchronous", "following"),
+            "E": ("stationary", "synchronous", "synchronous", "following"),
+            "F": ("synchronous", "synchronous", "synchronous", "synchronous"),
+            "other": ("synchronous", "stationary", "synchronous", "leading")}
+_OFFSET_S = {"stationary": np.nan, "synchronous": 0.0, "leading": -0.15, "following": 0.15}
 #: Normalised velocities (1/s) of TR, CA, CL per age, the authors' figure data (§5.1).
 _VELOCITY = {1.0: (2.46, 2.25, 2.34), 3.0: (3.54, 3.36, 4.24), 6.0: (5.76, 5.99, 4.67),
              9.0: (5.67, 6.00, 6.30)}
@@ -70,8 +80,26 @@ def _episode_rows(rng: np.random.Generator, run: dict[str, Any], body: float, ac
         for limb, mean in (("TR", v_tr), ("CA", v_ca), ("CL", v_cl), ("IA", 3.0),
                            ("IL", 3.0)):
             row[f"v_{limb}"] = float(rng.normal(mean, 1.4)) if included else np.nan
+        row.update(_timing_columns(row["movement"]))
         rows.append(row)
     return rows
+
+
+def _timing_columns(movement: str | None) -> dict[str, Any]:
+    """Timing, source and peak columns consistent with the movement label (no RNG)."""
+    row: dict[str, Any] = {"actions": "deterministic", "t_torso": np.nan,
+                           "t_vpeak_TR": np.nan}
+    timings = _TIMINGS.get(movement) if movement else None
+    if timings is not None:
+        row.update(t_torso=0.3, t_vpeak_TR=0.3)
+    for i, limb in enumerate(("IL", "IA", "CA", "CL")):
+        timing = timings[i] if timings else None
+        t = 0.3 + _OFFSET_S[timing] if timing else np.nan
+        row.update({f"timing_{limb}": timing, f"timing_mf_{limb}": timing,
+                    f"timing_source_{limb}": (None if timing is None else "stationary"
+                                              if timing == "stationary" else "fit"),
+                    f"t_peak_{limb}": t, f"t_vpeak_{limb}": t})
+    return row
 
 
 def synthetic_tables(spec: ExperimentSpec | None = None, *,

@@ -303,8 +303,8 @@ def divergence_table(spec: ExperimentSpec, ep: pd.DataFrame) -> pd.DataFrame:
     if not frames:
         return pd.DataFrame({c: pd.Series(dtype=object) for c in
                              ("scope", "group", "kind", "study", "infant_group", "assignment",
-                              "n_model", "n_reference", "jsd", "base", "jsd_nats",
-                              "age_matched")})
+                              "n_model", "n_reference", "jsd", "jsd_low", "jsd_high",
+                              "few_rolls", "base", "jsd_nats", "age_matched")})
     out = pd.concat(frames, ignore_index=True)
     out["jsd_nats"] = out["jsd"] * np.log(out["base"].astype(float))
     ages = {c.name: (c.body_age, c.actuation_age) for c in spec.all_conditions()}

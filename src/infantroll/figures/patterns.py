@@ -55,7 +55,11 @@ def _jsd_label(jsd: pd.DataFrame | None, group: str, infant_group: str, kind: st
         rows = rows[rows["scope"] == "condition"]
     if rows.empty or pd.isna(rows["jsd"].iloc[0]):
         return ""
-    return f" (JSD {rows['jsd'].iloc[0]:.2f})"
+    row = rows.iloc[0]
+    interval = (f" [{row['jsd_low']:.2f}-{row['jsd_high']:.2f}]"
+                if "jsd_low" in row and pd.notna(row["jsd_low"]) else "")
+    few = ", <20 rolls" if bool(row.get("few_rolls", False)) else ""
+    return f" (JSD {row['jsd']:.2f}{interval}{few})"
 
 
 def _bars(ax: Axes, series: Sequence[tuple[str, pd.Series, str]], order: Sequence[str]) -> None:
@@ -203,11 +207,64 @@ def single_model_patterns(patterns: pd.DataFrame, run: str | None = None) -> Fig
         if sub.empty or sub["count"].sum() == 0:
             no_data(ax, f"{kind}: no classified rolls")
             continue
-        order = [*_order(kind), *(["other"] if kind == "movement" else [])]
+        order = [*_order(kind), *(["other", "undetermined"] if kind == "movement" else [])]
         counts = sub.set_index("pattern")["count"].reindex(order).fillna(0)
         ax.bar(range(len(order)), 100 * counts / counts.sum(), color=AGE_ORANGE,
                edgecolor="0.2", linewidth=0.5)
         ax.set_xticks(range(len(order)), order)
         ax.set_ylabel("% of rolls", fontsize=8)
         ax.set_title(f"{kind} patterns of {run} ({int(counts.sum())} rolls)", fontsize=8)
+    return fig
+
+
+def jsd_intervals(jsd: pd.DataFrame, *, groups: Mapping[str, str] | None = None,
+                  assignment: str = "corrected") -> Figure:
+    """JSD of each age-matched comparison with its 95 % bootstrap interval (error bars).
+
+    Parameters
+    ----------
+    jsd : pandas.DataFrame
+        The ``jsd`` table (``jsd``, ``jsd_low``, ``jsd_high``, ``few_rolls``).
+    groups : mapping of str to str or None
+        Condition compared with each real-infant group (default age6 / age9).
+    assignment : {"corrected", "paper"}
+        K16 movement-row assignment.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel per pattern kind; hollow markers flag JSDs from fewer than 20 rolls.
+    """
+    require(jsd, ["group", "kind", "study", "infant_group", "assignment", "jsd", "jsd_low",
+                  "jsd_high", "few_rolls"], "jsd")
+    groups = dict(groups or {"younger": "age6", "older": "age9"})
+    fig = new_figure(6.0, 2.6)
+    axes = fig.subplots(1, 2)
+    for ax, kind in zip(axes, KINDS, strict=True):
+        keep = [groups.get(i) == g for g, i in zip(jsd["group"], jsd["infant_group"],
+                                                   strict=True)]
+        rows = jsd[pd.Series(keep, index=jsd.index) & (jsd["kind"] == kind)
+                   & (jsd["assignment"] == assignment) & jsd["jsd"].notna()]
+        if "scope" in rows:
+            rows = rows[rows["scope"] == "condition"]
+        if rows.empty:
+            no_data(ax, f"{kind}: no JSDs")
+            continue
+        y = np.arange(len(rows))
+        err = np.vstack([rows["jsd"] - rows["jsd_low"], rows["jsd_high"] - rows["jsd"]])
+        ax.errorbar(rows["jsd"], y, xerr=np.clip(err, 0, None), fmt="none", ecolor="0.3",
+                    capsize=2, linewidth=0.8)
+        few = rows["few_rolls"].astype(bool).to_numpy()
+        ax.scatter(rows["jsd"][~few], y[~few], color=AGE_ORANGE, zorder=3, s=16)
+        ax.scatter(rows["jsd"][few], y[few], facecolor="white", edgecolor=AGE_ORANGE,
+                   zorder=3, s=16, label="fewer than 20 rolls")
+        ax.set_yticks(y, [f"{g} vs {s} {i} (n={n})" for g, s, i, n in
+                          zip(rows["group"], rows["study"], rows["infant_group"],
+                              rows["n_model"], strict=True)], fontsize=6.5)
+        ax.set_xlim(0, 1)
+        base = float(rows["base"].iloc[0])
+        ax.set_xlabel("JSD (bits)" if base == 2 else f"JSD (log base {base:g})", fontsize=8)
+        ax.set_title(f"{kind} patterns, 95 % bootstrap", fontsize=8)
+        if few.any():
+            ax.legend(fontsize=6, loc="lower right")
     return fig

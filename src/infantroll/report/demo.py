@@ -87,9 +87,13 @@ def _pattern_lines(folder: Path) -> list[str]:
     jsd = pd.read_csv(folder / "jsd.csv").dropna(subset=["jsd"])
     if not jsd.empty:
         lines += ["", "Jensen-Shannon divergence against real infants (base 2, 0 = same, "
-                  "1 = disjoint):", "", "| patterns | study | infants | JSD |", "|---|---|---|---|"]
-        lines += [f"| {r.kind} | {r.study} | {r.infant_group} | {r.jsd:.2f} |"
-                  for r in jsd.itertuples()]
+                  "1 = disjoint), with 95 % bootstrap intervals; movement JSDs compare "
+                  "the A-F rolls only:", "",
+                  "| patterns | study | infants | MIMo rolls | JSD | 95 % interval |",
+                  "|---|---|---|---|---|---|"]
+        lines += [f"| {r.kind} | {r.study} | {r.infant_group} | {r.n_model}"
+                  f"{' (fewer than 20)' if r.few_rolls else ''} | {r.jsd:.2f} | "
+                  f"{r.jsd_low:.2f}-{r.jsd_high:.2f} |" for r in jsd.itertuples()]
     return lines + [""]
 
 

@@ -22,6 +22,8 @@ from infantroll.experiments.spec import ExperimentSpec, read_spec_file
 from infantroll.experiments.tables import load_tables
 from infantroll.figures.embodiment import grid_shares
 from infantroll.figures.paper import infant_groups, paper_figures
+from infantroll.figures.patterns import jsd_intervals
+from infantroll.figures.sensitivity import sensitivity_figure
 from infantroll.figures.statistics import main_conditions
 from infantroll.figures.style import save_figure
 from infantroll.report.claims import PAPER_TR_VELOCITY, findings, matched_jsd, pct
@@ -64,6 +66,8 @@ def _overview(doc: Document, spec: ExperimentSpec, tables: Tables) -> None:
         f"({plan.embodiments}); pattern episodes {plan.analysed_episodes}; single model "
         f"{plan.single_model or '-'} seed {plan.single_model_seed} with "
         f"{plan.single_model_episodes} episodes",
+        f"actions: success rates and durations from the deterministic policy; pattern "
+        f"episodes {plan.actions}",
         f"runs: {int((runs['status'] == 'done').sum())} of {len(runs)} done, "
         f"{int((runs['status'] == 'failed').sum())} failed",
     )))
@@ -117,11 +121,19 @@ def _jsd_table(doc: Document, tables: Tables) -> None:
     if rows.empty:
         doc.add(Paragraph("No classified rolls at 6 or 9 months yet, so no JSDs."))
         return
+    def bits(value: float, base: float) -> float:
+        return value * np.log(base) / np.log(2.0)
+
     doc.table(("MIMo", "kind", "study", "group", "K16 rows", "rolls (MIMo)", "JSD (nats)",
-               "JSD (bits)"),
-              [(r.group, r.kind, r.study, r.infant_group, r.assignment, _num(r.n_model, ".0f"),
-                _num(r.jsd_nats, ".3f"), _num(r.jsd * np.log(r.base) / np.log(2.0), ".3f"))
+               "JSD (bits)", "95 % interval (bits)"),
+              [(r.group, r.kind, r.study, r.infant_group, r.assignment,
+                _num(r.n_model, ".0f") + (" (< 20)" if bool(r.few_rolls) else ""),
+                _num(r.jsd_nats, ".3f"), _num(bits(r.jsd, r.base), ".3f"),
+                f"{_num(bits(r.jsd_low, r.base), '.3f')}-{_num(bits(r.jsd_high, r.base), '.3f')}")
                for r in rows.itertuples()])
+    doc.add(Paragraph("Intervals: 95 % percentile bootstrap, resampling MIMo's rolls and the "
+                      "real-infant rolls implied by each study's N. '< 20': fewer than 20 "
+                      "MIMo rolls, too few for a six-category comparison."))
 
 
 def _unique_table(doc: Document, tables: Tables) -> None:
@@ -165,6 +177,89 @@ def _figures(doc: Document, tables: Tables, out: Path, assignment: str) -> list[
                 Image(f"{FIGURES_DIR}/{fig.key}.png", fig.caption))
         if fig.key in _FIGURE_TABLES:
             _FIGURE_TABLES[fig.key](doc, tables)
+        if fig.key == "fig4_patterns" and not tables["jsd"].empty:
+            key = "fig4_jsd_intervals"
+            written += save_figure(jsd_intervals(tables["jsd"], groups=infant_groups(
+                tables["conditions"]), assignment=assignment), out / FIGURES_DIR / key)
+            doc.add(Image(f"{FIGURES_DIR}/{key}.png", "Age-matched JSDs with 95 % "
+                          "bootstrap intervals; hollow: fewer than 20 MIMo rolls."))
+    return written
+
+
+def _timing_rows(sub: pd.DataFrame, window_s: float) -> list[tuple]:
+    from infantroll.analysis.summaries import timing_cross_check
+
+    rows = []
+    for r in timing_cross_check(sub, window_s=window_s).itertuples():
+        sources = ("-" if r.limb == "TR" else
+                   " / ".join(str(int(getattr(r, f"n_{s}"))) for s in
+                              ("fit", "velocity_peak", "stationary", "undetermined")))
+        agree = f"{r.n_agree}/{r.n_compared}" if r.n_compared else "-"
+        rows.append((r.limb, sources, agree))
+    return rows
+
+
+def _timings(doc: Document, tables: Tables) -> None:
+    """Where each timing came from, fit vs model-free agreement, and why rolls are other."""
+    from infantroll.analysis.pipeline import AnalysisOptions
+    from infantroll.analysis.summaries import timing_shares, timing_tuples
+
+    ep = tables["episodes"]
+    doc.add(Heading("Timing labels: sources, cross-check, and why rolls are 'other'"))
+    if ep.empty or "timing_source_CA" not in ep or not ep["pattern_set"].any():
+        doc.add(Paragraph("No classified pattern episodes with timing sources."))
+        return
+    doc.add(Paragraph(
+        "A limb's timing comes from its sigmoid fit only where that fit is determined "
+        "(optimum off the search bounds, amplitude at most 5x the observed range, R² >= "
+        "0.6); otherwise from the model-free velocity peak inside the crop; where neither "
+        "exists the roll's movement label is 'undetermined'. Sources: fit / velocity peak "
+        "/ stationary / undetermined. Agreement: rolls where a determined fit and a "
+        "velocity peak give the same label (TR: the velocity peak within the window of "
+        "T_TR)."))
+    window = AnalysisOptions().window_s
+    pattern = ep[ep["pattern_set"]]
+    for cond, sub in pattern.groupby("condition", sort=True):
+        rolls = sub[sub["included"].astype(bool)]
+        undetermined = int((rolls["movement"] == "undetermined").sum())
+        doc.add(Heading(f"{cond}: {len(rolls)} classified rolls, {undetermined} "
+                        "undetermined", level=3))
+        doc.table(("limb", "sources", "agree"), _timing_rows(sub, window))
+        for label, swap in (("paper convention", False), ("authors' code convention", True)):
+            top = list(timing_tuples(sub, swap=swap).items())[:5]
+            shares = timing_shares(sub, swap=swap)
+            doc.add(Paragraph(f"Timing tuples (IL, IA, CA, CL), {label}: " + "; ".join(
+                f"{k} {pct(v['share'])}" for k, v in top)))
+            doc.table(("limb", "stationary", "leading", "synchronous", "following",
+                       "undetermined"),
+                      [(limb, *[pct(shares[limb][t]) for t in
+                                ("stationary", "leading", "synchronous", "following",
+                                 "undetermined")]) for limb in shares])
+
+
+def _sensitivity(doc: Document, exp_dir: Path, out: Path) -> list[Path]:
+    """Figure and table from the runs' ``analysis/sensitivity.csv``, where present."""
+    from infantroll.analysis.sensitivity import SENSITIVITY_FILE
+
+    paths = sorted((exp_dir / "runs").glob(f"*/analysis/{SENSITIVITY_FILE}"))
+    doc.add(Heading("Sensitivity of the pattern conclusions"))
+    if not paths:
+        doc.add(Paragraph("No sensitivity tables: run `infantroll analyze RUN --sensitivity` "
+                          "on the runs of interest, then rebuild the report."))
+        return []
+    table = pd.concat([pd.read_csv(p).assign(run=p.parent.parent.name) for p in paths],
+                      ignore_index=True)
+    key = "sensitivity"
+    written = save_figure(sensitivity_figure(table), out / FIGURES_DIR / key)
+    doc.add(Image(f"{FIGURES_DIR}/{key}.png", "JSD against K16 older infants under each "
+                  "analysis variant (one setting changed from the default per row), "
+                  "with 95 % bootstrap bars."))
+    movement = table[table["kind"] == "movement"]
+    doc.table(("run", "embodiment", "variant", "rolls (A-F)", "other", "undetermined",
+               "JSD K16 older"),
+              [(r.run, r.embodiment, r.variant, f"{r.n_rolls} ({int(r.n_a_to_f)})",
+                pct(r.share_other), pct(r.share_undetermined), _num(r.jsd_K16_older, ".3f"))
+               for r in movement.itertuples()])
     return written
 
 
@@ -217,8 +312,8 @@ def _notes(doc: Document) -> None:
         "Roll duration: episode start to first sample with rho >= 0.5, successful "
         "episodes only; the policy is deterministic, evaluation seeds 1000, 1001, ...",
         "Pattern statistics use the first pattern episodes of each model's trained "
-        "embodiment; movement shares are renormalised over A-F ('other' dropped), as the "
-        "authors do before computing JSDs.",
+        "embodiment; movement shares are renormalised over A-F ('other' and "
+        "'undetermined' dropped), as the authors do before computing JSDs.",
         "JSDs are given in nats (the authors' natural log, so the paper's 0.3 applies) "
         "and bits (bounded by 1, as the paper's wording assumes).",
         "K16 movement rows: 'corrected' swaps the age groups of the authors' hard-coded "
@@ -247,6 +342,8 @@ def build_report(exp_dir: Path, tables: Tables, spec: ExperimentSpec, *,
     _overview(doc, spec, tables)
     _findings(doc, tables)
     _figures(doc, tables, out, assignment)
+    _timings(doc, tables)
+    _sensitivity(doc, exp_dir, out)
     _failures(doc, tables)
     _costs(doc, tables)
     _notes(doc)
