@@ -2,14 +2,17 @@
 
 Pure functions, numpy in, numpy/pandas out:
 
-* :func:`classify_roll` - support and movement patterns of one roll (K16 method);
+* :func:`classify_roll` - support and movement patterns of one roll (K16 method), each
+  limb's timing from a *determined* sigmoid fit or else its model-free velocity peak
+  (``timing_source``), ``"undetermined"`` where neither exists;
 * :func:`laterality_index`, :func:`jensen_shannon` (divergence, base 2 by default);
 * :func:`actuation_profiles` - mean absolute control per body part, 6 Hz low-pass;
 * :func:`model_summary`, :func:`condition_summary`, :func:`pattern_distribution`,
   :func:`jsd_table` - tidy tables;
 * :func:`real_infant_patterns`, :func:`real_infant_durations` - K16, K21, S24 data;
 * :func:`analyze_run` and :func:`lateral_displacements` - from evaluation folders to
-  ``<run>/analysis/``;
+  ``<run>/analysis/`` (JSDs with bootstrap intervals, timing tuples and shares, the
+  fit vs model-free cross-check); :func:`write_sensitivity` - ``sensitivity.csv``;
 * :mod:`infantroll.analysis.synthetic` - rolls with known patterns for tests and smoke runs.
 
 Paper vs the authors' code
@@ -32,7 +35,9 @@ direction from the torso's final lateral displacement, movement JSDs over A-F on
 actuation as the mean of absolute commands per chain.
 
 Where we differ from both, and why: sigmoids by bounded nonlinear least squares (the
-code's logit regression is unstable near the clip limits); native 100 Hz instead of
+code's logit regression is unstable near the clip limits), and a fit's midpoint is used
+only when the fit is determined (off its search bounds, amplitude at most 5x the
+observed range, R² >= 0.6), else the model-free velocity peak; native 100 Hz instead of
 resampling to 60 Hz (no camera to imitate); the stationary test averages speed
 ``|v|`` with a strict "below" (the code: ``|mean v| <=``); R² is scored against the
 unfiltered torso displacement (smoothed noise can fit a sigmoid by chance).
@@ -44,7 +49,7 @@ from infantroll.analysis.actuation import (
     chain_actuators,
     ipsi_contra_profiles,
 )
-from infantroll.analysis.divergence import JSD_BASE, jensen_shannon
+from infantroll.analysis.divergence import JSD_BASE, bootstrap_jsd, jensen_shannon
 from infantroll.analysis.filtering import lowpass
 from infantroll.analysis.patterns import (
     LIMBS,
@@ -52,10 +57,14 @@ from infantroll.analysis.patterns import (
     OTHER_MOVEMENT,
     SUPPORT_PATTERNS,
     TIMING_CONVENTIONS,
+    TIMING_LABELS,
+    TIMING_SOURCES,
     TIMINGS,
+    UNDETERMINED,
     RollPatterns,
     classify_roll,
     roll_direction,
+    velocity_peak,
 )
 from infantroll.analysis.pipeline import (
     AnalysisOptions,
@@ -71,7 +80,8 @@ from infantroll.analysis.reference import (
     real_infant_durations,
     real_infant_patterns,
 )
-from infantroll.analysis.sigmoid import SigmoidFit, fit_sigmoid, logistic
+from infantroll.analysis.sensitivity import sensitivity_table, write_sensitivity
+from infantroll.analysis.sigmoid import SigmoidFit, fit_logit_sigmoid, fit_sigmoid, logistic
 from infantroll.analysis.summaries import (
     SUCCESS_LINE,
     condition_summary,
@@ -79,6 +89,9 @@ from infantroll.analysis.summaries import (
     laterality_index,
     model_summary,
     pattern_distribution,
+    timing_cross_check,
+    timing_shares,
+    timing_tuples,
 )
 
 __all__ = [
@@ -93,16 +106,21 @@ __all__ = [
     "SUPPORT_PATTERNS",
     "TIMING_CONVENTIONS",
     "TIMINGS",
+    "TIMING_LABELS",
+    "TIMING_SOURCES",
+    "UNDETERMINED",
     "AnalysisOptions",
     "RollPatterns",
     "SigmoidFit",
     "actuation_profiles",
     "analyze_run",
     "assignment_note",
+    "bootstrap_jsd",
     "chain_actuators",
     "classify_roll",
     "condition_summary",
     "episode_table",
+    "fit_logit_sigmoid",
     "fit_sigmoid",
     "ipsi_contra_profiles",
     "jensen_shannon",
@@ -117,4 +135,10 @@ __all__ = [
     "real_infant_durations",
     "real_infant_patterns",
     "roll_direction",
+    "sensitivity_table",
+    "timing_cross_check",
+    "timing_shares",
+    "timing_tuples",
+    "velocity_peak",
+    "write_sensitivity",
 ]

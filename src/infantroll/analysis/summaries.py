@@ -169,10 +169,12 @@ def _velocity_stats(included: pd.DataFrame) -> dict[str, float]:
 
 
 def _unique_patterns(included: pd.DataFrame) -> dict[str, int]:
+    # An undetermined roll shows no pattern we could name, so it adds no unique pattern.
+    known = included[included["movement"] != UNDETERMINED]
     return {
         "n_unique_support": int(included["support"].nunique()),
-        "n_unique_movement": int(included["movement"].nunique()),
-        "n_unique_patterns": int(included[["support", "movement"]].drop_duplicates().shape[0]),
+        "n_unique_movement": int(known["movement"].nunique()),
+        "n_unique_patterns": int(known[["support", "movement"]].drop_duplicates().shape[0]),
     }
 
 
@@ -232,7 +234,8 @@ def model_summary(
     Durations and laterality use every successful episode; velocities and patterns
     only included ones (classified and not excluded). The paper counts "unique
     coordination patterns" without saying which labels; we report support,
-    movement (``"other"`` counts as one pattern) and their combination.
+    movement (``"other"`` counts as one pattern, ``"undetermined"`` rolls count for
+    none) and their combination.
     """
     rows = [{**key, **_model_row(sub, success_line)} for key, sub in _groups(episodes, by)]
     return pd.DataFrame(rows)
