@@ -44,3 +44,21 @@ def test_resume_with_options_that_differ_from_the_saved_config_is_an_error(tmp_p
         assert part in lines[0]
     code, lines = _run(["train", "--resume", str(run), "--out", str(tmp_path / "x")])
     assert code == 2 and "--out and --overwrite do not apply to --resume" in lines[0]
+
+
+def test_analyze_prints_sources_and_agreement_and_writes_sensitivity(tmp_path):
+    from infantroll.analysis.synthetic import synthetic_evaluation
+    from infantroll.rollouts.records import save_evaluation
+
+    run = tmp_path / "run"
+    save_evaluation(run / "eval" / "body9_act9", synthetic_evaluation(["A", "B", "C"]), {})
+    result = CliRunner().invoke(app, ["analyze", str(run), "--sensitivity"])
+    assert result.exit_code == 0, result.output
+    assert "timing sources and fit vs model-free agreement" in result.output
+    assert "3 classified rolls, 3 in A-F" in result.output
+    assert (run / "analysis" / "sensitivity.csv").is_file()
+
+
+def test_analyze_without_evaluations_is_one_line(tmp_path):
+    code, lines = _run(["analyze", str(tmp_path), "--sensitivity"])
+    assert code == 2 and len(lines) == 1 and "infantroll evaluate" in lines[0]
