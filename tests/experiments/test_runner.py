@@ -54,7 +54,10 @@ def test_report_from_real_tables(local_quick):
     for name in ("report.md", "report.html"):
         assert (out / name).stat().st_size > 1000
     pngs = sorted((out / "figures").glob("*.png"))
-    assert len(pngs) == 9 and all(p.stat().st_size > 0 for p in pngs)
+    # The nine paper figures plus the JSD intervals.
+    assert len(pngs) == 10 and all(p.stat().st_size > 0 for p in pngs)
+    md = (out / "report.md").read_text()
+    assert "classified rolls" in md and "Timing tuples (IL, IA, CA, CL)" in md
 
 
 def test_rerun_skips_finished_jobs(local_quick):
