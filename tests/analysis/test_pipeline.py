@@ -172,7 +172,8 @@ def test_summary_reports_counts_timings_and_cross_check(run_dir):
     assert limbs["CA"]["n_fit"] == 8 and limbs["CA"]["n_agree"] == limbs["CA"]["n_compared"]
     assert "n_fit" not in limbs["TR"]
     jsd = pd.read_csv(out / "jsd.csv")
-    assert {"jsd_low", "jsd_high", "few_rolls"} <= set(jsd.columns)
+    assert {"jsd_low", "jsd_high", "few_rolls", "actions"} <= set(jsd.columns)
+    assert set(jsd["actions"]) == {"deterministic"}
     assert jsd["few_rolls"].all()  # 8 rolls
 
 

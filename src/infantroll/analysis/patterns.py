@@ -517,7 +517,8 @@ def classify_roll(
        peak (:func:`velocity_peak`); if neither exists the limb's timing is
        ``"undetermined"`` (``timing_source`` records which). A CA/CL that does not
        move at all has no peak and is labelled stationary. An undetermined torso fit
-       excludes the roll.
+       excludes the roll. The stationary test (step 3) uses no limb fit, so it needs
+       no fallback.
     5. Support pattern from the stationary flags and the direction of the other
        ipsilateral limb (a determined fit's, else its net displacement); movement
        pattern from the (IL, IA, CA, CL) timing tuple; F needs all four limbs

@@ -23,7 +23,8 @@
     timing-source counts and fit/model-free agreement per limb (``timing_cross_check``)
     and the JSDs.
 ``jsd.csv``
-    JSD of every embodiment against every real-infant distribution, with its 95 %
+    JSD of every embodiment (with its ``actions``) against every real-infant
+    distribution, with its 95 %
     bootstrap interval (``jsd_low``, ``jsd_high``), ``few_rolls`` (fewer than 20 model
     rolls) and the log base in the ``base`` column.
 
@@ -429,6 +430,7 @@ def analyze_run(
                     base=opts.jsd_base)
     jsd.insert(1, "age_matched", [_age_matched(e, g) for e, g in
                                   zip(jsd["embodiment"], jsd["infant_group"], strict=True)])
+    jsd.insert(2, "actions", [actions_of(e) for e in jsd["embodiment"]])
     out = run_dir / ANALYSIS_DIR
     buf = io.BytesIO()
     episodes.to_parquet(buf, index=False)

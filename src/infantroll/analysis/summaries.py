@@ -39,7 +39,6 @@ from infantroll.analysis.patterns import (
     TIMING_LABELS,
     TIMING_SOURCES,
     UNDETERMINED,
-    swap_leading_following,
 )
 from infantroll.analysis.reference import (
     DEFAULT_ASSIGNMENT,
@@ -419,6 +418,7 @@ def _reference_rolls(study: str, group: str, kind: str, assignment: str) -> int:
 # -- timings: why a roll is "other", and the model-free cross-check ---------------------
 #: Order of the limbs in a timing tuple (as in the pattern table): IL, IA, CA, CL.
 TUPLE_LIMBS: tuple[str, ...] = ("IL", "IA", "CA", "CL")
+_SWAP = {"leading": "following", "following": "leading"}
 
 
 def _included(episodes: pd.DataFrame) -> pd.DataFrame:
@@ -428,9 +428,8 @@ def _included(episodes: pd.DataFrame) -> pd.DataFrame:
 def _timing_frame(episodes: pd.DataFrame, swap: bool) -> pd.DataFrame:
     frame = _included(episodes)[[f"timing_{k}" for k in TUPLE_LIMBS]]
     frame.columns = list(TUPLE_LIMBS)
-    if swap:
-        frame = frame.apply(lambda col: col.map(lambda v: swap_leading_following({"x": v})["x"]))
-    return frame
+    # Simultaneous swap (pandas matches every key against the original values).
+    return frame.replace(_SWAP) if swap else frame
 
 
 def timing_tuples(episodes: pd.DataFrame, *, swap: bool = False) -> dict[str, dict[str, Any]]:

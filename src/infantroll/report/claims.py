@@ -263,7 +263,9 @@ def few_single_pattern(tables: Tables) -> Finding:
 def single_model_varies(tables: Tables) -> Finding:
     """Fig. 6a: one model uses several support and movement patterns."""
     patterns = tables["patterns"]
-    rows = patterns[(patterns["scope"] == "single_model") & (patterns["count"] > 0)]
+    # An undetermined roll shows no nameable pattern, so it is no pattern of its own.
+    rows = patterns[(patterns["scope"] == "single_model") & (patterns["count"] > 0)
+                    & (patterns["pattern"] != "undetermined")]
     claim = "A single 9-month model uses several support and movement patterns"
     if rows.empty:
         return Finding("6a", claim, "yes (1000 episodes)", "n/a", NO_DATA)
