@@ -15,8 +15,10 @@ Tables
 ``episodes``
     Every analysed episode of every embodiment (``seed`` is the episode's reset seed,
     ``train_seed`` the run's), with flags ``matched`` (trained
-    embodiment), ``success_set`` (one of the first ``episodes``), ``pattern_set``
-    (trained embodiment, one of the first ``pattern_episodes``) and ``single_model``.
+    embodiment), ``success_set`` (one of the first ``episodes``, deterministic actions),
+    ``pattern_set`` (trained embodiment, one of the first ``pattern_episodes``, with the
+    spec's ``evaluation.actions``) and ``single_model``; ``actions`` says how each
+    episode chose its actions.
 ``conditions``
     One row per condition: share of successful models, pooled durations, velocities,
     laterality and unique-pattern shares, runs planned / done / failed.
@@ -169,11 +171,14 @@ def flag_episodes(spec: ExperimentSpec, ep: pd.DataFrame) -> pd.DataFrame:
     plan = spec.evaluation
     ep["matched"] = ((ep["body_age"] == ep["train_body_age"])
                      & (ep["actuation_age"] == ep["train_actuation_age"]))
-    ep["success_set"] = ep["episode"] < plan.episodes
-    ep["pattern_set"] = ep["matched"] & (ep["episode"] < plan.analysed_episodes)
+    # Tables written before sampled evaluations existed have no ``actions`` column.
+    actions = ep["actions"] if "actions" in ep else pd.Series("deterministic", index=ep.index)
+    ep["success_set"] = (ep["episode"] < plan.episodes) & (actions == "deterministic")
+    ep["pattern_set"] = (ep["matched"] & (ep["episode"] < plan.analysed_episodes)
+                         & (actions == plan.actions))
     single = spec.single_model_run()
     single_id = f"{single[0]}_seed{single[1]}" if single else None
-    ep["single_model"] = ep["matched"] & (ep["run"] == single_id)
+    ep["single_model"] = ep["matched"] & (ep["run"] == single_id) & (actions == plan.actions)
     return ep
 
 
@@ -298,8 +303,8 @@ def divergence_table(spec: ExperimentSpec, ep: pd.DataFrame) -> pd.DataFrame:
     if not frames:
         return pd.DataFrame({c: pd.Series(dtype=object) for c in
                              ("scope", "group", "kind", "study", "infant_group", "assignment",
-                              "n_model", "n_reference", "jsd", "base", "jsd_nats",
-                              "age_matched")})
+                              "n_model", "n_reference", "jsd", "jsd_low", "jsd_high",
+                              "few_rolls", "base", "jsd_nats", "age_matched")})
     out = pd.concat(frames, ignore_index=True)
     out["jsd_nats"] = out["jsd"] * np.log(out["base"].astype(float))
     ages = {c.name: (c.body_age, c.actuation_age) for c in spec.all_conditions()}
