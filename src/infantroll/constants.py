@@ -170,3 +170,26 @@ ACTUATION_CHAINS: Mapping[str, tuple[str, ...]] = MappingProxyType({
 })
 
 CAMERAS = ("side", "top", "corner", "closeup")
+
+#: Hinge angle / velocity sensors that exist only when a sensor delay is set: MuJoCo
+#: delays sensors, not ``qpos``, so the delayed observation reads these instead.
+SENSED_QPOS_PREFIX = "sensed_qpos:"
+SENSED_QVEL_PREFIX = "sensed_qvel:"
+TOUCH_SENSOR_PREFIX = "touch:"
+#: Touch segments (``touch = "segments"``) in observation order, with their bodies.
+#: Trunk bodies are split into belly (local +x, the belly direction) and back halves,
+#: the floor-contact view of a pressure mat (Kobayashi et al. 2021).
+TRUNK_TOUCH_BODIES: tuple[str, ...] = ("hip", "lower_body", "upper_body", "chest")
+TOUCH_SEGMENTS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    (("head", ("head",)),)
+    + tuple((f"{b}_{half}", (b,)) for b in TRUNK_TOUCH_BODIES for half in ("back", "belly"))
+    + tuple((f"{side}_{part}", bodies)
+            for side in SIDES
+            for part, bodies in (("upper_arm", (f"{side}_upper_arm",)),
+                                 ("lower_arm", (f"{side}_lower_arm",)),
+                                 ("hand", (f"{side}_hand", f"{side}_fingers")),
+                                 ("upper_leg", (f"{side}_upper_leg",)),
+                                 ("lower_leg", (f"{side}_lower_leg",)),
+                                 ("foot", (f"{side}_foot", f"{side}_toes"))))
+)
+TOUCH_SEGMENT_NAMES: tuple[str, ...] = tuple(name for name, _ in TOUCH_SEGMENTS)

@@ -181,10 +181,102 @@ def _add_sensors(spec: mujoco.MjSpec) -> None:
                         type=mujoco.mjtSensor.mjSENS_FRAMELINVEL, objtype=site, objname=site_name)
 
 
-def _add_actuators(spec: mujoco.MjSpec, actuation_age: float) -> None:
+def _delay(element: Any, delay_ms: float, timestep: float) -> None:
+    """Give a sensor or actuator a native delay buffer (zero-order hold)."""
+    if delay_ms <= 0:
+        return
+    delay = delay_ms / 1000.0
+    # The simulation clock accumulates rounding error (t += timestep), so "now - delay"
+    # can land a hair before the sample it means, and zero-order hold would then return
+    # the sample one step older. Shortening the delay by far less than a step makes the
+    # lookup land just after the intended sample instead.
+    element.delay = delay - DELAY_GUARD_S
+    # One sample per physics step spans the delay; two spare samples for the edges.
+    element.nsample = int(round(delay / timestep)) + 2
+    element.interp = 0
+
+
+def _add_sensed_hinges(spec: mujoco.MjSpec, delay_ms: float, timestep: float) -> None:
+    """Hinge angle and velocity sensors, delayed one physics step less than the others.
+
+    MuJoCo evaluates sensors at the start of a physics step, so the torque and vestibular
+    sensors the env reads after a control step already describe the state one step
+    before ``qpos``; for the hinge blocks to be as old as the rest, their buffer is one
+    step shorter. With ``delay_ms`` equal to one step they are read undelayed.
+    """
+    joint = mujoco.mjtObj.mjOBJ_JOINT
+    for prefix, kind in ((C.SENSED_QPOS_PREFIX, mujoco.mjtSensor.mjSENS_JOINTPOS),
+                         (C.SENSED_QVEL_PREFIX, mujoco.mjtSensor.mjSENS_JOINTVEL)):
+        for name in C.JOINT_NAMES:
+            sensor = spec.add_sensor(name=prefix + name.removeprefix(C.JOINT_PREFIX),
+                                     type=kind, objtype=joint, objname=name)
+            _delay(sensor, delay_ms - 1000.0 * timestep, timestep)
+
+
+def _body_frame_extent(geom: Any) -> np.ndarray:
+    """Half-extents (3,) of a geom's bounding box in its body's frame."""
+    rot = np.zeros(9)
+    mujoco.mju_quat2Mat(rot, np.asarray(geom.quat, float))
+    rot = np.abs(rot.reshape(3, 3))
+    size = np.asarray(geom.size, float)
+    if geom.type == mujoco.mjtGeom.mjGEOM_SPHERE:
+        return np.full(3, size[0])
+    if geom.type == mujoco.mjtGeom.mjGEOM_CAPSULE:
+        return size[0] + size[1] * rot[:, 2]
+    if geom.type == mujoco.mjtGeom.mjGEOM_CYLINDER:
+        return size[1] * rot[:, 2] + size[0] * np.sqrt(np.clip(1.0 - rot[:, 2] ** 2, 0, 1))
+    return rot @ size[:3]
+
+
+#: Seconds by which native delays are shortened against clock rounding (see _delay).
+DELAY_GUARD_S = 1e-7
+#: Touch sites extend this far (m) beyond their geom, so that contact points, which lie
+#: inside the penetration, fall within them.
+TOUCH_MARGIN = 0.01
+
+
+def _add_touch(spec: mujoco.MjSpec, delay_ms: float, timestep: float) -> None:
+    """One box site per geom (per half for trunk geoms) and a touch sensor on each.
+
+    Sensors are added in :data:`~infantroll.constants.TOUCH_SEGMENTS` order, so each
+    segment's sensors are contiguous in ``sensordata``; a touch sensor sums the normal
+    force of contacts of its body's geoms whose point lies inside the site.
+    """
+    bodies = {b.name: b for b in spec.bodies}
+    site_type = mujoco.mjtObj.mjOBJ_SITE
+    for segment, body_names in C.TOUCH_SEGMENTS:
+        half = segment.rsplit("_", 1)[-1] if body_names[0] in C.TRUNK_TOUCH_BODIES else ""
+        k = 0
+        for body_name in body_names:
+            body = bodies[body_name]
+            for geom in body.geoms:
+                extent = _body_frame_extent(geom) + TOUCH_MARGIN
+                centre = np.asarray(geom.pos, float).copy()
+                if half:  # split the box at the geom centre along the belly axis
+                    extent[0] *= 0.5
+                    centre[0] += extent[0] if half == "belly" else -extent[0]
+                site = body.add_site(name=f"touch_{segment}_{k}", pos=list(centre),
+                                     type=mujoco.mjtGeom.mjGEOM_BOX, size=list(extent),
+                                     group=4, rgba=[0.2, 0.8, 0.2, 0.3])
+                sensor = spec.add_sensor(name=f"{C.TOUCH_SENSOR_PREFIX}{segment}_{k}",
+                                         type=mujoco.mjtSensor.mjSENS_TOUCH, objtype=site_type,
+                                         objname=site.name)
+                _delay(sensor, delay_ms, timestep)
+                k += 1
+
+
+def _delay_observed_sensors(spec: mujoco.MjSpec, delay_ms: float, timestep: float) -> None:
+    for sensor in spec.sensors:
+        if sensor.name.startswith(C.TORQUE_SENSOR_PREFIX) or sensor.name in (
+                C.VESTIBULAR_ACC_SENSOR, C.VESTIBULAR_GYRO_SENSOR):
+            _delay(sensor, delay_ms, timestep)
+
+
+def _add_actuators(spec: mujoco.MjSpec, actuation_age: float, delay_ms: float = 0.0) -> None:
     ratio = strength_ratio(actuation_age)
+    timestep = spec.option.timestep
     for motor in MOTOR_TABLE:
-        spec.add_actuator(
+        actuator = spec.add_actuator(
             name=C.ACTUATOR_PREFIX + motor.name,
             target=C.JOINT_PREFIX + motor.joint,
             trntype=mujoco.mjtTrn.mjTRN_JOINT,
@@ -194,6 +286,7 @@ def _add_actuators(spec: mujoco.MjSpec, actuation_age: float) -> None:
             forcerange=list(motor.forcerange),
             forcelimited=mujoco.mjtLimited.mjLIMITED_TRUE,
         )
+        _delay(actuator, delay_ms, timestep)
 
 
 def _add_constraints(spec: mujoco.MjSpec, options: SceneOptions) -> None:
@@ -223,10 +316,12 @@ def _add_arena(spec: mujoco.MjSpec, layout: BodyLayout, options: SceneOptions) -
     mat = spec.add_material(name="grid", texrepeat=[8, 8], reflectance=0.05, specular=0.1,
                             shininess=0.1)
     mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "grid"
-    spec.worldbody.add_geom(
+    floor = spec.worldbody.add_geom(
         name=C.FLOOR_GEOM, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.25], material="grid",
         condim=3, friction=[options.floor_friction, 0.005, 0.0001], solref=[0.02, 1.0],
         solimp=[0.9, 0.95, 0.001, 0.5, 2.0])
+    if options.floor_tilt_deg != (0.0, 0.0):
+        floor.quat = floor_quat(options.floor_tilt_deg)
     spec.worldbody.add_light(name="key", pos=[0.5, -0.5, 2.0], dir=[-0.25, 0.25, -1],
                              diffuse=[0.5, 0.5, 0.5], castshadow=True)
     spec.worldbody.add_light(name="fill", pos=[-0.5, 0.5, 2.0], dir=[0.25, -0.25, -1],
@@ -257,6 +352,15 @@ def _add_arena(spec: mujoco.MjSpec, layout: BodyLayout, options: SceneOptions) -
     spec.visual.global_.offheight = 960
 
 
+def floor_quat(tilt_deg: tuple[float, float]) -> np.ndarray:
+    """Quaternion of the floor tilted about world x, then world y (degrees)."""
+    qx, qy, out = np.zeros(4), np.zeros(4), np.zeros(4)
+    mujoco.mju_axisAngle2Quat(qx, np.array([1.0, 0.0, 0.0]), math.radians(tilt_deg[0]))
+    mujoco.mju_axisAngle2Quat(qy, np.array([0.0, 1.0, 0.0]), math.radians(tilt_deg[1]))
+    mujoco.mju_mulQuat(out, qy, qx)
+    return out
+
+
 def build_spec(body_age: float = 9, actuation_age: float | None = None,
                **scene: Any) -> mujoco.MjSpec:
     """Grow the infant in its scene as an editable ``MjSpec``.
@@ -269,7 +373,8 @@ def build_spec(body_age: float = 9, actuation_age: float | None = None,
         Months; sets motor strength only. Defaults to ``body_age``.
     **scene
         Fields of :class:`infantroll.body.scene.SceneOptions` (``physics``,
-        ``head_chest_contact``, ``floor_friction``).
+        ``head_chest_contact``, ``floor_friction``, ``motor_delay_ms``,
+        ``sensor_delay_ms``, ``touch``, ``floor_tilt_deg``).
 
     Raises
     ------
@@ -289,7 +394,13 @@ def build_spec(body_age: float = 9, actuation_age: float | None = None,
     _add_arena(spec, layout, options)
     _add_infant(spec, layout)
     _add_sensors(spec)
-    _add_actuators(spec, actuation_age)
+    timestep = spec.option.timestep
+    if options.sensor_delay_ms > 0:
+        _delay_observed_sensors(spec, options.sensor_delay_ms, timestep)
+        _add_sensed_hinges(spec, options.sensor_delay_ms, timestep)
+    if options.touch == "segments":
+        _add_touch(spec, options.sensor_delay_ms, timestep)
+    _add_actuators(spec, actuation_age, options.motor_delay_ms)
     _add_constraints(spec, options)
     return spec
 

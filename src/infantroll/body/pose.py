@@ -61,11 +61,15 @@ def infant_geoms(model: mujoco.MjModel) -> np.ndarray:
 
 
 def place_lying(model: mujoco.MjModel, data: mujoco.MjData, posture: str,
-                hinge_offsets: np.ndarray | None = None) -> None:
+                hinge_offsets: np.ndarray | None = None,
+                surface_quat: np.ndarray | None = None) -> None:
     """Reset ``data`` to lying in ``posture`` with hinges at ``hinge_offsets`` (rad).
 
     The root is lifted so that the lowest geom point sits :data:`FLOOR_CLEARANCE`
-    above the floor, and all velocities are zero.
+    above the floor, and all velocities are zero. ``surface_quat`` is the rotation of
+    an inclined floor plane through the origin: the infant is placed as on level
+    ground and then turned with the floor, so it lies flat on the slope at the same
+    clearance.
     """
     mujoco.mj_resetData(model, data)
     root_adr = model.jnt_qposadr[model.joint(C.ROOT_JOINT).id]
@@ -75,4 +79,9 @@ def place_lying(model: mujoco.MjModel, data: mujoco.MjData, posture: str,
         data.qpos[root_adr + 7:] += hinge_offsets
     mujoco.mj_kinematics(model, data)
     data.qpos[root_adr + 2] = FLOOR_CLEARANCE - lowest_point(model, data, infant_geoms(model))
+    if surface_quat is not None:
+        pos = data.qpos[root_adr: root_adr + 3].copy()
+        quat = data.qpos[root_adr + 3: root_adr + 7].copy()
+        mujoco.mju_rotVecQuat(data.qpos[root_adr: root_adr + 3], pos, surface_quat)
+        mujoco.mju_mulQuat(data.qpos[root_adr + 3: root_adr + 7], surface_quat, quat)
     mujoco.mj_forward(model, data)

@@ -18,6 +18,22 @@ from infantroll.typed import check_fields
 
 PhysicsPreset = Literal["fast", "strict"]
 PHYSICS_PRESETS: tuple[str, ...] = ("fast", "strict")
+TOUCH_MODES: tuple[str, ...] = ("off", "segments")
+
+
+def check_delay_ms(value: float, name: str, timestep_ms: float = 5.0) -> float:
+    """Return a delay (ms) or raise: it must be >= 0 and a whole number of physics steps.
+
+    MuJoCo's delay buffers hold one sample per physics step, so a delay between two
+    steps would silently round to the earlier sample (zero-order hold).
+    """
+    if isinstance(value, bool) or not isinstance(value, int | float) or not value >= 0:
+        raise ValueError(f"{name}={value!r} is not allowed; expected a number of ms >= 0")
+    steps = value / timestep_ms
+    if abs(steps - round(steps)) > 1e-9 or value > 1000:
+        raise ValueError(f"{name}={value!r} is not allowed; expected a multiple of the "
+                         f"{timestep_ms:g} ms physics timestep, at most 1000 ms")
+    return float(value)
 
 
 @dataclass(frozen=True)
@@ -71,17 +87,38 @@ class SceneOptions:
     floor_friction
         Sliding friction of the floor; contact friction is the element-wise maximum of
         the two geoms, so values below 1 do not lower the infant's own friction.
+    motor_delay_ms, sensor_delay_ms
+        MuJoCo-native delays (actuator / sensor ``delay`` with a history buffer) in
+        milliseconds, whole multiples of the physics timestep; 0 adds nothing.
+    touch
+        ``"off"`` or ``"segments"``: native touch sensors covering each body segment.
+    floor_tilt_deg
+        Rotation of the floor plane about world x, then world y (degrees); (0, 0) is level.
     """
 
     physics: str = "fast"
     head_chest_contact: bool = True
     floor_friction: float = 1.0
+    motor_delay_ms: float = 0.0
+    sensor_delay_ms: float = 0.0
+    touch: str = "off"
+    floor_tilt_deg: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         check_fields(self)  # "a" is a type error here, not a TypeError from the comparison
         solver_options(self.physics)
         if not (self.floor_friction >= 0):
             raise ValueError(f"floor_friction={self.floor_friction!r}; allowed: >= 0")
+        timestep_ms = 1000.0 * solver_options(self.physics).timestep
+        for name in ("motor_delay_ms", "sensor_delay_ms"):
+            check_delay_ms(getattr(self, name), name, timestep_ms)
+        if self.touch not in TOUCH_MODES:
+            raise ValueError(f"touch={self.touch!r} is not allowed; expected one of {TOUCH_MODES}")
+        tilt = tuple(float(v) for v in self.floor_tilt_deg)
+        if len(tilt) != 2 or not all(abs(v) < 90 for v in tilt):
+            raise ValueError(f"floor_tilt_deg={self.floor_tilt_deg!r}; expected two angles "
+                             "in (-90, 90) degrees")
+        object.__setattr__(self, "floor_tilt_deg", tilt)
 
     @classmethod
     def from_kwargs(cls, **scene: Any) -> SceneOptions:

@@ -8,8 +8,10 @@ from typing import Any
 
 from infantroll.body.growth import check_age
 from infantroll.body.pose import check_posture
-from infantroll.body.scene import solver_options
+from infantroll.body.scene import TOUCH_MODES, check_delay_ms, solver_options
 from infantroll.typed import check_fields
+
+INCLINE_AXES: tuple[str, ...] = ("lateral", "sagittal")
 
 
 @dataclass(frozen=True)
@@ -38,6 +40,18 @@ class RollConfig:
         100 and 500 in the paper's reward.
     physics, head_chest_contact
         Scene options (see :class:`infantroll.body.scene.SceneOptions`).
+    motor_delay_ms, sensor_delay_ms
+        Sensorimotor delays (ms, multiples of the 5 ms physics step) with MuJoCo's
+        native actuator and sensor delay buffers: a command acts ``motor_delay_ms``
+        later; every sensed observation block is ``sensor_delay_ms`` old. 0 = off.
+    touch
+        ``"off"`` or ``"segments"`` (native touch sensors per body segment, appended
+        to the observation as block ``touch``).
+    incline_deg, incline_axis
+        Floor tilt (degrees, |value| < 45). ``"lateral"``: positive lowers the floor on
+        the infant's left, so a roll to the left goes downhill. ``"sagittal"``: positive
+        puts the head up. The infant is laid flat on the tilted floor, and rho is
+        measured against the surface normal.
     """
 
     body_age: float = 9.0
@@ -54,6 +68,11 @@ class RollConfig:
     success_reward: float = 500.0
     physics: str = "fast"
     head_chest_contact: bool = True
+    motor_delay_ms: float = 0.0
+    sensor_delay_ms: float = 0.0
+    touch: str = "off"
+    incline_deg: float = 0.0
+    incline_axis: str = "lateral"
 
     def __post_init__(self) -> None:
         check_fields(self, "env.")  # types first, so the range checks compare numbers
@@ -72,15 +91,49 @@ class RollConfig:
         _check(0 <= self.hinge_noise < 1, "hinge_noise", self.hinge_noise, "in [0, 1) rad")
         _check(0 < self.side_lying_rho < self.success_rho <= 1, "success_rho",
                self.success_rho, "0 < side_lying_rho < success_rho <= 1")
+        for name in ("motor_delay_ms", "sensor_delay_ms"):
+            object.__setattr__(self, name, check_delay_ms(getattr(self, name), name))
+        _check(self.touch in TOUCH_MODES, "touch", self.touch, f"one of {TOUCH_MODES}")
+        _check(not isinstance(self.incline_deg, bool) and isinstance(self.incline_deg, int | float)
+               and abs(self.incline_deg) < 45, "incline_deg", self.incline_deg,
+               "a number of degrees in (-45, 45)")
+        object.__setattr__(self, "incline_deg", float(self.incline_deg))
+        _check(self.incline_axis in INCLINE_AXES, "incline_axis", self.incline_axis,
+               f"one of {INCLINE_AXES}")
 
     @property
     def resolved_actuation_age(self) -> float:
         """Actuation age with the default applied."""
         return self.body_age if self.actuation_age is None else float(self.actuation_age)
 
+    @property
+    def floor_tilt_deg(self) -> tuple[float, float]:
+        """Floor rotation (about world x, about world y) in degrees for this incline.
+
+        The infant's left is world +y and, lying supine, its head points to world -x
+        (prone: +x); see :func:`infantroll.body.pose.posture_quat`.
+        """
+        if self.incline_deg == 0:
+            return (0.0, 0.0)
+        if self.incline_axis == "lateral":
+            return (-self.incline_deg, 0.0)  # +y (left) side goes down
+        head_at_minus_x = self.start == "supine"
+        return (0.0, self.incline_deg if head_at_minus_x else -self.incline_deg)
+
     def scene(self) -> dict[str, Any]:
         """Keyword arguments for :func:`infantroll.body.build_model`."""
-        return {"physics": self.physics, "head_chest_contact": self.head_chest_contact}
+        out: dict[str, Any] = {"physics": self.physics,
+                               "head_chest_contact": self.head_chest_contact}
+        # Only switches that are on, so that a default task builds exactly today's scene.
+        if self.motor_delay_ms:
+            out["motor_delay_ms"] = self.motor_delay_ms
+        if self.sensor_delay_ms:
+            out["sensor_delay_ms"] = self.sensor_delay_ms
+        if self.touch != "off":
+            out["touch"] = self.touch
+        if self.incline_deg:
+            out["floor_tilt_deg"] = self.floor_tilt_deg
+        return out
 
     def to_dict(self) -> dict[str, Any]:
         """Plain dict with the actuation-age default resolved."""

@@ -22,6 +22,8 @@ omits it there; with |u| <= 1 it is at most 0.92 against 500).
 from __future__ import annotations
 
 import math
+import time
+from dataclasses import replace
 from typing import Any
 
 import gymnasium as gym
@@ -29,7 +31,7 @@ import mujoco
 import numpy as np
 
 from infantroll import constants as C
-from infantroll.body import build_model
+from infantroll.body import build_model, check_age
 from infantroll.body.pose import place_lying
 from infantroll.env.config import RollConfig
 from infantroll.env.observation import ObservationReader
@@ -56,22 +58,28 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode={render_mode!r}; allowed: None, 'rgb_array'")
         self.render_mode = render_mode
-        self.model = build_model(cfg.body_age, cfg.resolved_actuation_age, **cfg.scene())
-        self.data = mujoco.MjData(self.model)
-        self.frame_skip = _frame_skip(cfg.ctrl_dt, self.model.opt.timestep)
-        self.reader = ObservationReader(self.model, self.data)
-        self.obs_layout = self.reader.layout
+        self._build(cfg)
         low, high = self.model.actuator_forcerange.T.astype(np.float32)
         self.action_space = gym.spaces.Box(low=low, high=high, dtype=np.float32)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (self.reader.size,),
                                                 np.float32)
-        self._low = self.model.actuator_forcerange[:, 0].copy()
-        self._high = self.model.actuator_forcerange[:, 1].copy()
         self._ctrl = np.zeros(self.model.nu)
         self._sign = -1.0 if cfg.start == "supine" else 1.0
-        self._hip = self.data.body(C.PELVIS_BODY).xmat
-        self._chest = self.data.body(C.TORSO_BODY).xmat
-        self._site_ids = np.array([self.model.site(s).id for _, s, _ in C.ANALYSIS_SITES])
+        # Surface frame of an inclined floor (None on level ground, so that today's
+        # computation stays exactly as it was).
+        self._surface: np.ndarray | None = None
+        self._normal: np.ndarray | None = None
+        if cfg.incline_deg:
+            from infantroll.body.builder import floor_quat
+
+            self._surface = floor_quat(cfg.floor_tilt_deg)
+            rot = np.zeros(9)
+            mujoco.mju_quat2Mat(rot, self._surface)
+            self._normal = rot.reshape(3, 3)[:, 2].copy()
+        # Sensors can be skipped in inner substeps only while no delay buffer needs them.
+        self._skip_sensors = cfg.sensor_delay_ms == 0
+        self._pending_ages: tuple[float, float] | None = None
+        self.rebuild_s = 0.0
         self._camera = camera
         self._size = (width, height)
         self._renderer: mujoco.Renderer | None = None
@@ -79,11 +87,58 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
         self._rho = 0.0
         self.divergences = 0
 
+    def _build(self, cfg: RollConfig) -> None:
+        """Grow the body of ``cfg`` and make every view of its simulator arrays."""
+        self.model = build_model(cfg.body_age, cfg.resolved_actuation_age, **cfg.scene())
+        self.data = mujoco.MjData(self.model)
+        self.frame_skip = _frame_skip(cfg.ctrl_dt, self.model.opt.timestep)
+        self.reader = ObservationReader(self.model, self.data)
+        self.obs_layout = self.reader.layout
+        self._low = self.model.actuator_forcerange[:, 0].copy()
+        self._high = self.model.actuator_forcerange[:, 1].copy()
+        self._hip = self.data.body(C.PELVIS_BODY).xmat
+        self._chest = self.data.body(C.TORSO_BODY).xmat
+        self._site_ids = np.array([self.model.site(s).id for _, s, _ in C.ANALYSIS_SITES])
+
+    # -- growth ------------------------------------------------------------------------
+    def set_ages(self, body_age: float, actuation_age: float) -> None:
+        """Grow (or shrink) the infant to these ages (months) at the next :meth:`reset`.
+
+        The body is rebuilt in memory there (see :attr:`rebuild_s`, the seconds the
+        last rebuild took); observation and action spaces do not change with age.
+        """
+        ages = (check_age(body_age, "body_age"), check_age(actuation_age, "actuation_age"))
+        current = (self.config.body_age, self.config.resolved_actuation_age)
+        self._pending_ages = None if ages == current else ages
+
+    def _apply_pending_ages(self) -> None:
+        if self._pending_ages is None:
+            return
+        body_age, actuation_age = self._pending_ages
+        self._pending_ages = None
+        start = time.perf_counter()
+        cfg = replace(self.config, body_age=body_age, actuation_age=actuation_age)
+        self._build(cfg)
+        self.config = cfg
+        self.rebuild_s = time.perf_counter() - start
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
     # -- task quantities -------------------------------------------------------------
     def roll_progress(self) -> tuple[float, float, float]:
-        """(rho, rho_pelvis, rho_torso) of the current state, each in [0, 1]."""
-        pelvis = 0.5 * (self._sign * self._hip[6] + 1.0)
-        torso = 0.5 * (self._sign * self._chest[6] + 1.0)
+        """(rho, rho_pelvis, rho_torso) of the current state, each in [0, 1].
+
+        On an incline the belly axis is projected on the surface normal instead of
+        world z, so lying flat on the slope reads as on level ground.
+        """
+        if self._normal is None:
+            pelvis = 0.5 * (self._sign * self._hip[6] + 1.0)
+            torso = 0.5 * (self._sign * self._chest[6] + 1.0)
+        else:
+            n = self._normal
+            pelvis = 0.5 * (self._sign * float(n @ self._hip[0::3]) + 1.0)
+            torso = 0.5 * (self._sign * float(n @ self._chest[0::3]) + 1.0)
         return 0.5 * (pelvis + torso), pelvis, torso
 
     def site_positions(self) -> np.ndarray:
@@ -99,9 +154,10 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
         """Lie down with jittered hinges, settle with zero action, observe."""
         super().reset(seed=seed)
+        self._apply_pending_ages()
         cfg = self.config
         noise = self.np_random.uniform(-cfg.hinge_noise, cfg.hinge_noise, self.model.njnt - 1)
-        place_lying(self.model, self.data, cfg.start, noise)
+        place_lying(self.model, self.data, cfg.start, noise, surface_quat=self._surface)
         self._ctrl[:] = 0.0
         self.data.ctrl[:] = 0.0
         if cfg.settle_steps:
@@ -203,6 +259,8 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
             "reward_terms": terms,
             "is_success": success,
             "divergences": self.divergences,
+            "body_age": self.config.body_age,
+            "actuation_age": self.config.resolved_actuation_age,
         }
 
     def _simulate(self) -> None:
@@ -210,15 +268,18 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
 
         Sensors computed in a step describe the state at its start and are overwritten by
         the next step, so only the last substep's values reach the observation; skipping
-        the others gives bit-identical observations for ~10 % less physics time.
+        the others gives bit-identical observations for ~10 % less physics time. With a
+        sensor delay every substep is evaluated, since the delay buffer needs each sample.
         """
         opt = self.model.opt
-        if self.frame_skip > 1:
+        if self.frame_skip > 1 and self._skip_sensors:
             opt.disableflags |= _SENSOR_BIT
             try:
                 mujoco.mj_step(self.model, self.data, nstep=self.frame_skip - 1)
             finally:
                 opt.disableflags &= ~_SENSOR_BIT
+        elif self.frame_skip > 1:
+            mujoco.mj_step(self.model, self.data, nstep=self.frame_skip - 1)
         mujoco.mj_step(self.model, self.data)
 
     def _diverged(self, start_time: float, effort: float) -> bool:

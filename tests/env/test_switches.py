@@ -1,0 +1,104 @@
+"""Physical effects of the env switches: delays, touch, incline, growth."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from infantroll import constants as C
+from infantroll.env import RollConfig, RollEnv
+
+
+def _rollout(env: RollEnv, steps: int, seed: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """Observations and actuator forces under a fixed random action sequence."""
+    rng = np.random.default_rng(1)
+    obs, _ = env.reset(seed=seed)
+    out, forces = [obs], [env.data.actuator_force.copy()]
+    for _ in range(steps):
+        action = rng.uniform(env.action_space.low, env.action_space.high).astype(np.float32)
+        out.append(env.step(action)[0])
+        forces.append(env.data.actuator_force.copy())
+    return np.array(out), np.array(forces)
+
+
+@pytest.fixture(scope="module")
+def plain():
+    env = RollEnv(body_age=9, touch="segments")
+    yield _rollout(env, 60)
+    env.close()
+
+
+@pytest.mark.parametrize("delay_ms", [10, 50])
+def test_observation_is_exactly_sensor_delay_old(plain, delay_ms):
+    env = RollEnv(body_age=9, touch="segments", sensor_delay_ms=delay_ms)
+    obs, _ = _rollout(env, 60)
+    base, _ = plain
+    lag = delay_ms // 10  # control steps of 10 ms
+    sensed = slice(env.obs_layout["limits"].start, env.observation_space.shape[0])
+    # Bit for bit: every sensed block at step k is the undelayed one of step k - lag.
+    np.testing.assert_array_equal(obs[lag:, sensed], base[:-lag, sensed])
+    # The command block is the policy's own efference copy, never delayed.
+    np.testing.assert_array_equal(obs[:, env.obs_layout["actuation"]],
+                                  base[:, env.obs_layout["actuation"]])
+    assert not np.array_equal(obs[lag:, sensed], base[lag:, sensed])
+
+
+def test_zero_delay_observation_unchanged(plain):
+    env = RollEnv(body_age=9, touch="segments", sensor_delay_ms=0)
+    obs, _ = _rollout(env, 60)
+    np.testing.assert_array_equal(obs, plain[0])
+    assert "sensed_qpos:hip_lean1" not in [env.model.sensor(i).name
+                                           for i in range(env.model.nsensor)]
+
+
+def test_force_responds_exactly_motor_delay_later():
+    delay = 0.035  # not a multiple of the control period: 7 physics steps
+    env = RollEnv(body_age=9, motor_delay_ms=35)
+    env.reset(seed=0)
+    model, data = env.model, env.data
+    t0 = data.time
+    data.ctrl[:] = 0.5  # a held step command
+    times, forces = [], []
+    for _ in range(12):
+        times.append(data.time)
+        mujoco.mj_step(model, data)
+        forces.append(data.actuator_force.copy())  # computed at the step's start time
+    forces = np.array(forces)
+    first = next(i for i, f in enumerate(forces) if np.any(f != 0))
+    assert times[first] - t0 == pytest.approx(delay, abs=1e-9)
+    expected = np.clip(np.full(model.nu, 0.5), *model.actuator_forcerange.T)
+    np.testing.assert_array_equal(forces[first], expected)
+    assert np.all(forces[:first] == 0)
+
+
+def test_motor_delay_in_control_steps(plain):
+    env = RollEnv(body_age=9, touch="segments", motor_delay_ms=50)
+    _, forces = _rollout(env, 60)
+    base = plain[1]
+    np.testing.assert_array_equal(forces[6:], base[1:-5])  # 5 control steps later
+
+
+@pytest.mark.parametrize(("name", "value"), [("motor_delay_ms", 7), ("sensor_delay_ms", -5),
+                                             ("touch", "skin"), ("incline_deg", 60),
+                                             ("incline_axis", "diagonal")])
+def test_bad_switch_values_name_the_value(name, value):
+    with pytest.raises(ValueError, match=name):
+        RollConfig(**{name: value})
+
+
+def _touch_after_lying(start: str) -> dict[str, float]:
+    env = RollEnv(body_age=9, touch="segments", start=start, settle_steps=60)
+    obs, _ = env.reset(seed=0)
+    block = obs[env.obs_layout["touch"]]
+    return dict(zip(C.TOUCH_SEGMENT_NAMES, block.tolist(), strict=True))
+
+
+def test_touch_back_supine_belly_prone():
+    supine, prone = _touch_after_lying("supine"), _touch_after_lying("prone")
+    back = [f"{b}_back" for b in C.TRUNK_TOUCH_BODIES]
+    belly = [f"{b}_belly" for b in C.TRUNK_TOUCH_BODIES]
+    assert sum(supine[s] for s in back) > 10 and sum(supine[s] for s in belly) == 0
+    assert sum(prone[s] for s in belly) > 10 and sum(prone[s] for s in back) == 0
+    # The floor carries the whole weight: the segments' normal forces add up to it.
+    env = RollEnv(body_age=9)
+    weight = float(env.model.body_subtreemass[1] * 9.81)
+    assert sum(supine.values()) == pytest.approx(weight, rel=0.25)
