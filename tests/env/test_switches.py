@@ -102,3 +102,38 @@ def test_touch_back_supine_belly_prone():
     env = RollEnv(body_age=9)
     weight = float(env.model.body_subtreemass[1] * 9.81)
     assert sum(supine.values()) == pytest.approx(weight, rel=0.25)
+
+
+def _passive(steps: int = 100, **settings) -> tuple[RollEnv, float, float]:
+    env = RollEnv(body_age=9, **settings)
+    _, info = env.reset(seed=0)
+    rho0, rho_max = info["rho"], 0.0
+    for _ in range(steps):
+        rho_max = max(rho_max, env.step(np.zeros(46, np.float32))[4]["rho"])
+    return env, rho0, rho_max
+
+
+def test_lateral_incline_rolls_the_infant_downhill_to_its_left():
+    level, rho0_level, rho_level = _passive()
+    for sign in (1, -1):
+        env, rho0, rho_max = _passive(incline_deg=30.0 * sign)
+        assert rho0 < 0.005 and abs(rho0 - rho0_level) < 0.002  # flat on the slope = level
+        assert rho_max > rho_level + 0.03
+        # Downhill is the infant's left for positive degrees: its left axis tips below the
+        # surface plane (and its right axis for negative degrees).
+        normal = env._normal
+        assert np.sign(normal @ env.lateral_axis()) == -sign
+        floor = env.model.geom(C.FLOOR_GEOM).id
+        assert env.data.geom_xmat[floor].reshape(3, 3)[1, 2] == pytest.approx(
+            sign * np.sin(np.radians(30)), abs=1e-9)  # normal leans to +y: +y is lower
+
+
+@pytest.mark.parametrize("start", ["supine", "prone"])
+def test_sagittal_incline_puts_the_head_up(start):
+    level = RollEnv(body_age=9, start=start)
+    level.reset(seed=0)
+    tilted = RollEnv(body_age=9, start=start, incline_deg=15, incline_axis="sagittal")
+    _, info = tilted.reset(seed=0)
+    assert info["rho"] < 0.005
+    rise = tilted.data.body("head").xpos[2] - level.data.body("head").xpos[2]
+    assert rise > 0.03
