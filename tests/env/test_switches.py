@@ -104,28 +104,38 @@ def test_touch_back_supine_belly_prone():
     assert sum(supine.values()) == pytest.approx(weight, rel=0.25)
 
 
-def _passive(steps: int = 100, **settings) -> tuple[RollEnv, float, float]:
-    env = RollEnv(body_age=9, **settings)
+def _passive(incline_deg: float = 0.0, steps: int = 100) -> tuple[float, float, float]:
+    """Zero action: (rho at reset, max rho, left axis on the normal at side-lying)."""
+    env = RollEnv(body_age=9, incline_deg=incline_deg)
     _, info = env.reset(seed=0)
-    rho0, rho_max = info["rho"], 0.0
+    rho0, rho_max, side = info["rho"], 0.0, float("nan")
+    normal = np.array([0.0, 0.0, 1.0]) if env._normal is None else env._normal
     for _ in range(steps):
-        rho_max = max(rho_max, env.step(np.zeros(46, np.float32))[4]["rho"])
-    return env, rho0, rho_max
+        rho = env.step(np.zeros(46, np.float32))[4]["rho"]
+        if rho >= 0.5 > rho_max:
+            side = float(normal @ env.lateral_axis())
+        rho_max = max(rho_max, rho)
+    return rho0, rho_max, side
 
 
 def test_lateral_incline_rolls_the_infant_downhill_to_its_left():
-    level, rho0_level, rho_level = _passive()
+    rho0_level, rho_level, _ = _passive()
+    assert rho_level < 0.01  # on level ground a passive infant stays on its back
     for sign in (1, -1):
-        env, rho0, rho_max = _passive(incline_deg=30.0 * sign)
-        assert rho0 < 0.005 and abs(rho0 - rho0_level) < 0.002  # flat on the slope = level
-        assert rho_max > rho_level + 0.03
-        # Downhill is the infant's left for positive degrees: its left axis tips below the
-        # surface plane (and its right axis for negative degrees).
-        normal = env._normal
-        assert np.sign(normal @ env.lateral_axis()) == -sign
-        floor = env.model.geom(C.FLOOR_GEOM).id
-        assert env.data.geom_xmat[floor].reshape(3, 3)[1, 2] == pytest.approx(
-            sign * np.sin(np.radians(30)), abs=1e-9)  # normal leans to +y: +y is lower
+        rho0, rho_max, side = _passive(incline_deg=40.0 * sign)
+        assert rho0 < 0.01  # after the 0.15 s settle it has barely begun to tip
+        # Steep enough, gravity alone rolls it over within a second, downhill: at
+        # side-lying its left axis points into the slope for positive degrees.
+        assert rho_max > 0.9
+        assert np.sign(side) == -sign and abs(side) > 0.8
+    # Placed flat on the slope, rho reads as on level ground (no settling here).
+    flat = RollEnv(body_age=9, settle_steps=0)
+    env = RollEnv(body_age=9, incline_deg=30, settle_steps=0)
+    assert env.reset(seed=0)[1]["rho"] == pytest.approx(flat.reset(seed=0)[1]["rho"],
+                                                         abs=1e-9)
+    floor = env.model.geom(C.FLOOR_GEOM).id
+    # The floor normal leans towards +y (the infant's left), so +y is lower.
+    assert env.data.geom_xmat[floor].reshape(3, 3)[1, 2] == pytest.approx(0.5, abs=1e-9)
 
 
 @pytest.mark.parametrize("start", ["supine", "prone"])
