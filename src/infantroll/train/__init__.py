@@ -2,6 +2,7 @@
 
 from infantroll.train.config import (
                                      PPO_PRESETS,
+                                     GrowthConfig,
                                      PPOConfig,
                                      TrainConfig,
                                      load_config,
@@ -11,6 +12,6 @@ from infantroll.train.config import (
 )
 from infantroll.train.run import RunError, make_agent, make_vec_env, resume, run_status, train
 
-__all__ = ["PPO_PRESETS", "PPOConfig", "RunError", "TrainConfig", "load_config",
+__all__ = ["PPO_PRESETS", "GrowthConfig", "PPOConfig", "RunError", "TrainConfig", "load_config",
            "make_agent", "make_config", "make_vec_env", "ppo_preset", "resume", "run_status",
            "save_config", "train"]

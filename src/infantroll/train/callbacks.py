@@ -20,12 +20,17 @@ class EpisodeMetricsCallback(BaseCallback):
 
     At every rollout end it logs means over the last :data:`WINDOW` episodes to
     TensorBoard (``rollout/success_rate``, ``rollout/rho_max``, ``reward/<term>``,
-    ``time/fps``) and appends one row to ``progress.csv``.
+    ``time/fps``) and appends one row to ``progress.csv``. With ``episode_log`` (growth
+    runs) every finished episode's body and actuation ages go there (``episodes.csv``),
+    and each progress row and TensorBoard (``growth/body_age``) get the rollout's mean.
     """
 
-    def __init__(self, log: ProgressLog, bar: TrainingProgressBar, n_envs: int) -> None:
+    def __init__(self, log: ProgressLog, bar: TrainingProgressBar, n_envs: int,
+                 episode_log: ProgressLog | None = None) -> None:
         super().__init__()
         self._log = log
+        self._episode_log = episode_log
+        self._rollout_ages: list[tuple[float, float]] = []
         self._bar = bar
         self._rho_max = np.zeros(n_envs)
         self._terms: list[dict[str, float]] = [{} for _ in range(n_envs)]
@@ -66,6 +71,14 @@ class EpisodeMetricsCallback(BaseCallback):
                            "return": float(info["episode"]["r"]),
                            "diverged": float(info.get("diverged", False))}
                 episode.update({f"reward_{k}": v for k, v in self._terms[i].items()})
+                if self._episode_log is not None:  # growth: log every episode's ages
+                    ages = (float(info["body_age"]), float(info["actuation_age"]))
+                    self._rollout_ages.append(ages)
+                    self._episode_log.append({
+                        "timesteps": self.num_timesteps, "episode": self._episode_count,
+                        "env": i, "body_age": ages[0], "actuation_age": ages[1],
+                        "success": episode["success"], "rho_max": episode["rho_max"],
+                        "length": episode["length"]})
                 self._episodes.append(episode)
                 self._episode_count += 1
                 self._rho_max[i] = 0.0
@@ -87,6 +100,12 @@ class EpisodeMetricsCallback(BaseCallback):
             group = "reward" if key.startswith("reward_") else "rollout"
             self.logger.record(f"{group}/{key.removeprefix('reward_')}", row[f"recent_{key}"])
         self.logger.record("time/fps_infantroll", row["fps"])
+        if self._rollout_ages:  # mean age of the episodes that ended in this rollout
+            row["body_age"] = float(np.mean([a for a, _ in self._rollout_ages]))
+            row["actuation_age"] = float(np.mean([a for _, a in self._rollout_ages]))
+            self.logger.record("growth/body_age", row["body_age"])
+            self.logger.record("growth/actuation_age", row["actuation_age"])
+            self._rollout_ages = []
         self._log.append(row)
 
 

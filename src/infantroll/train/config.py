@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+import math
 import tomllib
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
 import tomli_w
 
+from infantroll.body.growth import check_age
 from infantroll.env.config import RollConfig
 from infantroll.typed import check_fields
 
@@ -98,8 +100,92 @@ def ppo_preset(name: str) -> PPOConfig:
 
 
 @dataclass(frozen=True)
+class GrowthConfig:
+    """Growth during training: body and actuation ages rise linearly with timesteps.
+
+    Off while every age is None (the default). A pair left None is resolved when the
+    run's :class:`TrainConfig` is made: unset actuation ages follow the body's
+    (``actuation_from = body_from``, ...), an unset body pair holds the env's body age.
+    The env's ages in ``config.toml`` are then the final ages, which is what an
+    evaluation uses by default.
+
+    Attributes
+    ----------
+    body_from, body_to, actuation_from, actuation_to
+        Months at timestep 0 and at ``until_timesteps``.
+    until_timesteps
+        Timestep at which the final ages are reached (0: the end of the run).
+    step_months
+        Largest age change between two rebuilds; the ages move in equal increments of
+        at most this size, so a 3 -> 9 month run grows in 24 steps of 0.25 month.
+    """
+
+    body_from: float | None = None
+    body_to: float | None = None
+    actuation_from: float | None = None
+    actuation_to: float | None = None
+    until_timesteps: int = 0
+    step_months: float = 0.25
+
+    def __post_init__(self) -> None:
+        check_fields(self, "growth.")  # types first, so the range checks compare numbers
+        for a, b in (("body_from", "body_to"), ("actuation_from", "actuation_to")):
+            first, second = getattr(self, a), getattr(self, b)
+            if (first is None) != (second is None):
+                raise ValueError(f"growth.{a}={first!r} and growth.{b}={second!r}: set both "
+                                 "or neither")
+            for name, value in ((a, first), (b, second)):
+                if value is not None:
+                    if isinstance(value, bool):
+                        raise ValueError(f"growth.{name}={value!r} is not a number of months")
+                    object.__setattr__(self, name, check_age(value, f"growth.{name}"))
+        if (isinstance(self.until_timesteps, bool) or int(self.until_timesteps)
+                != self.until_timesteps or self.until_timesteps < 0):
+            raise ValueError(f"growth.until_timesteps={self.until_timesteps!r} is not allowed; "
+                             "expected an integer >= 0 (0: the whole run)")
+        if isinstance(self.step_months, bool) or not (0 < self.step_months <= 24):
+            raise ValueError(f"growth.step_months={self.step_months!r} is not allowed; "
+                             "expected months in (0, 24]")
+
+    @property
+    def enabled(self) -> bool:
+        """True if any age grows (a pair is set)."""
+        return self.body_from is not None or self.actuation_from is not None
+
+    def resolved(self, env: RollConfig) -> GrowthConfig:
+        """Every pair filled in (see the class docstring)."""
+        body_from, body_to = ((env.body_age, env.body_age) if self.body_from is None
+                              else (self.body_from, self.body_to))
+        act_from, act_to = ((body_from, body_to) if self.actuation_from is None
+                            else (self.actuation_from, self.actuation_to))
+        return replace(self, body_from=body_from, body_to=body_to, actuation_from=act_from,
+                       actuation_to=act_to)
+
+    def ages_at(self, timesteps: int, total_timesteps: int) -> tuple[float, float]:
+        """The (body, actuation) ages in effect at ``timesteps``.
+
+        They move in equal increments of at most :attr:`step_months` and reach the
+        final ages exactly when growth ends.
+        """
+        until = self.until_timesteps or total_timesteps
+        frac = min(1.0, max(0.0, timesteps / until))
+
+        def age(start: float | None, end: float | None) -> float:
+            assert start is not None and end is not None, "resolve() the growth first"
+            n = max(1, math.ceil(abs(end - start) / self.step_months - 1e-9))
+            k = n if frac >= 1.0 else math.floor(frac * n)
+            return end if k == n else start + (end - start) * k / n
+
+        return age(self.body_from, self.body_to), age(self.actuation_from, self.actuation_to)
+
+    def to_dict(self) -> dict[str, Any]:
+        """TOML-ready dict (None ages left out)."""
+        return {k: v for k, v in asdict(self).items() if v is not None}
+
+
+@dataclass(frozen=True)
 class TrainConfig:
-    """One training run: task, learner, seed and budget."""
+    """One training run: task, learner, seed, budget and (optional) growth."""
 
     env: RollConfig = field(default_factory=RollConfig)
     ppo: PPOConfig = field(default_factory=PPOConfig)
@@ -107,10 +193,17 @@ class TrainConfig:
     seed: int = 0
     total_timesteps: int = 1_000_000
     checkpoint_every: int = 100_000
+    growth: GrowthConfig = field(default_factory=GrowthConfig)
 
     def __post_init__(self) -> None:
         check_fields(self)
         ppo_preset(self.preset)
+        if self.growth.enabled:
+            growth = self.growth.resolved(self.env)
+            object.__setattr__(self, "growth", growth)
+            # The env section holds the final ages: what the policy ends up trained on.
+            object.__setattr__(self, "env", replace(self.env, body_age=growth.body_to,
+                                                    actuation_age=growth.actuation_to))
         if int(self.total_timesteps) != self.total_timesteps or self.total_timesteps <= 0:
             raise ValueError(f"steps={self.total_timesteps!r} is not allowed; expected an "
                              "integer > 0")
@@ -125,6 +218,7 @@ class TrainConfig:
         out = asdict(self)
         out["env"] = self.env.to_dict()
         out["ppo"]["net_arch"] = list(self.ppo.net_arch)
+        out["growth"] = self.growth.to_dict()
         return out
 
     @classmethod
@@ -135,7 +229,10 @@ class TrainConfig:
         env = RollConfig.from_dict(values.pop("env", {}))
         ppo_values = values.pop("ppo", {})
         _reject_unknown(ppo_values, PPOConfig, "ppo.")
-        return cls(env=env, ppo=PPOConfig(**ppo_values), **values)
+        growth_values = values.pop("growth", {})
+        _reject_unknown(growth_values, GrowthConfig, "growth.")
+        return cls(env=env, ppo=PPOConfig(**ppo_values), growth=GrowthConfig(**growth_values),
+                   **values)
 
     def with_overrides(self, overrides: dict[str, Any]) -> TrainConfig:
         """Apply dotted overrides such as ``{"env.alpha": 0.04, "ppo.learning_rate": 1e-4}``.
@@ -151,13 +248,18 @@ class TrainConfig:
             nested["preset"] = name
             nested["ppo"] = asdict(ppo_preset(name)) if isinstance(name, str) else {}
             nested["ppo"]["net_arch"] = list(nested["ppo"].get("net_arch", []))
+        growth_keys = [f.name for f in fields(GrowthConfig)]
         for key, value in overrides.items():
             section, _, name = key.rpartition(".")
             target = nested.get(section) if section else nested
-            if (section not in ("", "env", "ppo") or not isinstance(target, dict)
-                    or name not in target or isinstance(target[name], dict)):
+            # Growth ages that are unset (None) are absent from the dict but settable.
+            known = name in growth_keys if section == "growth" else (
+                isinstance(target, dict) and name in target and not isinstance(target[name],
+                                                                                dict))
+            if section not in ("", "env", "ppo", "growth") or not known:
+                allowed = set(_flatten(nested)) | {f"growth.{k}" for k in growth_keys}
                 raise ValueError(f"unknown setting {key!r}; allowed: "
-                                 f"{', '.join(sorted(_flatten(nested)))}")
+                                 f"{', '.join(sorted(allowed))}")
             target[name] = value
         return TrainConfig.from_dict(nested)
 
@@ -188,11 +290,13 @@ def _flatten(nested: dict[str, Any]) -> dict[str, Any]:
 
 def make_config(body_age: float = 9.0, actuation_age: float | None = None, *,
                 preset: str = "paper", seed: int = 0, steps: int = 1_000_000,
-                checkpoint_every: int = 100_000, **env_settings: Any) -> TrainConfig:
+                checkpoint_every: int = 100_000, growth: GrowthConfig | None = None,
+                **env_settings: Any) -> TrainConfig:
     """Convenience constructor: a preset plus the usual knobs."""
     env = RollConfig(body_age=body_age, actuation_age=actuation_age, **env_settings)
     return TrainConfig(env=env, ppo=ppo_preset(preset), preset=preset, seed=seed,
-                       total_timesteps=steps, checkpoint_every=checkpoint_every)
+                       total_timesteps=steps, checkpoint_every=checkpoint_every,
+                       growth=growth or GrowthConfig())
 
 
 def save_config(path: Path, config: TrainConfig) -> None:

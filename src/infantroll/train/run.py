@@ -6,6 +6,7 @@ Run folder layout::
     meta.json          versions, git commit, host, times, seed, status
     body.xml           MJCF of the trained body (provenance; the env builds from MjSpec)
     progress.csv       one row per rollout (timesteps, fps, success rate, rho, reward terms)
+    episodes.csv       growth runs: one row per episode (timesteps, body/actuation age)
     tb/                TensorBoard logs
     checkpoints/       step_<timesteps>.zip every ``checkpoint_every`` timesteps, each with
                        step_<timesteps>.state.npz/.json (envs, RNGs, counters: exact resume)
@@ -49,6 +50,8 @@ CONFIG_FILE = "config.toml"
 META_FILE = "meta.json"
 MODEL_FILE = "model.zip"
 PROGRESS_FILE = "progress.csv"
+#: One row per training episode with its ages (growth runs only).
+EPISODES_FILE = "episodes.csv"
 CHECKPOINT_DIR = "checkpoints"
 KEEP_CHECKPOINTS = 3
 
@@ -398,6 +401,7 @@ def _train_into(run_dir: Path, config: TrainConfig, *, progress: bool, trust: bo
 
     from infantroll.train import state as exact
     from infantroll.train.callbacks import CheckpointCallback, EpisodeMetricsCallback
+    from infantroll.train.growth import GrowthCallback
     from infantroll.train.progress import ProgressLog, TrainingProgressBar
 
     torch.set_num_threads(config.ppo.torch_threads)
@@ -411,14 +415,25 @@ def _train_into(run_dir: Path, config: TrainConfig, *, progress: bool, trust: bo
     else:
         model, checkpoint, start = make_agent(config, vec_env, run_dir / "tb"), None, 0
     log = ProgressLog.load(run_dir / PROGRESS_FILE, up_to=start)
+    growing = config.growth.enabled
+    episode_log = ProgressLog.load(run_dir / EPISODES_FILE, up_to=start) if growing else None
     remaining = config.total_timesteps - start
     bar = TrainingProgressBar(config.total_timesteps, start, enabled=progress)
-    metrics = EpisodeMetricsCallback(log, bar, n_envs=config.ppo.n_envs)
+    metrics = EpisodeMetricsCallback(log, bar, n_envs=config.ppo.n_envs,
+                                     episode_log=episode_log)
     exact_resume = checkpoint is not None and exact.has_state(checkpoint.with_suffix(""))
     if exact_resume:
+        # Each env's saved state carries its ages, so it is rebuilt at the age it had.
         exact.restore(model, vec_env, metrics, exact.load_state(checkpoint.with_suffix("")))
     elif log.rows:
         metrics.continue_count(int(log.rows[-1].get("episodes", 0)))
+    callbacks: list[Any] = []
+    if growing:
+        # Before learn(): a fresh or inexact start resets first and so already builds the
+        # age of ``start``; an exact resume switches at the envs' next episode boundary.
+        growth = GrowthCallback(config.growth, config.total_timesteps)
+        growth.apply(vec_env, start)
+        callbacks.append(growth)
     meta.update(status="running", started=meta.get("started", _now()))
     meta.setdefault("resumed_at", [])
     if start:
@@ -433,6 +448,8 @@ def _train_into(run_dir: Path, config: TrainConfig, *, progress: bool, trust: bo
         exact.save_state(path.with_suffix(""), exact.capture(model, vec_env, metrics))
         payload = model_bytes(model)
         log.save()
+        if episode_log is not None:
+            episode_log.save()
         _record_hash(run_dir, meta, path, payload)
         atomic_write_bytes(path, payload)
         _prune_checkpoints(run_dir)
@@ -443,13 +460,16 @@ def _train_into(run_dir: Path, config: TrainConfig, *, progress: bool, trust: bo
     wall = time.perf_counter()
     with bar:
         if remaining > 0:
-            model.learn(total_timesteps=remaining, callback=CallbackList([metrics, ckpt]),
+            model.learn(total_timesteps=remaining,
+                        callback=CallbackList([*callbacks, metrics, ckpt]),
                         reset_num_timesteps=not loaded, tb_log_name="ppo",
                         progress_bar=False)
     payload = model_bytes(model)
     _record_hash(run_dir, meta, run_dir / MODEL_FILE, payload)
     atomic_write_bytes(run_dir / MODEL_FILE, payload)
     log.save()
+    if episode_log is not None:
+        episode_log.save()
     meta.update(status="finished", finished=_now(), timesteps=int(model.num_timesteps),
                 wall_s_last_session=round(time.perf_counter() - wall, 1))
     _write_meta(run_dir, meta)
