@@ -8,7 +8,10 @@ A spec is a TOML file (or a built-in preset, :mod:`infantroll.experiments.preset
     # optional: checkpoint_every, preset ("paper" | "fast"), retries
     [[conditions]]
     body_age = 3                # actuation_age defaults to body_age
-    # optional: actuation_age, alpha, lr, preset, seeds, name
+    # optional: actuation_age, alpha, lr, preset, seeds, name, and the switches
+    # start ("supine" | "prone"), motor_delay_ms, sensor_delay_ms, touch ("off" |
+    # "segments"), incline_deg, incline_axis ("lateral" | "sagittal") and
+    # growth = {body_from = 3, body_to = 9, ...} (body_age then defaults to body_to)
     [[conditions]]
     body_age = 9
     [evaluation]
@@ -39,7 +42,13 @@ import tomli_w
 
 from infantroll.body.growth import check_age
 from infantroll.env.config import RollConfig
-from infantroll.train.config import PPOConfig, TrainConfig, make_config, ppo_preset
+from infantroll.train.config import (
+    GrowthConfig,
+    PPOConfig,
+    TrainConfig,
+    make_config,
+    ppo_preset,
+)
 
 #: Ages of the cross-embodiment grid (paper Fig. 3).
 GRID_AGES: tuple[float, ...] = (1.0, 3.0, 6.0, 9.0)
@@ -150,6 +159,15 @@ class Condition:
         PPO preset (:data:`infantroll.train.PPO_PRESETS`).
     seeds : tuple of int
         Training seeds.
+    switches : tuple of (str, value)
+        Task switches of :data:`SWITCH_KEYS` that this condition sets to a value other
+        than the spec's ``[env]`` (or the task default), sorted by key. Each adds a
+        suffix to the default name (``_prone``, ``_motor50ms``, ``_sensor50ms``,
+        ``_touch``, ``_incline10lateral``).
+    growth : tuple of (str, value)
+        Growth during training (:class:`infantroll.train.GrowthConfig` fields), sorted;
+        empty for none. Adds ``_grow<from>-<to>`` to the default name; ``body_age`` /
+        ``actuation_age`` are then the final (evaluation) ages.
     """
 
     name: str
@@ -159,6 +177,8 @@ class Condition:
     lr: float
     preset: str
     seeds: tuple[int, ...]
+    switches: tuple[tuple[str, Any], ...] = ()
+    growth: tuple[tuple[str, Any], ...] = ()
 
     @property
     def matched(self) -> bool:
@@ -167,12 +187,46 @@ class Condition:
 
     def to_dict(self) -> dict[str, Any]:
         """Plain TOML-ready dict."""
-        return {"name": self.name, "body_age": self.body_age,
-                "actuation_age": self.actuation_age, "alpha": self.alpha, "lr": self.lr,
-                "preset": self.preset, "seeds": list(self.seeds)}
+        out = {"name": self.name, "body_age": self.body_age,
+               "actuation_age": self.actuation_age, "alpha": self.alpha, "lr": self.lr,
+               "preset": self.preset, "seeds": list(self.seeds)}
+        out.update(dict(self.switches))
+        if self.growth:
+            out["growth"] = dict(self.growth)
+        return out
+
+    def describe_switches(self) -> str:
+        """The switches in words for reports ("" for the paper's task)."""
+        return describe_switches(dict(self.switches), dict(self.growth))
 
 
-_CONDITION_KEYS = [f.name for f in fields(Condition)]
+#: Task switches a condition may set (issue 11); off by default.
+SWITCH_KEYS: tuple[str, ...] = ("start", "motor_delay_ms", "sensor_delay_ms", "touch",
+                                "incline_deg", "incline_axis")
+_CONDITION_KEYS = [f.name for f in fields(Condition) if f.name != "switches"] + list(
+    SWITCH_KEYS)
+
+
+def describe_switches(switches: dict[str, Any], growth: dict[str, Any]) -> str:
+    """Human-readable list of switches, e.g. "prone start, motor delay 50 ms"."""
+    parts = []
+    if "start" in switches:
+        parts.append(f"{switches['start']} start")
+    for key, label in (("motor_delay_ms", "motor delay"), ("sensor_delay_ms", "sensor delay")):
+        if key in switches:
+            parts.append(f"{label} {switches[key]:g} ms")
+    if "touch" in switches:
+        parts.append(f"touch {switches['touch']}")
+    if "incline_deg" in switches or "incline_axis" in switches:
+        deg = switches.get("incline_deg", 0.0)
+        parts.append(f"incline {deg:g} deg {switches.get('incline_axis', 'lateral')}")
+    if growth:
+        text = f"growth body {growth['body_from']:g}->{growth['body_to']:g} mo"
+        if (growth["actuation_from"], growth["actuation_to"]) != (growth["body_from"],
+                                                                   growth["body_to"]):
+            text += f", actuation {growth['actuation_from']:g}->{growth['actuation_to']:g} mo"
+        parts.append(text)
+    return ", ".join(parts)
 
 
 @dataclass(frozen=True)
@@ -297,7 +351,7 @@ class ExperimentSpec:
         taken = {_setting(c) for c in self.conditions}
         out: list[Condition] = []
         for alpha, lr in points:
-            setting = (s.body_age, s.actuation_age, alpha, lr, s.preset)
+            setting = (s.body_age, s.actuation_age, alpha, lr, s.preset, (), ())
             if setting in taken:
                 continue
             taken.add(setting)
@@ -338,13 +392,27 @@ class ExperimentSpec:
 
     def train_config(self, condition: Condition, seed: int) -> TrainConfig:
         """The training configuration of one run."""
+        env = dict(self.env)
+        env.update(dict(condition.switches))
+        growth = GrowthConfig(**dict(condition.growth)) if condition.growth else None
         config = make_config(condition.body_age, condition.actuation_age,
                              preset=condition.preset, seed=seed, steps=self.timesteps,
                              checkpoint_every=self.checkpoint_every, alpha=condition.alpha,
-                             **dict(self.env))
+                             growth=growth, **env)
         overrides = {f"ppo.{k}": v for k, v in self.ppo}
         overrides["ppo.learning_rate"] = condition.lr
         return config.with_overrides(overrides)
+
+    def switches(self, condition: Condition) -> str:
+        """Every switch in effect for ``condition`` (its own and ``[env]``'s), in words.
+
+        "" for the paper's task (supine start, no delays, touch, incline or growth).
+        """
+        config = self.train_config(condition, condition.seeds[0])
+        default = RollConfig()
+        on = {k: getattr(config.env, k) for k in SWITCH_KEYS
+              if getattr(config.env, k) != getattr(default, k)}
+        return describe_switches(on, config.growth.to_dict() if config.growth.enabled else {})
 
     @property
     def n_runs(self) -> int:
@@ -370,12 +438,13 @@ class ExperimentSpec:
         return tomli_w.dumps(self.to_dict())
 
 
-def _setting(c: Condition) -> tuple[float, float, float, float, str]:
-    return (c.body_age, c.actuation_age, c.alpha, c.lr, c.preset)
+def _setting(c: Condition) -> tuple[Any, ...]:
+    return (c.body_age, c.actuation_age, c.alpha, c.lr, c.preset, c.switches, c.growth)
 
 
 def _default_name(body: float, act: float, alpha: float, lr: float, preset: str,
-                  spec_preset: str) -> str:
+                  spec_preset: str, switches: tuple[tuple[str, Any], ...] = (),
+                  growth: tuple[tuple[str, Any], ...] = ()) -> str:
     name = f"age{body:g}" if body == act else f"body{body:g}_act{act:g}"
     if alpha != DEFAULT_ALPHA:
         name += f"_alpha{alpha:g}"
@@ -383,7 +452,29 @@ def _default_name(body: float, act: float, alpha: float, lr: float, preset: str,
         name += f"_lr{lr:g}"
     if preset != spec_preset:
         name += f"_{preset}"
-    return name
+    return name + _switch_suffix(dict(switches), dict(growth))
+
+
+def _switch_suffix(switches: dict[str, Any], growth: dict[str, Any]) -> str:
+    """Name suffix of every switch, so that conditions differing only there differ."""
+    out = ""
+    if "start" in switches:
+        out += f"_{switches['start']}"
+    if "motor_delay_ms" in switches:
+        out += f"_motor{switches['motor_delay_ms']:g}ms"
+    if "sensor_delay_ms" in switches:
+        out += f"_sensor{switches['sensor_delay_ms']:g}ms"
+    if "touch" in switches:
+        out += f"_touch{'' if switches['touch'] == 'segments' else '-' + switches['touch']}"
+    if "incline_deg" in switches or "incline_axis" in switches:
+        out += f"_incline{switches.get('incline_deg', 0.0):g}"
+        out += switches.get("incline_axis", "")
+    if growth:
+        out += f"_grow{growth['body_from']:g}-{growth['body_to']:g}"
+        if (growth["actuation_from"], growth["actuation_to"]) != (growth["body_from"],
+                                                                   growth["body_to"]):
+            out += f"_act{growth['actuation_from']:g}-{growth['actuation_to']:g}"
+    return out
 
 
 # -- parsing ---------------------------------------------------------------------------
@@ -391,23 +482,69 @@ _TOP_KEYS = ["name", "seeds", "timesteps", "checkpoint_every", "preset", "retrie
              "ppo", "conditions", "evaluation", "sweep"]
 
 
-def _condition(values: Any, i: int, seeds: tuple[int, ...], preset: str) -> Condition:
+def _switches(values: dict[str, Any], env: dict[str, Any],
+              where: str) -> tuple[tuple[str, Any], ...]:
+    """The condition's switches that differ from the spec's ``[env]`` / task defaults."""
+    base = RollConfig(**{k: v for k, v in env.items() if k in SWITCH_KEYS})
+    out = {}
+    for key in SWITCH_KEYS:
+        if key not in values:
+            continue
+        value = values[key]
+        try:
+            checked = getattr(replace(base, **{key: value}), key)
+        except (TypeError, ValueError) as err:
+            raise ValueError(f"{where}.{err}") from None
+        if checked != getattr(base, key):
+            out[key] = checked
+    return tuple(sorted(out.items()))
+
+
+def _growth(values: Any, where: str, body: float | None,
+            act: float | None) -> tuple[tuple[str, Any], ...]:
+    values = _table(values, f"{where}.growth")
+    _check_keys(values, [f.name for f in fields(GrowthConfig)], f"{where}.growth")
+    try:
+        growth = GrowthConfig(**values)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"{where}.{err}") from None
+    if not growth.enabled:
+        raise ValueError(f"{where}.growth sets no ages; give body_from and body_to "
+                         "(and/or actuation_from and actuation_to)")
+    env = RollConfig(body_age=body if body is not None else (growth.body_to or 9.0),
+                     actuation_age=act)
+    return tuple(sorted(growth.resolved(env).to_dict().items()))
+
+
+def _condition(values: Any, i: int, seeds: tuple[int, ...], preset: str,
+               env: dict[str, Any] | None = None) -> Condition:
     where = f"conditions[{i}]"
     values = _table(values, where)
     _check_keys(values, _CONDITION_KEYS, where)
+    growth: tuple[tuple[str, Any], ...] = ()
+    if "growth" in values:
+        growth = _growth(values["growth"], where,
+                         _age(values["body_age"], f"{where}.body_age")
+                         if "body_age" in values else None,
+                         _age(values["actuation_age"], f"{where}.actuation_age")
+                         if "actuation_age" in values else None)
+        final = dict(growth)
+        values = {**values, "body_age": final["body_to"], "actuation_age": final["actuation_to"]}
     if "body_age" not in values:
         raise ValueError(f"{where} needs body_age (months)")
     body = _age(values["body_age"], f"{where}.body_age")
     act = _age(values.get("actuation_age", body), f"{where}.actuation_age")
+    switches = _switches(values, env or {}, where)
     cond_preset = _preset(_str(values.get("preset", preset), f"{where}.preset"),
                           f"{where}.preset")
     alpha = _float(values.get("alpha", DEFAULT_ALPHA), f"{where}.alpha")
     lr = _float(values.get("lr", ppo_preset(cond_preset).learning_rate), f"{where}.lr",
                 positive=True)
     cond_seeds = _seeds(values["seeds"], f"{where}.seeds") if "seeds" in values else seeds
-    name = values.get("name") or _default_name(body, act, alpha, lr, cond_preset, preset)
+    name = values.get("name") or _default_name(body, act, alpha, lr, cond_preset, preset,
+                                               switches, growth)
     return Condition(_check_name(_str(name, f"{where}.name"), f"{where}.name"), body, act,
-                     alpha, lr, cond_preset, cond_seeds)
+                     alpha, lr, cond_preset, cond_seeds, switches, growth)
 
 
 def _evaluation(values: Any) -> EvaluationPlan:
@@ -504,17 +641,19 @@ def spec_from_dict(values: dict[str, Any]) -> ExperimentSpec:
     raw_conditions = values["conditions"]
     if not isinstance(raw_conditions, list) or not raw_conditions:
         raise ValueError("conditions must be a non-empty array of tables ([[conditions]])")
+    env = _settings(values.get("env", {}), "env", [f.name for f in fields(RollConfig)],
+                    _CONDITION_ENV_KEYS)
     spec = ExperimentSpec(
         name=_check_name(_str(values["name"], "name"), "name"),
-        conditions=tuple(_condition(c, i, seeds, preset) for i, c in enumerate(raw_conditions)),
+        conditions=tuple(_condition(c, i, seeds, preset, dict(env))
+                         for i, c in enumerate(raw_conditions)),
         seeds=seeds,
         timesteps=timesteps,
         checkpoint_every=_int(values.get("checkpoint_every", min(_DEFAULT_CHECKPOINT, timesteps)),
                               "checkpoint_every", minimum=1),
         preset=preset,
         retries=_int(values.get("retries", 2), "retries"),
-        env=_settings(values.get("env", {}), "env", [f.name for f in fields(RollConfig)],
-                      _CONDITION_ENV_KEYS),
+        env=env,
         ppo=_settings(values.get("ppo", {}), "ppo", [f.name for f in fields(PPOConfig)],
                       frozenset({"learning_rate"})),
         evaluation=_evaluation(values.get("evaluation", {})),
@@ -535,7 +674,8 @@ def _check_unique(spec: ExperimentSpec) -> None:
                          "in [[conditions]])")
     settings = [_setting(c) for c in spec.conditions]
     if len(set(settings)) != len(settings):
-        raise ValueError("two [[conditions]] have the same ages, alpha, lr and preset")
+        raise ValueError("two [[conditions]] have the same ages, alpha, lr, preset, switches "
+                         "and growth")
 
 
 def load_spec(source: str | Path) -> ExperimentSpec:

@@ -21,7 +21,8 @@ Tables
     episode chose its actions.
 ``conditions``
     One row per condition: share of successful models, pooled durations, velocities,
-    laterality and unique-pattern shares, runs planned / done / failed.
+    laterality and unique-pattern shares, runs planned / done / failed; ``start`` and
+    ``switches`` (the task switches in words, "" for the paper's task) as in ``runs``.
 ``grid``
     One row per (run, evaluated embodiment): success rate and model success (Fig. 3).
 ``patterns``
@@ -99,7 +100,8 @@ def run_row(spec: ExperimentSpec, job: Job, status: str,
     return {"run": job.job_id, "condition": job.condition, "role": job.role,
             "seed": job.seed, "train_body_age": c.body_age,
             "train_actuation_age": c.actuation_age, "alpha": c.alpha, "lr": c.lr,
-            "preset": c.preset, "timesteps": job.config.total_timesteps,
+            "preset": c.preset, "start": job.config.env.start,
+            "switches": spec.switches(c), "timesteps": job.config.total_timesteps,
             "single_model": single == (job.condition, job.seed), "status": status}
 
 
@@ -130,7 +132,7 @@ def job_table(jobs: Sequence[Job]) -> pd.DataFrame:
 
 # -- episodes --------------------------------------------------------------------------
 def _empty_episodes() -> pd.DataFrame:
-    columns = ["run", "condition", "role", "train_seed", "train_body_age",
+    columns = ["run", "condition", "role", "start", "switches", "train_seed", "train_body_age",
                "train_actuation_age", "alpha", "lr", "embodiment", "body_age",
                "actuation_age", "episode", "success", "t_side_lying", "direction",
                "classified", "included", "support", "movement",
@@ -152,7 +154,8 @@ def episode_frame(spec: ExperimentSpec, jobs: Sequence[Job],
         frame = pd.read_parquet(job.run_dir / ANALYSIS_DIR / EPISODES_FILE)
         frame["run"] = job.job_id
         # ``seed`` is already the episode's reset seed; the training seed is train_seed.
-        for col, src in (("lr", "lr"), ("alpha", "alpha"),
+        for col, src in (("switches", "switches"), ("start", "start"),
+                         ("lr", "lr"), ("alpha", "alpha"),
                          ("train_actuation_age", "train_actuation_age"),
                          ("train_body_age", "train_body_age"), ("train_seed", "seed"),
                          ("role", "role"), ("condition", "condition")):
@@ -218,9 +221,11 @@ def conditions_table(spec: ExperimentSpec, info: pd.DataFrame,
     rows = []
     for c in spec.all_conditions():
         runs = info[info["condition"] == c.name]
+        config = spec.train_config(c, c.seeds[0])
         rows.append({"condition": c.name, "role": spec.role(c.name),
                      "train_body_age": c.body_age, "train_actuation_age": c.actuation_age,
                      "alpha": c.alpha, "lr": c.lr, "preset": c.preset,
+                     "start": config.env.start, "switches": spec.switches(c),
                      "n_runs": len(runs), "n_done": int((runs["status"] == "done").sum()),
                      "n_failed": int((runs["status"] == "failed").sum())})
     base = pd.DataFrame(rows)
@@ -236,7 +241,8 @@ def grid_table(info: pd.DataFrame, ep: pd.DataFrame) -> pd.DataFrame:
     per = _summary(ep[ep["success_set"]], ["run", "embodiment"], cols)
     ages = ep[["run", "embodiment", "body_age", "actuation_age"]].drop_duplicates(
         ["run", "embodiment"])
-    keep = ["run", "condition", "role", "seed", "train_body_age", "train_actuation_age"]
+    keep = ["run", "condition", "role", "seed", "train_body_age", "train_actuation_age",
+            "switches"]
     out = per.merge(ages, on=["run", "embodiment"], how="left")
     return info[keep].merge(out, on="run", how="inner")
 

@@ -6,6 +6,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from infantroll.figures.statistics import paper_task
 from infantroll.figures.style import AGE_CMAP, age_label, new_figure, no_data, require
 
 
@@ -26,9 +27,7 @@ def grid_shares(grid: pd.DataFrame) -> pd.DataFrame:
     """
     require(grid, ["condition", "train_body_age", "train_actuation_age", "body_age",
                    "actuation_age", "successful_model", "success_rate"], "grid")
-    rows = grid[grid["train_body_age"] == grid["train_actuation_age"]]
-    if "role" in rows:
-        rows = rows[rows["role"] == "main"]
+    rows = paper_task(grid[grid["train_body_age"] == grid["train_actuation_age"]])
     keys = ["condition", "train_body_age", "body_age", "actuation_age"]
     if rows.empty:
         return pd.DataFrame(columns=[*keys, "n_models", "n_successful_models",

@@ -9,6 +9,7 @@ import pandas as pd
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from infantroll.figures.statistics import paper_task
 from infantroll.figures.style import (
     AGE_ORANGE,
     STUDY_COLORS,
@@ -156,7 +157,7 @@ def unique_patterns(runs: pd.DataFrame, conditions: Sequence[str] | None = None,
     require(runs, ["condition", "train_body_age", column, "n_included"], "runs")
     rows = runs[runs["n_included"].fillna(0) > 0]
     if conditions is None:
-        rows = rows[rows["role"] == "main"] if "role" in rows else rows
+        rows = paper_task(rows)
         conditions = list(dict.fromkeys(rows.sort_values("train_body_age")["condition"]))
     n = max(1, len(conditions))
     fig = new_figure(2.4 * n + 0.6, 2.6)

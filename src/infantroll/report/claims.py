@@ -21,7 +21,7 @@ import pandas as pd
 
 from infantroll.figures.embodiment import grid_shares
 from infantroll.figures.paper import infant_groups
-from infantroll.figures.statistics import main_conditions
+from infantroll.figures.statistics import main_conditions, paper_task
 
 Tables = Mapping[str, pd.DataFrame]
 NO_DATA = "no data"
@@ -234,7 +234,7 @@ def matched_jsd(tables: Tables) -> pd.DataFrame:
 def one_sided(tables: Tables) -> Finding:
     """Every model rolls to one side only (|LI| = 1)."""
     runs = tables["runs"]
-    rows = runs[(runs["role"] == "main") & runs["laterality_index"].notna()]
+    rows = paper_task(runs[runs["laterality_index"].notna()])
     if rows.empty:
         return Finding("-", "Every model has an absolute laterality index of 1", "all models",
                        "n/a", NO_DATA)
