@@ -101,6 +101,8 @@ ANALYSIS_DIR = "analysis"
 EPISODES_FILE = "episodes.parquet"
 SUMMARY_FILE = "summary.json"
 JSD_FILE = "jsd.csv"
+#: Per-episode floor-contact table, written for evaluations recorded with touch.
+WEIGHT_FILE = "weight_bearing.parquet"
 CROPS: tuple[str, ...] = ("side_lying", "full")
 _UNIT_TOL = 1e-3
 
@@ -376,6 +378,21 @@ def _canonical(name: str) -> str | None:
         return None
 
 
+def _weight_bearing(records: Mapping[str, Any]) -> pd.DataFrame | None:
+    """Which segments carry the weight, per embodiment and episode (touch runs only)."""
+    from infantroll.analysis.contact import weight_bearing_table
+    from infantroll.constants import TOUCH_SEGMENT_NAMES
+
+    frames = []
+    for name, record in records.items():
+        if record.touch is None:
+            continue
+        frame = weight_bearing_table(record.touch, record.dt, TOUCH_SEGMENT_NAMES)
+        frame.insert(0, "embodiment", name)
+        frames.append(frame)
+    return pd.concat(frames, ignore_index=True) if frames else None
+
+
 def analyze_run(
     run_dir: Path,
     embodiment: str | None = None,
@@ -413,19 +430,21 @@ def analyze_run(
     Notes
     -----
     Writes ``episodes.parquet``, ``summary.json`` and ``jsd.csv`` atomically (module
-    docstring). Episodes that cannot be classified are kept with ``included = False``
-    and a ``reason``; they never stop the run. Re-running replaces the three files; an
-    analysis of one embodiment replaces that of all, so pass ``embodiment=None`` to
-    keep every embodiment in one place.
+    docstring), and ``weight_bearing.parquet`` (:mod:`infantroll.analysis.contact`) for
+    evaluations recorded with touch sensors. Episodes that cannot be classified are kept
+    with ``included = False`` and a ``reason``; they never stop the run. Re-running
+    replaces the files; an analysis of one embodiment replaces that of all, so pass
+    ``embodiment=None`` to keep every embodiment in one place.
     """
     one_of(real_infant_assignment, "real_infant_assignment", ASSIGNMENTS)
     opts = options or AnalysisOptions()
     run_dir = Path(run_dir)
     folders = find_evaluations(run_dir, embodiment)
-    tables = [episode_table(load_evaluation(path), embodiment=name, run=run_dir.name,
-                            options=opts)
-              for name, path in folders.items()]
+    records = {name: load_evaluation(path) for name, path in folders.items()}
+    tables = [episode_table(record, embodiment=name, run=run_dir.name, options=opts)
+              for name, record in records.items()]
     episodes = pd.concat(tables, ignore_index=True)
+    weight = _weight_bearing(records)
     jsd = jsd_table(episodes, by=("embodiment",), assignment=real_infant_assignment,
                     base=opts.jsd_base)
     jsd.insert(1, "age_matched", [_age_matched(e, g) for e, g in
@@ -436,6 +455,10 @@ def analyze_run(
     episodes.to_parquet(buf, index=False)
     atomic_write_bytes(out / EPISODES_FILE, buf.getvalue())
     atomic_write_text(out / JSD_FILE, jsd.to_csv(index=False))
+    if weight is not None:
+        buf = io.BytesIO()
+        weight.to_parquet(buf, index=False)
+        atomic_write_bytes(out / WEIGHT_FILE, buf.getvalue())
     summary = _summary(run_dir.name, episodes, jsd, real_infant_assignment, opts)
     atomic_write_text(out / SUMMARY_FILE, json.dumps(_jsonable(summary), indent=2) + "\n")
     return out

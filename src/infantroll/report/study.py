@@ -56,7 +56,8 @@ def _plural(n: int, word: str) -> str:
 def _overview(doc: Document, spec: ExperimentSpec, tables: Tables) -> None:
     runs = tables["runs"]
     plan = spec.evaluation
-    conds = ", ".join(f"{c.name} ({_plural(len(c.seeds), 'seed')})"
+    conds = ", ".join(f"{c.name} ({_plural(len(c.seeds), 'seed')}"
+                      + (f"; {spec.switches(c)})" if spec.switches(c) else ")")
                       for c in spec.all_conditions())
     doc.add(Heading("Experiment"), Bullets((
         f"conditions: {conds}",
@@ -263,6 +264,44 @@ def _sensitivity(doc: Document, exp_dir: Path, out: Path) -> list[Path]:
     return written
 
 
+def _switch_panels(doc: Document, tables: Tables, out: Path) -> list[Path]:
+    """Conditions with task switches (issue 11), and the start-posture panel."""
+    from infantroll.figures.switches import start_conditions, start_panel
+
+    conditions = tables["conditions"]
+    if "switches" not in conditions:
+        return []
+    switched = conditions[conditions["switches"].fillna("") != ""]
+    if switched.empty:
+        return []
+    doc.add(Heading("Task switches"),
+            Paragraph("Conditions that change the paper's task (each switch is named); "
+                      "they are left out of the paper's figures above. Success: share of "
+                      "models rolling in >= 75 % of their episodes; duration: time to "
+                      "side-lying of rolled episodes."))
+    doc.table(("condition", "switches", "age", "models", "successful", "mean episode success",
+               "median side-lying"),
+              [(r.condition, r.switches, f"{r.train_body_age:g} mo", _num(r.n_models, ".0f"),
+                pct(r.share_successful_models), pct(r.mean_success_rate),
+                "n/a" if pd.isna(r.duration_s_median) else f"{1000 * r.duration_s_median:.0f} ms")
+               for r in switched.itertuples()])
+    starts = start_conditions(conditions)
+    if set(starts["start"]) != {"supine", "prone"}:
+        return []
+    written = save_figure(start_panel(conditions), out / FIGURES_DIR / "start_posture")
+    doc.add(Heading("Supine-to-prone and prone-to-supine", level=3),
+            Image(f"{FIGURES_DIR}/start_posture.png",
+                  "Success (a) and median time to side-lying (b) by age for each start "
+                  "posture (conditions whose only switch is the start)."))
+    doc.table(("start", "age", "models", "successful", "mean episode success",
+               "median side-lying", "rolls"),
+              [(r.start, f"{r.train_body_age:g} mo", _num(r.n_models, ".0f"),
+                pct(r.share_successful_models), pct(r.mean_success_rate),
+                "n/a" if pd.isna(r.duration_s_median) else f"{1000 * r.duration_s_median:.0f} ms",
+                _num(r.duration_s_n, ".0f")) for r in starts.itertuples()])
+    return written
+
+
 def _failures(doc: Document, tables: Tables) -> None:
     jobs = tables["jobs"]
     bad = jobs[jobs["status"] != "done"]
@@ -342,6 +381,7 @@ def build_report(exp_dir: Path, tables: Tables, spec: ExperimentSpec, *,
     _overview(doc, spec, tables)
     _findings(doc, tables)
     _figures(doc, tables, out, assignment)
+    _switch_panels(doc, tables, out)
     _timings(doc, tables)
     _sensitivity(doc, exp_dir, out)
     _failures(doc, tables)

@@ -31,6 +31,7 @@ class EpisodeTrace:
     success: bool
     episode_return: float
     dt: float
+    touch: np.ndarray | None = None
 
     @property
     def length(self) -> int:
@@ -126,9 +127,14 @@ def run_episode(env: RollEnv, policy: Policy, seed: int,
     rho = np.full(steps + 1, np.nan)
     ctrl = np.zeros((steps + 1, env.model.nu), dtype=np.float32)
     sites = np.full((steps + 1, *env.site_positions().shape), np.nan, dtype=np.float32)
+    touch_block = env.obs_layout.get("touch")
+    touch = (None if touch_block is None else
+             np.full((steps + 1, touch_block.stop - touch_block.start), np.nan, np.float32))
     obs, info = env.reset(seed=seed)
     lateral = env.lateral_axis()
     rho[0], sites[0] = info["rho"], env.site_positions()
+    if touch is not None:
+        touch[0] = obs[touch_block]
     if observer is not None:
         observer(env)
     total, success, t = 0.0, False, 0
@@ -136,6 +142,8 @@ def run_episode(env: RollEnv, policy: Policy, seed: int,
         obs, reward, terminated, truncated, info = env.step(policy(obs))
         total += reward
         rho[t], sites[t], ctrl[t] = info["rho"], env.site_positions(), env.data.ctrl
+        if touch is not None:
+            touch[t] = obs[touch_block]
         if observer is not None:
             observer(env)
         if terminated or truncated:
@@ -143,4 +151,4 @@ def run_episode(env: RollEnv, policy: Policy, seed: int,
             break
     n = t + 1
     return EpisodeTrace(seed, rho[:n], ctrl[:n], sites[:n], lateral, success, total,
-                        env.config.ctrl_dt)
+                        env.config.ctrl_dt, None if touch is None else touch[:n])

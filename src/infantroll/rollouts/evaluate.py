@@ -52,8 +52,13 @@ def _stack(traces: list[EpisodeTrace]) -> EvaluationRecord:
         "rho_max": [float(np.max(tr.rho)) for tr in traces],
         "return": [tr.episode_return for tr in traces],
     })
+    touch = None
+    if traces[0].touch is not None:
+        touch = np.full((n, t, traces[0].touch.shape[1]), np.nan, dtype=np.float32)
+        for i, tr in enumerate(traces):
+            touch[i, : tr.length + 1] = tr.touch
     return EvaluationRecord(table, rho, ctrl, sites, np.stack([tr.lateral_axis for tr in traces]),
-                            np.array([tr.length for tr in traces]), traces[0].dt)
+                            np.array([tr.length for tr in traces]), traces[0].dt, touch)
 
 
 def _stats(values: pd.Series) -> dict[str, float | None]:

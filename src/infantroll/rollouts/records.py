@@ -13,7 +13,9 @@ An evaluation folder ``<run>/eval/<embodiment>/`` holds
     ``rho`` (E, T), ``ctrl`` (E, T, 46: the clipped commands applied *before* each
     sample, zeros at reset), ``sites`` (E, T, 5, 3: world positions in m of the analysis
     sites in :data:`SITE_KEYS` order), ``lateral_axis`` (E, 3: world direction of the
-    infant's left at reset), ``length`` (E,), and the scalar ``dt`` (s).
+    infant's left at reset), ``length`` (E,), and the scalar ``dt`` (s); with
+    ``touch = "segments"`` also ``touch`` (E, T, 21: floor-contact normal force in N
+    per segment of :data:`infantroll.constants.TOUCH_SEGMENT_NAMES`, as sensed).
 ``summary.json``
     Aggregates over the episodes (written by :mod:`infantroll.rollouts.evaluate`).
 """
@@ -59,6 +61,7 @@ class EvaluationRecord:
     lateral_axis: np.ndarray
     length: np.ndarray
     dt: float
+    touch: np.ndarray | None = None
 
     @property
     def n_episodes(self) -> int:
@@ -79,6 +82,7 @@ def save_evaluation(directory: Path, record: EvaluationRecord, summary: dict[str
     import io
 
     buf = io.BytesIO()
+    extra = {} if record.touch is None else {"touch": record.touch}
     np.savez_compressed(
         buf,
         rho=record.rho,
@@ -87,6 +91,7 @@ def save_evaluation(directory: Path, record: EvaluationRecord, summary: dict[str
         lateral_axis=record.lateral_axis,
         length=record.length,
         dt=np.float64(record.dt),
+        **extra,
     )
     atomic_write_bytes(directory / TRAJECTORIES_FILE, buf.getvalue())
     table = io.BytesIO()
@@ -133,6 +138,7 @@ def load_evaluation(directory: Path) -> EvaluationRecord:
         lateral_axis=arrays["lateral_axis"],
         length=arrays["length"].astype(np.int64),
         dt=float(arrays["dt"]),
+        touch=arrays.get("touch"),
     )
 
 
