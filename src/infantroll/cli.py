@@ -86,8 +86,14 @@ def body(
     ages: str | None = typer.Option(None, help="With --png: a labelled row of body ages, "
                                     "e.g. 1,3,6,9."),
     head_chest_contact: bool = typer.Option(True, help="Keep the head-chest contact."),
+    validate: bool = typer.Option(False, help="Compare mass and length with the WHO 2006 "
+                                  "medians (0.5-24 months) and measure the head-lift and "
+                                  "leg-lift milestones; --png plots it."),
 ) -> None:
     """Grow the infant and print its mass, height and strength per group."""
+    if validate:
+        _validate_body(png)
+        return
     if png is not None:
         from infantroll.render import check_gl
 
@@ -114,6 +120,39 @@ def body(
 
         row = _parse_ages(ages) if ages else None
         console.print(f"wrote {render_body_png(png, body_age, actuation_age, ages=row)}")
+
+
+def _validate_body(png: Path | None) -> None:
+    from infantroll.body.validate import (
+        HOLD_S,
+        LIFT_CLEARANCE_M,
+        first_lift_ages,
+        growth_rows,
+        milestone_line,
+    )
+
+    rows = growth_rows()
+    table = Table(title="infant body vs WHO 2006 Child Growth Standards (medians)")
+    for col in ("age", "mass kg", "WHO boys", "WHO girls", "length cm", "WHO boys",
+                "WHO girls"):
+        table.add_column(col, justify="right")
+    for r in rows:
+        table.add_row(f"{r.age:g} mo", f"{r.mass_kg:.2f}", f"{r.who_mass_boys:.2f}",
+                      f"{r.who_mass_girls:.2f}", f"{100 * r.length_m:.1f}",
+                      f"{100 * r.who_length_boys:.1f}", f"{100 * r.who_length_girls:.1f}")
+    console.print(table)
+    first, _ = first_lift_ages()
+    if png is not None:
+        from infantroll.figures.body import growth_chart
+        from infantroll.figures.style import save_figure
+
+        written = save_figure(growth_chart(rows, first), png.with_suffix(""), formats=("png",))
+        console.print(f"wrote {written[0]}")
+    console.print(f"milestones: full command held {HOLD_S:g} s from prone (neck) / supine "
+                  f"(hip flexion), lift = clearance >= {100 * LIFT_CLEARANCE_M:g} cm; "
+                  "MIMo v2: head ~2, legs ~4 months")
+    typer.echo(milestone_line("head lift", first["head lift"]))
+    typer.echo(milestone_line("leg lift", first["leg lift"]))
 
 
 #: ``train`` options that a resumed run takes from its saved config.toml instead.
