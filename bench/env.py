@@ -5,7 +5,12 @@ commands, env.step/s with random actions from the action space (reset every 500
 steps, resets included), and env.step/s as a fraction of the physics limit
 mj_step/s / frame_skip. Medians of interleaved repeats.
 
-    python bench/env.py [--steps 5000] [--repeats 3]
+    python bench/env.py [--steps 5000] [--repeats 3] [--switches]
+
+With ``--switches`` it instead prints env.step/s with each task switch on (issue 11:
+motor / sensor delay 50 ms, touch, incline, prone start, and growth, i.e. a body rebuilt
+at every reset) as a ratio to the plain env, all interleaved in one run, plus the
+rebuild cost of ``set_ages``.
 """
 
 from __future__ import annotations
@@ -49,11 +54,69 @@ def env_rate(env: RollEnv, steps: int) -> float:
     return steps / (time.perf_counter() - start)
 
 
+#: Variants of ``--switches``: name -> RollEnv settings.
+SWITCHES: dict[str, dict[str, object]] = {
+    "plain": {},
+    "motor_delay_ms=50": {"motor_delay_ms": 50},
+    "sensor_delay_ms=50": {"sensor_delay_ms": 50},
+    "touch=segments": {"touch": "segments"},
+    "incline_deg=10": {"incline_deg": 10},
+    "start=prone": {"start": "prone"},
+    "growth (rebuild every reset)": {},
+}
+
+
+class _Growing:
+    """Alternates the ages 8.75 / 9 months at every reset, so each reset rebuilds."""
+
+    def __init__(self, env: RollEnv) -> None:
+        self.env, self._flip = env, False
+        self.action_space = env.action_space
+
+    def reset(self, **kwargs: object) -> object:
+        self._flip = not self._flip
+        age = 8.75 if self._flip else 9.0
+        self.env.set_ages(age, age)
+        return self.env.reset(**kwargs)
+
+    def step(self, action: np.ndarray) -> object:
+        return self.env.step(action)
+
+
+def switch_rates(steps: int, repeats: int) -> None:
+    """Print env.step/s per switch and its ratio to the plain env (medians)."""
+    envs = {name: RollEnv(body_age=9, **settings) for name, settings in SWITCHES.items()}
+    runners = {name: (_Growing(env) if name.startswith("growth") else env)
+               for name, env in envs.items()}
+    rates: dict[str, list[float]] = {name: [] for name in envs}
+    for _ in range(repeats):
+        for name, runner in runners.items():
+            rates[name].append(env_rate(runner, steps))  # type: ignore[arg-type]
+    plain = statistics.median(rates["plain"])
+    print(f"env.step/s, body 9 mo, random actions, reset every 500 steps; median of "
+          f"{repeats} interleaved repeats of {steps} steps")
+    for name, values in rates.items():
+        rate = statistics.median(values)
+        print(f"{name:30s} {rate:8.0f} steps/s   {rate / plain:5.2f}x plain")
+    env = envs["plain"]
+    costs = []
+    for i in range(20):
+        env.set_ages(3.0 + 0.25 * (i % 2), 3.0 + 0.25 * (i % 2))
+        env.reset(seed=i)
+        costs.append(env.rebuild_s)
+    print(f"set_ages rebuild at reset: median {1000 * statistics.median(costs):.1f} ms "
+          "(body grown and compiled in memory, views rebuilt)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=5000)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--switches", action="store_true")
     args = parser.parse_args()
+    if args.switches:
+        switch_rates(args.steps, args.repeats)
+        return
     env = RollEnv(body_age=9)
     env.reset(seed=0)
     phys, steps = [], []

@@ -145,3 +145,32 @@ def test_evaluation_actions_default_and_validation():
     assert spec.to_dict()["evaluation"]["actions"] == "sampled"
     with pytest.raises(ValueError, match="evaluation.actions='greedy'.*deterministic"):
         spec_from_dict(tiny_values(evaluation={"episodes": 1, "actions": "greedy"}))
+
+
+def test_switches_are_condition_keys_with_distinct_default_names():
+    from infantroll.experiments.spec import spec_from_dict
+
+    spec = spec_from_dict({"name": "dev", "timesteps": 100, "conditions": [
+        {"body_age": 9}, {"body_age": 9, "start": "prone"},
+        {"body_age": 9, "motor_delay_ms": 50}, {"body_age": 9, "sensor_delay_ms": 50},
+        {"body_age": 9, "touch": "segments"},
+        {"body_age": 9, "incline_deg": 10, "incline_axis": "sagittal"},
+        {"growth": {"body_from": 3, "body_to": 9}}]})
+    names = [c.name for c in spec.conditions]
+    assert names == ["age9", "age9_prone", "age9_motor50ms", "age9_sensor50ms", "age9_touch",
+                     "age9_incline10sagittal", "age9_grow3-9"]
+    prone = spec.train_config(spec.conditions[1], 0)
+    assert prone.env.start == "prone" and spec.switches(spec.conditions[1]) == "prone start"
+    grow = spec.train_config(spec.conditions[-1], 0)
+    assert grow.growth.enabled and (grow.growth.body_from, grow.env.body_age) == (3.0, 9.0)
+    assert spec.switches(spec.conditions[0]) == ""
+    assert spec_from_dict(spec.to_dict()) == spec  # the saved experiment.toml reads back
+
+
+def test_bad_switch_in_a_condition_names_it():
+    from infantroll.experiments.spec import spec_from_dict
+
+    with pytest.raises(ValueError, match=r"conditions\[0\].*motor_delay_ms"):
+        spec_from_dict({"name": "x", "conditions": [{"body_age": 9, "motor_delay_ms": 3}]})
+    with pytest.raises(ValueError, match=r"conditions\[0\].growth"):
+        spec_from_dict({"name": "x", "conditions": [{"growth": {"body_from": 3}}]})

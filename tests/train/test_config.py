@@ -88,3 +88,18 @@ def test_a_corrupt_config_names_its_file(tmp_path):
     path.write_text("seed = 'x'\n")
     with pytest.raises(ValueError, match=rf"{path}: seed='x' is not allowed"):
         load_config(path)
+
+
+def test_env_switches_are_settable_saved_and_off_by_default(tmp_path):
+    from infantroll.env import RollConfig
+
+    default = RollConfig()
+    assert (default.motor_delay_ms, default.sensor_delay_ms, default.touch,
+            default.incline_deg, default.incline_axis) == (0.0, 0.0, "off", 0.0, "lateral")
+    cfg = make_config(9).with_overrides({"env.motor_delay_ms": 50, "env.sensor_delay_ms": 20,
+                                         "env.touch": "segments", "env.incline_deg": 5,
+                                         "env.incline_axis": "sagittal"})
+    save_config(tmp_path / "config.toml", cfg)
+    assert load_config(tmp_path / "config.toml") == cfg
+    with pytest.raises(ValueError, match="touch"):
+        make_config(9).with_overrides({"env.touch": "skin"})
