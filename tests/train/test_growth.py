@@ -83,3 +83,46 @@ def test_growth_run_logs_every_episode_age_and_resumes_at_the_right_age(tmp_path
     first = resumed["body_age"].iloc[0]
     assert first == growth.resolved(cfg.env).ages_at(768, 1536)[0] == 7.0
     assert resumed["timesteps"].iloc[0] > 768
+
+
+class _SharedModelVecEnv:
+    """Stands in for a batched VecEnv with its own set_ages (one shared MjModel)."""
+
+    def __init__(self):
+        self.calls = []
+
+    def set_ages(self, body, actuation):
+        self.calls.append((body, actuation))
+
+    def env_method(self, *args, **kwargs):
+        raise AssertionError("a vec env with its own set_ages must not be called per env")
+
+
+class _PerEnvVecEnv:
+    def __init__(self):
+        self.calls = []
+
+    def env_method(self, name, *args):
+        self.calls.append((name, *args))
+
+
+def test_callback_uses_the_vec_envs_own_set_ages_only_at_rollout_boundaries():
+    from infantroll.train.growth import GrowthCallback, owns_set_ages
+
+    growth = GrowthConfig(body_from=3, body_to=9, until_timesteps=600, step_months=1.0)
+    growth = growth.resolved(make_config(9).env)
+    batched, per_env = _SharedModelVecEnv(), _PerEnvVecEnv()
+    assert owns_set_ages(batched) and not owns_set_ages(per_env)
+    for vec_env in (batched, per_env):
+        cb = GrowthCallback(growth, 600)
+        logger = type("Logger", (), {"record": lambda *a, **k: None})()
+        cb.model = type("Model", (), {"get_env": lambda self, e=vec_env: e,
+                                      "logger": logger})()
+        cb.apply(vec_env, 0)
+        for t in (100, 200, 300):
+            cb.num_timesteps = t
+            cb._on_step()
+        cb._on_rollout_end()
+    assert batched.calls == [(3.0, 3.0), (6.0, 6.0)]  # start, then the rollout boundary
+    assert per_env.calls == [("set_ages", 3.0, 3.0), ("set_ages", 4.0, 4.0),
+                             ("set_ages", 5.0, 5.0), ("set_ages", 6.0, 6.0)]
