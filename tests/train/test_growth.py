@@ -71,18 +71,20 @@ def test_growth_run_logs_every_episode_age_and_resumes_at_the_right_age(tmp_path
     assert set(episodes["body_age"]) <= {3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0}
     progress = pd.read_csv(run / "progress.csv")
     assert progress["body_age"].iloc[0] < progress["body_age"].iloc[-1] == 9.0
-    # A run interrupted after its checkpoint at 768 steps resumes at that step's age.
+    # A run interrupted after its checkpoint at 768 steps resumes at that step's ages:
+    # copied with its exact-resume state, it logs the very same later episodes.
     again = prepare_run(cfg, tmp_path / "again")
     from infantroll.train.run import CHECKPOINT_DIR
 
     (again / CHECKPOINT_DIR).mkdir()
-    ckpt = sorted((run / CHECKPOINT_DIR).glob("step_*.zip"))[0]
-    (again / CHECKPOINT_DIR / ckpt.name).write_bytes(ckpt.read_bytes())
-    resume(again, progress=False)
+    for path in (run / CHECKPOINT_DIR).glob("step_000000768*"):
+        (again / CHECKPOINT_DIR / path.name).write_bytes(path.read_bytes())
+    resume(again, progress=False, trust=True)
     resumed = pd.read_csv(again / EPISODES_FILE)
-    first = resumed["body_age"].iloc[0]
-    assert first == growth.resolved(cfg.env).ages_at(768, 1536)[0] == 7.0
-    assert resumed["timesteps"].iloc[0] > 768
+    later = episodes[episodes["timesteps"] > 768].reset_index(drop=True)
+    pd.testing.assert_frame_equal(resumed[["timesteps", "env", "body_age", "actuation_age"]],
+                                  later[["timesteps", "env", "body_age", "actuation_age"]])
+    assert resumed["body_age"].iloc[0] >= growth.resolved(cfg.env).ages_at(700, 1536)[0]
 
 
 class _SharedModelVecEnv:
@@ -126,3 +128,21 @@ def test_callback_uses_the_vec_envs_own_set_ages_only_at_rollout_boundaries():
     assert batched.calls == [(3.0, 3.0), (6.0, 6.0)]  # start, then the rollout boundary
     assert per_env.calls == [("set_ages", 3.0, 3.0), ("set_ages", 4.0, 4.0),
                              ("set_ages", 5.0, 5.0), ("set_ages", 6.0, 6.0)]
+
+
+def test_env_state_carries_its_ages_for_an_exact_resume():
+    grown = RollEnv(body_age=9, motor_delay_ms=20)
+    grown.set_ages(4, 4)
+    grown.reset(seed=3)
+    for _ in range(5):
+        grown.step(np.full(46, 0.3, np.float32))
+    grown.set_ages(5, 5)  # pending: takes effect at the next reset
+    state = grown.get_state()
+    fresh = RollEnv(body_age=9, motor_delay_ms=20)
+    fresh.set_state(state)
+    assert (fresh.config.body_age, fresh.model.body_subtreemass[1]) == (
+        4.0, grown.model.body_subtreemass[1])
+    a = grown.step(np.full(46, -0.2, np.float32))[0]
+    b = fresh.step(np.full(46, -0.2, np.float32))[0]
+    np.testing.assert_array_equal(a, b)  # delay buffers restored too
+    assert fresh.reset(seed=4)[1]["body_age"] == 5.0

@@ -216,18 +216,33 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
         """Everything a bit-identical continuation from here needs; no pickles.
 
         Plain numpy arrays, ints, floats, strings and dicts of them: the MuJoCo
-        integration state, the held command, the step and divergence counters, the last
-        roll progress and the state of the reset RNG (``np_random``).
+        integration state (delay buffers included), the held command, the step and
+        divergence counters, the last roll progress, the state of the reset RNG
+        (``np_random``) and, for growth, the body's ages and any ages pending for the
+        next reset.
         """
         physics = np.empty(mujoco.mj_stateSize(self.model, _STATE_SPEC))
         mujoco.mj_getState(self.model, self.data, physics, _STATE_SPEC)
         rng = None if self._np_random is None else self._np_random.bit_generator.state
         return {"physics": physics, "ctrl": self._ctrl.copy(), "steps": int(self._steps),
                 "rho": float(self._rho), "divergences": int(self.divergences),
-                "np_random": rng, "np_random_seed": self._np_random_seed}
+                "np_random": rng, "np_random_seed": self._np_random_seed,
+                "ages": [self.config.body_age, self.config.resolved_actuation_age],
+                "pending_ages": None if self._pending_ages is None else list(self._pending_ages)}
 
     def set_state(self, state: dict[str, Any]) -> None:
-        """Restore a :meth:`get_state` of an env with the same configuration."""
+        """Restore a :meth:`get_state` of an env with the same configuration.
+
+        A state taken at other ages (a growing run) first rebuilds the body at them.
+        """
+        if "ages" in state:
+            saved = (float(state["ages"][0]), float(state["ages"][1]))
+            if saved != (self.config.body_age, self.config.resolved_actuation_age):
+                self._pending_ages = saved
+                self._apply_pending_ages()
+            pending = state.get("pending_ages")
+            self._pending_ages = None if pending is None else (float(pending[0]),
+                                                               float(pending[1]))
         physics = np.asarray(state["physics"], dtype=np.float64)
         if physics.shape != (mujoco.mj_stateSize(self.model, _STATE_SPEC),):
             raise ValueError(f"saved env state has {physics.size} values; this body needs "
