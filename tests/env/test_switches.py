@@ -147,3 +147,27 @@ def test_sagittal_incline_puts_the_head_up(start):
     assert info["rho"] < 0.005
     rise = tilted.data.body("head").xpos[2] - level.data.body("head").xpos[2]
     assert rise > 0.03
+
+
+def test_default_env_steps_exactly_as_before_the_switches():
+    """Every switch off: observations and rewards equal, bit for bit, a trajectory made
+    with the env as it was before issue 11 (tests/env/data, same seeds and actions)."""
+    import platform
+    from pathlib import Path
+
+    golden = np.load(Path(__file__).parent / "data" / "default_env_before_issue11.npz")
+    if (str(golden["mujoco"]) != mujoco.__version__
+            or str(golden["machine"]) != platform.machine()):
+        pytest.skip("golden trajectory made with another MuJoCo version or CPU architecture")
+    for key, (age, start) in {"body9_supine": (9, "supine"), "body3_prone": (3, "prone")}.items():
+        env = RollEnv(body_age=age, start=start)
+        rng = np.random.default_rng(0)
+        obs, _ = env.reset(seed=5)
+        series, rewards = [obs], []
+        for _ in range(30):
+            action = rng.uniform(env.action_space.low, env.action_space.high).astype(np.float32)
+            obs, reward, *_ = env.step(action)
+            series.append(obs)
+            rewards.append(reward)
+        np.testing.assert_array_equal(np.array(series), golden[f"{key}_obs"])
+        np.testing.assert_array_equal(np.array(rewards), golden[f"{key}_reward"])
