@@ -103,3 +103,34 @@ def test_env_switches_are_settable_saved_and_off_by_default(tmp_path):
     assert load_config(tmp_path / "config.toml") == cfg
     with pytest.raises(ValueError, match="touch"):
         make_config(9).with_overrides({"env.touch": "skin"})
+
+
+def test_exploration_settings_round_trip_and_are_off_by_default(tmp_path):
+    default = make_config(9).ppo
+    assert not default.coloured_noise and not default.use_sde and default.intrinsic == "none"
+    cfg = make_config(9).with_overrides({"ppo.noise_beta": 0.5, "ppo.noise_schedule": "linear",
+                                         "ppo.noise_beta_to": 1.0, "ppo.intrinsic": "rnd",
+                                         "ppo.intrinsic_coef": 0.5})
+    save_config(tmp_path / "config.toml", cfg)
+    loaded = load_config(tmp_path / "config.toml").ppo
+    assert loaded == cfg.ppo and loaded.noise_beta_range == (0.5, 1.0)
+    infant = make_config(9).with_overrides({"ppo.noise_schedule": "infant",
+                                            "ppo.noise_beta": 1.5}).ppo
+    assert infant.coloured_noise and infant.noise_beta_range == (0.69, 0.88)
+    sde = make_config(9).with_overrides({"ppo.use_sde": True, "ppo.sde_sample_freq": 8}).ppo
+    assert sde.use_sde and not sde.coloured_noise
+
+
+@pytest.mark.parametrize("overrides, message", [
+    ({"ppo.noise_beta": -0.1}, r"ppo.noise_beta=-0.1 is not allowed; expected a number in \[0, 2"),
+    ({"ppo.noise_beta_to": 3}, r"ppo.noise_beta_to=3 is not allowed"),
+    ({"ppo.noise_schedule": "cosine"}, r"ppo.noise_schedule='cosine' .* \['constant', 'linear'"),
+    ({"ppo.use_sde": "yes"}, r"ppo.use_sde='yes' is not allowed; expected true or false"),
+    ({"ppo.sde_sample_freq": -2}, r"ppo.sde_sample_freq=-2 is not allowed"),
+    ({"ppo.use_sde": True, "ppo.noise_beta": 1.0}, r"cannot be combined with coloured noise"),
+    ({"ppo.intrinsic": "icm"}, r"ppo.intrinsic='icm' is not allowed; expected one of \['none'"),
+    ({"ppo.intrinsic_coef": -1.0}, r"ppo.intrinsic_coef=-1.0 is not allowed"),
+])
+def test_bad_exploration_values_name_the_value(overrides, message):
+    with pytest.raises(ValueError, match=message):
+        make_config(9).with_overrides(overrides)

@@ -10,8 +10,17 @@ from infantroll.train.config import (
                                      ppo_preset,
                                      save_config,
 )
-from infantroll.train.run import RunError, make_agent, make_vec_env, resume, run_status, train
+from infantroll.train.run import (
+    RunError,
+    agent_class,
+    make_agent,
+    make_vec_env,
+    resume,
+    run_status,
+    train,
+)
 
-__all__ = ["PPO_PRESETS", "GrowthConfig", "PPOConfig", "RunError", "TrainConfig", "load_config",
+__all__ = ["PPO_PRESETS", "GrowthConfig", "PPOConfig", "RunError", "TrainConfig",
+           "agent_class", "load_config",
            "make_agent", "make_config", "make_vec_env", "ppo_preset", "resume", "run_status",
            "save_config", "train"]

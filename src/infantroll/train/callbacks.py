@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
+from infantroll.train.exploration import exploration_stats
 from infantroll.train.progress import ProgressLog, TrainingProgressBar
 
 #: Episodes averaged for "recent" statistics.
@@ -20,9 +21,12 @@ class EpisodeMetricsCallback(BaseCallback):
 
     At every rollout end it logs means over the last :data:`WINDOW` episodes to
     TensorBoard (``rollout/success_rate``, ``rollout/rho_max``, ``reward/<term>``,
-    ``time/fps``) and appends one row to ``progress.csv``. With ``episode_log`` (growth
-    runs) every finished episode's body and actuation ages go there (``episodes.csv``),
-    and each progress row and TensorBoard (``growth/body_age``) get the rollout's mean.
+    ``time/fps``, ``exploration/noise_beta``) and appends one row to ``progress.csv``
+    (with ``noise_beta``, the current noise exponent, and ``intrinsic``, the mean
+    per-step intrinsic reward added in this rollout; both 0 for plain PPO). With
+    ``episode_log`` (growth runs) every finished episode's body and actuation ages go
+    there (``episodes.csv``), and each progress row and TensorBoard (``growth/body_age``)
+    get the rollout's mean.
     """
 
     def __init__(self, log: ProgressLog, bar: TrainingProgressBar, n_envs: int,
@@ -96,6 +100,10 @@ class EpisodeMetricsCallback(BaseCallback):
         row = {"timesteps": self.num_timesteps, "episodes": self._episode_count,
                "fps": self._bar.fps(), "wall_s": self._bar.elapsed()}
         row.update({f"recent_{k}": self._recent(k) for k in keys})
+        # Exploration settings of this rollout; the intrinsic reward is kept apart from
+        # the extrinsic terms above and never enters success.
+        row.update(exploration_stats(self.model))
+        self.logger.record("exploration/noise_beta", row["noise_beta"])
         for key in keys:
             group = "reward" if key.startswith("reward_") else "rollout"
             self.logger.record(f"{group}/{key.removeprefix('reward_')}", row[f"recent_{key}"])

@@ -16,6 +16,14 @@ from infantroll.body.growth import check_age
 from infantroll.env.config import RollConfig
 from infantroll.typed import check_fields
 
+NOISE_SCHEDULES: tuple[str, ...] = ("constant", "linear", "infant")
+#: Exponent of infants' end-effector velocity spectra, 8 weeks -> 30 weeks (López et al.
+#: 2026, arXiv 2606.16590): the ``infant`` noise schedule.
+INFANT_NOISE_BETA: tuple[float, float] = (0.69, 0.88)
+#: Largest allowed noise exponent (2 = Brownian / red noise).
+MAX_NOISE_BETA = 2.0
+INTRINSIC_REWARDS: tuple[str, ...] = ("none", "rnd")
+
 
 @dataclass(frozen=True)
 class PPOConfig:
@@ -23,6 +31,21 @@ class PPOConfig:
 
     ``n_envs`` environments are stepped in one process (``DummyVecEnv``); a rollout is
     ``n_envs * n_steps`` timesteps.
+
+    Exploration (all off by default, which is SB3's white Gaussian noise):
+
+    ``noise_beta``, ``noise_schedule``, ``noise_beta_to``
+        Coloured action noise (:mod:`infantroll.train.exploration`): the Gaussian's
+        standard-normal draw comes from a per-env, per-episode 1/f^beta sequence of unit
+        variance (0 = white, 1 = pink). ``constant`` keeps ``noise_beta``; ``linear`` goes
+        from ``noise_beta`` to ``noise_beta_to`` over the run's ``total_timesteps``;
+        ``infant`` is the published infant schedule 0.69 -> 0.88 (López et al. 2026) and
+        ignores both values.
+    ``use_sde``, ``sde_sample_freq``
+        SB3's generalised state-dependent exploration (gSDE); -1 resamples once per rollout.
+    ``intrinsic``, ``intrinsic_coef``
+        ``"rnd"``: random network distillation; ``intrinsic_coef`` times the normalised
+        intrinsic reward is added to the extrinsic reward before advantages are computed.
     """
 
     learning_rate: float = 3e-4
@@ -39,6 +62,13 @@ class PPOConfig:
     net_arch: tuple[int, ...] = (64, 64)
     torch_threads: int = 1
     device: str = "cpu"
+    noise_beta: float = 0.0
+    noise_schedule: str = "constant"
+    noise_beta_to: float = 0.0
+    use_sde: bool = False
+    sde_sample_freq: int = -1
+    intrinsic: str = "none"
+    intrinsic_coef: float = 1.0
 
     def __post_init__(self) -> None:
         check_fields(self, "ppo.")  # types first, so the range checks compare numbers
@@ -59,6 +89,55 @@ class PPOConfig:
             raise ValueError(
                 f"ppo.batch_size={self.batch_size} must divide the rollout "
                 f"n_envs*n_steps={self.n_envs * self.n_steps}")
+        self._check_exploration()
+
+    def _check_exploration(self) -> None:
+        for name in ("noise_beta", "noise_beta_to"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float) \
+                    or not 0 <= value <= MAX_NOISE_BETA:
+                raise ValueError(f"ppo.{name}={value!r} is not allowed; expected a number in "
+                                 f"[0, {MAX_NOISE_BETA:g}]")
+        if self.noise_schedule not in NOISE_SCHEDULES:
+            raise ValueError(f"ppo.noise_schedule={self.noise_schedule!r} is not allowed; "
+                             f"expected one of {list(NOISE_SCHEDULES)}")
+        if not isinstance(self.use_sde, bool):
+            raise ValueError(f"ppo.use_sde={self.use_sde!r} is not allowed; expected true or "
+                             "false")
+        if isinstance(self.sde_sample_freq, bool) or int(self.sde_sample_freq) != \
+                self.sde_sample_freq or self.sde_sample_freq < -1:
+            raise ValueError(f"ppo.sde_sample_freq={self.sde_sample_freq!r} is not allowed; "
+                             "expected an integer >= -1 (-1: once per rollout)")
+        if self.use_sde and self.coloured_noise:
+            raise ValueError(f"ppo.use_sde=True cannot be combined with coloured noise "
+                             f"(ppo.noise_beta={self.noise_beta!r}, ppo.noise_schedule="
+                             f"{self.noise_schedule!r}); gSDE brings its own noise")
+        if self.intrinsic not in INTRINSIC_REWARDS:
+            raise ValueError(f"ppo.intrinsic={self.intrinsic!r} is not allowed; expected one "
+                             f"of {list(INTRINSIC_REWARDS)}")
+        coef = self.intrinsic_coef
+        if isinstance(coef, bool) or not isinstance(coef, int | float) \
+                or not math.isfinite(coef) or coef < 0:
+            raise ValueError(f"ppo.intrinsic_coef={coef!r} is not allowed; expected a finite "
+                             "number >= 0")
+
+    @property
+    def coloured_noise(self) -> bool:
+        """Whether actions are sampled with coloured (not white) Gaussian noise."""
+        if self.noise_schedule == "infant":
+            return True
+        if self.noise_schedule == "linear":
+            return self.noise_beta != 0 or self.noise_beta_to != 0
+        return self.noise_beta != 0
+
+    @property
+    def noise_beta_range(self) -> tuple[float, float]:
+        """(start, end) exponent of the noise schedule over the run."""
+        if self.noise_schedule == "infant":
+            return INFANT_NOISE_BETA
+        if self.noise_schedule == "linear":
+            return float(self.noise_beta), float(self.noise_beta_to)
+        return float(self.noise_beta), float(self.noise_beta)
 
     @property
     def rollout_size(self) -> int:

@@ -197,27 +197,82 @@ def make_agent(config: TrainConfig, vec_env: Any, tb_dir: Path | None = None) ->
     """The SB3 PPO agent the trainer uses for ``config`` on ``vec_env``.
 
     This is the one place where ``config.ppo`` becomes an agent; ``tb_dir`` (optional)
-    is where TensorBoard logs go.
+    is where TensorBoard logs go. With the default exploration settings it is SB3's
+    plain ``PPO("MlpPolicy", ...)``, bit-identical to the agent of earlier versions.
+    ``ppo.use_sde`` turns on SB3's gSDE. Coloured noise (``ppo.noise_beta`` /
+    ``ppo.noise_schedule``) or ``ppo.intrinsic = "rnd"`` give an
+    :class:`~infantroll.train.exploration.ExplorationPPO` (a ``PPO`` subclass) whose
+    ``predict(obs, deterministic=False)`` draws from the same per-env noise process as
+    rollout collection.
     """
     from stable_baselines3 import PPO
 
     p = config.ppo
-    return PPO(
-        POLICY, vec_env, learning_rate=p.learning_rate, n_steps=p.n_steps,
+    kwargs: dict[str, Any] = dict(
+        learning_rate=p.learning_rate, n_steps=p.n_steps,
         batch_size=p.batch_size, n_epochs=p.n_epochs, gamma=p.gamma, gae_lambda=p.gae_lambda,
         clip_range=p.clip_range, ent_coef=p.ent_coef, vf_coef=p.vf_coef,
         max_grad_norm=p.max_grad_norm, policy_kwargs=policy_kwargs(config),
         seed=config.seed, device=p.device, verbose=0,
         tensorboard_log=None if tb_dir is None else str(tb_dir))
+    if p.use_sde:
+        kwargs.update(use_sde=True, sde_sample_freq=p.sde_sample_freq)
+    if agent_class(config) is PPO:
+        return PPO(POLICY, vec_env, **kwargs)
+
+    from infantroll.train.exploration import ExplorationPPO
+    from infantroll.train.noise import NoiseSchedule
+
+    schedule = None
+    if p.coloured_noise:
+        start, end = p.noise_beta_range
+        # The exponent is set at each rollout start, so the schedule ends at the last
+        # rollout's start: that rollout runs at the end value.
+        schedule = NoiseSchedule(start, end,
+                                 max(config.total_timesteps - p.rollout_size, 1))
+    rnd_seed = config.seed if p.intrinsic == "rnd" else None
+    return ExplorationPPO(policy_class(config), vec_env, noise_schedule=schedule,
+                          intrinsic_coef=p.intrinsic_coef, rnd_seed=rnd_seed, **kwargs)
+
+
+def agent_class(config: TrainConfig) -> type:
+    """The SB3 algorithm class :func:`make_agent` builds for ``config`` (for ``load``)."""
+    from stable_baselines3 import PPO
+
+    if config.ppo.coloured_noise or config.ppo.intrinsic != "none":
+        from infantroll.train.exploration import ExplorationPPO
+
+        return ExplorationPPO
+    return PPO
 
 
 #: The SB3 policy of :func:`make_agent` (its class is ``PPO.policy_aliases[POLICY]``).
 POLICY = "MlpPolicy"
 
 
+def policy_class(config: TrainConfig) -> type:
+    """The policy class of :func:`make_agent`'s agent.
+
+    SB3's MLP actor-critic, or its coloured-noise subclass; both have the same weights
+    and the same deterministic actions.
+    """
+    from stable_baselines3 import PPO
+
+    if config.ppo.coloured_noise:
+        from infantroll.train.exploration import ColoredNoisePolicy
+
+        return ColoredNoisePolicy
+    return PPO.policy_aliases[POLICY]
+
+
 def policy_kwargs(config: TrainConfig) -> dict[str, Any]:
-    """``policy_kwargs`` of :func:`make_agent`'s policy."""
-    return {"net_arch": list(config.ppo.net_arch)}
+    """``policy_kwargs`` of :func:`make_agent`'s policy (built from ``config`` alone)."""
+    out: dict[str, Any] = {"net_arch": list(config.ppo.net_arch)}
+    if config.ppo.coloured_noise:
+        out.update(noise_beta=config.ppo.noise_beta_range[0],
+                   noise_length=config.env.max_steps, noise_seed=config.seed,
+                   n_envs=config.ppo.n_envs)
+    return out
 
 
 def load_policy_weights(config: TrainConfig, model_path: Path) -> Any:
@@ -238,7 +293,6 @@ def load_policy_weights(config: TrainConfig, model_path: Path) -> Any:
     import pickle
 
     import torch
-    from stable_baselines3 import PPO
 
     from infantroll.env import RollEnv
 
@@ -259,8 +313,9 @@ def load_policy_weights(config: TrainConfig, model_path: Path) -> Any:
     finally:
         env.close()
     # The learning rate only feeds the optimizer, which evaluation never steps.
-    policy = PPO.policy_aliases[POLICY](*spaces, lambda _: config.ppo.learning_rate,
-                                        **policy_kwargs(config))
+    # As PPO builds it (gSDE changes the shape of log_std).
+    policy = policy_class(config)(*spaces, lambda _: config.ppo.learning_rate,
+                                  use_sde=config.ppo.use_sde, **policy_kwargs(config))
     try:
         policy.load_state_dict(weights)
     except (RuntimeError, TypeError, AttributeError) as exc:
@@ -270,16 +325,14 @@ def load_policy_weights(config: TrainConfig, model_path: Path) -> Any:
     return policy
 
 
-def _load_latest(run_dir: Path, vec_env: Any, meta: dict[str, Any], *,
+def _load_latest(run_dir: Path, vec_env: Any, meta: dict[str, Any], config: TrainConfig, *,
                  trust: bool) -> tuple[Any, Path] | None:
-    from stable_baselines3 import PPO
-
     found = checkpoints(run_dir)
     for _, path in reversed(found):
         if _readable(path):
             if not trust:
                 check_trusted(run_dir, path, meta)
-            return PPO.load(path, env=vec_env, device="cpu"), path
+            return agent_class(config).load(path, env=vec_env, device="cpu"), path
     if found:
         raise RunError(f"every checkpoint in {run_dir / CHECKPOINT_DIR} is corrupt; "
                        "delete them to restart the run from scratch")
@@ -407,7 +460,7 @@ def _train_into(run_dir: Path, config: TrainConfig, *, progress: bool, trust: bo
     torch.set_num_threads(config.ppo.torch_threads)
     vec_env = make_vec_env(config)
     meta = read_meta(run_dir)
-    loaded = _load_latest(run_dir, vec_env, meta, trust=trust)
+    loaded = _load_latest(run_dir, vec_env, meta, config, trust=trust)
     if loaded:
         model, checkpoint = loaded
         model.tensorboard_log = str(run_dir / "tb")

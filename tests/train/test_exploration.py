@@ -1,0 +1,144 @@
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback
+
+from infantroll.train import make_agent, make_config, make_vec_env, train
+from infantroll.train.exploration import ColoredNoisePolicy, ExplorationPPO
+
+TINY = {"ppo.n_steps": 128, "ppo.batch_size": 64, "env.max_steps": 100, "ppo.n_envs": 2}
+
+
+@pytest.fixture(autouse=True, scope="module")
+def one_torch_thread():
+    # What the trainer does (ppo.torch_threads = 1); on 2 shared cores it is much faster.
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
+def _config(seed=0, steps=512, **over):
+    return make_config(9, seed=seed, steps=steps).with_overrides({**TINY, **over})
+
+
+class AppliedNoise(BaseCallback):
+    """Reconstructs eps = (action - mean) / std of every step actually taken."""
+
+    def __init__(self):
+        super().__init__()
+        self.eps, self.starts = [], []
+
+    def _on_step(self):
+        with torch.no_grad():
+            dist = self.model.policy.get_distribution(self.locals["obs_tensor"]).distribution
+            actions = torch.as_tensor(self.locals["actions"])
+            self.eps.append(((actions - dist.mean) / dist.stddev).numpy())
+        self.starts.append(np.array(self.model._last_episode_starts, dtype=bool))
+        return True
+
+
+def _lag1(callback):
+    eps, starts = np.stack(callback.eps), np.stack(callback.starts)  # (T, envs, act)
+    same_episode = ~starts[1:]  # step t+1 continues step t's episode
+    a, b = eps[:-1][same_episode], eps[1:][same_episode]
+    return float(np.mean([np.corrcoef(a[:, k], b[:, k])[0, 1] for k in range(a.shape[1])]))
+
+
+@pytest.fixture(scope="module")
+def lag1():
+    out = {}
+    for beta in (0.0, 1.0):
+        config = _config(**{"ppo.noise_beta": beta})
+        recorder = AppliedNoise()
+        make_agent(config, make_vec_env(config)).learn(256, callback=recorder)
+        out[beta] = _lag1(recorder)
+    return out
+
+
+def test_pink_noise_applied_in_rollouts_is_autocorrelated(lag1):
+    print(f"lag-1 autocorrelation of applied noise: beta=1 {lag1[1.0]:.3f}, "
+          f"beta=0 {lag1[0.0]:.3f}")
+    assert lag1[1.0] > 0.5  # pink noise in 100-step episodes: 0.63 here (0.8 at 16k steps)
+    assert abs(lag1[0.0]) < 0.05
+
+
+def test_defaults_give_todays_agent_bit_identical():
+    config = _config()
+    agent = make_agent(config, make_vec_env(config))
+    assert type(agent) is PPO and type(agent.policy).__name__ == "ActorCriticPolicy"
+    agent.learn(256)  # before the next agent re-seeds torch's global generator
+    p = config.ppo
+    # The agent exactly as make_agent built it before exploration options existed.
+    today = PPO("MlpPolicy", make_vec_env(config), learning_rate=p.learning_rate,
+                n_steps=p.n_steps, batch_size=p.batch_size, n_epochs=p.n_epochs,
+                gamma=p.gamma, gae_lambda=p.gae_lambda, clip_range=p.clip_range,
+                ent_coef=p.ent_coef, vf_coef=p.vf_coef, max_grad_norm=p.max_grad_norm,
+                policy_kwargs={"net_arch": list(p.net_arch)}, seed=config.seed,
+                device=p.device, verbose=0)
+    today.learn(256)
+    for (name, a), (_, b) in zip(agent.policy.state_dict().items(),
+                                 today.policy.state_dict().items()):
+        assert torch.equal(a, b), name
+
+
+def _weights(run):
+    return PPO.load(run / "model.zip", device="cpu").policy.state_dict()
+
+
+def test_same_seed_same_run_and_schedule_reaches_its_end(tmp_path):
+    config = _config(**{"ppo.noise_schedule": "infant"})
+    a = train(config, tmp_path / "a", progress=False)
+    b = train(config, tmp_path / "b", progress=False)
+    for key, value in _weights(a).items():
+        assert torch.equal(value, _weights(b)[key]), key
+    progress = pd.read_csv(a / "progress.csv")
+    assert progress["noise_beta"].iloc[0] == pytest.approx(0.69)
+    assert progress["noise_beta"].iloc[-1] == pytest.approx(0.88)
+    assert progress["noise_beta"].is_monotonic_increasing
+    assert (progress["intrinsic"] == 0).all()
+    other = train(_config(seed=1, **{"ppo.noise_schedule": "infant"}), tmp_path / "c",
+                  progress=False)
+    assert not torch.equal(_weights(other)["action_net.weight"],
+                           _weights(a)["action_net.weight"])
+
+
+def test_stochastic_predict_consumes_the_per_env_sequences():
+    config = _config(**{"ppo.noise_beta": 1.0})
+    agent = make_agent(config, make_vec_env(config))
+    assert isinstance(agent, ExplorationPPO) and isinstance(agent.policy, ColoredNoisePolicy)
+    obs = np.zeros((2, agent.observation_space.shape[0]), dtype=np.float32)
+    first, _ = agent.predict(obs, deterministic=False)
+    second, _ = agent.predict(obs, deterministic=False)
+    assert not np.allclose(first, second)
+    twin = make_agent(config, make_vec_env(config))
+    np.testing.assert_allclose(twin.predict(obs, deterministic=False)[0], first)
+    # episode_start restarts a sequence from the env's generator: a fresh draw, not a repeat
+    third, _ = agent.predict(obs, episode_start=np.array([True, False]), deterministic=False)
+    np.testing.assert_allclose(twin.predict(obs)[0][1], second[1])
+    assert not np.allclose(third[0], twin.predict(obs)[0][0])
+    mean, _ = agent.predict(obs, deterministic=True)
+    np.testing.assert_array_equal(mean, agent.predict(obs, deterministic=True)[0])
+
+
+def test_rnd_adds_a_logged_bonus_before_advantages(tmp_path):
+    config = _config(steps=384, **{"ppo.intrinsic": "rnd", "ppo.intrinsic_coef": 2.0})
+    run = train(config, tmp_path / "rnd", progress=False)
+    progress = pd.read_csv(run / "progress.csv")
+    assert (progress["intrinsic"] > 0).all() and (progress["noise_beta"] == 0).all()
+    # extrinsic terms and success are the env's own: the bonus is not in them
+    assert {"recent_return", "recent_success"} <= set(progress)
+    agent = make_agent(config, make_vec_env(config))
+    agent.learn(128)  # one rollout: rewards in the buffer = extrinsic + bonus
+    buffer = agent.rollout_buffer
+    assert agent.last_intrinsic == pytest.approx(progress["intrinsic"].iloc[0], rel=1e-6)
+    gap = buffer.returns - buffer.values
+    np.testing.assert_allclose(gap, buffer.advantages, rtol=1e-5, atol=1e-5)
+
+
+def test_gsde_is_sb3s_own():
+    config = _config(**{"ppo.use_sde": True, "ppo.sde_sample_freq": 4})
+    agent = make_agent(config, make_vec_env(config))
+    assert type(agent) is PPO and agent.use_sde and agent.sde_sample_freq == 4
