@@ -105,7 +105,7 @@ def test_presets_match_the_paper_and_stay_small():
     assert {lr for a, lr in sweep if a == 0.02} == {5e-5, 1e-4, 2e-4, 3e-4, 1e-3}
     quick = preset("quick")
     assert quick.n_runs <= 8 and quick.timesteps <= 25_000
-    assert set(PRESETS) == {"paper", "quick"}
+    assert set(PRESETS) == {"paper", "quick", "exploration", "exploration_quick"}
 
 
 def test_load_spec_accepts_preset_names_and_explains_unknown_sources(tmp_path):
@@ -174,3 +174,34 @@ def test_bad_switch_in_a_condition_names_it():
         spec_from_dict({"name": "x", "conditions": [{"body_age": 9, "motor_delay_ms": 3}]})
     with pytest.raises(ValueError, match=r"conditions\[0\].growth"):
         spec_from_dict({"name": "x", "conditions": [{"growth": {"body_from": 3}}]})
+
+
+def test_exploration_settings_are_condition_keys():
+    values = tiny_values(ages=(9,))
+    values["conditions"] = [{"body_age": 9}, {"body_age": 9, "noise_beta": 1.0},
+                            {"body_age": 9, "noise_schedule": "infant"},
+                            {"body_age": 9, "use_sde": True, "sde_sample_freq": 4},
+                            {"body_age": 9, "intrinsic": "rnd", "intrinsic_coef": 0.5}]
+    spec = spec_from_dict(values)
+    names = [c.name for c in spec.conditions]
+    assert names == ["age9", "age9_pink", "age9_infant", "age9_gsde", "age9_rnd"]
+    configs = [spec.train_config(c, 0).ppo for c in spec.conditions]
+    assert [p.exploration for p in configs] == ["white", "pink", "infant", "gsde", "rnd"]
+    assert configs[3].sde_sample_freq == 4 and configs[4].intrinsic_coef == 0.5
+    assert spec_from_dict(spec.to_dict()) == spec
+    values["conditions"] = [{"body_age": 9, "noise_beta": 5.0}]
+    with pytest.raises(ValueError, match=r"conditions\[0\]: ppo.noise_beta=5.0 is not allowed"):
+        spec_from_dict(values)
+    values["conditions"] = [{"body_age": 9, "noise_beta": 1.0}, {"body_age": 9, "noise_beta": 1}]
+    with pytest.raises(ValueError, match="unique|same ages"):
+        spec_from_dict(values)
+
+
+def test_exploration_presets():
+    study = preset("exploration")
+    assert study.timesteps == 1_000_000 and study.n_runs == 2 * 6 * 6
+    labels = {(c.body_age, study.train_config(c, 0).ppo.exploration) for c in study.conditions}
+    assert labels == {(age, m) for age in (6.0, 9.0)
+                      for m in ("white", "beta0.5", "pink", "infant", "gsde", "rnd")}
+    small = preset("exploration_quick")
+    assert small.n_runs == 6 and small.timesteps <= 8192

@@ -1,4 +1,7 @@
-"""Built-in experiment specs: ``paper`` (the whole study) and ``quick`` (minutes).
+"""Built-in experiment specs: ``paper``, ``quick``, ``exploration``, ``exploration_quick``.
+
+``quick`` runs in minutes; ``exploration`` compares exploration methods (below) and
+``exploration_quick`` is its minutes-long variant.
 
 ``paper`` follows the paper and the authors' scripts (real-infant-data.md §3.10-3.12,
 §5.4, §6):
@@ -67,9 +70,61 @@ def quick_values() -> dict[str, Any]:
     }
 
 
+#: Exploration methods of the ``exploration`` study, as condition settings: SB3's white
+#: noise, coloured noise at beta 0.5 (best on average in Hollenstein et al. 2024) and 1
+#: (pink), the infant schedule 0.69 -> 0.88 (López et al. 2026), gSDE and RND.
+EXPLORATION_METHODS: Mapping[str, Mapping[str, Any]] = MappingProxyType({
+    "white": {},
+    "beta0.5": {"noise_beta": 0.5},
+    "pink": {"noise_beta": 1.0},
+    "infant": {"noise_schedule": "infant"},
+    "gsde": {"use_sde": True},
+    "rnd": {"intrinsic": "rnd"},
+})
+
+
+def _exploration_conditions(ages: tuple[float, ...]) -> list[dict[str, Any]]:
+    return [{"body_age": age, **settings} for age in ages
+            for settings in EXPLORATION_METHODS.values()]
+
+
+def exploration_values() -> dict[str, Any]:
+    """The ``exploration`` spec: 6- and 9-month bodies x six exploration methods x 6 seeds.
+
+    Paper preset and budget (1e6 timesteps); matched evaluation with 40 success and 100
+    pattern episodes, so the report compares learning curves, final success, time to
+    side-lying and unique patterns per model across methods.
+    """
+    return {
+        "name": "exploration",
+        "seeds": 6,
+        "timesteps": 1_000_000,
+        "checkpoint_every": 100_000,
+        "preset": "paper",
+        "conditions": _exploration_conditions((6, 9)),
+        "evaluation": {"episodes": 40, "embodiments": "matched", "pattern_episodes": 100},
+    }
+
+
+def exploration_quick_values() -> dict[str, Any]:
+    """A minutes-long variant of ``exploration`` (9 months only, one seed, tiny budget)."""
+    return {
+        "name": "exploration_quick",
+        "seeds": [0],
+        "timesteps": 4096,
+        "checkpoint_every": 4096,
+        "preset": "fast",
+        "conditions": _exploration_conditions((9,)),
+        "env": {"max_steps": 100},
+        "evaluation": {"episodes": 2, "embodiments": "matched"},
+    }
+
+
 PRESETS: Mapping[str, Callable[[], dict[str, Any]]] = MappingProxyType({
     "paper": paper_values,
     "quick": quick_values,
+    "exploration": exploration_values,
+    "exploration_quick": exploration_quick_values,
 })
 
 

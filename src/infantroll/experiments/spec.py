@@ -11,7 +11,9 @@ A spec is a TOML file (or a built-in preset, :mod:`infantroll.experiments.preset
     # optional: actuation_age, alpha, lr, preset, seeds, name, and the switches
     # start ("supine" | "prone"), motor_delay_ms, sensor_delay_ms, touch ("off" |
     # "segments"), incline_deg, incline_axis ("lateral" | "sagittal") and
-    # growth = {body_from = 3, body_to = 9, ...} (body_age then defaults to body_to)
+    # growth = {body_from = 3, body_to = 9, ...} (body_age then defaults to body_to);
+    # the exploration settings of PPOConfig: noise_beta, noise_schedule, noise_beta_to,
+    # use_sde, sde_sample_freq, intrinsic, intrinsic_coef
     [[conditions]]
     body_age = 9
     [evaluation]
@@ -61,6 +63,10 @@ _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 #: Effort-penalty weight of a condition that sets none (the paper's 0.02).
 DEFAULT_ALPHA = RollConfig().alpha
 _DEFAULT_CHECKPOINT = 100_000
+#: PPO settings a condition may set itself (exploration methods are study conditions).
+EXPLORATION_KEYS: tuple[str, ...] = ("noise_beta", "noise_schedule", "noise_beta_to",
+                                     "use_sde", "sde_sample_freq", "intrinsic",
+                                     "intrinsic_coef")
 
 
 # -- typed readers ---------------------------------------------------------------------
@@ -168,6 +174,10 @@ class Condition:
         Growth during training (:class:`infantroll.train.GrowthConfig` fields), sorted;
         empty for none. Adds ``_grow<from>-<to>`` to the default name; ``body_age`` /
         ``actuation_age`` are then the final (evaluation) ages.
+    ppo : tuple of (str, value)
+        Exploration settings of this condition (:data:`EXPLORATION_KEYS`), applied after
+        the spec's ``[ppo]`` table; the default name gets the method's label
+        (``_pink``, ``_infant``, ``_gsde``, ...).
     """
 
     name: str
@@ -179,6 +189,7 @@ class Condition:
     seeds: tuple[int, ...]
     switches: tuple[tuple[str, Any], ...] = ()
     growth: tuple[tuple[str, Any], ...] = ()
+    ppo: tuple[tuple[str, Any], ...] = ()
 
     @property
     def matched(self) -> bool:
@@ -191,6 +202,7 @@ class Condition:
                "actuation_age": self.actuation_age, "alpha": self.alpha, "lr": self.lr,
                "preset": self.preset, "seeds": list(self.seeds)}
         out.update(dict(self.switches))
+        out.update(dict(self.ppo))
         if self.growth:
             out["growth"] = dict(self.growth)
         return out
@@ -203,8 +215,8 @@ class Condition:
 #: Task switches a condition may set (issue 11); off by default.
 SWITCH_KEYS: tuple[str, ...] = ("start", "motor_delay_ms", "sensor_delay_ms", "touch",
                                 "incline_deg", "incline_axis")
-_CONDITION_KEYS = [f.name for f in fields(Condition) if f.name != "switches"] + list(
-    SWITCH_KEYS)
+_CONDITION_KEYS = [f.name for f in fields(Condition) if f.name not in ("switches", "ppo")] + [
+    *SWITCH_KEYS, *EXPLORATION_KEYS]
 
 
 def describe_switches(switches: dict[str, Any], growth: dict[str, Any]) -> str:
@@ -351,7 +363,7 @@ class ExperimentSpec:
         taken = {_setting(c) for c in self.conditions}
         out: list[Condition] = []
         for alpha, lr in points:
-            setting = (s.body_age, s.actuation_age, alpha, lr, s.preset, (), ())
+            setting = (s.body_age, s.actuation_age, alpha, lr, s.preset, (), (), ())
             if setting in taken:
                 continue
             taken.add(setting)
@@ -399,7 +411,7 @@ class ExperimentSpec:
                              preset=condition.preset, seed=seed, steps=self.timesteps,
                              checkpoint_every=self.checkpoint_every, alpha=condition.alpha,
                              growth=growth, **env)
-        overrides = {f"ppo.{k}": v for k, v in self.ppo}
+        overrides = {f"ppo.{k}": v for k, v in (*self.ppo, *condition.ppo)}
         overrides["ppo.learning_rate"] = condition.lr
         return config.with_overrides(overrides)
 
@@ -439,7 +451,24 @@ class ExperimentSpec:
 
 
 def _setting(c: Condition) -> tuple[Any, ...]:
-    return (c.body_age, c.actuation_age, c.alpha, c.lr, c.preset, c.switches, c.growth)
+    return (c.body_age, c.actuation_age, c.alpha, c.lr, c.preset, c.switches, c.growth,
+            c.ppo)
+
+
+def _exploration(values: dict[str, Any], where: str) -> tuple[tuple[str, Any], ...]:
+    settings = tuple(sorted((k, values[k]) for k in EXPLORATION_KEYS if k in values))
+    try:
+        PPOConfig(**dict(settings))
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"{where}: {err}") from None
+    return settings
+
+
+def _exploration_suffix(settings: tuple[tuple[str, Any], ...]) -> str:
+    if not settings:
+        return ""
+    label = PPOConfig(**dict(settings)).exploration
+    return "" if label == "white" else "_" + label.replace("+", "_")
 
 
 def _default_name(body: float, act: float, alpha: float, lr: float, preset: str,
@@ -541,10 +570,12 @@ def _condition(values: Any, i: int, seeds: tuple[int, ...], preset: str,
     lr = _float(values.get("lr", ppo_preset(cond_preset).learning_rate), f"{where}.lr",
                 positive=True)
     cond_seeds = _seeds(values["seeds"], f"{where}.seeds") if "seeds" in values else seeds
-    name = values.get("name") or _default_name(body, act, alpha, lr, cond_preset, preset,
-                                               switches, growth)
+    exploration = _exploration(values, where)
+    name = values.get("name") or (_default_name(body, act, alpha, lr, cond_preset, preset,
+                                                switches, growth)
+                                  + _exploration_suffix(exploration))
     return Condition(_check_name(_str(name, f"{where}.name"), f"{where}.name"), body, act,
-                     alpha, lr, cond_preset, cond_seeds, switches, growth)
+                     alpha, lr, cond_preset, cond_seeds, switches, growth, exploration)
 
 
 def _evaluation(values: Any) -> EvaluationPlan:
@@ -674,8 +705,8 @@ def _check_unique(spec: ExperimentSpec) -> None:
                          "in [[conditions]])")
     settings = [_setting(c) for c in spec.conditions]
     if len(set(settings)) != len(settings):
-        raise ValueError("two [[conditions]] have the same ages, alpha, lr, preset, switches "
-                         "and growth")
+        raise ValueError("two [[conditions]] have the same ages, alpha, lr, preset, switches, "
+                         "growth and exploration settings")
 
 
 def load_spec(source: str | Path) -> ExperimentSpec:

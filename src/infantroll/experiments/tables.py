@@ -9,9 +9,10 @@ Tables
 ------
 ``runs``
     One row per planned run (failed ones included, with NaN metrics): condition, role,
-    seed, ages, alpha, lr, status; success over the first ``episodes`` of the trained
-    embodiment (``success_rate``, ``successful_model`` >= 75 %, durations to side-lying,
-    laterality); velocities and unique-pattern counts over the pattern episodes.
+    seed, ages, alpha, lr, exploration method (``PPOConfig.exploration``), status;
+    success over the first ``episodes`` of the trained embodiment (``success_rate``,
+    ``successful_model`` >= 75 %, durations to side-lying, laterality); velocities and
+    unique-pattern counts over the pattern episodes.
 ``episodes``
     Every analysed episode of every embodiment (``seed`` is the episode's reset seed,
     ``train_seed`` the run's), with flags ``matched`` (trained
@@ -69,7 +70,7 @@ TABLES: tuple[str, ...] = ("runs", "episodes", "conditions", "grid", "patterns",
 RESULT_TABLES: tuple[str, ...] = tuple(t for t in TABLES if t != "jobs")
 LIMBS: tuple[str, ...] = ("TR", "IA", "CA", "IL", "CL")
 _CURVE_COLUMNS = ("timesteps", "episodes", "recent_success", "recent_return",
-                  "recent_rho_max", "recent_length")
+                  "recent_rho_max", "recent_length", "noise_beta", "intrinsic")
 _SUCCESS_COLUMNS = ["n_episodes", "n_success", "success_rate", "successful_model",
                     "laterality_index", "n_left", "n_right"] + [
     f"duration_s_{s}" for s in ("n", "mean", "sd", "median", "min", "max")]
@@ -101,7 +102,8 @@ def run_row(spec: ExperimentSpec, job: Job, status: str,
             "seed": job.seed, "train_body_age": c.body_age,
             "train_actuation_age": c.actuation_age, "alpha": c.alpha, "lr": c.lr,
             "preset": c.preset, "start": job.config.env.start,
-            "switches": spec.switches(c), "timesteps": job.config.total_timesteps,
+            "switches": spec.switches(c), "exploration": job.config.ppo.exploration,
+            "timesteps": job.config.total_timesteps,
             "single_model": single == (job.condition, job.seed), "status": status}
 
 
@@ -226,6 +228,7 @@ def conditions_table(spec: ExperimentSpec, info: pd.DataFrame,
                      "train_body_age": c.body_age, "train_actuation_age": c.actuation_age,
                      "alpha": c.alpha, "lr": c.lr, "preset": c.preset,
                      "start": config.env.start, "switches": spec.switches(c),
+                     "exploration": config.ppo.exploration,
                      "n_runs": len(runs), "n_done": int((runs["status"] == "done").sum()),
                      "n_failed": int((runs["status"] == "failed").sum())})
     base = pd.DataFrame(rows)
@@ -377,14 +380,15 @@ def learning_curves(jobs: Sequence[Job], info: pd.DataFrame) -> pd.DataFrame:
             continue
         frame = pd.read_csv(path)
         frame = frame[[c for c in _CURVE_COLUMNS if c in frame.columns]].copy()
-        for col in ("train_body_age", "lr", "alpha", "seed", "role", "condition"):
+        for col in ("exploration", "train_body_age", "lr", "alpha", "seed", "role",
+                    "condition"):
             frame.insert(0, col, meta.at[job.job_id, col])
         frame.insert(0, "run", job.job_id)
         frames.append(frame)
     if not frames:
         return pd.DataFrame({c: pd.Series(dtype=float) for c in
                              ("run", "condition", "role", "seed", "alpha", "lr",
-                              "train_body_age", *_CURVE_COLUMNS)})
+                              "train_body_age", "exploration", *_CURVE_COLUMNS)})
     return pd.concat(frames, ignore_index=True)
 
 

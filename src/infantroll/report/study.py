@@ -21,6 +21,12 @@ from infantroll.experiments.progress import format_seconds
 from infantroll.experiments.spec import ExperimentSpec, read_spec_file
 from infantroll.experiments.tables import load_tables
 from infantroll.figures.embodiment import grid_shares
+from infantroll.figures.exploration import (
+    LEARNED_SUCCESS,
+    exploration_comparison,
+    exploration_summary,
+    methods,
+)
 from infantroll.figures.paper import infant_groups, paper_figures
 from infantroll.figures.patterns import jsd_intervals
 from infantroll.figures.sensitivity import sensitivity_figure
@@ -302,6 +308,33 @@ def _switch_panels(doc: Document, tables: Tables, out: Path) -> list[Path]:
     return written
 
 
+def _exploration(doc: Document, tables: Tables, out: Path) -> list[Path]:
+    runs = tables["runs"]
+    if "exploration" not in runs or len(methods(runs)) < 2:
+        return []
+    curves = tables["learning_curves"]
+    key = "exploration_methods"
+    written = save_figure(exploration_comparison(runs, curves), out / FIGURES_DIR / key)
+    doc.add(Heading("Exploration methods", level=3),
+            Image(f"{FIGURES_DIR}/{key}.png",
+                  "Training success over timesteps (mean over seeds; dotted: "
+                  f"{LEARNED_SUCCESS:.0%}), deterministic success, median time to "
+                  "side-lying and unique patterns per model, per exploration method."))
+    rows = exploration_summary(runs, curves)
+    doc.table(("method", "age", "models", "mean success", "successful", "side-lying (s)",
+               "unique patterns", f"reached {LEARNED_SUCCESS:.0%}", "median timesteps"),
+              [(r.exploration, f"{r.train_body_age:g} mo", r.n_models,
+                pct(r.mean_success_rate), pct(r.share_successful_models),
+                _num(r.median_side_lying_s), _num(r.mean_unique_patterns),
+                f"{r.n_reached}/{r.n_models}", _num(r.median_steps_to_success, ",.0f"))
+               for r in rows.itertuples()])
+    doc.add(Paragraph(f"Training success is the mean over the last 100 training episodes; "
+                      f"'reached' counts runs where it got to {LEARNED_SUCCESS:.0%}. The "
+                      "intrinsic (RND) reward never enters success or the extrinsic reward "
+                      "terms."))
+    return written
+
+
 def _failures(doc: Document, tables: Tables) -> None:
     jobs = tables["jobs"]
     bad = jobs[jobs["status"] != "done"]
@@ -382,6 +415,7 @@ def build_report(exp_dir: Path, tables: Tables, spec: ExperimentSpec, *,
     _findings(doc, tables)
     _figures(doc, tables, out, assignment)
     _switch_panels(doc, tables, out)
+    _exploration(doc, tables, out)
     _timings(doc, tables)
     _sensitivity(doc, exp_dir, out)
     _failures(doc, tables)

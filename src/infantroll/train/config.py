@@ -140,6 +140,26 @@ class PPOConfig:
         return float(self.noise_beta), float(self.noise_beta)
 
     @property
+    def exploration(self) -> str:
+        """Short label of the exploration method (``white``, ``pink``, ``infant``, ...).
+
+        ``beta<b>`` is a constant exponent other than 0 and 1, ``beta<a>-<b>`` a linear
+        schedule; ``gsde``, ``rnd``; combinations are joined by ``+``.
+        """
+        start, end = self.noise_beta_range
+        if self.noise_schedule == "infant":
+            parts = ["infant"]
+        elif start != end:
+            parts = [f"beta{start:g}-{end:g}"]
+        else:
+            parts = [{0.0: "white", 1.0: "pink"}.get(start, f"beta{start:g}")]
+        if self.use_sde:
+            parts = ["gsde"]
+        if self.intrinsic != "none":
+            parts = [p for p in parts if p != "white"] + [self.intrinsic]
+        return "+".join(parts)
+
+    @property
     def rollout_size(self) -> int:
         """Timesteps collected between two updates."""
         return self.n_envs * self.n_steps
