@@ -120,6 +120,8 @@ class PPOConfig:
                 or not math.isfinite(coef) or coef < 0:
             raise ValueError(f"ppo.intrinsic_coef={coef!r} is not allowed; expected a finite "
                              "number >= 0")
+        for name in ("noise_beta", "noise_beta_to", "intrinsic_coef"):
+            object.__setattr__(self, name, float(getattr(self, name)))  # TOML may give ints
 
     @property
     def coloured_noise(self) -> bool:
