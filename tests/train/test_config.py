@@ -127,6 +127,7 @@ def test_exploration_settings_round_trip_and_are_off_by_default(tmp_path):
     ({"ppo.noise_schedule": "cosine"}, r"ppo.noise_schedule='cosine' .* \['constant', 'linear'"),
     ({"ppo.use_sde": "yes"}, r"ppo.use_sde='yes' is not allowed; expected true or false"),
     ({"ppo.sde_sample_freq": -2}, r"ppo.sde_sample_freq=-2 is not allowed"),
+    ({"ppo.sde_sample_freq": "x"}, r"ppo.sde_sample_freq=.x. is not allowed"),
     ({"ppo.use_sde": True, "ppo.noise_beta": 1.0}, r"cannot be combined with coloured noise"),
     ({"ppo.intrinsic": "icm"}, r"ppo.intrinsic='icm' is not allowed; expected one of \['none'"),
     ({"ppo.intrinsic_coef": -1.0}, r"ppo.intrinsic_coef=-1.0 is not allowed"),

@@ -104,10 +104,10 @@ class PPOConfig:
         if not isinstance(self.use_sde, bool):
             raise ValueError(f"ppo.use_sde={self.use_sde!r} is not allowed; expected true or "
                              "false")
-        if isinstance(self.sde_sample_freq, bool) or int(self.sde_sample_freq) != \
-                self.sde_sample_freq or self.sde_sample_freq < -1:
-            raise ValueError(f"ppo.sde_sample_freq={self.sde_sample_freq!r} is not allowed; "
-                             "expected an integer >= -1 (-1: once per rollout)")
+        freq = self.sde_sample_freq
+        if isinstance(freq, bool) or not isinstance(freq, int) or freq < -1:
+            raise ValueError(f"ppo.sde_sample_freq={freq!r} is not allowed; expected an "
+                             "integer >= -1 (-1: once per rollout)")
         if self.use_sde and self.coloured_noise:
             raise ValueError(f"ppo.use_sde=True cannot be combined with coloured noise "
                              f"(ppo.noise_beta={self.noise_beta!r}, ppo.noise_schedule="
