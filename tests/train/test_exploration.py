@@ -142,3 +142,12 @@ def test_gsde_is_sb3s_own():
     config = _config(**{"ppo.use_sde": True, "ppo.sde_sample_freq": 4})
     agent = make_agent(config, make_vec_env(config))
     assert type(agent) is PPO and agent.use_sde and agent.sde_sample_freq == 4
+
+
+def test_a_batch_of_another_size_leaves_the_training_sequences_alone():
+    config = _config(**{"ppo.noise_beta": 1.0})
+    agent, twin = (make_agent(config, make_vec_env(config)) for _ in range(2))
+    obs = np.zeros((2, agent.observation_space.shape[0]), dtype=np.float32)
+    agent.predict(obs[:1], episode_start=np.array([True]), deterministic=False)  # 1 env
+    np.testing.assert_allclose(agent.predict(obs, deterministic=False)[0],
+                               twin.predict(obs, deterministic=False)[0])

@@ -37,20 +37,37 @@ from infantroll.train.rnd import RND
 
 
 class ColoredGaussianDistribution(DiagGaussianDistribution):
-    """Diagonal Gaussian whose samples use ``noise``'s coloured draws as their ``eps``."""
+    """Diagonal Gaussian whose samples use coloured draws as their ``eps``.
+
+    ``noise`` serves batches of its ``n_envs`` (rollouts and ``predict`` on the training
+    envs); a batch of another size (e.g. one env at evaluation) gets a process of its
+    own, with the same seed and the current exponent, so it never disturbs the training
+    envs' sequences.
+    """
 
     def __init__(self, action_dim: int, noise: ColoredNoiseProcess) -> None:
         super().__init__(action_dim)
         self.noise = noise
+        self._others: dict[int, ColoredNoiseProcess] = {}
+
+    def process_for(self, n_envs: int) -> ColoredNoiseProcess:
+        """The noise process serving batches of ``n_envs`` observations."""
+        if n_envs == self.noise.n_envs:
+            return self.noise
+        if n_envs not in self._others:
+            self._others[n_envs] = ColoredNoiseProcess(
+                self.noise.beta, self.noise.action_dim, self.noise.length, self.noise.seed,
+                n_envs)
+        other = self._others[n_envs]
+        other.beta = self.noise.beta
+        return other
 
     def sample(self) -> torch.Tensor:
         """``mean + std * eps``, ``eps`` the next sample of each env's sequence."""
         mean = self.distribution.mean
-        if mean.shape[0] != self.noise.n_envs:
-            # A batch of another size (e.g. one env at evaluation) gets its own envs.
-            self.noise.resize(mean.shape[0])
-        eps = torch.as_tensor(self.noise.sample(), dtype=mean.dtype, device=mean.device)
-        return mean + self.distribution.stddev * eps
+        eps = self.process_for(mean.shape[0]).sample()
+        eps_t = torch.as_tensor(eps, dtype=mean.dtype, device=mean.device)
+        return mean + self.distribution.stddev * eps_t
 
 
 class ColoredNoisePolicy(ActorCriticPolicy):
@@ -87,9 +104,7 @@ class ColoredNoisePolicy(ActorCriticPolicy):
         """SB3's ``predict``; envs flagged in ``episode_start`` start fresh sequences."""
         if episode_start is not None and not deterministic:
             flags = np.asarray(episode_start, dtype=bool).reshape(-1)
-            if flags.shape[0] != self.noise.n_envs:
-                self.noise.resize(flags.shape[0])
-            self.noise.reset(flags)
+            self.action_dist.process_for(flags.shape[0]).reset(flags)
         return super().predict(observation, state, episode_start, deterministic)
 
 
