@@ -90,8 +90,8 @@ def exploration_comparison(runs: pd.DataFrame, curves: pd.DataFrame) -> Figure:
     top, bottom = fig.subfigures(2, 1, height_ratios=[1.1, 1.0])
     for ax, age in zip(np.atleast_1d(top.subplots(1, len(ages))), ages, strict=True):
         _curves(ax, curves, age)
-    panels = (("mean_success_rate", "final success (%)", 100.0),
-              ("median_side_lying_s", "time to side-lying (s)", 1.0),
+    panels = (("mean_success_rate", "deterministic success (%)", 100.0),
+              ("median_side_lying_s", "median time to side-lying (s)", 1.0),
               ("mean_unique_patterns", "unique patterns per model", 1.0))
     for ax, (column, label, scale) in zip(bottom.subplots(1, 3), panels, strict=True):
         _bars(ax, summary, column, label, scale)
