@@ -123,7 +123,7 @@ def test_exploration_settings_round_trip_and_are_off_by_default(tmp_path):
 
 @pytest.mark.parametrize("overrides, message", [
     ({"ppo.noise_beta": -0.1}, r"ppo.noise_beta=-0.1 is not allowed; expected a number in \[0, 2"),
-    ({"ppo.noise_beta_to": 3}, r"ppo.noise_beta_to=3 is not allowed"),
+    ({"ppo.noise_beta_to": 3}, r"ppo.noise_beta_to=3(.0)? is not allowed"),
     ({"ppo.noise_schedule": "cosine"}, r"ppo.noise_schedule='cosine' .* \['constant', 'linear'"),
     ({"ppo.use_sde": "yes"}, r"ppo.use_sde='yes' is not allowed; expected true or false"),
     ({"ppo.sde_sample_freq": -2}, r"ppo.sde_sample_freq=-2 is not allowed"),

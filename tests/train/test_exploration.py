@@ -151,3 +151,30 @@ def test_a_batch_of_another_size_leaves_the_training_sequences_alone():
     agent.predict(obs[:1], episode_start=np.array([True]), deterministic=False)  # 1 env
     np.testing.assert_allclose(agent.predict(obs, deterministic=False)[0],
                                twin.predict(obs, deterministic=False)[0])
+
+
+def test_a_coloured_noise_run_with_rnd_resumes_bit_for_bit(tmp_path):
+    import json
+    import shutil
+
+    from infantroll.train import resume
+    from infantroll.train.run import checkpoints
+
+    config = make_config(9, steps=768, checkpoint_every=256).with_overrides(
+        {**TINY, "ppo.noise_beta": 1.0, "ppo.intrinsic": "rnd"})
+    full = train(config, tmp_path / "full", progress=False)
+    cut = tmp_path / "cut"
+    shutil.copytree(full, cut)
+    (cut / "model.zip").unlink()
+    for _, path in checkpoints(cut)[1:]:  # as if killed right after the first checkpoint
+        for extra in path.parent.glob(path.stem + "*"):
+            extra.unlink()
+    meta = json.loads((cut / "meta.json").read_text())
+    (cut / "meta.json").write_text(json.dumps({**meta, "status": "running"}))
+    resume(cut, progress=False)
+    assert json.loads((cut / "meta.json").read_text())["resumed_at"][-1]["exact"]
+    for key, value in _weights(full).items():
+        assert torch.equal(value, _weights(cut)[key]), key
+    pd.testing.assert_frame_equal(
+        pd.read_csv(full / "progress.csv").drop(columns=["fps", "wall_s"]),
+        pd.read_csv(cut / "progress.csv").drop(columns=["fps", "wall_s"]))

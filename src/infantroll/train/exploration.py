@@ -211,6 +211,17 @@ class ExplorationPPO(PPO):
         noise = self.noise_process
         return 0.0 if noise is None else noise.beta
 
+    def exploration_state(self) -> dict[str, Any]:
+        """The noise process's state, for an exact resume (RND is saved with the model)."""
+        noise = self.noise_process
+        return {"noise": None if noise is None else noise.get_state()}
+
+    def set_exploration_state(self, state: dict[str, Any]) -> None:
+        """Restore :meth:`exploration_state` (call after loading the model)."""
+        noise = self.noise_process
+        if noise is not None and state.get("noise") is not None:
+            noise.set_state(state["noise"])
+
     def _init_callback(self, callback: Any, progress_bar: bool = False) -> BaseCallback:
         user = super()._init_callback(callback, progress_bar)
         merged = CallbackList([ExplorationCallback(), user])

@@ -9,6 +9,7 @@ is reproducible and the envs' noises are independent.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import colorednoise
 import numpy as np
@@ -75,6 +76,23 @@ class ColoredNoiseProcess:
         # A position at ``length`` means "draw a fresh sequence before the next sample".
         self._pos = np.full(n_envs, self.length, dtype=np.int64)
 
+    def get_state(self) -> dict[str, Any]:
+        """Generators, current sequences and positions (plain numbers and arrays)."""
+        return {"beta": self.beta, "rngs": [_plain(r.bit_generator.state) for r in self._rngs],
+                "seqs": self._seqs.copy(), "pos": self._pos.copy()}
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Continue exactly from a :meth:`get_state` of a process of the same shape."""
+        seqs = np.asarray(state["seqs"], dtype=float)
+        if seqs.shape != self._seqs.shape:
+            raise ValueError(f"saved noise of shape {seqs.shape}, this process has "
+                             f"{self._seqs.shape}")
+        self.beta = float(state["beta"])
+        for rng, saved in zip(self._rngs, state["rngs"], strict=True):
+            rng.bit_generator.state = saved
+        self._seqs = seqs.copy()
+        self._pos = np.asarray(state["pos"], dtype=np.int64).copy()
+
     def reset(self, episode_starts: np.ndarray | None = None) -> None:
         """Start fresh sequences for the envs flagged in ``episode_starts`` (None: all)."""
         if episode_starts is None:
@@ -97,3 +115,11 @@ class ColoredNoiseProcess:
         out = self._seqs[np.arange(self.n_envs), :, self._pos]
         self._pos += 1
         return out
+
+
+def _plain(value: Any) -> Any:
+    # numpy's bit-generator state is a nested dict of ints and strings; keep it that way
+    # (no numpy scalars), so it can be stored without pickling.
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    return value.item() if isinstance(value, np.generic) else value

@@ -177,7 +177,13 @@ def capture(model: Any, vec_env: Any, metrics: Any) -> dict[str, Any]:
             "last_obs": np.asarray(model._last_obs).copy(),
             "last_episode_starts": np.asarray(model._last_episode_starts).copy(),
             "rng": rng_state(), "vec_env": vec_env_state(vec_env),
-            "metrics": metrics.get_state()}
+            "metrics": metrics.get_state(), "exploration": _exploration_state(model)}
+
+
+def _exploration_state(model: Any) -> dict[str, Any]:
+    # Coloured-noise sequences and their generators (ExplorationPPO); {} for plain PPO.
+    get = getattr(model, "exploration_state", None)
+    return get() if callable(get) else {}
 
 
 def restore(model: Any, vec_env: Any, metrics: Any, state: dict[str, Any]) -> None:
@@ -192,4 +198,6 @@ def restore(model: Any, vec_env: Any, metrics: Any, state: dict[str, Any]) -> No
     model._last_obs = np.asarray(state["last_obs"]).copy()
     model._last_episode_starts = np.asarray(state["last_episode_starts"]).copy()
     metrics.set_state(state["metrics"])
+    if state.get("exploration") and callable(getattr(model, "set_exploration_state", None)):
+        model.set_exploration_state(state["exploration"])
     set_rng_state(state["rng"])
