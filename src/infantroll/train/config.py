@@ -8,7 +8,7 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any
+from typing import Any, Literal
 
 import tomli_w
 
@@ -63,11 +63,11 @@ class PPOConfig:
     torch_threads: int = 1
     device: str = "cpu"
     noise_beta: float = 0.0
-    noise_schedule: str = "constant"
+    noise_schedule: Literal["constant", "linear", "infant"] = "constant"
     noise_beta_to: float = 0.0
     use_sde: bool = False
     sde_sample_freq: int = -1
-    intrinsic: str = "none"
+    intrinsic: Literal["none", "rnd"] = "none"
     intrinsic_coef: float = 1.0
 
     def __post_init__(self) -> None:
