@@ -92,10 +92,11 @@ def exploration(presets: list[str], steps: int, repeats: int) -> None:
                 rates[name].append(measure_exploration(preset, overrides, steps))
         base = statistics.median(rates["none"])
         print(f"preset {preset}: {steps} timesteps, {repeats} repeats")
-        print(f"{'option':8s} {'timesteps/s':>12s} {'x none':>7s}")
+        print(f"{'option':8s} {'timesteps/s':>12s} {'x none':>7s}  all runs")
         for name, values in rates.items():
             median = statistics.median(values)
-            print(f"{name:8s} {median:12.0f} {median / base:7.2f}")
+            runs = " ".join(f"{v:.0f}" for v in values)
+            print(f"{name:8s} {median:12.0f} {median / base:7.2f}  {runs}")
 
 
 def main() -> None:
