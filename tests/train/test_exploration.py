@@ -178,3 +178,16 @@ def test_a_coloured_noise_run_with_rnd_resumes_bit_for_bit(tmp_path):
     pd.testing.assert_frame_equal(
         pd.read_csv(full / "progress.csv").drop(columns=["fps", "wall_s"]),
         pd.read_csv(cut / "progress.csv").drop(columns=["fps", "wall_s"]))
+
+
+@pytest.mark.parametrize("option", [{"ppo.noise_beta": 1.0}, {"ppo.use_sde": True}])
+def test_the_safe_loader_rebuilds_exploration_policies_from_config(tmp_path, option):
+    from infantroll.train.run import load_policy_weights
+
+    config = _config(steps=256, **option)
+    run = train(config, tmp_path / "run", progress=False)
+    policy = load_policy_weights(config, run / "model.zip")
+    model = PPO.load(run / "model.zip", device="cpu")
+    obs = np.random.default_rng(0).normal(size=(5, model.observation_space.shape[0]))
+    np.testing.assert_array_equal(policy.predict(obs.astype(np.float32), deterministic=True)[0],
+                                  model.predict(obs.astype(np.float32), deterministic=True)[0])
