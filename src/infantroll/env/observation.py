@@ -107,6 +107,10 @@ class ObservationReader:
 
     def read(self, ctrl: np.ndarray) -> np.ndarray:
         """Fill the buffer from the current state and return a copy (float32)."""
+        return self.fill(ctrl).copy()
+
+    def fill(self, ctrl: np.ndarray) -> np.ndarray:
+        """Fill the reader's own buffer and return it (a view: copy before keeping it)."""
         q = self._qpos_view
         self._out_ctrl[:] = ctrl
         np.multiply(self._gear, ctrl, out=self._torque)
@@ -123,7 +127,7 @@ class ObservationReader:
         if self._touch is not None:
             view, starts, out = self._touch
             out[:] = np.add.reduceat(view[: starts[-1]], starts[:-1])
-        return self._buf.copy()
+        return self._buf
 
 
 def _block(model: mujoco.MjModel, names: list[str]) -> slice:

@@ -21,7 +21,6 @@ omits it there; with |u| <= 1 it is at most 0.92 against 500).
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import replace
 from typing import Any
@@ -32,11 +31,17 @@ import numpy as np
 
 from infantroll import constants as C
 from infantroll.body import build_model, check_age
-from infantroll.body.pose import place_lying
 from infantroll.env.config import RollConfig
 from infantroll.env.observation import ObservationReader
+from infantroll.env.task import (
+    frame_skip,
+    has_diverged,
+    reset_world,
+    roll_progress,
+    simulate,
+    step_outcome,
+)
 
-_SENSOR_BIT = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 #: Everything ``mj_step`` reads from ``mjData`` (time, qpos, qvel, act, ctrl, warm start,
 #: applied forces, ...): the MuJoCo state an exact continuation needs.
 _STATE_SPEC = int(mujoco.mjtState.mjSTATE_INTEGRATION)
@@ -91,7 +96,8 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
         """Grow the body of ``cfg`` and make every view of its simulator arrays."""
         self.model = build_model(cfg.body_age, cfg.resolved_actuation_age, **cfg.scene())
         self.data = mujoco.MjData(self.model)
-        self.frame_skip = _frame_skip(cfg.ctrl_dt, self.model.opt.timestep)
+        self.frame_skip = frame_skip(cfg.ctrl_dt, self.model.opt.timestep)
+        self._step_dt = self.frame_skip * self.model.opt.timestep
         self.reader = ObservationReader(self.model, self.data)
         self.obs_layout = self.reader.layout
         self._low = self.model.actuator_forcerange[:, 0].copy()
@@ -133,13 +139,10 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
         world z, so lying flat on the slope reads as on level ground.
         """
         if self._normal is None:
-            pelvis = 0.5 * (self._sign * self._hip[6] + 1.0)
-            torso = 0.5 * (self._sign * self._chest[6] + 1.0)
-        else:
-            n = self._normal
-            pelvis = 0.5 * (self._sign * float(n @ self._hip[0::3]) + 1.0)
-            torso = 0.5 * (self._sign * float(n @ self._chest[0::3]) + 1.0)
-        return 0.5 * (pelvis + torso), pelvis, torso
+            return roll_progress(self._sign, float(self._hip[6]), float(self._chest[6]))
+        n = self._normal
+        return roll_progress(self._sign, float(n @ self._hip[0::3]),
+                             float(n @ self._chest[0::3]))
 
     def site_positions(self) -> np.ndarray:
         """World positions (5, 3) of the analysis sites, in ``ANALYSIS_SITES`` order."""
@@ -155,13 +158,9 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
         """Lie down with jittered hinges, settle with zero action, observe."""
         super().reset(seed=seed)
         self._apply_pending_ages()
-        cfg = self.config
-        noise = self.np_random.uniform(-cfg.hinge_noise, cfg.hinge_noise, self.model.njnt - 1)
-        place_lying(self.model, self.data, cfg.start, noise, surface_quat=self._surface)
+        reset_world(self.model, self.data, self.config, self.np_random,
+                    surface_quat=self._surface)
         self._ctrl[:] = 0.0
-        self.data.ctrl[:] = 0.0
-        if cfg.settle_steps:
-            mujoco.mj_step(self.model, self.data, nstep=cfg.settle_steps)
         self._steps = 0
         rho, pelvis, torso = self.roll_progress()
         self._rho = rho
@@ -178,22 +177,19 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
         self._simulate()
         self._steps += 1
         effort = float(self._ctrl @ self._ctrl)
-        diverged = self._diverged(start_time, effort)
+        diverged = has_diverged(self.data.time, start_time, self._step_dt, effort)
         rho, pelvis, torso = self.roll_progress()
-        success = rho >= cfg.success_rho and not diverged
-        terms = {
-            "success": cfg.success_reward if success else 0.0,
-            "progress": 0.0 if success or diverged else cfg.progress_scale * (rho - self._rho),
-            "effort": 0.0 if diverged else -cfg.alpha * effort,
-        }
+        out = step_outcome(cfg, rho, self._rho, effort, diverged, self._steps)
+        success, truncated = bool(out.success), bool(out.truncated)
+        terms = {"success": float(out.success_term), "progress": float(out.progress_term),
+                 "effort": float(out.effort_term)}
         self._rho = rho
-        truncated = diverged or (self._steps >= cfg.max_steps and not success)
         if diverged:
             self.divergences += 1
         obs = self.reader.read(self._ctrl)
         info = self._info(rho, pelvis, torso, terms, success)
         info["diverged"] = diverged
-        return obs, float(sum(terms.values())), bool(success), bool(truncated), info
+        return obs, float(out.reward), success, truncated, info
 
     def render(self) -> np.ndarray | None:
         """RGB frame from the configured camera (``render_mode="rgb_array"``)."""
@@ -279,39 +275,12 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
         }
 
     def _simulate(self) -> None:
-        """Advance ``frame_skip`` physics steps, evaluating sensors only in the last one.
+        """Advance ``frame_skip`` physics steps (:func:`infantroll.env.task.simulate`).
 
-        Sensors computed in a step describe the state at its start and are overwritten by
-        the next step, so only the last substep's values reach the observation; skipping
-        the others gives bit-identical observations for ~10 % less physics time. With a
-        sensor delay every substep is evaluated, since the delay buffer needs each sample.
+        With a sensor delay every substep is evaluated, since the delay buffer needs each
+        sample; otherwise only the last one (bit-identical observations, less physics).
         """
-        opt = self.model.opt
-        if self.frame_skip > 1 and self._skip_sensors:
-            opt.disableflags |= _SENSOR_BIT
-            try:
-                mujoco.mj_step(self.model, self.data, nstep=self.frame_skip - 1)
-            finally:
-                opt.disableflags &= ~_SENSOR_BIT
-        elif self.frame_skip > 1:
-            mujoco.mj_step(self.model, self.data, nstep=self.frame_skip - 1)
-        mujoco.mj_step(self.model, self.data)
-
-    def _diverged(self, start_time: float, effort: float) -> bool:
-        """True if the physics blew up during this step, or the action was not finite.
-
-        When MuJoCo finds a NaN, infinite or huge position, velocity or acceleration it
-        warns and resets the state, which sends ``data.time`` back to 0; checking the
-        clock catches every such event for the price of one comparison. A NaN action
-        (a poisoned policy) shows up as a non-finite effort.
-        """
-        expected = start_time + self.frame_skip * self.model.opt.timestep
-        return self.data.time < expected - 1e-9 or not math.isfinite(effort)
-
-
-def _frame_skip(ctrl_dt: float, timestep: float) -> int:
-    skip = round(ctrl_dt / timestep)
-    if skip < 1 or abs(skip * timestep - ctrl_dt) > 1e-9:
-        raise ValueError(f"ctrl_dt={ctrl_dt!r} s is not a whole multiple of the physics "
-                         f"timestep {timestep} s")
-    return skip
+        if self._skip_sensors:
+            simulate(self.model, (self.data,), self.frame_skip)
+        else:
+            mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)

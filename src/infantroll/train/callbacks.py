@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from collections.abc import Callable
 from typing import Any
@@ -10,7 +11,7 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
 from infantroll.train.exploration import exploration_stats
-from infantroll.train.progress import ProgressLog, TrainingProgressBar
+from infantroll.train.progress import REFRESH_EVERY, ProgressLog, TrainingProgressBar
 
 #: Episodes averaged for "recent" statistics.
 WINDOW = 100
@@ -66,29 +67,41 @@ class EpisodeMetricsCallback(BaseCallback):
         infos: list[dict[str, Any]] = self.locals["infos"]
         dones = self.locals["dones"]
         for i, info in enumerate(infos):
-            self._rho_max[i] = max(self._rho_max[i], info["rho"])
-            for name, value in info["reward_terms"].items():
-                self._terms[i][name] = self._terms[i].get(name, 0.0) + value
+            if "rho" in info:  # a RollEnv step: accumulate the episode here
+                self._rho_max[i] = max(self._rho_max[i], info["rho"])
+                for name, value in info["reward_terms"].items():
+                    self._terms[i][name] = self._terms[i].get(name, 0.0) + value
             if dones[i]:
-                episode = {"success": float(info["is_success"]), "rho_max": self._rho_max[i],
-                           "length": float(info["episode"]["l"]),
-                           "return": float(info["episode"]["r"]),
-                           "diverged": float(info.get("diverged", False))}
-                episode.update({f"reward_{k}": v for k, v in self._terms[i].items()})
-                if self._episode_log is not None:  # growth: log every episode's ages
-                    ages = (float(info["body_age"]), float(info["actuation_age"]))
-                    self._rollout_ages.append(ages)
-                    self._episode_log.append({
-                        "timesteps": self.num_timesteps, "episode": self._episode_count,
-                        "env": i, "body_age": ages[0], "actuation_age": ages[1],
-                        "success": episode["success"], "rho_max": episode["rho_max"],
-                        "length": episode["length"]})
-                self._episodes.append(episode)
-                self._episode_count += 1
-                self._rho_max[i] = 0.0
-                self._terms[i] = {}
-        self._bar.update(self.num_timesteps, self._recent("success"))
+                self._end_episode(i, info)
+        steps = self.num_timesteps
+        # The mean over recent episodes only where the bar redraws (it costs ~20 us).
+        self._bar.update(steps, self._recent("success") if steps % REFRESH_EVERY == 0
+                         else math.nan)
         return True
+
+    def _end_episode(self, i: int, info: dict[str, Any]) -> None:
+        # A BatchedRollEnv reports the episode's statistics only at its end.
+        stats = info.get("episode_stats")
+        if stats is None:
+            stats = {"rho_max": self._rho_max[i],
+                     **{f"reward_{k}": v for k, v in self._terms[i].items()}}
+        episode = {"success": float(info["is_success"]), "rho_max": stats["rho_max"],
+                   "length": float(info["episode"]["l"]),
+                   "return": float(info["episode"]["r"]),
+                   "diverged": float(info.get("diverged", False))}
+        episode.update({k: v for k, v in stats.items() if k.startswith("reward_")})
+        if self._episode_log is not None:  # growth: log every episode's ages
+            ages = (float(info["body_age"]), float(info["actuation_age"]))
+            self._rollout_ages.append(ages)
+            self._episode_log.append({
+                "timesteps": self.num_timesteps, "episode": self._episode_count,
+                "env": i, "body_age": ages[0], "actuation_age": ages[1],
+                "success": episode["success"], "rho_max": episode["rho_max"],
+                "length": episode["length"]})
+        self._episodes.append(episode)
+        self._episode_count += 1
+        self._rho_max[i] = 0.0
+        self._terms[i] = {}
 
     def _recent(self, key: str) -> float:
         if not self._episodes:

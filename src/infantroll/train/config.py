@@ -23,14 +23,19 @@ INFANT_NOISE_BETA: tuple[float, float] = (0.69, 0.88)
 #: Largest allowed noise exponent (2 = Brownian / red noise).
 MAX_NOISE_BETA = 2.0
 INTRINSIC_REWARDS: tuple[str, ...] = ("none", "rnd")
+#: Allowed values of ``PPOConfig.vec_env``.
+VEC_ENVS = ("batched", "dummy")
 
 
 @dataclass(frozen=True)
 class PPOConfig:
     """Stable-Baselines3 PPO settings (SB3 defaults unless a preset says otherwise).
 
-    ``n_envs`` environments are stepped in one process (``DummyVecEnv``); a rollout is
-    ``n_envs * n_steps`` timesteps.
+    ``n_envs`` environments are stepped in one process; a rollout is
+    ``n_envs * n_steps`` timesteps. ``vec_env`` is how: ``"batched"``
+    (:class:`infantroll.env.batched.BatchedRollEnv`, N worlds of one model, bit-identical
+    to the DummyVecEnv path and faster) or ``"dummy"`` (SB3 ``DummyVecEnv`` of
+    ``Monitor``-wrapped ``RollEnv``; also the fallback for settings the batched env lacks).
 
     Exploration (all off by default, which is SB3's white Gaussian noise):
 
@@ -69,6 +74,7 @@ class PPOConfig:
     sde_sample_freq: int = -1
     intrinsic: Literal["none", "rnd"] = "none"
     intrinsic_coef: float = 1.0
+    vec_env: Literal["batched", "dummy"] = "batched"
 
     def __post_init__(self) -> None:
         check_fields(self, "ppo.")  # types first, so the range checks compare numbers
@@ -85,6 +91,9 @@ class PPOConfig:
             if not 0 <= getattr(self, name) <= 1:
                 raise ValueError(f"ppo.{name}={getattr(self, name)!r} is not allowed; "
                                  "expected a number in [0, 1]")
+        if self.vec_env not in VEC_ENVS:
+            raise ValueError(f"ppo.vec_env={self.vec_env!r} is not allowed; expected one of "
+                             f"{list(VEC_ENVS)}")
         if (self.n_envs * self.n_steps) % self.batch_size:
             raise ValueError(
                 f"ppo.batch_size={self.batch_size} must divide the rollout "
@@ -181,13 +190,15 @@ def _non_negative(config: PPOConfig, *names: str) -> None:
                              "a number >= 0")
 
 
-#: ``paper``: SB3 defaults, lr 3e-4, one env (the paper's set-up). ``fast``: eight envs
-#: in one process with the same 2048-step rollout, a 4x larger minibatch (a quarter of the
-#: fixed per-minibatch update cost) and a doubled learning rate to make up for the fewer
-#: gradient steps; measured against ``paper`` in the README (learning curve, speed).
+#: ``paper``: SB3 defaults, lr 3e-4, one env (the paper's set-up). ``fast``: eight worlds
+#: in one process with the same 2048-step rollout and a 4x larger minibatch (a quarter
+#: of the per-minibatch update cost). Its learning rate is 4x too: Adam moves each weight
+#: about ``lr`` per gradient step whatever the batch, so 80 steps of 1.2e-3 per rollout
+#: move the policy as far as the paper's 320 steps of 3e-4 (with 6e-4 it learned
+#: measurably later than ``paper``). Measured against ``paper`` in the README.
 PPO_PRESETS: Mapping[str, PPOConfig] = MappingProxyType({
     "paper": PPOConfig(),
-    "fast": PPOConfig(n_envs=8, n_steps=256, batch_size=256, learning_rate=6e-4),
+    "fast": PPOConfig(n_envs=8, n_steps=256, batch_size=256, learning_rate=1.2e-3),
 })
 
 

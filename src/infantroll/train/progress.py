@@ -13,6 +13,9 @@ import pandas as pd
 
 from infantroll.atomic import atomic_write_bytes
 
+#: The progress bar redraws when the timestep count is a multiple of this.
+REFRESH_EVERY = 512
+
 
 class ProgressLog:
     """Rows of ``progress.csv``, rewritten atomically on each save."""
@@ -87,9 +90,9 @@ class TrainingProgressBar:
         return (self._steps - self._start) / elapsed if elapsed > 0 else 0.0
 
     def update(self, steps: int, success_rate: float) -> None:
-        """Advance to ``steps``; refreshes the display at most every 512 steps."""
+        """Advance to ``steps``; refreshes the display every :data:`REFRESH_EVERY` steps."""
         self._steps = steps
-        if self._progress is None or steps % 512:
+        if self._progress is None or steps % REFRESH_EVERY:
             return
         success = "-" if math.isnan(success_rate) else f"{success_rate:.0%}"
         self._progress.update(self._task, completed=steps, fps=self.fps(), success=success)

@@ -34,6 +34,7 @@ import platform
 import socket
 import subprocess
 import time
+import warnings
 import zipfile
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -179,12 +180,25 @@ def run_status(run_dir: Path) -> RunStatus:
 
 # -- the training loop -----------------------------------------------------------------
 def make_vec_env(config: TrainConfig) -> Any:
-    """The vectorised training env of ``config``: ``ppo.n_envs`` Monitor-wrapped envs."""
+    """The vectorised training env of ``config``: ``ppo.n_envs`` worlds in one process.
+
+    ``ppo.vec_env="batched"`` gives a :class:`~infantroll.env.batched.BatchedRollEnv`
+    unless the env settings need something it does not implement; then (and for
+    ``"dummy"``) it is SB3's ``DummyVecEnv`` of ``Monitor``-wrapped ``RollEnv``, with a
+    warning saying why. Both give identical observations, rewards and episode ends.
+    """
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     from infantroll.env import RollEnv
+    from infantroll.env.batched import BatchedRollEnv, batched_support
 
+    if config.ppo.vec_env == "batched":
+        reason = batched_support(config.env)
+        if reason is None:
+            return BatchedRollEnv(config.ppo.n_envs, config.env)
+        warnings.warn(f"ppo.vec_env='batched': {reason}; using DummyVecEnv + Monitor "
+                      "(same results, slower)", stacklevel=2)
     settings = config.env.to_dict()
 
     def factory() -> Any:
@@ -511,12 +525,19 @@ def _train_into(run_dir: Path, config: TrainConfig, *, progress: bool, trust: bo
 
     ckpt = CheckpointCallback(config.checkpoint_every, on_checkpoint)
     wall = time.perf_counter()
-    with bar:
-        if remaining > 0:
-            model.learn(total_timesteps=remaining,
-                        callback=CallbackList([*callbacks, metrics, ckpt]),
-                        reset_num_timesteps=not loaded, tb_log_name="ppo",
-                        progress_bar=False)
+    # torch.distributions' argument checks only raise on bad input; without them the
+    # policy's forward passes cost ~10 % less and give the same numbers.
+    validate = torch.distributions.Distribution._validate_args
+    torch.distributions.Distribution.set_default_validate_args(False)
+    try:
+        with bar:
+            if remaining > 0:
+                model.learn(total_timesteps=remaining,
+                            callback=CallbackList([*callbacks, metrics, ckpt]),
+                            reset_num_timesteps=not loaded, tb_log_name="ppo",
+                            progress_bar=False)
+    finally:
+        torch.distributions.Distribution.set_default_validate_args(validate)
     payload = model_bytes(model)
     _record_hash(run_dir, meta, run_dir / MODEL_FILE, payload)
     atomic_write_bytes(run_dir / MODEL_FILE, payload)

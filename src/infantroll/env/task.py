@@ -1,0 +1,119 @@
+"""The rolling task's pieces, shared by :class:`RollEnv` and :class:`BatchedRollEnv`.
+
+Each function works on one world (Python floats) and on many at once (numpy arrays) with
+the same floating-point operations in the same order, so a batched env built from them
+gives bit-identical observations, rewards and terminations. A new task switch belongs
+here (and in :data:`infantroll.env.batched.BATCHED_FIELDS` once the batched env
+implements it), so that both envs change in one place.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from infantroll.body.pose import place_lying
+from infantroll.env.config import RollConfig
+
+_SENSOR_BIT = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+
+#: Names of the reward terms, in the order they are summed.
+REWARD_TERMS = ("success", "progress", "effort")
+
+
+@dataclass(frozen=True)
+class StepOutcome:
+    """Reward terms and episode flags of one control step (floats or arrays)."""
+
+    success: Any
+    truncated: Any
+    success_term: Any
+    progress_term: Any
+    effort_term: Any
+
+    @property
+    def reward(self) -> Any:
+        """``success + progress + effort``, summed in that order."""
+        return self.success_term + self.progress_term + self.effort_term
+
+
+def frame_skip(ctrl_dt: float, timestep: float) -> int:
+    """Physics steps per control step; ``ctrl_dt`` must be a whole multiple of it."""
+    skip = round(ctrl_dt / timestep)
+    if skip < 1 or abs(skip * timestep - ctrl_dt) > 1e-9:
+        raise ValueError(f"ctrl_dt={ctrl_dt!r} s is not a whole multiple of the physics "
+                         f"timestep {timestep} s")
+    return skip
+
+
+def roll_progress(sign: float, pelvis_z: Any, torso_z: Any) -> tuple[Any, Any, Any]:
+    """(rho, rho_pelvis, rho_torso) from the world-z components of the belly axes."""
+    pelvis = 0.5 * (sign * pelvis_z + 1.0)
+    torso = 0.5 * (sign * torso_z + 1.0)
+    return 0.5 * (pelvis + torso), pelvis, torso
+
+
+def step_outcome(config: RollConfig, rho: Any, previous_rho: Any, effort: Any,
+                 diverged: Any, steps: Any) -> StepOutcome:
+    """Reward terms and flags after a step (see the reward in :mod:`infantroll.env.roll`).
+
+    ``effort`` is ``sum(u**2)`` of the clipped command, ``steps`` the control steps taken
+    in the episode including this one.
+    """
+    success = np.logical_and(rho >= config.success_rho, np.logical_not(diverged))
+    truncated = np.logical_or(diverged, np.logical_and(steps >= config.max_steps,
+                                                       np.logical_not(success)))
+    return StepOutcome(
+        success=success, truncated=truncated,
+        success_term=np.where(success, config.success_reward, 0.0),
+        progress_term=np.where(np.logical_or(success, diverged), 0.0,
+                               config.progress_scale * (rho - previous_rho)),
+        effort_term=np.where(diverged, 0.0, -config.alpha * effort))
+
+
+def has_diverged(time: float, start_time: float, step_dt: float, effort: float) -> bool:
+    """True if the physics blew up during a step, or the action was not finite.
+
+    When MuJoCo finds a NaN, infinite or huge position, velocity or acceleration it
+    warns and resets the state, which sends ``data.time`` back to 0; checking the
+    clock catches every such event for the price of one comparison. A NaN action
+    (a poisoned policy) shows up as a non-finite effort.
+    """
+    return time < start_time + step_dt - 1e-9 or not math.isfinite(effort)
+
+
+def reset_world(model: mujoco.MjModel, data: mujoco.MjData, config: RollConfig,
+                rng: np.random.Generator, surface_quat: np.ndarray | None = None) -> None:
+    """Lie down with hinges jittered from ``rng``, zero the controls, settle.
+
+    ``surface_quat`` is the orientation of an inclined surface (None: level ground).
+    """
+    noise = rng.uniform(-config.hinge_noise, config.hinge_noise, model.njnt - 1)
+    place_lying(model, data, config.start, noise, surface_quat=surface_quat)
+    data.ctrl[:] = 0.0
+    if config.settle_steps:
+        mujoco.mj_step(model, data, nstep=config.settle_steps)
+
+
+def simulate(model: mujoco.MjModel, worlds: Sequence[mujoco.MjData], skip: int) -> None:
+    """Advance every world ``skip`` physics steps, evaluating sensors only in the last.
+
+    Sensors computed in a step describe the state at its start and are overwritten by
+    the next step, so only the last substep's values reach the observation; skipping
+    the others gives bit-identical observations for ~10 % less physics time.
+    """
+    opt = model.opt
+    if skip > 1:
+        opt.disableflags |= _SENSOR_BIT
+        try:
+            for data in worlds:
+                mujoco.mj_step(model, data, nstep=skip - 1)
+        finally:
+            opt.disableflags &= ~_SENSOR_BIT
+    for data in worlds:
+        mujoco.mj_step(model, data)

@@ -1,0 +1,102 @@
+import numpy as np
+import pytest
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from infantroll.env import RollConfig, RollEnv
+from infantroll.env.batched import BatchedRollEnv, batched_support
+
+# Short episodes so that resets (success, truncation) happen within a few hundred steps.
+CONFIG = RollConfig(max_steps=40, success_rho=0.006, side_lying_rho=0.003)
+N = 3
+
+
+def _actions(rng, steps):
+    acts = rng.uniform(-1.3, 1.3, (steps, N, 46)).astype(np.float32)  # beyond the limits too
+    acts[::7] = 1.0  # bang-bang steps roll the body enough to reach success_rho
+    acts[23, 1, 5] = np.nan  # a poisoned action: the episode ends as diverged
+    return acts
+
+
+def _dummy(config=CONFIG):
+    return DummyVecEnv([lambda: Monitor(RollEnv(**config.to_dict()))] * N)
+
+
+def test_same_seeds_and_actions_give_identical_outputs_across_resets():
+    ref, env = _dummy(), BatchedRollEnv(N, CONFIG)
+    ref.seed(11)
+    env.seed(11)
+    np.testing.assert_array_equal(ref.reset(), env.reset())
+    ends = {"success": 0, "truncated": 0, "diverged": 0}
+    for action in _actions(np.random.default_rng(0), 150):
+        o1, r1, d1, i1 = ref.step(action)
+        o2, r2, d2, i2 = env.step(action)
+        np.testing.assert_array_equal(o1, o2)
+        np.testing.assert_array_equal(r1, r2)
+        assert r1.dtype == r2.dtype and o1.dtype == o2.dtype
+        np.testing.assert_array_equal(d1, d2)
+        for a, b in zip(i1, i2, strict=True):
+            if "terminal_observation" not in a:
+                assert b == {}  # minimal infos between episode ends
+                continue
+            np.testing.assert_array_equal(a["terminal_observation"], b["terminal_observation"])
+            for key in ("TimeLimit.truncated", "is_success", "diverged"):
+                assert a[key] == b[key], key
+            assert (a["episode"]["r"], a["episode"]["l"]) == (b["episode"]["r"],
+                                                              b["episode"]["l"])
+            ends["success" if a["is_success"] else
+                 "diverged" if a["diverged"] else "truncated"] += 1
+    assert all(ends.values()), ends  # both kinds of episode end were hit
+
+
+def test_state_round_trip_continues_identically():
+    env = BatchedRollEnv(N, CONFIG)
+    env.seed(3)
+    env.reset()
+    acts = _actions(np.random.default_rng(1), 90)
+    for action in acts[:50]:
+        env.step(action)
+    state = env.get_state()
+    for value in state.values():  # plain data only: no pickles needed to store it
+        assert isinstance(value, int | float | str | np.ndarray)
+        assert not isinstance(value, np.ndarray) or value.dtype != object
+    first = [env.step(a)[:3] for a in acts[50:]]
+    other = BatchedRollEnv(N, CONFIG)
+    other.set_state(state)
+    again = [other.step(a)[:3] for a in acts[50:]]
+    for x, y in zip(first, again, strict=True):
+        for a, b in zip(x, y, strict=True):
+            np.testing.assert_array_equal(a, b)
+
+
+def test_set_ages_ends_every_episode_and_rebuilds_after_the_next_step():
+    env = BatchedRollEnv(2, CONFIG)
+    spaces = (env.observation_space, env.action_space)
+    env.seed(0)
+    env.reset()
+    mass = env.model.body_subtreemass[1]
+    env.set_ages(3.0, 1.0)
+    assert env.model.body_subtreemass[1] == mass  # nothing changes before the next step
+    obs, _, dones, infos = env.step(np.zeros((2, 46), dtype=np.float32))
+    assert dones.all() and all(i["TimeLimit.truncated"] for i in infos)
+    assert all(i["body_age"] == 9.0 for i in infos)  # the episodes that ended: old body
+    assert env.model.body_subtreemass[1] < mass
+    assert (env.config.body_age, env.config.resolved_actuation_age) == (3.0, 1.0)
+    assert (env.observation_space, env.action_space) == spaces
+    assert obs.shape == (2, spaces[0].shape[0])
+    fresh = RollEnv(**RollConfig(**{**CONFIG.to_dict(), "body_age": 3.0,
+                                    "actuation_age": 1.0}).to_dict())
+    np.testing.assert_array_equal(env.model.actuator_gear, fresh.model.actuator_gear)
+    env.set_ages(3.0, 1.0)  # the same ages: nothing pending
+    assert not env.step(np.zeros((2, 46), dtype=np.float32))[2].any()
+    env.set_ages(6.0, 6.0)  # an explicit reset applies them too
+    env.reset()
+    assert env.config.body_age == 6.0
+    with pytest.raises(ValueError, match="body_age"):
+        env.set_ages(99.0)
+
+
+def test_unknown_switches_are_refused():
+    assert batched_support(CONFIG) is None
+    with pytest.raises(ValueError, match="n_envs"):
+        BatchedRollEnv(0, CONFIG)
