@@ -1,12 +1,24 @@
 """Solver options for the infant scene: speed side by side, and deviation from strict.
 
-Runs the 9-month body lying supine under one fixed seeded open-loop control sequence
-(random commands within the force ranges, a new one every 10 ms, 5 s) once per option
-set and prints mj_step/s (median of interleaved repeats), the speed ratio against the
-strict reference options, and how far each trajectory departs from the strict one:
+Runs the 9-month body lying supine under fixed open-loop control sequences once per
+option set and prints mj_step/s (median of interleaved repeats), the speed ratio against
+the strict reference options, and how far each trajectory departs from the strict one:
 root orientation error (deg, max over time) and hinge-angle RMS (rad, over time).
 
-    python bench/physics.py [--repeats 3] [--seconds 5]
+Control regimes (``--controls``), each a new command every control step (10 ms):
+
+* ``uniform``: seeded uniform random commands within the force ranges;
+* ``gaussian``: what an untrained SB3 policy sends, N(0, 1) clipped to the force ranges
+  (about a third of the commands sit at each limit);
+* ``policy``: the shipped trained 9-month policy's commands (recorded closed-loop in the
+  env, episodes restarted as the env does; replayed open-loop);
+* ``zero``: no command (the body lies still).
+
+The table also gives the mean number of contacts and constraint rows per step, which is
+what the Jacobian choice acts on. Only the first two candidates run under every regime
+unless ``--all`` is given.
+
+    python bench/physics.py [--repeats 3] [--seconds 5] [--controls uniform gaussian policy zero]
 """
 
 from __future__ import annotations
@@ -14,6 +26,7 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -21,6 +34,9 @@ import numpy as np
 from infantroll.body import build_spec
 from infantroll.body.pose import place_lying
 from infantroll.body.scene import SolverOptions
+
+PRETRAINED = Path(__file__).resolve().parents[1] / "src/infantroll/data/pretrained/body9_act9_seed0"
+REGIMES = ("uniform", "gaussian", "policy", "zero")
 
 CANDIDATES: dict[str, SolverOptions] = {
     "strict (reference)": SolverOptions(),
@@ -41,23 +57,66 @@ def _model(options: SolverOptions) -> mujoco.MjModel:
     return spec.compile()
 
 
-def _controls(model: mujoco.MjModel, seconds: float, seed: int = 0) -> np.ndarray:
+def _policy_controls(steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """Commands of the shipped policy over ``steps`` env steps, and the reset flags."""
+    from infantroll.env import RollEnv
+    from infantroll.rollouts.episode import load_policy
+
+    act = load_policy(PRETRAINED / "model.zip")
+    env = RollEnv(body_age=9)
+    obs, _ = env.reset(seed=0)
+    controls, resets = np.empty((steps, env.model.nu)), np.zeros(steps, dtype=bool)
+    for i in range(steps):
+        controls[i] = np.clip(act(obs), -1, 1)
+        obs, _, terminated, truncated, _ = env.step(controls[i])
+        if terminated or truncated:
+            resets[i] = True
+            obs, _ = env.reset()
+    return controls, resets
+
+
+def _controls(model: mujoco.MjModel, regime: str, seconds: float,
+              seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     steps = int(round(seconds / 0.01))
     lo, hi = model.actuator_forcerange.T
-    return np.random.default_rng(seed).uniform(lo, hi, (steps, model.nu))
+    rng = np.random.default_rng(seed)
+    no_resets = np.zeros(steps, dtype=bool)
+    if regime == "uniform":
+        return rng.uniform(lo, hi, (steps, model.nu)), no_resets
+    if regime == "gaussian":
+        return np.clip(rng.standard_normal((steps, model.nu)), lo, hi), no_resets
+    if regime == "zero":
+        return np.zeros((steps, model.nu)), no_resets
+    if regime == "policy":
+        return _policy_controls(steps)
+    raise SystemExit(f"--controls {regime!r}; allowed: {', '.join(REGIMES)}")
 
 
-def _rollout(model: mujoco.MjModel, controls: np.ndarray) -> tuple[float, np.ndarray]:
+def _place(model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Generator) -> None:
+    place_lying(model, data, "supine", rng.uniform(-0.01, 0.01, model.njnt - 1))
+    mujoco.mj_step(model, data, nstep=30)  # settle, as the env does
+
+
+def _rollout(model: mujoco.MjModel, controls: np.ndarray,
+             resets: np.ndarray) -> tuple[float, np.ndarray, float, float]:
     data = mujoco.MjData(model)
-    place_lying(model, data, "supine", np.random.default_rng(1).uniform(-0.01, 0.01, 49))
+    rng = np.random.default_rng(1)
+    _place(model, data, rng)
     states = np.empty((len(controls), model.nq))
-    start = time.perf_counter()
+    ncon = nefc = 0
+    elapsed = 0.0
     for i, ctrl in enumerate(controls):
         data.ctrl[:] = ctrl
+        start = time.perf_counter()
         mujoco.mj_step(model, data, nstep=2)
+        elapsed += time.perf_counter() - start
+        ncon += data.ncon
+        nefc += data.nefc
         states[i] = data.qpos
-    elapsed = time.perf_counter() - start
-    return 2 * len(controls) / elapsed, states
+        if resets[i]:
+            _place(model, data, rng)
+    n = len(controls)
+    return 2 * n / elapsed, states, ncon / n, nefc / n
 
 
 def _deviation(states: np.ndarray, reference: np.ndarray) -> tuple[float, float]:
@@ -74,22 +133,32 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--seconds", type=float, default=5.0)
+    parser.add_argument("--controls", nargs="+", default=list(REGIMES))
+    parser.add_argument("--all", action="store_true", help="every candidate in every regime")
     args = parser.parse_args()
     models = {name: _model(opt) for name, opt in CANDIDATES.items()}
-    controls = _controls(models["strict (reference)"], args.seconds)
-    speeds: dict[str, list[float]] = {name: [] for name in models}
-    states: dict[str, np.ndarray] = {}
-    for _ in range(args.repeats):  # interleaved so load changes hit every option alike
-        for name, model in models.items():
-            speed, states[name] = _rollout(model, controls)
-            speeds[name].append(speed)
-    strict = statistics.median(speeds["strict (reference)"])
-    print(f"{'options':52s} {'mj_step/s':>10s} {'x strict':>9s} {'root err deg':>13s}"
-          f" {'hinge RMS rad':>14s}")
-    for name in models:
-        median = statistics.median(speeds[name])
-        root, rms = _deviation(states[name], states["strict (reference)"])
-        print(f"{name:52s} {median:10.0f} {median / strict:9.2f} {root:13.2e} {rms:14.2e}")
+    strict_name = "strict (reference)"
+    for regime in args.controls:
+        controls, resets = _controls(models[strict_name], regime, args.seconds)
+        names = list(models) if args.all or regime == args.controls[0] else list(models)[:2]
+        speeds: dict[str, list[float]] = {name: [] for name in names}
+        states: dict[str, np.ndarray] = {}
+        rows: dict[str, tuple[float, float]] = {}
+        for _ in range(args.repeats):  # interleaved so load changes hit every option alike
+            for name in names:
+                speed, states[name], ncon, nefc = _rollout(models[name], controls, resets)
+                speeds[name].append(speed)
+                rows[name] = (ncon, nefc)
+        strict = statistics.median(speeds[strict_name])
+        print(f"\ncontrols: {regime} ({len(controls)} control steps, "
+              f"{int(resets.sum())} resets)")
+        print(f"{'options':52s} {'mj_step/s':>10s} {'x strict':>9s} {'root err deg':>13s}"
+              f" {'hinge RMS rad':>14s} {'contacts':>9s} {'rows':>6s}")
+        for name in names:
+            median = statistics.median(speeds[name])
+            root, rms = _deviation(states[name], states[strict_name])
+            print(f"{name:52s} {median:10.0f} {median / strict:9.2f} {root:13.2e} "
+                  f"{rms:14.2e} {rows[name][0]:9.1f} {rows[name][1]:6.1f}")
 
 
 if __name__ == "__main__":

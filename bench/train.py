@@ -1,12 +1,20 @@
-"""PPO throughput of the training presets, side by side in one run.
+"""PPO throughput side by side in one run: plain SB3 against the training presets.
 
-Trains each preset for a short budget in a fresh subprocess (so imports, threads and
-caches do not leak between them), several times, and prints timesteps/s (median) and
-the ratio against the reference stack's 748 timesteps/s (performance anchors; compare
-roughly, that number was measured on another machine of this kind).
+Each measurement is a fresh process pinned to one core (``taskset -c CORE``) with one
+torch thread:
 
-    python bench/train.py [--steps 30720] [--repeats 3] [--presets paper fast]
-    python bench/train.py --presets paper fast fast:ppo.batch_size=256,ppo.learning_rate=6e-4
+* ``plain SB3``: ``PPO("MlpPolicy", RollEnv(), learning_rate=3e-4)`` (SB3 wraps the env
+  in Monitor + DummyVecEnv), timesteps / wall seconds of ``learn``;
+* every preset: ``infantroll train --preset P``, timesteps / wall seconds from the run's
+  ``meta.json`` (``timesteps`` / ``wall_s_last_session``, the figure that counts for a
+  run);
+
+repeated ``--repeats`` times in alternation (medians printed, with ranges), then the
+machine figure: ``--side-by-side`` (default 2) ``fast`` runs started together, one per
+core, their timesteps/s summed, against one plain-SB3 run alone.
+
+    python bench/train.py [--steps 20480] [--repeats 3] [--presets paper fast]
+    python bench/train.py --presets paper fast fast:ppo.batch_size=512,ppo.learning_rate=2e-3
 
 A preset may carry ``:key=value,...`` overrides (any ``infantroll train --set`` key).
 
@@ -14,38 +22,88 @@ A preset may carry ``:key=value,...`` overrides (any ``infantroll train --set`` 
 
 measures each exploration option (pink noise, the infant schedule, gSDE, RND) as a
 throughput ratio to the same preset without it, all in one run (see ``exploration``).
+Needs ``taskset`` (util-linux); the machine should be otherwise idle, and timings on a
+shared machine are noisy: compare only numbers from the same run.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import subprocess
 import sys
 import tempfile
+from pathlib import Path
 
-MIMO_ANCHOR = 748.0
-_CHILD = """
-import json, sys, time
-from infantroll.train import make_config, train
-variant, steps, out = sys.argv[1], int(sys.argv[2]), sys.argv[3]
-preset, _, extra = variant.partition(":")
-overrides = dict(kv.split("=") for kv in extra.split(",") if kv)
-overrides = {k: float(v) if "." in v or "e" in v else int(v) for k, v in overrides.items()}
-cfg = make_config(9, preset=preset, steps=steps, checkpoint_every=10**9).with_overrides(overrides)
-start = time.perf_counter()
-train(cfg, out, progress=False)
-print(json.dumps({"fps": steps / (time.perf_counter() - start)}))
+_PLAIN = """
+import json, sys, time, torch
+torch.set_num_threads(1)
+from stable_baselines3 import PPO
+from infantroll.env import RollEnv
+model = PPO("MlpPolicy", RollEnv(), learning_rate=3e-4, seed=0, device="cpu")
+start, cpu = time.perf_counter(), time.process_time()
+model.learn(int(sys.argv[1]))
+wall, cpu = time.perf_counter() - start, time.process_time() - cpu
+print(json.dumps({"fps": model.num_timesteps / wall, "cpu": model.num_timesteps / cpu}))
 """
 
 
-def measure(preset: str, steps: int) -> float:
-    """Timesteps per second of one fresh training process (setup included)."""
+def _env() -> dict[str, str]:
+    src = str(Path(__file__).resolve().parents[1] / "src")
+    path = os.environ.get("PYTHONPATH")
+    return {**os.environ, "PYTHONPATH": src if not path else f"{src}{os.pathsep}{path}",
+            "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+def _preset_command(variant: str, steps: int, out: Path) -> list[str]:
+    preset, _, extra = variant.partition(":")
+    sets = [f"--set={kv}" for kv in extra.split(",") if kv]
+    return [sys.executable, "-m", "infantroll", "train", "--preset", preset, "--seed", "0",
+            "--steps", str(steps), "--checkpoint-every", str(10**9), "--out", str(out),
+            "--no-progress", *sets]
+
+
+def _rate_of_run(out: Path) -> tuple[float, float]:
+    meta = json.loads((out / "meta.json").read_text())
+    return (meta["timesteps"] / meta["wall_s_last_session"],
+            meta["timesteps"] / meta["cpu_s_last_session"])
+
+
+def _start(variant: str, steps: int, core: int, out: Path) -> subprocess.Popen[str]:
+    if variant == "plain SB3":
+        cmd = [sys.executable, "-c", _PLAIN, str(steps)]
+    else:
+        cmd = _preset_command(variant, steps, out)
+    return subprocess.Popen(["taskset", "-c", str(core), *cmd], env=_env(),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _finish(proc: subprocess.Popen[str], variant: str, out: Path) -> tuple[float, float]:
+    stdout, stderr = proc.communicate()
+    if proc.returncode:
+        raise SystemExit(f"{variant} failed:\n{stderr[-2000:]}")
+    if variant == "plain SB3":
+        result = json.loads(stdout.strip().splitlines()[-1])
+        return float(result["fps"]), float(result["cpu"])
+    return _rate_of_run(out)
+
+
+def measure(variant: str, steps: int, core: int = 0) -> tuple[float, float]:
+    """(timesteps per wall second, per CPU second) of one fresh process on ``core``."""
     with tempfile.TemporaryDirectory() as tmp:
-        result = subprocess.run([sys.executable, "-c", _CHILD, preset, str(steps), f"{tmp}/r"],
-                                capture_output=True, text=True, check=True)
-    return float(json.loads(result.stdout.strip().splitlines()[-1])["fps"])
+        out = Path(tmp) / "run"
+        return _finish(_start(variant, steps, core, out), variant, out)
+
+
+def side_by_side(variant: str, steps: int, cores: list[int]) -> tuple[float, float]:
+    """Summed timesteps/s (wall, CPU) of one ``variant`` run per core, started together."""
+    with tempfile.TemporaryDirectory() as tmp:
+        outs = [Path(tmp) / f"run{c}" for c in cores]
+        procs = [_start(variant, steps, c, o) for c, o in zip(cores, outs, strict=True)]
+        results = [_finish(p, variant, o) for p, o in zip(procs, outs, strict=True)]
+        return sum(r[0] for r in results), sum(r[1] for r in results)
 
 
 #: Exploration options of issue 12, as ``--set`` overrides.
@@ -99,29 +157,52 @@ def exploration(presets: list[str], steps: int, repeats: int) -> None:
             print(f"{name:8s} {median:12.0f} {median / base:7.2f}  {runs}")
 
 
+def _row(name: str, values: list[tuple[float, float]], base: tuple[float, float],
+         width: int) -> str:
+    wall = [v[0] for v in values]
+    cpu = statistics.median(v[1] for v in values)
+    med = statistics.median(wall)
+    return (f"{name:{width}s} {med:12.0f} {min(wall):7.0f}-{max(wall):<7.0f}"
+            f" {med / base[0]:8.2f}x {cpu:10.0f} {cpu / base[1]:8.2f}x")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=30720)
+    parser.add_argument("--steps", type=int, default=20480)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--presets", nargs="+", default=["paper", "fast"])
+    parser.add_argument("--core", type=int, default=0, help="core for the pinned runs")
+    parser.add_argument("--side-by-side", type=int, default=2,
+                        help="fast runs started together, one per core (0: skip)")
     parser.add_argument("--exploration", action="store_true",
                         help="ratio of each exploration option to its preset without it")
     args = parser.parse_args()
     if args.exploration:
         exploration(args.presets, args.steps, args.repeats)
         return
-    rates: dict[str, list[float]] = {p: [] for p in args.presets}
-    for _ in range(args.repeats):
-        for preset in args.presets:
-            rates[preset].append(measure(preset, args.steps))
-    base = statistics.median(rates[args.presets[0]])
-    width = max(len(p) for p in rates)
-    print(f"{'preset':{width}s} {'timesteps/s':>12s} {'x ' + args.presets[0]:>9s}"
-          f" {'x MIMo 748':>11s}")
-    for preset, values in rates.items():
-        median = statistics.median(values)
-        print(f"{preset:{width}s} {median:12.0f} {median / base:9.2f}"
-              f" {median / MIMO_ANCHOR:11.2f}")
+    variants = ["plain SB3", *args.presets]
+    rates: dict[str, list[tuple[float, float]]] = {v: [] for v in variants}
+    for _ in range(args.repeats):  # alternated, so load changes hit every variant alike
+        for variant in variants:
+            rates[variant].append(measure(variant, args.steps, args.core))
+    together: list[tuple[float, float]] = []
+    if args.side_by_side:
+        cores = list(range(args.side_by_side))
+        together = [side_by_side("fast", args.steps, cores) for _ in range(args.repeats)]
+    base = (statistics.median(r[0] for r in rates["plain SB3"]),
+            statistics.median(r[1] for r in rates["plain SB3"]))
+    width = max(len(v) for v in [*variants, "fast x2 side by side"]) + 1
+    print(f"{args.steps} timesteps per run, {args.repeats} repeats, each pinned to core "
+          f"{args.core}, one torch thread; medians, wall range, ratios to plain SB3; "
+          "'per CPU s' = timesteps per second of the process's own CPU time (robust to "
+          "a shared machine)")
+    print(f"{'set-up':{width}s} {'timesteps/s':>12s} {'range':^15s} {'ratio':>9s}"
+          f" {'per CPU s':>10s} {'ratio':>9s}")
+    for variant in variants:
+        print(_row(variant, rates[variant], base, width))
+    if together:
+        name = f"fast x{args.side_by_side} side by side"
+        print(_row(name, together, base, width) + " (sum over the runs; machine figure)")
 
 
 if __name__ == "__main__":

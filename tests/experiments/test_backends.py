@@ -59,3 +59,15 @@ def test_ray_missing_is_an_error_before_anything_is_written(monkeypatch, tmp_pat
     with pytest.raises(ValueError, match="the ray backend needs Ray"):
         run_experiment(spec, tmp_path / "exp", backend="ray")
     assert not (tmp_path / "exp").exists()
+
+
+def test_resource_plan_fits_workers_to_cores_and_jobs():
+    from infantroll.experiments.backends import plan_resources
+
+    plan = plan_resources(n_jobs=90, cores=2)
+    assert (plan.workers, plan.blas_threads) == (2, 1)
+    assert "2 worker(s) on 2 usable core(s)" in plan.describe()
+    few = plan_resources(n_jobs=1, cores=4)  # spare cores go to the one job's BLAS
+    assert (few.workers, few.blas_threads) == (1, 4)
+    forced = plan_resources(n_jobs=9, workers=3, cores=2)
+    assert forced.workers == 3 and "share" in forced.describe()

@@ -18,6 +18,7 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor
 from concurrent.futures import wait as wait_futures
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
+from dataclasses import dataclass
 from typing import Any, Protocol
 
 from infantroll.experiments.jobs import Job, JobResult, run_job
@@ -57,10 +58,49 @@ def _exit_with_parent(parent: int, period_s: float = 1.0) -> None:
     os._exit(70)
 
 
-def _init_worker() -> None:
+@dataclass(frozen=True)
+class ResourcePlan:
+    """How a local run uses this machine: parallel jobs and threads per job."""
+
+    cores: int
+    workers: int
+    blas_threads: int
+
+    def describe(self) -> str:
+        """One line saying what was chosen and why."""
+        over = " (more workers than cores: they will share)" if self.workers > self.cores \
+            else ""
+        return (f"{self.workers} worker(s) on {self.cores} usable core(s){over}; per job "
+                f"{self.blas_threads} BLAS/OpenMP thread(s) and torch threads from "
+                "ppo.torch_threads (1 by default: a 64x64 policy trains no faster on more, "
+                "and the thread count can change floating-point results)")
+
+
+def usable_cores() -> int:
+    """Cores this process may run on (its CPU affinity, e.g. under taskset)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def plan_resources(n_jobs: int, workers: int | None = None,
+                   cores: int | None = None) -> ResourcePlan:
+    """Workers = ``workers`` or one per usable core, never more than the jobs to run.
+
+    Training is one process per job (a job's physics, policy and update run in one
+    thread), so one job per core is what uses the machine; cores left over when there
+    are fewer jobs than cores go to the jobs' BLAS/OpenMP threads.
+    """
+    cores = cores or usable_cores()
+    chosen = workers or max(1, min(cores, n_jobs))
+    return ResourcePlan(cores=cores, workers=chosen, blas_threads=max(1, cores // chosen))
+
+
+def _init_worker(blas_threads: int = 1) -> None:
     # Before torch or numpy start their thread pools in the fresh process.
     for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
-        os.environ.setdefault(var, "1")
+        os.environ.setdefault(var, str(blas_threads))
     threading.Thread(target=_exit_with_parent, args=(os.getppid(),), daemon=True,
                      name="exit-with-parent").start()
 
@@ -74,8 +114,9 @@ class LocalBackend:
         Parallel jobs; None uses every core.
     """
 
-    def __init__(self, workers: int | None = None) -> None:
-        self._workers = workers or os.cpu_count() or 1
+    def __init__(self, workers: int | None = None, blas_threads: int = 1) -> None:
+        self._workers = workers or usable_cores()
+        self._blas_threads = blas_threads
         self._pool: ProcessPoolExecutor | None = None
         self._futures: dict[Future, tuple[Job, int]] = {}
 
@@ -87,7 +128,8 @@ class LocalBackend:
         if self._pool is None:
             self._pool = ProcessPoolExecutor(max_workers=self._workers,
                                              mp_context=multiprocessing.get_context("spawn"),
-                                             initializer=_init_worker)
+                                             initializer=_init_worker,
+                                             initargs=(self._blas_threads,))
         return self._pool
 
     def submit(self, job: Job, attempt: int) -> Hashable:
@@ -298,8 +340,8 @@ def check_backend(name: str, *, address: str | None = None,
         import_ray()
 
 
-def make_backend(name: str, *, address: str | None = None,
-                 workers: int | None = None) -> Backend:
+def make_backend(name: str, *, address: str | None = None, workers: int | None = None,
+                 blas_threads: int = 1) -> Backend:
     """A backend by name (``local``, ``ray`` or ``inline``).
 
     Raises
@@ -313,4 +355,4 @@ def make_backend(name: str, *, address: str | None = None,
         return RayBackend(address, workers)
     if name == "inline":
         return InlineBackend()
-    return LocalBackend(workers)
+    return LocalBackend(workers, blas_threads)

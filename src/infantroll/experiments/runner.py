@@ -24,7 +24,12 @@ from rich.table import Table
 from rich.text import Text
 
 from infantroll.atomic import atomic_write_text
-from infantroll.experiments.backends import Backend, check_backend, make_backend
+from infantroll.experiments.backends import (
+    Backend,
+    check_backend,
+    make_backend,
+    plan_resources,
+)
 from infantroll.experiments.jobs import (
     SPEC_FILE,
     Job,
@@ -255,7 +260,10 @@ def run_experiment(spec: str | Path | ExperimentSpec, out: str | Path, *,
     address : str or None
         Ray cluster address (``ray`` backend only).
     workers : int or None
-        Jobs in parallel; None = every core (local) or every cluster CPU (ray).
+        Jobs in parallel; None = one per usable core but no more than the jobs to run
+        (local; the choice is printed, see
+        :func:`~infantroll.experiments.backends.plan_resources`) or every cluster CPU
+        (ray).
     console : rich.console.Console or None
         Where progress goes (default stdout).
     live : bool or None
@@ -288,7 +296,13 @@ def run_experiment(spec: str | Path | ExperimentSpec, out: str | Path, *,
                       f"already done, {len(todo)} to run ({backend} backend) -> {exp_dir}",
                       highlight=False, markup=False, soft_wrap=True)
         if todo:
-            runner = make_backend(backend, address=address, workers=workers)
+            plan = plan_resources(len(todo), workers)
+            if backend == "local":
+                console.print(f"local backend: {plan.describe()}", highlight=False,
+                              markup=False, soft_wrap=True)
+                workers = plan.workers
+            runner = make_backend(backend, address=address, workers=workers,
+                                  blas_threads=plan.blas_threads)
             try:
                 with ProgressView(len(jobs), len(jobs) - len(todo), console=console,
                                   live=live) as view:

@@ -524,7 +524,7 @@ def _train_into(run_dir: Path, config: TrainConfig, *, progress: bool, trust: bo
         _write_meta(run_dir, meta)
 
     ckpt = CheckpointCallback(config.checkpoint_every, on_checkpoint)
-    wall = time.perf_counter()
+    wall, cpu = time.perf_counter(), time.process_time()
     # torch.distributions' argument checks only raise on bad input; without them the
     # policy's forward passes cost ~10 % less and give the same numbers.
     validate = torch.distributions.Distribution._validate_args
@@ -545,7 +545,8 @@ def _train_into(run_dir: Path, config: TrainConfig, *, progress: bool, trust: bo
     if episode_log is not None:
         episode_log.save()
     meta.update(status="finished", finished=_now(), timesteps=int(model.num_timesteps),
-                wall_s_last_session=round(time.perf_counter() - wall, 1))
+                wall_s_last_session=round(time.perf_counter() - wall, 1),
+                cpu_s_last_session=round(time.process_time() - cpu, 1))
     _write_meta(run_dir, meta)
     vec_env.close()
     return run_dir
