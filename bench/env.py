@@ -2,8 +2,9 @@
 
 Prints, side by side in one run: mj_step/s of the env's own model under random
 commands, env.step/s with random actions from the action space (reset every 500
-steps, resets included), and env.step/s as a fraction of the physics limit
-mj_step/s / frame_skip. Medians of interleaved repeats.
+steps, resets included), env.step/s as a fraction of the physics limit
+mj_step/s / frame_skip, and the env steps/s of an 8-world BatchedRollEnv under the same
+kind of actions. Medians of interleaved repeats.
 
     python bench/env.py [--steps 5000] [--repeats 3] [--switches]
 
@@ -22,7 +23,8 @@ import time
 import mujoco
 import numpy as np
 
-from infantroll.env import RollEnv
+from infantroll.env import RollConfig, RollEnv
+from infantroll.env.batched import BatchedRollEnv
 
 
 def physics_rate(env: RollEnv, steps: int) -> float:
@@ -108,6 +110,20 @@ def switch_rates(steps: int, repeats: int) -> None:
           "(body grown and compiled in memory, views rebuilt)")
 
 
+def batched_rate(n_envs: int, steps: int) -> float:
+    """Env steps/s of a BatchedRollEnv of ``n_envs`` worlds (random actions, resets)."""
+    env = BatchedRollEnv(n_envs, RollConfig(body_age=9))
+    env.seed(0)
+    env.reset()
+    rng = np.random.default_rng(0)
+    lo, hi = env.action_space.low, env.action_space.high
+    actions = rng.uniform(lo, hi, (steps // n_envs, n_envs, len(lo))).astype(np.float32)
+    start = time.perf_counter()
+    for action in actions:
+        env.step(action)
+    return len(actions) * n_envs / (time.perf_counter() - start)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=5000)
@@ -119,10 +135,11 @@ def main() -> None:
         return
     env = RollEnv(body_age=9)
     env.reset(seed=0)
-    phys, steps = [], []
+    phys, steps, batched = [], [], []
     for _ in range(args.repeats):
         phys.append(physics_rate(env, args.steps))
         steps.append(env_rate(env, args.steps))
+        batched.append(batched_rate(8, args.steps))
     mj = statistics.median(phys)
     es = statistics.median(steps)
     limit = mj / env.frame_skip
@@ -130,6 +147,8 @@ def main() -> None:
     print(f"physics limit mj_step/s / frame_skip:   {limit:9.0f}")
     print(f"env.step/s (random actions, resets):    {es:9.0f}")
     print(f"env.step/s as fraction of the limit:    {es / limit:9.2f}")
+    bs = statistics.median(batched)
+    print(f"BatchedRollEnv(8) env steps/s:          {bs:9.0f} ({bs / limit:.2f} of the limit)")
     print(f"env.step/s vs MIMo anchor 1,963:        {es / 1963:9.2f}x (anchor measured on "
           "another run of this machine kind; compare only roughly)")
 

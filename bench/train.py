@@ -59,7 +59,7 @@ def _env() -> dict[str, str]:
 
 def _preset_command(variant: str, steps: int, out: Path) -> list[str]:
     preset, _, extra = variant.partition(":")
-    sets = [f"--set={kv}" for kv in extra.split(",") if kv]
+    sets = [arg for kv in extra.split(",") if kv for arg in ("--set", kv)]
     return [sys.executable, "-m", "infantroll", "train", "--preset", preset, "--seed", "0",
             "--steps", str(steps), "--checkpoint-every", str(10**9), "--out", str(out),
             "--no-progress", *sets]
