@@ -5,7 +5,8 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from infantroll.env.batched import BatchedRollEnv
-from infantroll.train import make_config, make_vec_env, train
+from infantroll.train import load_config, make_config, make_vec_env, train
+from infantroll.train.run import load_policy_weights
 
 TINY = {"ppo.n_steps": 128, "ppo.batch_size": 64, "env.max_steps": 60}
 
@@ -27,6 +28,11 @@ def test_batched_env_trains_the_same_weights_as_dummyvecenv_monitor(tmp_path, pr
         runs[vec] = train(cfg.with_overrides(overrides), tmp_path / vec, progress=False)
     for a, b in zip(_weights(runs["batched"]), _weights(runs["dummy"]), strict=True):
         np.testing.assert_array_equal(a, b)
+    # ... and in the product's safe loader (weights only, network from config.toml)
+    config = load_config(runs["batched"] / "config.toml")
+    policy = load_policy_weights(config, runs["batched"] / "model.zip")
+    for a, b in zip(_weights(runs["batched"]), policy.parameters(), strict=True):
+        np.testing.assert_array_equal(a, b.detach().numpy())
     logs = [pd.read_csv(runs[v] / "progress.csv").drop(columns=["fps", "wall_s"])
             for v in ("batched", "dummy")]
     pd.testing.assert_frame_equal(*logs)
