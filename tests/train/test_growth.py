@@ -60,10 +60,11 @@ def test_set_ages_takes_effect_at_the_next_reset_with_identical_spaces():
     np.testing.assert_array_equal(obs, same.reset(seed=0)[0])  # as if built at that age
 
 
-def test_growth_run_logs_every_episode_age_and_resumes_at_the_right_age(tmp_path):
+@pytest.mark.parametrize("vec_env", ["batched", "dummy"])
+def test_growth_run_logs_every_episode_age_and_resumes_at_the_right_age(tmp_path, vec_env):
     growth = GrowthConfig(body_from=3, body_to=9, until_timesteps=1024, step_months=1.0)
     cfg = make_config(9, steps=1536, checkpoint_every=768,
-                      growth=growth).with_overrides(TINY)
+                      growth=growth).with_overrides({**TINY, "ppo.vec_env": vec_env})
     run = train(cfg, tmp_path / "grow", progress=False)
     episodes = pd.read_csv(run / EPISODES_FILE)
     assert episodes["body_age"].iloc[0] == 3.0 and episodes["body_age"].iloc[-1] == 9.0
@@ -84,7 +85,10 @@ def test_growth_run_logs_every_episode_age_and_resumes_at_the_right_age(tmp_path
     later = episodes[episodes["timesteps"] > 768].reset_index(drop=True)
     pd.testing.assert_frame_equal(resumed[["timesteps", "env", "body_age", "actuation_age"]],
                                   later[["timesteps", "env", "body_age", "actuation_age"]])
-    assert resumed["body_age"].iloc[0] >= growth.resolved(cfg.env).ages_at(700, 1536)[0]
+    # RollEnvs switch at their own resets; the batched env (one shared model) at rollout
+    # boundaries, so the episode ending just after 768 ran on the ages asked for at 512.
+    asked_at = 700 if vec_env == "dummy" else 768 - 256
+    assert resumed["body_age"].iloc[0] >= growth.resolved(cfg.env).ages_at(asked_at, 1536)[0]
 
 
 class _SharedModelVecEnv:
