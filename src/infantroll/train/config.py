@@ -194,8 +194,8 @@ def _non_negative(config: PPOConfig, *names: str) -> None:
 #: in one process with the same 2048-step rollout and a 4x larger minibatch (a quarter
 #: of the per-minibatch update cost). Its learning rate is 4x too: Adam moves each weight
 #: about ``lr`` per gradient step whatever the batch, so 80 steps of 1.2e-3 per rollout
-#: move the policy as far as the paper's 320 steps of 3e-4 (with 6e-4 it learned
-#: measurably later than ``paper``). Measured against ``paper`` in the README.
+#: move the policy as far as the paper's 320 steps of 3e-4 (6e-4 had learned later than
+#: ``paper`` in an earlier session). Measured against ``paper`` in the README.
 PPO_PRESETS: Mapping[str, PPOConfig] = MappingProxyType({
     "paper": PPOConfig(),
     "fast": PPOConfig(n_envs=8, n_steps=256, batch_size=256, learning_rate=1.2e-3),
