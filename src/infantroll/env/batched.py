@@ -35,6 +35,7 @@ from infantroll.env.config import RollConfig
 from infantroll.env.observation import ObservationReader
 from infantroll.env.task import (
     REWARD_TERMS,
+    STATE_SPEC,
     frame_skip,
     has_diverged,
     reset_world,
@@ -49,8 +50,6 @@ BATCHED_FIELDS = frozenset({
     "body_age", "actuation_age", "start", "alpha", "ctrl_dt", "max_steps", "settle_steps",
     "hinge_noise", "success_rho", "side_lying_rho", "progress_scale", "success_reward",
     "physics", "head_chest_contact"})
-
-_STATE_SPEC = int(mujoco.mjtState.mjSTATE_INTEGRATION)
 
 
 def batched_support(config: RollConfig) -> str | None:
@@ -108,7 +107,7 @@ class BatchedRollEnv(VecEnv):
         self._sign = -1.0 if cfg.start == "supine" else 1.0
         self._hip = [d.body(C.PELVIS_BODY).xmat for d in self.worlds]
         self._chest = [d.body(C.TORSO_BODY).xmat for d in self.worlds]
-        self._nstate = mujoco.mj_stateSize(self.model, _STATE_SPEC)
+        self._nstate = mujoco.mj_stateSize(self.model, STATE_SPEC)
 
     def set_ages(self, body_age: float, actuation_age: float | None = None) -> None:
         """Grow the body: the shared model is rebuilt after the next step (or ``reset()``).
@@ -265,7 +264,7 @@ class BatchedRollEnv(VecEnv):
         """
         states = np.empty((self.num_envs, self._nstate))
         for i, data in enumerate(self.worlds):
-            mujoco.mj_getState(self.model, data, states[i], _STATE_SPEC)
+            mujoco.mj_getState(self.model, data, states[i], STATE_SPEC)
         rng = [None if g is None else g.bit_generator.state for g in self._rngs]
         pending = self._pending_ages
         return {
@@ -306,7 +305,7 @@ class BatchedRollEnv(VecEnv):
             raise ValueError(f"state mj_state has shape {mj_state.shape}; expected "
                              f"{(self.num_envs, self._nstate)}")
         for i, data in enumerate(self.worlds):
-            mujoco.mj_setState(self.model, data, mj_state[i], _STATE_SPEC)
+            mujoco.mj_setState(self.model, data, mj_state[i], STATE_SPEC)
         self._ctrl[:] = state["ctrl"]
         self._obs[:] = state["obs"]
         self._rho[:] = state["rho"]

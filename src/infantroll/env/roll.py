@@ -34,6 +34,7 @@ from infantroll.body import build_model, check_age
 from infantroll.env.config import RollConfig
 from infantroll.env.observation import ObservationReader
 from infantroll.env.task import (
+    STATE_SPEC,
     frame_skip,
     has_diverged,
     reset_world,
@@ -41,10 +42,6 @@ from infantroll.env.task import (
     simulate,
     step_outcome,
 )
-
-#: Everything ``mj_step`` reads from ``mjData`` (time, qpos, qvel, act, ctrl, warm start,
-#: applied forces, ...): the MuJoCo state an exact continuation needs.
-_STATE_SPEC = int(mujoco.mjtState.mjSTATE_INTEGRATION)
 
 
 class RollEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -217,8 +214,8 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
         (``np_random``) and, for growth, the body's ages and any ages pending for the
         next reset.
         """
-        physics = np.empty(mujoco.mj_stateSize(self.model, _STATE_SPEC))
-        mujoco.mj_getState(self.model, self.data, physics, _STATE_SPEC)
+        physics = np.empty(mujoco.mj_stateSize(self.model, STATE_SPEC))
+        mujoco.mj_getState(self.model, self.data, physics, STATE_SPEC)
         rng = None if self._np_random is None else self._np_random.bit_generator.state
         return {"physics": physics, "ctrl": self._ctrl.copy(), "steps": int(self._steps),
                 "rho": float(self._rho), "divergences": int(self.divergences),
@@ -240,11 +237,11 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
             self._pending_ages = None if pending is None else (float(pending[0]),
                                                                float(pending[1]))
         physics = np.asarray(state["physics"], dtype=np.float64)
-        if physics.shape != (mujoco.mj_stateSize(self.model, _STATE_SPEC),):
+        if physics.shape != (mujoco.mj_stateSize(self.model, STATE_SPEC),):
             raise ValueError(f"saved env state has {physics.size} values; this body needs "
-                             f"{mujoco.mj_stateSize(self.model, _STATE_SPEC)} (another "
+                             f"{mujoco.mj_stateSize(self.model, STATE_SPEC)} (another "
                              "body or MuJoCo version)")
-        mujoco.mj_setState(self.model, self.data, physics, _STATE_SPEC)
+        mujoco.mj_setState(self.model, self.data, physics, STATE_SPEC)
         self._ctrl[:] = state["ctrl"]
         self._steps = int(state["steps"])
         self._rho = float(state["rho"])

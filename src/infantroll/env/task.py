@@ -24,6 +24,9 @@ _SENSOR_BIT = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 
 #: Names of the reward terms, in the order they are summed.
 REWARD_TERMS = ("success", "progress", "effort")
+#: Everything ``mj_step`` reads from ``mjData`` (time, qpos, qvel, act, ctrl, warm start,
+#: applied forces, ...): the MuJoCo state an exact continuation needs.
+STATE_SPEC = int(mujoco.mjtState.mjSTATE_INTEGRATION)
 
 
 @dataclass(frozen=True)
