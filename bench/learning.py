@@ -2,11 +2,17 @@
 
 For each run folder: training success (mean over the last 100 episodes, ``progress.csv``
 ``recent_success``) and episode rho_max at every 100k timesteps, the first timestep at
-which training success reaches ``--threshold`` (0.7), wall time and timesteps/s from
-``meta.json``, and the deterministic success of ``infantroll evaluate RUN`` (40 episodes,
-seeds 1000-1039) where it has been run.
+which training success reaches ``--threshold`` (0.7), timesteps (``meta.json``), wall
+time and timesteps/s, and the deterministic success of ``infantroll evaluate RUN`` (40
+episodes, seeds 1000-1039) where it has been run. Wall time is the sum over the run's
+sessions (``progress.csv``'s ``wall_s`` restarts at each resume, and ends at the last
+saved row), so a resumed run counts whole.
 
     python bench/learning.py runs/fast_s0 runs/fast_s1 runs/paper_s0 [--threshold 0.7]
+                             [--plot curves.png]
+
+``--plot`` also draws every run's training-success curve (one colour per preset, one
+line per run, the threshold dashed).
 """
 
 from __future__ import annotations
@@ -34,6 +40,13 @@ def _at(progress: pd.DataFrame, step: int) -> str:
     return f"{row['recent_rho_max']:.2f}/{row['recent_success']:.2f}"
 
 
+def total_wall(progress: pd.DataFrame) -> float:
+    """Training wall seconds summed over sessions (``wall_s`` restarts after a resume)."""
+    wall = progress["wall_s"]
+    session_ends = wall[wall.diff().shift(-1, fill_value=-1.0) < 0]
+    return float(session_ends.sum())
+
+
 def _eval(run: Path) -> str:
     summaries = sorted(run.glob("eval/*/summary.json"))
     if not summaries:
@@ -45,11 +58,39 @@ def _eval(run: Path) -> str:
     return f"{rolled}/{summary['episodes']}"
 
 
+def plot(runs: list[Path], threshold: float, path: Path) -> None:
+    """Training success against timesteps, one line per run, coloured by preset."""
+    import tomllib
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 3.6), constrained_layout=True)
+    colours: dict[str, str] = {}
+    for run in runs:
+        progress = pd.read_csv(run / "progress.csv")
+        preset = tomllib.loads((run / "config.toml").read_text()).get("preset", "?")
+        first = preset not in colours  # one legend entry per preset
+        colour = colours.setdefault(preset, f"C{len(colours)}")
+        ax.plot(progress["timesteps"] / 1e3, progress["recent_success"], color=colour,
+                lw=1.2, label=preset if first else None)
+    ax.axhline(threshold, color="0.5", ls="--", lw=0.8)
+    ax.set(xlabel="timesteps (thousands)", ylabel="training success (last 100 episodes)",
+           ylim=(-0.02, 1.02))
+    ax.legend(frameon=False, loc="lower right")
+    fig.savefig(path, dpi=120)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("runs", nargs="+", type=Path)
     parser.add_argument("--threshold", type=float, default=0.7)
+    parser.add_argument("--plot", type=Path, help="also draw the curves into this image")
     args = parser.parse_args()
+    if args.plot:
+        plot(args.runs, args.threshold, args.plot)
     print("| run | " + " | ".join(f"{m // 1000}k" for m in MARKS)
           + f" | first >= {args.threshold:.0%} | eval | timesteps | wall s | timesteps/s |")
     print("|---" * (len(MARKS) + 6) + "|")
@@ -57,12 +98,12 @@ def main() -> None:
         progress = pd.read_csv(run / "progress.csv")
         meta = json.loads((run / "meta.json").read_text())
         first = first_reaching(progress, args.threshold)
-        wall = meta.get("wall_s_last_session")
+        wall = total_wall(progress)
         steps = int(meta.get("timesteps", progress["timesteps"].iloc[-1]))
         rate = f"{steps / wall:.0f}" if wall else "-"
         print(f"| {run.name} | " + " | ".join(_at(progress, m) for m in MARKS)
               + f" | {first if first is not None else 'not yet'} | {_eval(run)} | {steps} |"
-              f" {wall if wall else '-'} | {rate} |")
+              f" {wall:.0f} | {rate} |")
 
 
 if __name__ == "__main__":

@@ -205,3 +205,12 @@ def test_exploration_presets():
                       for m in ("white", "beta0.5", "pink", "infant", "gsde", "rnd")}
     small = preset("exploration_quick")
     assert small.n_runs == 6 and small.timesteps <= 8192
+
+
+def test_the_ppo_table_sets_the_update_switches_of_every_run():
+    spec = spec_from_dict({**tomllib.loads(MINIMAL), "ppo": {"target_kl": 0.3,
+                                                             "fused_adam": True}})
+    config = spec.train_config(spec.conditions[0], 0)
+    assert config.ppo.target_kl == 0.3 and config.ppo.fused_adam
+    with pytest.raises(ValueError, match="target_kl"):
+        spec_from_dict({**tomllib.loads(MINIMAL), "ppo": {"target_kl": -1}})

@@ -7,6 +7,9 @@ def test_presets():
     assert PPO_PRESETS["paper"].rollout_size == 2048 == PPO_PRESETS["fast"].rollout_size
     assert PPO_PRESETS["paper"].learning_rate == 3e-4 and PPO_PRESETS["paper"].batch_size == 64
     assert PPO_PRESETS["fast"].n_envs > 1 and PPO_PRESETS["fast"].batch_size > 64
+    # paper keeps SB3's update; fast's switches are fields, off by default
+    assert PPO_PRESETS["paper"].target_kl == 0 and not PPO_PRESETS["paper"].fused_adam
+    assert PPO_PRESETS["fast"].target_kl > 0 and PPO_PRESETS["fast"].fused_adam
 
 
 def test_toml_round_trip(tmp_path):

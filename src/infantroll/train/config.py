@@ -51,6 +51,16 @@ class PPOConfig:
     ``intrinsic``, ``intrinsic_coef``
         ``"rnd"``: random network distillation; ``intrinsic_coef`` times the normalised
         intrinsic reward is added to the extrinsic reward before advantages are computed.
+
+    ``target_kl``
+        SB3's early stop of an update: the epochs end at the first minibatch whose
+        approximate KL divergence from the rollout's policy exceeds 1.5 x ``target_kl``
+        (0 = off, SB3's ``None``: every epoch runs).
+    ``fused_adam``
+        Adam through torch's fused CPU kernel (``torch.optim.Adam(fused=True)``): one
+        kernel per update instead of ~10 tensor operations per weight tensor. The same
+        algorithm with a different floating-point rounding, so weights drift apart from
+        the unfused run's by rounding; off by default (``paper`` stays SB3's optimizer).
     """
 
     learning_rate: float = 3e-4
@@ -75,6 +85,8 @@ class PPOConfig:
     intrinsic: Literal["none", "rnd"] = "none"
     intrinsic_coef: float = 1.0
     vec_env: Literal["batched", "dummy"] = "batched"
+    target_kl: float = 0.0
+    fused_adam: bool = False
 
     def __post_init__(self) -> None:
         check_fields(self, "ppo.")  # types first, so the range checks compare numbers
@@ -86,7 +98,7 @@ class PPOConfig:
             raise ValueError(f"ppo.net_arch={list(self.net_arch)!r} is not allowed; expected a "
                              "non-empty list of layer widths >= 1 (e.g. [64, 64])")
         _positive(self, "learning_rate", "clip_range", "max_grad_norm")
-        _non_negative(self, "ent_coef", "vf_coef")
+        _non_negative(self, "ent_coef", "vf_coef", "target_kl")
         for name in ("gamma", "gae_lambda"):
             if not 0 <= getattr(self, name) <= 1:
                 raise ValueError(f"ppo.{name}={getattr(self, name)!r} is not allowed; "
@@ -191,14 +203,18 @@ def _non_negative(config: PPOConfig, *names: str) -> None:
 
 
 #: ``paper``: SB3 defaults, lr 3e-4, one env (the paper's set-up). ``fast``: eight worlds
-#: in one process with the same 2048-step rollout and a 4x larger minibatch (a quarter
-#: of the per-minibatch update cost). Its learning rate is 4x too: Adam moves each weight
-#: about ``lr`` per gradient step whatever the batch, so 80 steps of 1.2e-3 per rollout
-#: move the policy as far as the paper's 320 steps of 3e-4 (6e-4 had learned later than
-#: ``paper`` in an earlier session). Measured against ``paper`` in the README.
+#: in one process with the same 2048-step rollout, a 4x larger minibatch (a quarter of
+#: the per-minibatch update cost), torch's fused Adam, and lr 1.8e-3 with SB3's KL early
+#: stop (``target_kl`` 0.6): Adam moves each weight about ``lr`` per step, so fewer,
+#: larger steps need a larger lr, and the early stop ends an update once the policy has
+#: moved as far as a KL of 0.9 from the rollout's, which both skips epochs (speed) and
+#: keeps a large lr from running away (without it, lr 2.4e-3 left some seeds stuck with
+#: a per-update KL of 5-9 against the paper's 0.1-0.2). Measured against ``paper``, and
+#: against the settings it was chosen over, in the README.
 PPO_PRESETS: Mapping[str, PPOConfig] = MappingProxyType({
     "paper": PPOConfig(),
-    "fast": PPOConfig(n_envs=8, n_steps=256, batch_size=256, learning_rate=1.2e-3),
+    "fast": PPOConfig(n_envs=8, n_steps=256, batch_size=256, learning_rate=1.8e-3,
+                      target_kl=0.6, fused_adam=True),
 })
 
 

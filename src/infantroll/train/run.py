@@ -226,7 +226,8 @@ def make_agent(config: TrainConfig, vec_env: Any, tb_dir: Path | None = None) ->
         learning_rate=p.learning_rate, n_steps=p.n_steps,
         batch_size=p.batch_size, n_epochs=p.n_epochs, gamma=p.gamma, gae_lambda=p.gae_lambda,
         clip_range=p.clip_range, ent_coef=p.ent_coef, vf_coef=p.vf_coef,
-        max_grad_norm=p.max_grad_norm, policy_kwargs=policy_kwargs(config),
+        max_grad_norm=p.max_grad_norm, target_kl=p.target_kl or None,
+        policy_kwargs=policy_kwargs(config),
         seed=config.seed, device=p.device, verbose=0,
         tensorboard_log=None if tb_dir is None else str(tb_dir))
     if p.use_sde:
@@ -282,6 +283,9 @@ def policy_class(config: TrainConfig) -> type:
 def policy_kwargs(config: TrainConfig) -> dict[str, Any]:
     """``policy_kwargs`` of :func:`make_agent`'s policy (built from ``config`` alone)."""
     out: dict[str, Any] = {"net_arch": list(config.ppo.net_arch)}
+    if config.ppo.fused_adam:
+        # Any optimizer_kwargs replace SB3's own Adam setting (eps=1e-5), so it is restated.
+        out["optimizer_kwargs"] = {"eps": 1e-5, "fused": True}
     if config.ppo.coloured_noise:
         out.update(noise_beta=config.ppo.noise_beta_range[0],
                    noise_length=config.env.max_steps, noise_seed=config.seed,
@@ -545,8 +549,8 @@ def _train_into(run_dir: Path, config: TrainConfig, *, progress: bool, trust: bo
     if episode_log is not None:
         episode_log.save()
     meta.update(status="finished", finished=_now(), timesteps=int(model.num_timesteps),
-                wall_s_last_session=round(time.perf_counter() - wall, 1),
-                cpu_s_last_session=round(time.process_time() - cpu, 1))
+                wall_s_last_session=round(time.perf_counter() - wall, 3),
+                cpu_s_last_session=round(time.process_time() - cpu, 3))
     _write_meta(run_dir, meta)
     vec_env.close()
     return run_dir
