@@ -210,7 +210,8 @@ def _non_negative(config: PPOConfig, *names: str) -> None:
 #: moved as far as a KL of 0.9 from the rollout's, which both skips epochs (speed) and
 #: keeps a large lr from running away (without it, lr 2.4e-3 left some seeds stuck with
 #: a per-update KL of 5-9 against the paper's 0.1-0.2). Measured against ``paper``, and
-#: against the settings it was chosen over, in the README.
+#: against the settings it was chosen over, in the README: one of six seeds (5) never
+#: learned with it, where ``paper`` did, so ``fast`` is for screening, ``paper`` for results.
 PPO_PRESETS: Mapping[str, PPOConfig] = MappingProxyType({
     "paper": PPOConfig(),
     "fast": PPOConfig(n_envs=8, n_steps=256, batch_size=256, learning_rate=1.8e-3,
