@@ -23,6 +23,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from infantroll.train import load_config
+
 MARKS = range(100_000, 1_000_001, 100_000)
 
 
@@ -60,8 +62,6 @@ def _eval(run: Path) -> str:
 
 def plot(runs: list[Path], threshold: float, path: Path) -> None:
     """Training success against timesteps, one line per run, coloured by preset."""
-    import tomllib
-
     import matplotlib
 
     matplotlib.use("Agg")
@@ -71,7 +71,7 @@ def plot(runs: list[Path], threshold: float, path: Path) -> None:
     colours: dict[str, str] = {}
     for run in runs:
         progress = pd.read_csv(run / "progress.csv")
-        preset = tomllib.loads((run / "config.toml").read_text()).get("preset", "?")
+        preset = load_config(run / "config.toml").preset
         first = preset not in colours  # one legend entry per preset
         colour = colours.setdefault(preset, f"C{len(colours)}")
         ax.plot(progress["timesteps"] / 1e3, progress["recent_success"], color=colour,
