@@ -11,19 +11,30 @@ saved row), so a resumed run counts whole.
     python bench/learning.py runs/fast_s0 runs/fast_s1 runs/paper_s0 [--threshold 0.7]
                              [--plot curves.png]
 
-``--plot`` also draws every run's training-success curve (one colour per preset, one
-line per run, the threshold dashed).
+A second table has one row per setting (the preset plus any PPO field set away from
+it): each seed's first step at the threshold, their median (a run that never got
+there counts as later than every other), and how many never got there by their last
+logged step. Unfinished runs are censored at their last step, so a "not by" is no
+failure until the run has reached its end. Last, seed by seed against ``--reference``
+(default ``paper``): on how many shared seeds each other setting got there no later.
+
+``--plot`` also draws every run's training-success curve (one line per run, the
+threshold dashed), one colour per setting of the second table.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
+from dataclasses import fields
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from infantroll.train import load_config
+from infantroll.train.config import ppo_preset
 
 MARKS = range(100_000, 1_000_001, 100_000)
 
@@ -60,8 +71,78 @@ def _eval(run: Path) -> str:
     return f"{rolled}/{summary['episodes']}"
 
 
+def setting(run: Path) -> str:
+    """The run's preset, plus every PPO field its config sets away from that preset."""
+    config = load_config(run / "config.toml")
+    base = ppo_preset(config.preset)
+    changed = [f"{f.name}={getattr(config.ppo, f.name)}" for f in fields(base)
+               if getattr(config.ppo, f.name) != getattr(base, f.name)]
+    return " ".join([config.preset, *changed])
+
+
+def median_first(firsts: list[int | None]) -> float:
+    """Median first-reaching step, a run that never reached counting as later than all."""
+    return float(np.median([math.inf if f is None else f for f in firsts]))
+
+
+def summary(runs: list[Path], threshold: float, reference: str = "paper") -> None:
+    """One row per setting: first-reaching step of each seed, their median, and misses;
+    then, per setting, the seeds on which it got there later than ``reference``."""
+    by_setting: dict[str, list[tuple[int, int | None, int]]] = {}
+    for run in runs:
+        progress = pd.read_csv(run / "progress.csv")
+        seed = load_config(run / "config.toml").seed
+        by_setting.setdefault(setting(run), []).append(
+            (seed, first_reaching(progress, threshold), int(progress["timesteps"].iloc[-1])))
+    print(f"\n| setting | first >= {threshold:.0%} by seed | median | not reached |")
+    print("|---|---|---|---|")
+    for name, rows in by_setting.items():
+        rows.sort()
+        cells = ", ".join(f"{seed}: {f // 1000}k" if f is not None else
+                          f"{seed}: not by {last // 1000}k" for seed, f, last in rows)
+        middle = median_first([f for _, f, _ in rows])
+        shown = f"{middle / 1000:.0f}k" if math.isfinite(middle) else "half or more not yet"
+        misses = sum(f is None for _, f, _ in rows)
+        print(f"| {name} | {cells} | {shown} | {misses} of {len(rows)} |")
+    if reference in by_setting:
+        runs_of = {name: {seed: (f, last) for seed, f, last in rows}
+                   for name, rows in by_setting.items()}
+        for name, runs_ in runs_of.items():
+            if name != reference:
+                print(_paired(name, runs_, reference, runs_of[reference]))
+
+
+def later(run: tuple[int | None, int], other: tuple[int | None, int]) -> bool | None:
+    """Whether ``run`` got to the threshold later than ``other``; None while undecided.
+
+    Each is ``(first step at the threshold or None, last logged step)``: a run that has
+    not got there is later than one that got there before its last step, and undecided
+    against one that got there after it (or against one that has not got there either).
+    """
+    (first, last), (other_first, other_last) = run, other
+    if first is not None and other_first is not None:
+        return first > other_first
+    if first is None and other_first is not None:
+        return True if last >= other_first else None
+    if first is not None and other_first is None:
+        return False if other_last >= first else None
+    return None
+
+
+def _paired(name: str, runs: dict[int, tuple[int | None, int]], reference: str,
+            reference_runs: dict[int, tuple[int | None, int]]) -> str:
+    """On how many shared seeds ``name`` got to the threshold no later than ``reference``."""
+    seeds = sorted(runs.keys() & reference_runs.keys())
+    verdict = {seed: later(runs[seed], reference_runs[seed]) for seed in seeds}
+    late = [seed for seed in seeds if verdict[seed] is True]
+    open_ = [seed for seed in seeds if verdict[seed] is None]
+    return (f"{name}: no later than {reference} on {len(seeds) - len(late) - len(open_)} of "
+            f"{len(seeds)} shared seeds; later on seeds {late or 'none'}; undecided "
+            f"(neither there, or one not yet as far) on {open_ or 'none'}")
+
+
 def plot(runs: list[Path], threshold: float, path: Path) -> None:
-    """Training success against timesteps, one line per run, coloured by preset."""
+    """Training success against timesteps, one line per run, coloured by setting."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -71,11 +152,11 @@ def plot(runs: list[Path], threshold: float, path: Path) -> None:
     colours: dict[str, str] = {}
     for run in runs:
         progress = pd.read_csv(run / "progress.csv")
-        preset = load_config(run / "config.toml").preset
-        first = preset not in colours  # one legend entry per preset
-        colour = colours.setdefault(preset, f"C{len(colours)}")
+        name = setting(run)
+        first = name not in colours  # one legend entry per setting
+        colour = colours.setdefault(name, f"C{len(colours)}")
         ax.plot(progress["timesteps"] / 1e3, progress["recent_success"], color=colour,
-                lw=1.2, label=preset if first else None)
+                lw=1.2, label=name if first else None)
     ax.axhline(threshold, color="0.5", ls="--", lw=0.8)
     ax.set(xlabel="timesteps (thousands)", ylabel="training success (last 100 episodes)",
            ylim=(-0.02, 1.02))
@@ -87,6 +168,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("runs", nargs="+", type=Path)
     parser.add_argument("--threshold", type=float, default=0.7)
+    parser.add_argument("--reference", default="paper",
+                        help="setting the others are compared with seed by seed")
     parser.add_argument("--plot", type=Path, help="also draw the curves into this image")
     args = parser.parse_args()
     if args.plot:
@@ -104,6 +187,7 @@ def main() -> None:
         print(f"| {run.name} | " + " | ".join(_at(progress, m) for m in MARKS)
               + f" | {first if first is not None else 'not yet'} | {_eval(run)} | {steps} |"
               f" {wall:.0f} | {rate} |")
+    summary(args.runs, args.threshold, args.reference)
 
 
 if __name__ == "__main__":

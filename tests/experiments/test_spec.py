@@ -209,8 +209,13 @@ def test_exploration_presets():
 
 def test_the_ppo_table_sets_the_update_switches_of_every_run():
     spec = spec_from_dict({**tomllib.loads(MINIMAL), "ppo": {"target_kl": 0.3,
-                                                             "fused_adam": True}})
+                                                             "fused_adam": True,
+                                                             "log_std_init": -0.5,
+                                                             "lr_schedule": "linear"}})
     config = spec.train_config(spec.conditions[0], 0)
     assert config.ppo.target_kl == 0.3 and config.ppo.fused_adam
+    assert config.ppo.log_std_init == -0.5 and config.ppo.lr_schedule == "linear"
     with pytest.raises(ValueError, match="target_kl"):
         spec_from_dict({**tomllib.loads(MINIMAL), "ppo": {"target_kl": -1}})
+    with pytest.raises(ValueError, match="lr_schedule='cosine' is not allowed"):
+        spec_from_dict({**tomllib.loads(MINIMAL), "ppo": {"lr_schedule": "cosine"}})

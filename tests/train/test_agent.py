@@ -4,7 +4,7 @@ import numpy as np
 from stable_baselines3 import PPO
 
 from infantroll.train import load_config, make_agent, make_config, make_vec_env, train
-from infantroll.train.run import load_policy_weights
+from infantroll.train.run import load_policy_weights, policy_kwargs
 
 TINY = {"ppo.n_steps": 128, "ppo.batch_size": 64, "env.max_steps": 60}
 
@@ -53,3 +53,29 @@ def test_target_kl_is_sb3s_early_stop_and_off_by_default():
     assert make_agent(cfg, make_vec_env(cfg)).target_kl is None
     tuned = cfg.with_overrides({"ppo.target_kl": 0.2})
     assert make_agent(tuned, make_vec_env(tuned)).target_kl == 0.2
+
+
+def test_log_std_init_sets_the_initial_std_and_default_passes_nothing():
+    cfg = make_config(9, steps=256).with_overrides(TINY)
+    assert "log_std_init" not in policy_kwargs(cfg)  # `paper`: SB3's own policy, untouched
+    assert np.all(make_agent(cfg, make_vec_env(cfg)).policy.log_std.detach().numpy() == 0)
+    for extra in ({}, {"ppo.noise_beta": 1.0}, {"ppo.use_sde": True}):
+        tuned = cfg.with_overrides({**extra, "ppo.log_std_init": -0.5})
+        log_std = make_agent(tuned, make_vec_env(tuned)).policy.log_std.detach().numpy()
+        np.testing.assert_allclose(log_std, -0.5)
+
+
+def test_linear_lr_schedule_falls_to_zero_and_constant_is_sb3s_number(tmp_path):
+    cfg = make_config(9, steps=256).with_overrides(TINY)
+    plain = make_agent(cfg, make_vec_env(cfg))
+    assert plain.learning_rate == cfg.ppo.learning_rate  # `paper`: SB3 gets the number
+    tuned = cfg.with_overrides({"ppo.lr_schedule": "linear"})
+    model = make_agent(tuned, make_vec_env(tuned))
+    lr = tuned.ppo.learning_rate
+    assert [model.lr_schedule(x) for x in (1.0, 0.5, 0.0, -0.01)] == [lr, lr / 2, 0.0, 0.0]
+    run = train(tuned.with_overrides({"checkpoint_every": 10**6}), tmp_path / "lin",
+                progress=False)
+    optimiser = PPO.load(run / "model.zip", device="cpu").policy.optimizer
+    # SB3 sets the rate from the timesteps done before each update: the updates of this
+    # 2-rollout run are at progress 0.5 and 0, so the last one has a rate of 0.
+    assert optimiser.param_groups[0]["lr"] == 0.0

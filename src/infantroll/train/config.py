@@ -25,6 +25,8 @@ MAX_NOISE_BETA = 2.0
 INTRINSIC_REWARDS: tuple[str, ...] = ("none", "rnd")
 #: Allowed values of ``PPOConfig.vec_env``.
 VEC_ENVS = ("batched", "dummy")
+#: Allowed values of ``PPOConfig.lr_schedule``.
+LR_SCHEDULES: tuple[str, ...] = ("constant", "linear")
 
 
 @dataclass(frozen=True)
@@ -56,6 +58,14 @@ class PPOConfig:
         SB3's early stop of an update: the epochs end at the first minibatch whose
         approximate KL divergence from the rollout's policy exceeds 1.5 x ``target_kl``
         (0 = off, SB3's ``None``: every epoch runs).
+    ``lr_schedule``
+        ``constant`` (SB3's default) keeps ``learning_rate``; ``linear`` scales it by the
+        fraction of ``total_timesteps`` still to go when an update starts, down to 0 for
+        the update after the last rollout (SB3's ``LinearSchedule``; a resumed run goes
+        on along the same line).
+    ``log_std_init``
+        Initial log standard deviation of the Gaussian policy (SB3's ``log_std_init``; 0
+        = SB3's default, a standard deviation of 1 on every action in [-1, 1]).
     ``fused_adam``
         Adam through torch's fused CPU kernel (``torch.optim.Adam(fused=True)``): one
         kernel per update instead of ~10 tensor operations per weight tensor. The same
@@ -87,6 +97,8 @@ class PPOConfig:
     vec_env: Literal["batched", "dummy"] = "batched"
     target_kl: float = 0.0
     fused_adam: bool = False
+    log_std_init: float = 0.0
+    lr_schedule: Literal["constant", "linear"] = "constant"
 
     def __post_init__(self) -> None:
         check_fields(self, "ppo.")  # types first, so the range checks compare numbers
@@ -103,6 +115,12 @@ class PPOConfig:
             if not 0 <= getattr(self, name) <= 1:
                 raise ValueError(f"ppo.{name}={getattr(self, name)!r} is not allowed; "
                                  "expected a number in [0, 1]")
+        if not -5 <= self.log_std_init <= 2:
+            raise ValueError(f"ppo.log_std_init={self.log_std_init!r} is not allowed; expected "
+                             "a number in [-5, 2] (a standard deviation of 0.007 to 7.4)")
+        if self.lr_schedule not in LR_SCHEDULES:
+            raise ValueError(f"ppo.lr_schedule={self.lr_schedule!r} is not allowed; expected "
+                             f"one of {list(LR_SCHEDULES)}")
         if self.vec_env not in VEC_ENVS:
             raise ValueError(f"ppo.vec_env={self.vec_env!r} is not allowed; expected one of "
                              f"{list(VEC_ENVS)}")
@@ -210,8 +228,10 @@ def _non_negative(config: PPOConfig, *names: str) -> None:
 #: moved as far as a KL of 0.9 from the rollout's, which both skips epochs (speed) and
 #: keeps a large lr from running away (without it, lr 2.4e-3 left some seeds stuck with
 #: a per-update KL of 5-9 against the paper's 0.1-0.2). Measured against ``paper``, and
-#: against the settings it was chosen over, in the README: one of six seeds (5) never
-#: learned with it, where ``paper`` did, so ``fast`` is for screening, ``paper`` for results.
+#: against the settings it was chosen over, in the README: over seeds 0-9 its median
+#: step to 70 % training success is no later than ``paper``'s, but two seeds (5, 9) end
+#: 1e6 steps without a roll where ``paper`` learned on all ten, so ``fast`` is for
+#: screening, ``paper`` for results.
 PPO_PRESETS: Mapping[str, PPOConfig] = MappingProxyType({
     "paper": PPOConfig(),
     "fast": PPOConfig(n_envs=8, n_steps=256, batch_size=256, learning_rate=1.8e-3,

@@ -44,7 +44,7 @@ from typing import Any
 
 from infantroll.atomic import atomic_write_bytes, atomic_write_text
 from infantroll.body import build_spec
-from infantroll.train.config import TrainConfig, load_config, save_config
+from infantroll.train.config import PPOConfig, TrainConfig, load_config, save_config
 from infantroll.train.lock import LOCK_FILES, run_lock
 
 CONFIG_FILE = "config.toml"
@@ -223,7 +223,7 @@ def make_agent(config: TrainConfig, vec_env: Any, tb_dir: Path | None = None) ->
 
     p = config.ppo
     kwargs: dict[str, Any] = dict(
-        learning_rate=p.learning_rate, n_steps=p.n_steps,
+        learning_rate=_learning_rate(p), n_steps=p.n_steps,
         batch_size=p.batch_size, n_epochs=p.n_epochs, gamma=p.gamma, gae_lambda=p.gae_lambda,
         clip_range=p.clip_range, ent_coef=p.ent_coef, vf_coef=p.vf_coef,
         max_grad_norm=p.max_grad_norm, target_kl=p.target_kl or None,
@@ -280,12 +280,23 @@ def policy_class(config: TrainConfig) -> type:
     return PPO.policy_aliases[POLICY]
 
 
+def _learning_rate(p: PPOConfig) -> Any:
+    """SB3's ``learning_rate`` argument: the number itself, or a schedule of progress."""
+    if p.lr_schedule == "linear":
+        from stable_baselines3.common.utils import LinearSchedule
+
+        return LinearSchedule(p.learning_rate, 0.0, 1.0)  # progress_remaining 1 -> 0
+    return p.learning_rate
+
+
 def policy_kwargs(config: TrainConfig) -> dict[str, Any]:
     """``policy_kwargs`` of :func:`make_agent`'s policy (built from ``config`` alone)."""
     out: dict[str, Any] = {"net_arch": list(config.ppo.net_arch)}
     if config.ppo.fused_adam:
         # Any optimizer_kwargs replace SB3's own Adam setting (eps=1e-5), so it is restated.
         out["optimizer_kwargs"] = {"eps": 1e-5, "fused": True}
+    if config.ppo.log_std_init:
+        out["log_std_init"] = config.ppo.log_std_init
     if config.ppo.coloured_noise:
         out.update(noise_beta=config.ppo.noise_beta_range[0],
                    noise_length=config.env.max_steps, noise_seed=config.seed,

@@ -1,0 +1,30 @@
+"""bench/learning.py's seed-by-seed verdicts, where unfinished runs are censored."""
+
+import importlib.util
+import math
+from pathlib import Path
+
+import pandas as pd
+
+_PATH = Path(__file__).resolve().parents[1] / "bench" / "learning.py"
+_SPEC = importlib.util.spec_from_file_location("bench_learning", _PATH)
+learning = importlib.util.module_from_spec(_SPEC)
+_SPEC.loader.exec_module(learning)
+
+
+def test_first_reaching_and_the_median_count_a_miss_as_latest():
+    progress = pd.DataFrame({"timesteps": [100, 200, 300], "recent_success": [0.1, 0.7, 0.9]})
+    assert learning.first_reaching(progress, 0.7) == 200
+    assert learning.first_reaching(progress, 0.95) is None
+    assert learning.median_first([300, None, 100]) == 300
+    assert math.isinf(learning.median_first([None, None, 100]))
+
+
+def test_later_is_undecided_until_the_censored_run_has_got_as_far():
+    assert learning.later((400, 1000), (300, 1000)) is True
+    assert learning.later((300, 1000), (300, 1000)) is False  # a tie is "no later"
+    assert learning.later((None, 1000), (600, 1000)) is True   # never, against 600k
+    assert learning.later((None, 500), (600, 1000)) is None    # stopped before 600k
+    assert learning.later((800, 1000), (None, 400)) is None    # reference stopped at 400k
+    assert learning.later((300, 1000), (None, 400)) is False
+    assert learning.later((None, 1000), (None, 1000)) is None
