@@ -97,7 +97,7 @@ def summary(runs: list[Path], threshold: float, reference: str = "paper") -> Non
     print(f"\n| setting | first >= {threshold:.0%} by seed | median | not reached |")
     print("|---|---|---|---|")
     for name, rows in by_setting.items():
-        rows.sort()
+        rows.sort(key=lambda row: row[0])  # by seed (a missing first step is None)
         cells = ", ".join(f"{seed}: {f // 1000}k" if f is not None else
                           f"{seed}: not by {last // 1000}k" for seed, f, last in rows)
         middle = median_first([f for _, f, _ in rows])
