@@ -94,7 +94,8 @@ def ray_address(tmp_path_factory):
         # This interpreter's Ray, not whichever `ray` is first on PATH: its workers
         # must import the infantroll under test.
         [sys.executable, "-m", "ray.scripts.scripts", "start", "--head", "--block",
-         f"--port={port}", "--num-cpus=2", "--include-dashboard=false", "--disable-usage-stats", f"--temp-dir={folder / 'tmp'}"],
+         f"--port={port}", "--num-cpus=2", "--include-dashboard=false",
+         "--disable-usage-stats", f"--temp-dir={folder / 'tmp'}"],
         stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
     try:
         _wait_for_head(f"127.0.0.1:{port}", head, folder / "ray.log")
