@@ -29,11 +29,12 @@ import json
 import math
 from dataclasses import fields
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
 
-from infantroll.train import load_config
+from infantroll.train import TrainConfig, load_config
 from infantroll.train.config import ppo_preset
 
 MARKS = range(100_000, 1_000_001, 100_000)
@@ -71,9 +72,21 @@ def _eval(run: Path) -> str:
     return f"{rolled}/{summary['episodes']}"
 
 
-def setting(run: Path) -> str:
+class Run(NamedTuple):
+    """One run folder's files, each read once."""
+
+    path: Path
+    progress: pd.DataFrame
+    config: TrainConfig
+
+
+def read_run(path: Path) -> Run:
+    """A run folder's ``progress.csv`` and ``config.toml``."""
+    return Run(path, pd.read_csv(path / "progress.csv"), load_config(path / "config.toml"))
+
+
+def setting(config: TrainConfig) -> str:
     """The run's preset, plus every PPO field its config sets away from that preset."""
-    config = load_config(run / "config.toml")
     base = ppo_preset(config.preset)
     changed = [f"{f.name}={getattr(config.ppo, f.name)}" for f in fields(base)
                if getattr(config.ppo, f.name) != getattr(base, f.name)]
@@ -85,15 +98,14 @@ def median_first(firsts: list[int | None]) -> float:
     return float(np.median([math.inf if f is None else f for f in firsts]))
 
 
-def summary(runs: list[Path], threshold: float, reference: str = "paper") -> None:
+def summary(runs: list[Run], threshold: float, reference: str = "paper") -> None:
     """One row per setting: first-reaching step of each seed, their median, and misses;
     then, per setting, the seeds on which it got there later than ``reference``."""
     by_setting: dict[str, list[tuple[int, int | None, int]]] = {}
     for run in runs:
-        progress = pd.read_csv(run / "progress.csv")
-        seed = load_config(run / "config.toml").seed
-        by_setting.setdefault(setting(run), []).append(
-            (seed, first_reaching(progress, threshold), int(progress["timesteps"].iloc[-1])))
+        by_setting.setdefault(setting(run.config), []).append(
+            (run.config.seed, first_reaching(run.progress, threshold),
+             int(run.progress["timesteps"].iloc[-1])))
     print(f"\n| setting | first >= {threshold:.0%} by seed | median | not reached |")
     print("|---|---|---|---|")
     for name, rows in by_setting.items():
@@ -141,7 +153,7 @@ def _paired(name: str, runs: dict[int, tuple[int | None, int]], reference: str,
             f"(neither there, or one not yet as far) on {open_ or 'none'}")
 
 
-def plot(runs: list[Path], threshold: float, path: Path) -> None:
+def plot(runs: list[Run], threshold: float, path: Path) -> None:
     """Training success against timesteps, one line per run, coloured by setting."""
     import matplotlib
 
@@ -151,11 +163,10 @@ def plot(runs: list[Path], threshold: float, path: Path) -> None:
     fig, ax = plt.subplots(figsize=(6.4, 3.6), constrained_layout=True)
     colours: dict[str, str] = {}
     for run in runs:
-        progress = pd.read_csv(run / "progress.csv")
-        name = setting(run)
+        name = setting(run.config)
         first = name not in colours  # one legend entry per setting
         colour = colours.setdefault(name, f"C{len(colours)}")
-        ax.plot(progress["timesteps"] / 1e3, progress["recent_success"], color=colour,
+        ax.plot(run.progress["timesteps"] / 1e3, run.progress["recent_success"], color=colour,
                 lw=1.2, label=name if first else None)
     ax.axhline(threshold, color="0.5", ls="--", lw=0.8)
     ax.set(xlabel="timesteps (thousands)", ylabel="training success (last 100 episodes)",
@@ -172,22 +183,22 @@ def main() -> None:
                         help="setting the others are compared with seed by seed")
     parser.add_argument("--plot", type=Path, help="also draw the curves into this image")
     args = parser.parse_args()
+    runs = [read_run(path) for path in args.runs]
     if args.plot:
-        plot(args.runs, args.threshold, args.plot)
+        plot(runs, args.threshold, args.plot)
     print("| run | " + " | ".join(f"{m // 1000}k" for m in MARKS)
           + f" | first >= {args.threshold:.0%} | eval | timesteps | wall s | timesteps/s |")
     print("|---" * (len(MARKS) + 6) + "|")
-    for run in args.runs:
-        progress = pd.read_csv(run / "progress.csv")
-        meta = json.loads((run / "meta.json").read_text())
+    for path, progress, _ in runs:
+        meta = json.loads((path / "meta.json").read_text())
         first = first_reaching(progress, args.threshold)
         wall = total_wall(progress)
         steps = int(meta.get("timesteps", progress["timesteps"].iloc[-1]))
         rate = f"{steps / wall:.0f}" if wall else "-"
-        print(f"| {run.name} | " + " | ".join(_at(progress, m) for m in MARKS)
-              + f" | {first if first is not None else 'not yet'} | {_eval(run)} | {steps} |"
+        print(f"| {path.name} | " + " | ".join(_at(progress, m) for m in MARKS)
+              + f" | {first if first is not None else 'not yet'} | {_eval(path)} | {steps} |"
               f" {wall:.0f} | {rate} |")
-    summary(args.runs, args.threshold, args.reference)
+    summary(runs, args.threshold, args.reference)
 
 
 if __name__ == "__main__":
