@@ -16,7 +16,13 @@ it): each seed's first step at the threshold, their median (a run that never got
 there counts as later than every other), and how many never got there by their last
 logged step. Unfinished runs are censored at their last step, so a "not by" is no
 failure until the run has reached its end. Last, seed by seed against ``--reference``
-(default ``paper``): on how many shared seeds each other setting got there no later.
+(default ``paper``): on how many shared seeds each other setting got there no later,
+with two tests of whether the difference is more than seed noise: a sign test over the
+decided seeds (``scipy.stats.binomtest``, two-sided, p = 0.5) and a log-rank test of the
+two settings' times to the threshold (``scipy.stats.logrank``, two-sided), in which a run
+that has not got there is right-censored at its last step. With each setting's misses
+comes the exact 95 % interval of its miss rate (``binomtest(...).proportion_ci``): with
+ten seeds, 0 misses is consistent with a true miss rate up to 31 %.
 
 ``--plot`` also draws every run's training-success curve (one line per run, the
 threshold dashed), one colour per setting of the second table.
@@ -33,6 +39,7 @@ from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
+from scipy import stats
 
 from infantroll.train import TrainConfig, load_config
 from infantroll.train.config import ppo_preset
@@ -106,7 +113,8 @@ def summary(runs: list[Run], threshold: float, reference: str = "paper") -> None
         by_setting.setdefault(setting(run.config), []).append(
             (run.config.seed, first_reaching(run.progress, threshold),
              int(run.progress["timesteps"].iloc[-1])))
-    print(f"\n| setting | first >= {threshold:.0%} by seed | median | not reached |")
+    print(f"\n| setting | first >= {threshold:.0%} by seed | median | not reached (95 % CI "
+          "of the rate) |")
     print("|---|---|---|---|")
     for name, rows in by_setting.items():
         rows.sort(key=lambda row: row[0])  # by seed (a missing first step is None)
@@ -115,13 +123,38 @@ def summary(runs: list[Run], threshold: float, reference: str = "paper") -> None
         middle = median_first([f for _, f, _ in rows])
         shown = f"{middle / 1000:.0f}k" if math.isfinite(middle) else "half or more not yet"
         misses = sum(f is None for _, f, _ in rows)
-        print(f"| {name} | {cells} | {shown} | {misses} of {len(rows)} |")
+        print(f"| {name} | {cells} | {shown} | {misses} of {len(rows)} "
+              f"({_miss_interval(misses, len(rows))}) |")
     if reference in by_setting:
         runs_of = {name: {seed: (f, last) for seed, f, last in rows}
                    for name, rows in by_setting.items()}
         for name, runs_ in runs_of.items():
             if name != reference:
                 print(_paired(name, runs_, reference, runs_of[reference]))
+
+
+def _miss_interval(misses: int, n: int) -> str:
+    """Exact (Clopper-Pearson) 95 % interval of a miss rate seen as ``misses`` of ``n``."""
+    ci = stats.binomtest(misses, n).proportion_ci(confidence_level=0.95, method="exact")
+    return f"{ci.low:.0%}-{ci.high:.0%}"
+
+
+def sign_test(late: int, no_later: int) -> float:
+    """Two-sided sign-test p of ``late`` against ``no_later`` decided seeds (1 if none)."""
+    n = late + no_later
+    return float(stats.binomtest(late, n).pvalue) if n else 1.0
+
+
+def logrank_p(runs: list[tuple[int | None, int]], other: list[tuple[int | None, int]]) -> float:
+    """Two-sided log-rank p of two settings' times to the threshold.
+
+    Each run is ``(first step at the threshold or None, last logged step)``; one that has
+    not got there is right-censored at its last step.
+    """
+    def censored(rows: list[tuple[int | None, int]]) -> stats.CensoredData:
+        return stats.CensoredData(uncensored=[f for f, _ in rows if f is not None],
+                                  right=[last for f, last in rows if f is None])
+    return float(stats.logrank(censored(runs), censored(other)).pvalue)
 
 
 def later(run: tuple[int | None, int], other: tuple[int | None, int]) -> bool | None:
@@ -148,9 +181,12 @@ def _paired(name: str, runs: dict[int, tuple[int | None, int]], reference: str,
     verdict = {seed: later(runs[seed], reference_runs[seed]) for seed in seeds}
     late = [seed for seed in seeds if verdict[seed] is True]
     open_ = [seed for seed in seeds if verdict[seed] is None]
-    return (f"{name}: no later than {reference} on {len(seeds) - len(late) - len(open_)} of "
+    no_later = len(seeds) - len(late) - len(open_)
+    return (f"{name}: no later than {reference} on {no_later} of "
             f"{len(seeds)} shared seeds; later on seeds {late or 'none'}; undecided "
-            f"(neither there, or one not yet as far) on {open_ or 'none'}")
+            f"(neither there, or one not yet as far) on {open_ or 'none'}; sign test p = "
+            f"{sign_test(len(late), no_later):.2f}, log-rank p = "
+            f"{logrank_p(list(runs.values()), list(reference_runs.values())):.2f}")
 
 
 def plot(runs: list[Run], threshold: float, path: Path) -> None:

@@ -9,9 +9,12 @@ torch thread:
   ``meta.json`` (``timesteps`` / ``wall_s_last_session``, the figure that counts for a
   run);
 
-repeated ``--repeats`` times in alternation (medians printed, with ranges), then the
-machine figure: ``--side-by-side`` (default 2) ``fast`` runs started together, one per
-core, their timesteps/s summed, against one plain-SB3 run alone.
+repeated ``--repeats`` times in alternation, each repeat ending with the machine figure:
+``--side-by-side`` (default 2) ``fast`` runs started together, one per core, their
+timesteps/s summed, against one plain-SB3 run alone. Printed: medians with ranges, the
+ratio of the medians to plain SB3's, and the median of the per-repeat ratios (each
+set-up against the plain-SB3 run of its own repeat, minutes apart), which a machine
+whose speed drifts between repeats moves less.
 
     python bench/train.py [--steps 20480] [--repeats 3] [--presets paper fast]
     python bench/train.py --presets paper fast fast:ppo.batch_size=512,ppo.learning_rate=2e-3
@@ -157,13 +160,15 @@ def exploration(presets: list[str], steps: int, repeats: int) -> None:
             print(f"{name:8s} {median:12.0f} {median / base:7.2f}  {runs}")
 
 
-def _row(name: str, values: list[tuple[float, float]], base: tuple[float, float],
+def _row(name: str, values: list[tuple[float, float]], plain: list[tuple[float, float]],
          width: int) -> str:
     wall = [v[0] for v in values]
     cpu = statistics.median(v[1] for v in values)
     med = statistics.median(wall)
+    base = (statistics.median(p[0] for p in plain), statistics.median(p[1] for p in plain))
+    paired = statistics.median(v[0] / p[0] for v, p in zip(values, plain, strict=True))
     return (f"{name:{width}s} {med:12.0f} {min(wall):7.0f}-{max(wall):<7.0f}"
-            f" {med / base[0]:8.2f}x {cpu:10.0f} {cpu / base[1]:8.2f}x")
+            f" {med / base[0]:8.2f}x {paired:8.2f}x {cpu:10.0f} {cpu / base[1]:8.2f}x")
 
 
 def main() -> None:
@@ -182,27 +187,27 @@ def main() -> None:
         return
     variants = ["plain SB3", *args.presets]
     rates: dict[str, list[tuple[float, float]]] = {v: [] for v in variants}
+    together: list[tuple[float, float]] = []
+    cores = list(range(args.side_by_side))
     for _ in range(args.repeats):  # alternated, so load changes hit every variant alike
         for variant in variants:
             rates[variant].append(measure(variant, args.steps, args.core))
-    together: list[tuple[float, float]] = []
-    if args.side_by_side:
-        cores = list(range(args.side_by_side))
-        together = [side_by_side("fast", args.steps, cores) for _ in range(args.repeats)]
-    base = (statistics.median(r[0] for r in rates["plain SB3"]),
-            statistics.median(r[1] for r in rates["plain SB3"]))
+        if cores:
+            together.append(side_by_side("fast", args.steps, cores))
+    plain = rates["plain SB3"]
     width = max(len(v) for v in [*variants, "fast x2 side by side"]) + 1
     print(f"{args.steps} timesteps per run, {args.repeats} repeats, each pinned to core "
-          f"{args.core}, one torch thread; medians, wall range, ratios to plain SB3; "
+          f"{args.core}, one torch thread; medians, wall range, ratio of medians to plain SB3's, "
+          "'paired' = median of per-repeat ratios to that repeat's plain SB3; "
           "'per CPU s' = timesteps per second of the process's own CPU time (robust to "
           "a shared machine)")
     print(f"{'set-up':{width}s} {'timesteps/s':>12s} {'range':^15s} {'ratio':>9s}"
-          f" {'per CPU s':>10s} {'ratio':>9s}")
+          f" {'paired':>9s} {'per CPU s':>10s} {'ratio':>9s}")
     for variant in variants:
-        print(_row(variant, rates[variant], base, width))
+        print(_row(variant, rates[variant], plain, width))
     if together:
         name = f"fast x{args.side_by_side} side by side"
-        print(_row(name, together, base, width) + " (sum over the runs; machine figure)")
+        print(_row(name, together, plain, width) + " (sum over the runs; machine figure)")
 
 
 if __name__ == "__main__":

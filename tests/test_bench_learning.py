@@ -28,3 +28,24 @@ def test_later_is_undecided_until_the_censored_run_has_got_as_far():
     assert learning.later((800, 1000), (None, 400)) is None    # reference stopped at 400k
     assert learning.later((300, 1000), (None, 400)) is False
     assert learning.later((None, 1000), (None, 1000)) is None
+
+
+def test_sign_test_is_two_sided_over_the_decided_seeds():
+    assert learning.sign_test(0, 0) == 1.0
+    assert math.isclose(learning.sign_test(0, 10), 2 * 0.5 ** 10)
+    assert math.isclose(learning.sign_test(4, 6), 0.75390625)
+
+
+def test_logrank_against_a_hand_computed_two_run_case():
+    # x reaches at 1, y at 2: at t=1 both at risk, E_x = 1/2, V = 1/4, so Z = 1 and a
+    # two-sided p of 2 * (1 - Phi(1)) = 0.3173.
+    assert math.isclose(learning.logrank_p([(1, 10)], [(2, 10)]), 0.3173105, rel_tol=1e-5)
+    # A run that never got there is censored at its last step, still at risk at t=2.
+    assert math.isclose(learning.logrank_p([(None, 10)], [(2, 10)]), 0.3173105, rel_tol=1e-5)
+    same = [(300, 1000), (400, 1000), (None, 1000)]
+    assert math.isclose(learning.logrank_p(same, same), 1.0)
+
+
+def test_miss_interval_is_the_exact_binomial_one():
+    assert learning._miss_interval(0, 10) == "0%-31%"
+    assert learning._miss_interval(2, 10) == "3%-56%"
