@@ -196,7 +196,7 @@ def plot(runs: list[Run], threshold: float, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6.4, 3.6), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(6.4, 4.2), layout="constrained")
     colours: dict[str, str] = {}
     for run in runs:
         name = setting(run.config)
@@ -207,7 +207,7 @@ def plot(runs: list[Run], threshold: float, path: Path) -> None:
     ax.axhline(threshold, color="0.5", ls="--", lw=0.8)
     ax.set(xlabel="timesteps (thousands)", ylabel="training success (last 100 episodes)",
            ylim=(-0.02, 1.02))
-    ax.legend(frameon=False, loc="lower right")
+    fig.legend(frameon=False, loc="outside lower center")  # below the axes: no curve hidden
     fig.savefig(path, dpi=120)
 
 
