@@ -22,7 +22,10 @@ decided seeds (``scipy.stats.binomtest``, two-sided, p = 0.5) and a log-rank tes
 two settings' times to the threshold (``scipy.stats.logrank``, two-sided), in which a run
 that has not got there is right-censored at its last step. With each setting's misses
 comes the exact 95 % interval of its miss rate (``binomtest(...).proportion_ci``): with
-ten seeds, 0 misses is consistent with a true miss rate up to 31 %.
+ten seeds, 0 misses is consistent with a true miss rate up to 31 %; and Fisher's exact
+test (``scipy.stats.fisher_exact``, two-sided) of whether the two settings' miss counts,
+over all their runs, differ by more than chance (it counts every run not yet there as a
+miss, so read it once the runs have ended).
 
 ``--plot`` also draws every run's training-success curve (one line per run, the
 threshold dashed), one colour per setting of the second table.
@@ -145,6 +148,13 @@ def sign_test(late: int, no_later: int) -> float:
     return float(stats.binomtest(late, n).pvalue) if n else 1.0
 
 
+def fisher_p(misses: int, n: int, other_misses: int, other_n: int) -> float:
+    """Two-sided Fisher exact p that ``misses`` of ``n`` and ``other_misses`` of ``other_n``
+    come from one miss rate."""
+    table = [[misses, n - misses], [other_misses, other_n - other_misses]]
+    return float(stats.fisher_exact(table).pvalue)
+
+
 def logrank_p(runs: list[tuple[int | None, int]], other: list[tuple[int | None, int]]) -> float:
     """Two-sided log-rank p of two settings' times to the threshold.
 
@@ -182,11 +192,16 @@ def _paired(name: str, runs: dict[int, tuple[int | None, int]], reference: str,
     late = [seed for seed in seeds if verdict[seed] is True]
     open_ = [seed for seed in seeds if verdict[seed] is None]
     no_later = len(seeds) - len(late) - len(open_)
+    misses = sum(first is None for first, _ in runs.values())
+    reference_misses = sum(first is None for first, _ in reference_runs.values())
     return (f"{name}: no later than {reference} on {no_later} of "
             f"{len(seeds)} shared seeds; later on seeds {late or 'none'}; undecided "
             f"(neither there, or one not yet as far) on {open_ or 'none'}; sign test p = "
             f"{sign_test(len(late), no_later):.2f}, log-rank p = "
-            f"{logrank_p(list(runs.values()), list(reference_runs.values())):.2f}")
+            f"{logrank_p(list(runs.values()), list(reference_runs.values())):.2f}; "
+            f"misses {misses} of {len(runs)} against {reference_misses} of "
+            f"{len(reference_runs)}, Fisher p = "
+            f"{fisher_p(misses, len(runs), reference_misses, len(reference_runs)):.2f}")
 
 
 def plot(runs: list[Run], threshold: float, path: Path) -> None:

@@ -49,3 +49,10 @@ def test_logrank_against_a_hand_computed_two_run_case():
 def test_miss_interval_is_the_exact_binomial_one():
     assert learning._miss_interval(0, 10) == "0%-31%"
     assert learning._miss_interval(2, 10) == "3%-56%"
+
+
+def test_fisher_against_a_hand_computed_table():
+    # 2 of 15 against 0 of 15: with 2 misses among 30 runs, P(both in one setting) =
+    # C(15,2)/C(30,2) = 105/435 for either setting, so the two-sided p is 210/435.
+    assert math.isclose(learning.fisher_p(2, 15, 0, 15), 210 / 435)
+    assert learning.fisher_p(0, 10, 0, 10) == 1.0
