@@ -92,6 +92,8 @@ class Run(NamedTuple):
 
 def read_run(path: Path) -> Run:
     """A run folder's ``progress.csv`` and ``config.toml``."""
+    if not (path / "progress.csv").is_file():
+        raise SystemExit(f"{path}: no progress.csv (not a run folder, or nothing logged yet)")
     return Run(path, pd.read_csv(path / "progress.csv"), load_config(path / "config.toml"))
 
 
@@ -240,13 +242,14 @@ def main() -> None:
     print("| run | " + " | ".join(f"{m // 1000}k" for m in MARKS)
           + f" | first >= {args.threshold:.0%} | eval | timesteps | wall s | timesteps/s |")
     print("|---" * (len(MARKS) + 6) + "|")
-    for path, progress, _ in runs:
+    for path, progress, config in runs:
         meta = json.loads((path / "meta.json").read_text())
         first = first_reaching(progress, args.threshold)
         wall = total_wall(progress)
         steps = int(meta.get("timesteps", progress["timesteps"].iloc[-1]))
         rate = f"{steps / wall:.0f}" if wall else "-"
-        print(f"| {path.name} | " + " | ".join(_at(progress, m) for m in MARKS)
+        label = f"{setting(config)} seed {config.seed} ({path.name})"
+        print(f"| {label} | " + " | ".join(_at(progress, m) for m in MARKS)
               + f" | {first if first is not None else 'not yet'} | {_eval(path)} | {steps} |"
               f" {wall:.0f} | {rate} |")
     summary(runs, args.threshold, args.reference)

@@ -3,6 +3,7 @@ import re
 import pytest
 
 from infantroll.report import write_report
+from infantroll.report.study import preset_caveat
 
 
 @pytest.fixture(scope="module")
@@ -28,6 +29,7 @@ def test_markdown_states_findings_next_to_the_papers_claims(report):
     assert "![" in md and "figures/fig4_patterns.png" in md
     assert "wall time of the paper grid" in md
     assert "None: every planned run finished." in md
+    assert "Not the paper's training set-up" not in md  # the synthetic spec is `paper`
 
 
 def test_html_has_the_same_content(report):
@@ -52,3 +54,10 @@ def test_report_shows_timing_sources_tuples_and_jsd_intervals(report):
     assert "95 % interval (bits)" in md
     assert "pattern episodes deterministic" in md
     assert "## Sensitivity of the pattern conclusions" in md
+
+
+def test_a_report_off_the_papers_ppo_settings_says_so():
+    assert preset_caveat({"paper"}) is None
+    text = preset_caveat({"paper", "fast"})
+    assert text.startswith("Not the paper's training set-up: runs used the PPO preset(s) fast.")
+    assert "lowers a success rate" in text

@@ -78,6 +78,25 @@ def _overview(doc: Document, spec: ExperimentSpec, tables: Tables) -> None:
         f"runs: {int((runs['status'] == 'done').sum())} of {len(runs)} done, "
         f"{int((runs['status'] == 'failed').sum())} failed",
     )))
+    caveat = preset_caveat({c.preset for c in spec.all_conditions()})
+    if caveat:
+        doc.add(Paragraph(caveat))
+
+
+def preset_caveat(presets: set[str]) -> str | None:
+    """A warning for a report whose runs did not all train with the paper's PPO settings.
+
+    Success rates count the seeds that learned, so a preset that leaves more seeds on a
+    plateau lowers them without any change of body: they are then no measure of the body.
+    """
+    others = sorted(presets - {"paper"})
+    if not others:
+        return None
+    return (f"Not the paper's training set-up: runs used the PPO preset(s) "
+            f"{', '.join(others)}. Success rates and learning curves compare only with runs "
+            "of the same preset. On the 9-month body, `fast` left more seeds than `paper` "
+            "without a roll after 1e6 timesteps (README, Training), which lowers a success "
+            "rate by itself.")
 
 
 def _findings(doc: Document, tables: Tables) -> None:
