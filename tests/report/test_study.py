@@ -61,3 +61,4 @@ def test_a_report_off_the_papers_ppo_settings_says_so():
     text = preset_caveat({"paper", "fast"})
     assert text.startswith("Not the paper's training set-up: runs used the PPO preset(s) fast.")
     assert "lowers a success rate" in text
+    assert "lowers" not in preset_caveat({"another"})

@@ -92,11 +92,14 @@ def preset_caveat(presets: set[str]) -> str | None:
     others = sorted(presets - {"paper"})
     if not others:
         return None
-    return (f"Not the paper's training set-up: runs used the PPO preset(s) "
+    text = (f"Not the paper's training set-up: runs used the PPO preset(s) "
             f"{', '.join(others)}. Success rates and learning curves compare only with runs "
-            "of the same preset. On the 9-month body, `fast` left more seeds than `paper` "
-            "without a roll after 1e6 timesteps (README, Training), which lowers a success "
-            "rate by itself.")
+            "of the same preset.")
+    if "fast" in others:
+        text += (" On the 9-month body, `fast` left more seeds than `paper` without a roll "
+                 "after 1e6 timesteps (README, Training), which lowers a success rate by "
+                 "itself.")
+    return text
 
 
 def _findings(doc: Document, tables: Tables) -> None:
