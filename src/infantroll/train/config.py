@@ -228,10 +228,10 @@ def _non_negative(config: PPOConfig, *names: str) -> None:
 #: moved as far as a KL of 0.9 from the rollout's, which both skips epochs (speed) and
 #: keeps a large lr from running away (without it, lr 2.4e-3 left some seeds stuck with
 #: a per-update KL of 5-9 against the paper's 0.1-0.2). Measured against ``paper``, and
-#: against the settings it was chosen over, in the README: over seeds 0-14 its median
-#: step to 70 % training success is no later than ``paper``'s, but two seeds (5, 9) end
-#: 1e6 steps without a roll where ``paper`` learned on all fifteen (a difference these
-#: fifteen seeds cannot tell from noise), so check a ``fast`` run's training success.
+#: against the settings it was chosen over, in the README: over seeds 0-24 it never
+#: reached 70 % training success by 1e6 steps on 6 of 25 seeds, where ``paper`` did on
+#: all 25 (Fisher p = 0.022), so success rates from ``fast`` runs are not ``paper``'s;
+#: check a ``fast`` run's training success before using it.
 PPO_PRESETS: Mapping[str, PPOConfig] = MappingProxyType({
     "paper": PPOConfig(),
     "fast": PPOConfig(n_envs=8, n_steps=256, batch_size=256, learning_rate=1.8e-3,
