@@ -199,11 +199,11 @@ def _paired(name: str, runs: dict[int, tuple[int | None, int]], reference: str,
     return (f"{name}: no later than {reference} on {no_later} of "
             f"{len(seeds)} shared seeds; later on seeds {late or 'none'}; undecided "
             f"(neither there, or one not yet as far) on {open_ or 'none'}; sign test p = "
-            f"{sign_test(len(late), no_later):.2f}, log-rank p = "
-            f"{logrank_p(list(runs.values()), list(reference_runs.values())):.2f}; "
+            f"{sign_test(len(late), no_later):.2g}, log-rank p = "
+            f"{logrank_p(list(runs.values()), list(reference_runs.values())):.2g}; "
             f"misses {misses} of {len(runs)} against {reference_misses} of "
             f"{len(reference_runs)}, Fisher p = "
-            f"{fisher_p(misses, len(runs), reference_misses, len(reference_runs)):.2f}")
+            f"{fisher_p(misses, len(runs), reference_misses, len(reference_runs)):.2g}")
 
 
 def plot(runs: list[Run], threshold: float, path: Path) -> None:

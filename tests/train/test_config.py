@@ -54,6 +54,7 @@ def test_batch_must_divide_rollout():
     ("ppo.net_arch", [0], "ppo.net_arch=[0] is not allowed; expected a non-empty list of "
                           "layer widths >= 1"),
     ("ppo.gamma", 1.5, "ppo.gamma=1.5 is not allowed; expected a number in [0, 1]"),
+    ("ppo.lean_passes", "yes", "ppo.lean_passes='yes' is not allowed; expected true"),
 ])
 def test_overrides_are_type_and_range_checked(key, value, message):
     with pytest.raises(ValueError) as err:

@@ -11,13 +11,7 @@ from infantroll.train.exploration import ColoredNoisePolicy, ExplorationPPO
 TINY = {"ppo.n_steps": 128, "ppo.batch_size": 64, "env.max_steps": 100, "ppo.n_envs": 2}
 
 
-@pytest.fixture(autouse=True, scope="module")
-def one_torch_thread():
-    # What the trainer does (ppo.torch_threads = 1); on 2 shared cores it is much faster.
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 def _config(seed=0, steps=512, **over):

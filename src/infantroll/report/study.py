@@ -96,9 +96,11 @@ def preset_caveat(presets: set[str]) -> str | None:
             f"{', '.join(others)}. Success rates and learning curves compare only with runs "
             "of the same preset.")
     if "fast" in others:
-        text += (" On the 9-month body, `fast` left more seeds than `paper` without a roll "
-                 "after 1e6 timesteps (README, Training), which lowers a success rate by "
-                 "itself.")
+        # True of both settings `fast` has had: a study's runs may predate the change.
+        text += (" On the 9-month body, `fast` (its present settings and those it had "
+                 "before 2026-12-17 alike) left some seeds without a roll after 1e6 "
+                 "timesteps where `paper` left none (README, Training), which lowers a "
+                 "success rate by itself; each run's settings are in its config.toml.")
     return text
 
 

@@ -71,6 +71,11 @@ class PPOConfig:
         kernel per update instead of ~10 tensor operations per weight tensor. The same
         algorithm with a different floating-point rounding, so weights drift apart from
         the unfused run's by rounding; off by default (``paper`` stays SB3's optimizer).
+    ``lean_passes``
+        Run the policy's rollout forward pass and its per-minibatch ``evaluate_actions``
+        through :mod:`infantroll.train.lean`: SB3's numbers bit for bit (checked on the
+        policy before each run uses them) with less Python per call. On by default, as it
+        changes no result; ``false`` is SB3's own methods, for timing the difference.
     """
 
     learning_rate: float = 3e-4
@@ -99,6 +104,7 @@ class PPOConfig:
     fused_adam: bool = False
     log_std_init: float = 0.0
     lr_schedule: Literal["constant", "linear"] = "constant"
+    lean_passes: bool = True
 
     def __post_init__(self) -> None:
         check_fields(self, "ppo.")  # types first, so the range checks compare numbers
@@ -222,20 +228,19 @@ def _non_negative(config: PPOConfig, *names: str) -> None:
 
 #: ``paper``: SB3 defaults, lr 3e-4, one env (the paper's set-up). ``fast``: eight worlds
 #: in one process with the same 2048-step rollout, a 4x larger minibatch (a quarter of
-#: the per-minibatch update cost), torch's fused Adam, and lr 1.8e-3 with SB3's KL early
-#: stop (``target_kl`` 0.6): Adam moves each weight about ``lr`` per step, so fewer,
+#: the per-minibatch update cost), torch's fused Adam, and lr 1.2e-3 with SB3's KL early
+#: stop (``target_kl`` 0.4): Adam moves each weight about ``lr`` per step, so fewer,
 #: larger steps need a larger lr, and the early stop ends an update once the policy has
-#: moved as far as a KL of 0.9 from the rollout's, which both skips epochs (speed) and
-#: keeps a large lr from running away (without it, lr 2.4e-3 left some seeds stuck with
-#: a per-update KL of 5-9 against the paper's 0.1-0.2). Measured against ``paper``, and
-#: against the settings it was chosen over, in the README: over seeds 0-24 it never
-#: reached 70 % training success by 1e6 steps on 6 of 25 seeds, where ``paper`` did on
-#: all 25 (Fisher p = 0.022), so success rates from ``fast`` runs are not ``paper``'s;
-#: check a ``fast`` run's training success before using it.
+#: moved as far as a KL of 0.6 from the rollout's, which keeps the larger lr from running
+#: away. Measured against ``paper`` in the README (9-month body, seeds 0-24): 2 of 25
+#: seeds without 70 % training success by 1e6 steps against ``paper``'s 0 (Fisher p =
+#: 0.49), median first 70 % 406k against 391k. Until 2026-12-17 ``fast`` was lr 1.8e-3
+#: with ``target_kl`` 0.6, which missed on 6 of 25 (Fisher p = 0.022 against ``paper``);
+#: runs keep the values they trained with in ``config.toml``.
 PPO_PRESETS: Mapping[str, PPOConfig] = MappingProxyType({
     "paper": PPOConfig(),
-    "fast": PPOConfig(n_envs=8, n_steps=256, batch_size=256, learning_rate=1.8e-3,
-                      target_kl=0.6, fused_adam=True),
+    "fast": PPOConfig(n_envs=8, n_steps=256, batch_size=256, learning_rate=1.2e-3,
+                      target_kl=0.4, fused_adam=True),
 })
 
 

@@ -481,6 +481,7 @@ def _train_into(run_dir: Path, config: TrainConfig, *, progress: bool, trust: bo
     import torch
     from stable_baselines3.common.callbacks import CallbackList
 
+    from infantroll.train import lean
     from infantroll.train import state as exact
     from infantroll.train.callbacks import CheckpointCallback, EpisodeMetricsCallback
     from infantroll.train.growth import GrowthCallback
@@ -496,6 +497,8 @@ def _train_into(run_dir: Path, config: TrainConfig, *, progress: bool, trust: bo
         start = int(model.num_timesteps)
     else:
         model, checkpoint, start = make_agent(config, vec_env, run_dir / "tb"), None, 0
+    if config.ppo.lean_passes:  # SB3's numbers with less Python per call (see lean.py)
+        lean.install(model.policy)
     log = ProgressLog.load(run_dir / PROGRESS_FILE, up_to=start)
     growing = config.growth.enabled
     episode_log = ProgressLog.load(run_dir / EPISODES_FILE, up_to=start) if growing else None
