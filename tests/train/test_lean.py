@@ -126,7 +126,8 @@ def test_install_refuses_passes_that_disagree_with_sb3_and_keeps_the_rng(monkeyp
     assert torch.equal(torch.get_rng_state(), before)
 
 
-def test_a_run_with_lean_passes_equals_one_without(tmp_path):
+@pytest.mark.parametrize("preset", ["paper", "fast"])  # fast: fused Adam and the KL stop
+def test_a_run_with_lean_passes_equals_one_without(tmp_path, preset):
     import zipfile
 
     import pandas as pd
@@ -135,7 +136,7 @@ def test_a_run_with_lean_passes_equals_one_without(tmp_path):
 
     weights, logs = [], []
     for lean in (True, False):
-        config = make_config(9, seed=4, steps=256).with_overrides(
+        config = make_config(9, preset=preset, seed=4, steps=256).with_overrides(
             {**TINY, "ppo.lean_passes": lean})
         run = train(config, tmp_path / str(lean), progress=False)
         with zipfile.ZipFile(run / "model.zip") as archive:
