@@ -4,8 +4,8 @@ SB3's ``ActorCriticPolicy.forward`` (called once per rollout step) and
 ``evaluate_actions`` (once per minibatch) go through ~10 ``nn.Module`` calls and build a
 ``torch.distributions.Normal`` each time. On a 64x64 network with a batch of 1-256 rows,
 that Python overhead costs more than the arithmetic: measured on this machine (one
-core, argument validation off as in training), SB3's forward for 8 observations took
-~310 us, this one ~180 us.
+core, argument validation off as in training; ``bench/policy.py``), SB3's forward for 8
+observations took ~280 us, this one ~180 us.
 
 :func:`install` replaces the two methods on one policy instance with functions that run
 the same torch kernels on the same tensors in the same order (``F.linear`` and
