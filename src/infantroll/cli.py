@@ -2,27 +2,111 @@
 
 Every command turns expected failures (bad values, missing folders, finished runs) into
 one line on stderr and a non-zero exit, without a traceback.
+
+Run settings are not restated here: ``--set`` takes any dotted path of
+:func:`infantroll.train.config.settings`, and the shorthand flags of :data:`RUN_FLAGS`
+get their type, default and help from the same fields. Commands whose options come
+from the library's registries are built only when they are invoked (:class:`_LazyGroup`),
+because importing the configuration imports MuJoCo, which ``render`` and
+``body --png`` must not do before choosing an OpenGL backend.
 """
 
 from __future__ import annotations
 
 import functools
+import inspect
 import tomllib
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any, TypeVar
 
 import typer
 from rich.console import Console
 from rich.table import Table
+from typer.core import TyperGroup
 
-app = typer.Typer(add_completion=False, no_args_is_help=True,
+from infantroll.constants import CAMERAS
+
+F = TypeVar("F", bound=Callable[..., Any])
+#: Shorthand flags of ``train``, each standing for one dotted setting (``--set PATH=...``).
+RUN_FLAGS: Mapping[str, str] = MappingProxyType({
+    "body-age": "env.body_age", "actuation-age": "env.actuation_age", "seed": "seed",
+    "steps": "total_timesteps", "checkpoint-every": "checkpoint_every", "preset": "preset",
+})
+Builder = Callable[[], Callable[..., Any]]
+#: Commands built on first use, per group ("" is the top level): name -> builder, a
+#: function that returns the command's function.
+_LAZY: dict[str, dict[str, Builder]] = {"": {}, "experiment": {}}
+
+
+class _LazyGroup(TyperGroup):
+    """A command group that builds its commands of :data:`_LAZY` only when asked for."""
+
+    def _lazy(self) -> dict[str, Builder]:
+        return _LAZY["experiment" if self.name == "experiment" else ""]
+
+    def list_commands(self, ctx: Any) -> list[str]:
+        return [*super().list_commands(ctx), *self._lazy()]
+
+    def get_command(self, ctx: Any, name: str) -> Any:
+        if name not in self._lazy():
+            return super().get_command(ctx, name)
+        single = typer.Typer(add_completion=False)
+        single.command(name)(self._lazy()[name]())
+        return typer.main.get_command(single)
+
+
+def _lazy_command(name: str, group: str = "") -> Callable[[Builder], Builder]:
+    def register(build: Builder) -> Builder:
+        _LAZY[group][name] = build
+        return build
+
+    return register
+
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, cls=_LazyGroup,
                   help="A simulated infant learns to roll over; measure its rolls like "
                        "infant-motor studies do.")
-experiment_app = typer.Typer(no_args_is_help=True, help="Experiment grids (many runs).")
+experiment_app = typer.Typer(no_args_is_help=True, cls=_LazyGroup,
+                             help="Experiment grids (many runs).")
 app.add_typer(experiment_app, name="experiment")
 console = Console()
-F = TypeVar("F", bound=Callable[..., Any])
+
+
+def _with_setting_flags(func: Callable[..., Any], flags: Mapping[str, str]) -> Callable[..., Any]:
+    """``func`` with one option per entry of ``flags`` (flag -> dotted setting) added.
+
+    Type, default and help come from the setting's field; an option left out is not
+    passed on, so ``func(settings=...)`` receives only the settings typed.
+    """
+    from infantroll.train.config import settings
+    from infantroll.typed import bounds_text
+
+    rows = {row.path: row for row in settings()}
+    own = [p for p in inspect.signature(func, eval_str=True).parameters.values()
+           if p.name != "settings"]
+    added = []
+    for flag, path in flags.items():
+        row = rows[path]
+        base = next((a for a in getattr(row.hint, "__args__", ()) if a is not type(None)),
+                    row.hint)
+        limits = row.allowed if row.allowed.startswith("one of") or bounds_text(row.meta) \
+            else ""
+        help_text = (f"{row.doc} {limits.capitalize()}{'. ' if limits else ''}(--set "
+                     f"{path}=...; default {row.default!r})")
+        added.append(inspect.Parameter(
+            flag.replace("-", "_"), inspect.Parameter.POSITIONAL_OR_KEYWORD, annotation=base | None,
+            default=typer.Option(None, f"--{flag}", help=help_text, show_default=False)))
+
+    @functools.wraps(func)
+    def wrapper(**kwargs: Any) -> Any:
+        given = {path: kwargs.pop(flag.replace("-", "_")) for flag, path in flags.items()}
+        return func(settings={k: v for k, v in given.items() if v is not None}, **kwargs)
+
+    wrapper.__signature__ = inspect.Signature([*added, *own])  # type: ignore[attr-defined]
+    wrapper.__annotations__ = {p.name: p.annotation for p in (*own, *added)}
+    return wrapper
 
 
 def _expected_errors() -> tuple[type[BaseException], ...]:
@@ -78,7 +162,8 @@ def _parse_ages(text: str) -> tuple[float, ...]:
 @app.command()
 @_friendly_errors
 def body(
-    body_age: float = typer.Option(9.0, help="Body age in months (size and mass)."),
+    body_age: float | None = typer.Option(None, help="Body age in months (size and mass); "
+                                          "default: the task's (env.body_age)."),
     actuation_age: float | None = typer.Option(None, help="Actuation age (strength); "
                                                   "defaults to the body age."),
     xml: Path | None = typer.Option(None, help="Write the MJCF here (for mujoco.viewer)."),
@@ -100,7 +185,10 @@ def body(
         check_gl()  # before mujoco is imported, so it can still pick EGL or OSMesa
     from infantroll.atomic import atomic_write_text
     from infantroll.body import body_stats, build_spec
+    from infantroll.env.config import RollConfig
 
+    if body_age is None:
+        body_age = RollConfig.body_age
     spec = build_spec(body_age, actuation_age, head_chest_contact=head_chest_contact)
     stats = body_stats(spec.compile())
     table = Table(title=f"infant: body age {body_age:g} mo, actuation age "
@@ -155,35 +243,22 @@ def _validate_body(png: Path | None) -> None:
     typer.echo(milestone_line("leg lift", first["leg lift"]))
 
 
-#: ``train`` options that a resumed run takes from its saved config.toml instead.
-_RUN_OPTIONS = ("body_age", "actuation_age", "seed", "steps", "checkpoint_every", "preset",
-                "config", "set_", "out", "overwrite")
+@_lazy_command("train")
+def _train_command() -> Callable[..., Any]:
+    return _friendly_errors(_with_setting_flags(train, RUN_FLAGS))
 
 
-def _given(ctx: typer.Context, names: tuple[str, ...]) -> list[str]:
-    """The options among ``names`` that were typed on the command line."""
-    # By name: typer may bring its own copy of click's ParameterSource enum.
-    return [n for n in names
-            if getattr(ctx.get_parameter_source(n), "name", None) == "COMMANDLINE"]
-
-
-@app.command()
-@_friendly_errors
 def train(
-    ctx: typer.Context,
-    body_age: float = typer.Option(9.0, help="Body age in months."),
-    actuation_age: float | None = typer.Option(None, help="Actuation age; default body age."),
-    seed: int = typer.Option(0, help="Random seed of PPO and the environments."),
-    steps: int = typer.Option(1_000_000, help="Total environment timesteps."),
-    checkpoint_every: int = typer.Option(100_000, help="Checkpoint period in timesteps."),
-    preset: str = typer.Option("paper", help="PPO preset: paper | fast."),
+    settings: dict[str, Any],
     out: Path | None = typer.Option(None, help="Run folder (default runs/<condition>)."),
     resume: Path | None = typer.Option(None, help="Continue this run folder instead (with "
                                        "its saved settings)."),
     config: Path | None = typer.Option(None, help="Start from this config.toml."),
-    set_: list[str] = typer.Option([], "--set", help="Override any setting, e.g. "
-                                   "--set env.alpha=0.04 --set ppo.learning_rate=1e-4; "
-                                   "--set preset=fast re-bases the PPO settings."),
+    set_: list[str] = typer.Option([], "--set", help="Override any setting by its dotted "
+                                   "path, e.g. --set env.alpha=0.04 --set "
+                                   "ppo.learning_rate=1e-4 (all: infantroll config "
+                                   "--reference); --set preset=fast re-bases the PPO "
+                                   "settings."),
     overwrite: bool = typer.Option(False, help="Replace an existing run folder."),
     progress: bool = typer.Option(True, help="Show a progress bar."),
     trust: bool = typer.Option(False, help="With --resume: load a checkpoint whose hash is "
@@ -191,42 +266,33 @@ def train(
                                "folders you trust)."),
 ) -> None:
     """Train a PPO policy (the paper's set-up by default)."""
-    from infantroll.train import load_config, make_config
+    from infantroll.train import TrainConfig, load_config
     from infantroll.train import resume as resume_run
     from infantroll.train import train as train_run
 
-    given = _given(ctx, _RUN_OPTIONS)
+    overrides = {**settings, **_parse_overrides(set_)}
     if resume is not None:
-        expect = _resume_request(resume, given, locals())
+        if out is not None or overwrite:
+            raise ValueError("--out and --overwrite do not apply to --resume (it continues "
+                             f"{resume} in place)")
+        expect = _resume_request(resume, overrides, config)
         done = resume_run(resume, progress=progress, trust=trust, expect=expect)
         console.print(f"resumed and finished {done}")
         return
-    cfg = load_config(config) if config else make_config(
-        body_age, actuation_age, preset=preset, seed=seed, steps=steps,
-        checkpoint_every=checkpoint_every)
-    cfg = cfg.with_overrides(_parse_overrides(set_))
+    cfg = (load_config(config) if config else TrainConfig()).with_overrides(overrides)
     target = out or Path("runs") / (f"{cfg.preset}_body{cfg.env.body_age:g}_act"
                                     f"{cfg.env.resolved_actuation_age:g}_seed{cfg.seed}")
     console.print(f"finished {train_run(cfg, target, overwrite=overwrite, progress=progress)}")
 
 
-def _resume_request(run_dir: Path, given: list[str], options: dict[str, Any]) -> Any:
-    """The saved config with the explicitly given options applied (None: none given)."""
+def _resume_request(run_dir: Path, overrides: dict[str, Any], config: Path | None) -> Any:
+    """The saved config with the given settings applied (None: none given)."""
     from infantroll.train import load_config
     from infantroll.train.run import CONFIG_FILE
 
-    if not given or not (run_dir / CONFIG_FILE).is_file():
+    if not (overrides or config) or not (run_dir / CONFIG_FILE).is_file():
         return None
-    if "out" in given or "overwrite" in given:
-        raise ValueError("--out and --overwrite do not apply to --resume (it continues "
-                         f"{run_dir} in place)")
-    saved = load_config(run_dir / CONFIG_FILE)
-    request = load_config(options["config"]) if "config" in given else saved
-    named = {"body_age": "env.body_age", "actuation_age": "env.actuation_age", "seed": "seed",
-             "steps": "total_timesteps", "checkpoint_every": "checkpoint_every",
-             "preset": "preset"}
-    overrides = {named[n]: options[n] for n in given if n in named}
-    overrides.update(_parse_overrides(options["set_"]))
+    request = load_config(config) if config else load_config(run_dir / CONFIG_FILE)
     return request.with_overrides(overrides)
 
 
@@ -329,7 +395,7 @@ def demo(
 def render(
     run_dir: Path = typer.Argument(..., help="A run folder (evaluated or not)."),
     episode: int = typer.Option(0, help="Evaluation episode index (seed 1000 + index)."),
-    camera: str = typer.Option("side", help="Camera: side | top | corner | closeup."),
+    camera: str = typer.Option(CAMERAS[0], help=f"Camera: {' | '.join(CAMERAS)}."),
     out: Path | None = typer.Option(None, help="Output folder (default RUN/render)."),
     body_age: float | None = typer.Option(None, help="Replay on this body age."),
     actuation_age: float | None = typer.Option(None, help="... and this actuation age."),
@@ -342,20 +408,49 @@ def render(
     console.print(f"wrote {result}")
 
 
-@experiment_app.command("run")
-@_friendly_errors
-def experiment_run(
-    spec: str = typer.Argument(..., help="Experiment spec TOML, or a preset: quick | paper."),
-    out: Path = typer.Option(..., help="Experiment folder."),
-    backend: str = typer.Option("local", help="local | ray."),
-    address: str | None = typer.Option(None, help="Ray cluster address (ray backend)."),
-    workers: int | None = typer.Option(None, help="Parallel jobs (default: cores)."),
-) -> None:
-    """Run every job of an experiment (train, evaluate, analyse), resumably, then aggregate."""
-    from infantroll.experiments import run_experiment
+@_lazy_command("run", "experiment")
+def _experiment_run_command() -> Callable[..., Any]:
+    from infantroll.experiments import PRESETS
+    from infantroll.experiments.backends import BACKENDS
 
-    result = run_experiment(spec, out, backend=backend, address=address, workers=workers)
-    console.print(f"experiment folder: {result}")
+    @_friendly_errors
+    def experiment_run(
+        spec: str = typer.Argument(..., help="Experiment spec TOML, or a preset: "
+                                   f"{' | '.join(PRESETS)}."),
+        out: Path = typer.Option(..., help="Experiment folder."),
+        backend: str = typer.Option(BACKENDS[0], help=f"{' | '.join(BACKENDS)}."),
+        address: str | None = typer.Option(None, help="Ray cluster address (ray backend)."),
+        workers: int | None = typer.Option(None, help="Parallel jobs (default: cores)."),
+    ) -> None:
+        """Run every job of an experiment (train, evaluate, analyse), resumably, then aggregate."""
+        from infantroll.experiments import run_experiment
+
+        result = run_experiment(spec, out, backend=backend, address=address, workers=workers)
+        console.print(f"experiment folder: {result}")
+
+    return experiment_run
+
+
+@app.command()
+@_friendly_errors
+def config(
+    reference: bool = typer.Option(False, "--reference", help="Print the configuration "
+                                   "reference (Markdown; docs/configuration.md is this)."),
+) -> None:
+    """Show every run setting: dotted path, type, default, allowed values and meaning."""
+    from infantroll.experiments.configuration import configuration_reference
+
+    if reference:
+        typer.echo(configuration_reference(RUN_FLAGS), nl=False)
+        return
+    from infantroll.train.config import settings
+
+    table = Table(title="run settings (--set PATH=VALUE; spec conditions take the same paths)")
+    for col in ("setting", "default", "allowed"):
+        table.add_column(col)
+    for row in settings():
+        table.add_row(row.path, repr(row.default), row.allowed)
+    console.print(table)
 
 
 @app.command()

@@ -2,8 +2,8 @@ import tomllib
 
 import pytest
 
-from infantroll.experiments.presets import PRESETS, preset
-from infantroll.experiments.spec import load_spec, save_spec, spec_from_dict
+from infantroll.experiments.presets import PRESETS, load_spec, preset
+from infantroll.experiments.spec import save_spec, spec_from_dict
 
 from .helpers import tiny_values, write_spec
 
@@ -50,7 +50,7 @@ def test_resolved_spec_round_trips_through_toml(tmp_path):
     ({"env": {"alpha": 0.1}}, "alpha"),  # a condition's setting, not a global one
 ])
 def test_unknown_keys_name_the_key_and_the_allowed_ones(values, key):
-    with pytest.raises(ValueError, match=rf"unknown key\(s\) \['{key}'\].*allowed"):
+    with pytest.raises(ValueError, match=rf"unknown setting '{key}' in .*; allowed: "):
         spec_from_dict(tiny_values(**values))
 
 
@@ -60,7 +60,8 @@ def test_unknown_keys_name_the_key_and_the_allowed_ones(values, key):
     ({"seeds": [0, 0]}, "twice"),
     ({"conditions": [{"body_age": 30}]}, "outside the supported range"),
     ({"conditions": [{"body_age": 3}, {"body_age": 3}]}, "unique"),
-    ({"conditions": [{"body_age": 3, "preset": "turbo"}]}, "not a PPO preset"),
+    ({"conditions": [{"body_age": 3, "preset": "turbo"}]},
+     r"conditions\[0\].preset='turbo' is not allowed; expected one of \['paper', 'fast'\]"),
     ({"evaluation": {"embodiments": "all"}}, "embodiments"),
     ({"evaluation": {"single_model_episodes": 5, "single_model": "age7"}}, "age7"),
     ({"ppo": {"batch_size": 100}}, "batch_size"),
@@ -190,7 +191,7 @@ def test_exploration_settings_are_condition_keys():
     assert configs[3].sde_sample_freq == 4 and configs[4].intrinsic_coef == 0.5
     assert spec_from_dict(spec.to_dict()) == spec
     values["conditions"] = [{"body_age": 9, "noise_beta": 5.0}]
-    with pytest.raises(ValueError, match=r"conditions\[0\]: ppo.noise_beta=5.0 is not allowed"):
+    with pytest.raises(ValueError, match=r"conditions\[0\].ppo.noise_beta=5.0 is not allowed"):
         spec_from_dict(values)
     values["conditions"] = [{"body_age": 9, "noise_beta": 1.0}, {"body_age": 9, "noise_beta": 1}]
     with pytest.raises(ValueError, match="unique|same ages"):

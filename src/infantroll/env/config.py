@@ -2,15 +2,15 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
-from infantroll.body.growth import check_age
-from infantroll.body.pose import check_posture
-from infantroll.body.scene import TOUCH_MODES, check_delay_ms, solver_options
-from infantroll.typed import check_fields
+from infantroll.body.growth import MAX_AGE_MONTHS, MIN_AGE_MONTHS, check_age
+from infantroll.body.pose import POSTURES
+from infantroll.body.scene import PHYSICS_PRESETS, TOUCH_MODES, check_delay_ms
+from infantroll.typed import check_fields, reject_unknown, setting
 
+#: Allowed values of ``RollConfig.incline_axis``.
 INCLINE_AXES: tuple[str, ...] = ("lateral", "sagittal")
 
 
@@ -18,88 +18,64 @@ INCLINE_AXES: tuple[str, ...] = ("lateral", "sagittal")
 class RollConfig:
     """Everything that defines one rolling task (paper Methods; spec §4-§8).
 
-    Attributes
-    ----------
-    body_age, actuation_age
-        Months. ``actuation_age`` None means "same as body_age".
-    start
-        ``"supine"`` (the paper's task) or ``"prone"`` (prone-to-supine, its future work).
-    alpha
-        Weight of the effort penalty ``alpha * sum(u**2)``.
-    ctrl_dt
-        Control period (s); frame skip = ctrl_dt / physics timestep.
-    max_steps
-        Control steps before truncation (500 = 5 s).
-    settle_steps
-        Zero-action physics steps after placing the body (30 as in the paper's code).
-    hinge_noise
-        Half-width (rad) of the uniform jitter added to every hinge at reset.
-    success_rho, side_lying_rho
-        Thresholds on roll progress rho in [0, 1] (0.95 and 0.5 = 90 degrees).
-    progress_scale, success_reward
-        100 and 500 in the paper's reward.
-    physics, head_chest_contact
-        Scene options (see :class:`infantroll.body.scene.SceneOptions`).
-    motor_delay_ms, sensor_delay_ms
-        Sensorimotor delays (ms, multiples of the 5 ms physics step) with MuJoCo's
-        native actuator and sensor delay buffers: a command acts ``motor_delay_ms``
-        later; every sensed observation block is ``sensor_delay_ms`` old. 0 = off.
-    touch
-        ``"off"`` or ``"segments"`` (native touch sensors per body segment, appended
-        to the observation as block ``touch``).
-    incline_deg, incline_axis
-        Floor tilt (degrees, |value| < 45). ``"lateral"``: positive lowers the floor on
-        the infant's left, so a roll to the left goes downhill. ``"sagittal"``: positive
-        puts the head up. The infant is laid flat on the tilted floor, and rho is
-        measured against the surface normal.
+    Each field's ``doc`` says what it means (``infantroll config --reference`` lists
+    them all with types, defaults and allowed values).
     """
 
-    body_age: float = 9.0
-    actuation_age: float | None = None
-    start: str = "supine"
-    alpha: float = 0.02
-    ctrl_dt: float = 0.01
-    max_steps: int = 500
-    settle_steps: int = 30
-    hinge_noise: float = 0.01
-    success_rho: float = 0.95
-    side_lying_rho: float = 0.5
-    progress_scale: float = 100.0
-    success_reward: float = 500.0
-    physics: str = "fast"
-    head_chest_contact: bool = True
-    motor_delay_ms: float = 0.0
-    sensor_delay_ms: float = 0.0
-    touch: str = "off"
-    incline_deg: float = 0.0
-    incline_axis: str = "lateral"
+    body_age: float = setting(9.0, doc=f"Body age in months (size and mass), "
+                                       f"{MIN_AGE_MONTHS:g}-{MAX_AGE_MONTHS:g} (the growth "
+                                       "data's range).")
+    actuation_age: float | None = setting(
+        None, doc="Actuation age in months (strength); none: the same as body_age.")
+    start: str = setting("supine", choices=POSTURES,
+                         doc="Starting posture: supine (the paper's task) or prone "
+                             "(prone-to-supine, its future work).")
+    alpha: float = setting(0.02, ge=0, doc="Weight of the effort penalty alpha * sum(u**2).")
+    ctrl_dt: float = setting(0.01, gt=0,
+                             doc="Control period (s); frame skip = ctrl_dt / physics timestep.")
+    max_steps: int = setting(500, ge=1, doc="Control steps before truncation (500 = 5 s).")
+    settle_steps: int = setting(30, ge=0, doc="Zero-action physics steps after placing the "
+                                              "body (30 as in the paper's code).")
+    hinge_noise: float = setting(0.01, ge=0, lt=1, doc="Half-width (rad) of the uniform "
+                                                         "jitter added to every hinge at reset.")
+    success_rho: float = setting(0.95, doc="Roll progress rho in [0, 1] that counts as a "
+                                           "roll (0 < side_lying_rho < success_rho <= 1).")
+    side_lying_rho: float = setting(0.5, doc="Roll progress rho of side-lying (0.5 = 90 "
+                                             "degrees).")
+    progress_scale: float = setting(100.0, doc="Scale of the progress reward (the paper's 100).")
+    success_reward: float = setting(500.0, doc="Reward of a successful roll (the paper's 500).")
+    physics: str = setting("fast", choices=PHYSICS_PRESETS,
+                           doc="Solver preset (see infantroll.body.scene.solver_options).")
+    head_chest_contact: bool = setting(True, doc="Keep the head-chest contact of the scene.")
+    motor_delay_ms: float = setting(0.0, doc="A command acts this much later (ms, a multiple "
+                                             "of the 5 ms physics step; MuJoCo's native "
+                                             "actuator delay buffer). 0 = off.")
+    sensor_delay_ms: float = setting(0.0, doc="Every sensed observation block is this old (ms, "
+                                              "a multiple of the 5 ms physics step; MuJoCo's "
+                                              "native sensor delay buffer). 0 = off.")
+    touch: str = setting("off", choices=TOUCH_MODES,
+                         doc="off, or segments: native touch sensors per body segment, "
+                             "appended to the observation as block touch.")
+    incline_deg: float = setting(0.0, gt=-45, lt=45,
+                                 doc="Floor tilt in degrees. The infant is laid flat on the "
+                                     "tilted floor, and rho is measured against the surface "
+                                     "normal.")
+    incline_axis: str = setting("lateral", choices=INCLINE_AXES,
+                                doc="lateral: a positive incline lowers the floor on the "
+                                    "infant's left, so a roll to the left goes downhill; "
+                                    "sagittal: a positive incline puts the head up.")
 
     def __post_init__(self) -> None:
-        check_fields(self, "env.")  # types first, so the range checks compare numbers
+        check_fields(self, "env.")  # types, bounds and choices first
         object.__setattr__(self, "body_age", check_age(self.body_age, "env.body_age"))
         if self.actuation_age is not None:
             object.__setattr__(self, "actuation_age",
                                check_age(self.actuation_age, "env.actuation_age"))
-        check_posture(self.start)
-        solver_options(self.physics)
-        _check(self.alpha >= 0 and math.isfinite(self.alpha), "alpha", self.alpha, ">= 0")
-        _check(self.ctrl_dt > 0, "ctrl_dt", self.ctrl_dt, "> 0 s")
-        _check(int(self.max_steps) == self.max_steps and self.max_steps > 0, "max_steps",
-               self.max_steps, "a positive integer")
-        _check(int(self.settle_steps) == self.settle_steps and self.settle_steps >= 0,
-               "settle_steps", self.settle_steps, "an integer >= 0")
-        _check(0 <= self.hinge_noise < 1, "hinge_noise", self.hinge_noise, "in [0, 1) rad")
-        _check(0 < self.side_lying_rho < self.success_rho <= 1, "success_rho",
-               self.success_rho, "0 < side_lying_rho < success_rho <= 1")
+        if not 0 < self.side_lying_rho < self.success_rho <= 1:
+            raise ValueError(f"env.success_rho={self.success_rho!r} is not allowed; expected "
+                             "0 < side_lying_rho < success_rho <= 1")
         for name in ("motor_delay_ms", "sensor_delay_ms"):
-            object.__setattr__(self, name, check_delay_ms(getattr(self, name), name))
-        _check(self.touch in TOUCH_MODES, "touch", self.touch, f"one of {TOUCH_MODES}")
-        _check(not isinstance(self.incline_deg, bool) and isinstance(self.incline_deg, int | float)
-               and abs(self.incline_deg) < 45, "incline_deg", self.incline_deg,
-               "a number of degrees in (-45, 45)")
-        object.__setattr__(self, "incline_deg", float(self.incline_deg))
-        _check(self.incline_axis in INCLINE_AXES, "incline_axis", self.incline_axis,
-               f"one of {INCLINE_AXES}")
+            object.__setattr__(self, name, check_delay_ms(getattr(self, name), f"env.{name}"))
 
     @property
     def resolved_actuation_age(self) -> float:
@@ -144,14 +120,5 @@ class RollConfig:
     @classmethod
     def from_dict(cls, values: dict[str, Any]) -> RollConfig:
         """Inverse of :meth:`to_dict`; unknown keys are errors."""
-        allowed = {f.name for f in fields(cls)}
-        unknown = sorted(set(values) - allowed)
-        if unknown:
-            raise ValueError(f"unknown setting(s) {['env.' + u for u in unknown]}; allowed: "
-                             f"{sorted('env.' + a for a in allowed)}")
+        reject_unknown((f"env.{k}" for k in values), (f"env.{f.name}" for f in fields(cls)))
         return cls(**values)
-
-
-def _check(ok: bool, name: str, value: Any, allowed: str) -> None:
-    if not ok:
-        raise ValueError(f"env.{name}={value!r} is not allowed; expected {allowed}")

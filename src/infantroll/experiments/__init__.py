@@ -17,14 +17,13 @@ from infantroll.experiments.costs import (
                                           measured_costs,
 )
 from infantroll.experiments.jobs import Evaluation, Job, JobResult, expand_jobs, run_job
-from infantroll.experiments.presets import PRESETS, preset
+from infantroll.experiments.presets import PRESETS, load_spec, preset
 from infantroll.experiments.runner import ExperimentFailed, run_experiment
 from infantroll.experiments.spec import (
                                           Condition,
                                           EvaluationPlan,
                                           ExperimentSpec,
                                           Sweep,
-                                          load_spec,
                                           save_spec,
                                           spec_from_dict,
 )

@@ -21,11 +21,12 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
-from infantroll.experiments.spec import ExperimentSpec, spec_from_dict
-from infantroll.train.config import ppo_preset
+from infantroll.experiments.spec import ExperimentSpec, read_spec_file, spec_from_dict
+from infantroll.train.config import TrainConfig, ppo_preset
 
 
 def paper_values() -> dict[str, Any]:
@@ -33,8 +34,9 @@ def paper_values() -> dict[str, Any]:
     return {
         "name": "paper",
         "seeds": 18,
-        "timesteps": 1_000_000,
-        "checkpoint_every": 100_000,
+        # The paper's budget and checkpoints are the run defaults (10^6 and 10^5 steps).
+        "timesteps": TrainConfig.total_timesteps,
+        "checkpoint_every": TrainConfig.checkpoint_every,
         "preset": "paper",
         "conditions": [
             {"body_age": 1}, {"body_age": 3}, {"body_age": 6}, {"body_age": 9, "seeds": 36},
@@ -98,8 +100,8 @@ def exploration_values() -> dict[str, Any]:
     return {
         "name": "exploration",
         "seeds": 6,
-        "timesteps": 1_000_000,
-        "checkpoint_every": 100_000,
+        "timesteps": TrainConfig.total_timesteps,
+        "checkpoint_every": TrainConfig.checkpoint_every,
         "preset": "paper",
         "conditions": _exploration_conditions((6, 9)),
         "evaluation": {"episodes": 40, "embodiments": "matched", "pattern_episodes": 100},
@@ -140,3 +142,22 @@ def preset(name: str) -> ExperimentSpec:
         raise ValueError(f"preset={name!r} is not an experiment preset; allowed: "
                          f"{sorted(PRESETS)}")
     return spec_from_dict(PRESETS[name]())
+
+
+def load_spec(source: str | Path) -> ExperimentSpec:
+    """A spec from a TOML file or a preset name (:data:`PRESETS`).
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``source`` is neither an existing file nor a preset.
+    ValueError
+        If the TOML is malformed or invalid (see :func:`spec_from_dict`).
+    """
+    path = Path(source)
+    if path.is_file():
+        return read_spec_file(path)
+    if str(source) in PRESETS:
+        return preset(str(source))
+    raise FileNotFoundError(f"{source} is neither a spec file nor a preset; presets: "
+                            f"{sorted(PRESETS)}")

@@ -39,8 +39,9 @@ from infantroll.experiments.jobs import (
     read_state,
     write_state,
 )
+from infantroll.experiments.presets import load_spec
 from infantroll.experiments.progress import ProgressView
-from infantroll.experiments.spec import ExperimentSpec, load_spec, read_spec_file, save_spec
+from infantroll.experiments.spec import ExperimentSpec, read_spec_file, save_spec
 from infantroll.experiments.tables import aggregate
 from infantroll.train.run import RunError
 

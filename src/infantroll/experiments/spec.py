@@ -8,14 +8,9 @@ A spec is a TOML file (or a built-in preset, :mod:`infantroll.experiments.preset
     # optional: checkpoint_every, preset ("paper" | "fast"), retries
     [[conditions]]
     body_age = 3                # actuation_age defaults to body_age
-    # optional: actuation_age, alpha, lr, preset, seeds, name, and the switches
-    # start ("supine" | "prone"), motor_delay_ms, sensor_delay_ms, touch ("off" |
-    # "segments"), incline_deg, incline_axis ("lateral" | "sagittal") and
-    # growth = {body_from = 3, body_to = 9, ...} (body_age then defaults to body_to);
-    # the exploration settings of PPOConfig: noise_beta, noise_schedule, noise_beta_to,
-    # use_sde, sde_sample_freq, intrinsic, intrinsic_coef
     [[conditions]]
     body_age = 9
+    ppo.n_epochs = 5            # any run setting, by the dotted path of --set
     [evaluation]
     episodes = 2
     # optional: embodiments ("matched" | "grid"), grid_ages, pattern_episodes,
@@ -25,6 +20,12 @@ A spec is a TOML file (or a built-in preset, :mod:`infantroll.experiments.preset
     # [sweep]  body_age, actuation_age, alpha = [...], lr = [...], seeds, preset
     # [env]    task settings for every run (e.g. max_steps); see RollConfig
     # [ppo]    PPO settings for every run (e.g. n_steps); see PPOConfig
+
+A condition sets run settings by their dotted paths (``env.alpha``, ``ppo.noise_beta``,
+``growth.body_from``: the keys of ``infantroll train --set``), plus ``name``, ``seeds``
+and ``preset``. The short keys of earlier specs (``body_age``, ``alpha``, ``lr``, the
+switches ``start``, ``touch``, ... and the exploration settings ``noise_beta``, ...) are
+read as the dotted path :data:`CONDITION_ALIASES` gives them.
 
 Unknown keys are errors that name the key and the allowed ones. Every default is
 resolved on load, so :meth:`ExperimentSpec.to_dict` is the complete description that
@@ -36,8 +37,10 @@ from __future__ import annotations
 import math
 import re
 import tomllib
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 import tomli_w
@@ -50,7 +53,9 @@ from infantroll.train.config import (
     TrainConfig,
     make_config,
     ppo_preset,
+    setting_paths,
 )
+from infantroll.typed import check_value, reject_unknown
 
 #: Ages of the cross-embodiment grid (paper Fig. 3).
 GRID_AGES: tuple[float, ...] = (1.0, 3.0, 6.0, 9.0)
@@ -61,12 +66,28 @@ ACTION_PLANS: tuple[str, ...] = ("deterministic", "sampled")
 _CONDITION_ENV_KEYS = frozenset({"body_age", "actuation_age", "alpha"})
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 #: Effort-penalty weight of a condition that sets none (the paper's 0.02).
-DEFAULT_ALPHA = RollConfig().alpha
-_DEFAULT_CHECKPOINT = 100_000
-#: PPO settings a condition may set itself (exploration methods are study conditions).
+DEFAULT_ALPHA: float = RollConfig.alpha
+#: The paper's Fig. 6 model is "an individual training instance from a 9-month-old
+#: embodiment".
+_SINGLE_MODEL_AGE = 9.0
+#: Task switches (issue 11), off by default; each gets a default-name suffix.
+SWITCH_KEYS: tuple[str, ...] = ("start", "motor_delay_ms", "sensor_delay_ms", "touch",
+                                "incline_deg", "incline_axis")
+#: Exploration settings (study conditions); the default name gets the method's label.
 EXPLORATION_KEYS: tuple[str, ...] = ("noise_beta", "noise_schedule", "noise_beta_to",
                                      "use_sde", "sde_sample_freq", "intrinsic",
                                      "intrinsic_coef")
+#: The short condition keys of spec files and the dotted run setting each stands for.
+#: Any dotted path of :func:`infantroll.train.config.setting_paths` under ``env.``,
+#: ``ppo.`` or ``growth.`` is a condition key as well.
+CONDITION_ALIASES: Mapping[str, str] = MappingProxyType({
+    "body_age": "env.body_age", "actuation_age": "env.actuation_age", "alpha": "env.alpha",
+    "lr": "ppo.learning_rate",
+    **{key: f"env.{key}" for key in SWITCH_KEYS},
+    **{key: f"ppo.{key}" for key in EXPLORATION_KEYS},
+})
+#: Condition keys that are the spec's own, not run settings.
+_CONDITION_OWN_KEYS = ("name", "seeds", "preset")
 
 
 # -- typed readers ---------------------------------------------------------------------
@@ -117,12 +138,6 @@ def _table(value: Any, key: str) -> dict[str, Any]:
     return value
 
 
-def _check_keys(values: dict[str, Any], allowed: list[str], where: str) -> None:
-    unknown = sorted(set(values) - set(allowed))
-    if unknown:
-        raise ValueError(f"unknown key(s) {unknown} in {where}; allowed: {sorted(allowed)}")
-
-
 def _check_name(name: str, key: str) -> str:
     if not _NAME_RE.match(name):
         raise ValueError(f"{key}={name!r} is not allowed; use letters, digits, '_', '.', "
@@ -130,12 +145,8 @@ def _check_name(name: str, key: str) -> str:
     return name
 
 
-def _preset(name: str, key: str) -> str:
-    try:
-        ppo_preset(name)
-    except ValueError as err:
-        raise ValueError(f"{key}: {err}") from None
-    return name
+def _preset(name: Any, key: str) -> str:
+    return check_value(TrainConfig, "preset", name, key)
 
 
 def _age(value: Any, key: str) -> float:
@@ -166,18 +177,20 @@ class Condition:
     seeds : tuple of int
         Training seeds.
     switches : tuple of (str, value)
-        Task switches of :data:`SWITCH_KEYS` that this condition sets to a value other
-        than the spec's ``[env]`` (or the task default), sorted by key. Each adds a
-        suffix to the default name (``_prone``, ``_motor50ms``, ``_sensor50ms``,
-        ``_touch``, ``_incline10lateral``).
+        Task settings (``env.*`` other than the ages and alpha) that this condition sets
+        to a value other than the spec's ``[env]`` (or the task default), sorted by key.
+        Each adds a suffix to the default name: the switches of :data:`SWITCH_KEYS`
+        ``_prone``, ``_motor50ms``, ``_sensor50ms``, ``_touch``, ``_incline10lateral``;
+        any other ``_<field><value>``.
     growth : tuple of (str, value)
         Growth during training (:class:`infantroll.train.GrowthConfig` fields), sorted;
         empty for none. Adds ``_grow<from>-<to>`` to the default name; ``body_age`` /
         ``actuation_age`` are then the final (evaluation) ages.
     ppo : tuple of (str, value)
-        Exploration settings of this condition (:data:`EXPLORATION_KEYS`), applied after
-        the spec's ``[ppo]`` table; the default name gets the method's label
-        (``_pink``, ``_infant``, ``_gsde``, ...).
+        PPO settings of this condition (``ppo.*`` other than the learning rate), applied
+        after the spec's ``[ppo]`` table; for the exploration settings
+        (:data:`EXPLORATION_KEYS`) the default name gets the method's label (``_pink``,
+        ``_infant``, ``_gsde``, ...), for any other ``_<field><value>``.
     """
 
     name: str
@@ -201,8 +214,15 @@ class Condition:
         out = {"name": self.name, "body_age": self.body_age,
                "actuation_age": self.actuation_age, "alpha": self.alpha, "lr": self.lr,
                "preset": self.preset, "seeds": list(self.seeds)}
-        out.update(dict(self.switches))
-        out.update(dict(self.ppo))
+        # Keys with a short alias are written short, as spec files had them; the rest
+        # as [conditions.env] / [conditions.ppo] tables (the same dotted paths).
+        out.update({k: v for k, v in self.switches if k in SWITCH_KEYS})
+        out.update({k: v for k, v in self.ppo if k in EXPLORATION_KEYS})
+        for section, settings, short in (("env", self.switches, SWITCH_KEYS),
+                                         ("ppo", self.ppo, EXPLORATION_KEYS)):
+            rest = {k: v for k, v in settings if k not in short}
+            if rest:
+                out[section] = rest
         if self.growth:
             out["growth"] = dict(self.growth)
         return out
@@ -212,11 +232,9 @@ class Condition:
         return describe_switches(dict(self.switches), dict(self.growth))
 
 
-#: Task switches a condition may set (issue 11); off by default.
-SWITCH_KEYS: tuple[str, ...] = ("start", "motor_delay_ms", "sensor_delay_ms", "touch",
-                                "incline_deg", "incline_axis")
-_CONDITION_KEYS = [f.name for f in fields(Condition) if f.name not in ("switches", "ppo")] + [
-    *SWITCH_KEYS, *EXPLORATION_KEYS]
+_CONDITION_KEYS = [*_CONDITION_OWN_KEYS, *CONDITION_ALIASES,
+                   *(p for p in setting_paths() if p.partition(".")[0] in ("env", "ppo",
+                                                                         "growth"))]
 
 
 def describe_switches(switches: dict[str, Any], growth: dict[str, Any]) -> str:
@@ -238,7 +256,18 @@ def describe_switches(switches: dict[str, Any], growth: dict[str, Any]) -> str:
                                                                    growth["body_to"]):
             text += f", actuation {growth['actuation_from']:g}->{growth['actuation_to']:g} mo"
         parts.append(text)
+    parts += [f"{k} {_value_text(v)}" for k, v in switches.items() if k not in SWITCH_KEYS]
     return ", ".join(parts)
+
+
+def _value_text(value: Any) -> str:
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, float):
+        return f"{value:g}"
+    if isinstance(value, list | tuple):
+        return "-".join(_value_text(v) for v in value)
+    return str(value)
 
 
 @dataclass(frozen=True)
@@ -313,12 +342,12 @@ class Sweep:
     twice; the defaults (the paper's selected values) are always part of the sweep.
     """
 
-    body_age: float = 9.0
-    actuation_age: float = 9.0
+    body_age: float = RollConfig.body_age
+    actuation_age: float = RollConfig.body_age
     alpha: tuple[float, ...] = ()
     lr: tuple[float, ...] = ()
     seeds: tuple[int, ...] = (0,)
-    preset: str = "paper"
+    preset: str = TrainConfig.preset
 
     def to_dict(self) -> dict[str, Any]:
         """Plain TOML-ready dict."""
@@ -342,9 +371,9 @@ class ExperimentSpec:
     name: str
     conditions: tuple[Condition, ...]
     seeds: tuple[int, ...] = (0,)
-    timesteps: int = 1_000_000
-    checkpoint_every: int = _DEFAULT_CHECKPOINT
-    preset: str = "paper"
+    timesteps: int = TrainConfig.total_timesteps
+    checkpoint_every: int = TrainConfig.checkpoint_every
+    preset: str = TrainConfig.preset
     retries: int = 2
     env: tuple[tuple[str, Any], ...] = ()
     ppo: tuple[tuple[str, Any], ...] = ()
@@ -424,6 +453,7 @@ class ExperimentSpec:
         default = RollConfig()
         on = {k: getattr(config.env, k) for k in SWITCH_KEYS
               if getattr(config.env, k) != getattr(default, k)}
+        on.update({k: v for k, v in condition.switches if k not in SWITCH_KEYS})
         return describe_switches(on, config.growth.to_dict() if config.growth.enabled else {})
 
     @property
@@ -455,20 +485,29 @@ def _setting(c: Condition) -> tuple[Any, ...]:
             c.ppo)
 
 
-def _exploration(values: dict[str, Any], where: str) -> tuple[tuple[str, Any], ...]:
-    settings = tuple(sorted((k, values[k]) for k in EXPLORATION_KEYS if k in values))
-    try:
-        PPOConfig(**dict(settings))
-    except (TypeError, ValueError) as err:
-        raise ValueError(f"{where}: {err}") from None
-    return settings
+def _ppo_settings(values: dict[str, Any], where: str) -> tuple[tuple[str, Any], ...]:
+    """A condition's own PPO settings as given (each checked; the whole run later)."""
+    for key, value in values.items():
+        check_value(PPOConfig, key, value, f"{where}.ppo.{key}")
+    try:  # exploration settings that exclude each other (gSDE and coloured noise)
+        PPOConfig(**{k: v for k, v in values.items() if k in EXPLORATION_KEYS})
+    except ValueError as err:
+        raise ValueError(f"{where}.{err}") from None
+    return tuple(sorted(values.items()))
 
 
 def _exploration_suffix(settings: tuple[tuple[str, Any], ...]) -> str:
-    if not settings:
+    exploration = {k: v for k, v in settings if k in EXPLORATION_KEYS}
+    if not exploration:
         return ""
-    label = PPOConfig(**dict(settings)).exploration
+    label = PPOConfig(**exploration).exploration
     return "" if label == "white" else "_" + label.replace("+", "_")
+
+
+def _settings_suffix(*settings: tuple[tuple[str, Any], ...]) -> str:
+    """``_<field><value>`` for every setting without a suffix of its own."""
+    return "".join(f"_{k}{_value_text(v)}" for group in settings for k, v in group
+                   if k not in SWITCH_KEYS and k not in EXPLORATION_KEYS)
 
 
 def _default_name(body: float, act: float, alpha: float, lr: float, preset: str,
@@ -511,36 +550,53 @@ _TOP_KEYS = ["name", "seeds", "timesteps", "checkpoint_every", "preset", "retrie
              "ppo", "conditions", "evaluation", "sweep"]
 
 
+def _condition_paths(values: dict[str, Any], where: str) -> dict[str, Any]:
+    """A condition's keys as dotted paths: aliases translated, ``env = {...}`` flattened."""
+    out: dict[str, Any] = {}
+    for key, value in values.items():
+        if key in ("env", "ppo", "growth"):
+            items = [(f"{key}.{k}", v) for k, v in _table(value, f"{where}.{key}").items()]
+        else:
+            items = [(CONDITION_ALIASES.get(key, key), value)]
+        for path, item in items:
+            if path in out:
+                raise ValueError(f"{where} gives {path} twice (as {key!r} and under another "
+                                 "name)")
+            out[path] = item
+    reject_unknown(out, _CONDITION_KEYS, f"in {where}")
+    return out
+
+
+def _section(paths: dict[str, Any], section: str, owned: tuple[str, ...] = ()) -> dict[str, Any]:
+    """The settings under ``section.`` (without the prefix), less the ``owned`` ones."""
+    prefix = f"{section}."
+    return {k.removeprefix(prefix): v for k, v in paths.items()
+            if k.startswith(prefix) and k.removeprefix(prefix) not in owned}
+
+
 def _switches(values: dict[str, Any], env: dict[str, Any],
               where: str) -> tuple[tuple[str, Any], ...]:
-    """The condition's switches that differ from the spec's ``[env]`` / task defaults."""
-    base = RollConfig(**{k: v for k, v in env.items() if k in SWITCH_KEYS})
-    out = {}
-    for key in SWITCH_KEYS:
-        if key not in values:
-            continue
-        value = values[key]
-        try:
-            checked = getattr(replace(base, **{key: value}), key)
-        except (TypeError, ValueError) as err:
-            raise ValueError(f"{where}.{err}") from None
-        if checked != getattr(base, key):
-            out[key] = checked
-    return tuple(sorted(out.items()))
+    """The condition's task settings that differ from the spec's ``[env]`` / task defaults."""
+    base = RollConfig(**env)
+    try:
+        checked = replace(base, **values)
+    except ValueError as err:
+        raise ValueError(f"{where}.{err}") from None
+    return tuple(sorted((k, getattr(checked, k)) for k in values
+                        if getattr(checked, k) != getattr(base, k)))
 
 
-def _growth(values: Any, where: str, body: float | None,
+def _growth(values: dict[str, Any], where: str, body: float | None,
             act: float | None) -> tuple[tuple[str, Any], ...]:
-    values = _table(values, f"{where}.growth")
-    _check_keys(values, [f.name for f in fields(GrowthConfig)], f"{where}.growth")
     try:
         growth = GrowthConfig(**values)
-    except (TypeError, ValueError) as err:
+    except ValueError as err:
         raise ValueError(f"{where}.{err}") from None
     if not growth.enabled:
         raise ValueError(f"{where}.growth sets no ages; give body_from and body_to "
                          "(and/or actuation_from and actuation_to)")
-    env = RollConfig(body_age=body if body is not None else (growth.body_to or 9.0),
+    env = RollConfig(body_age=body if body is not None else (growth.body_to
+                                                              or RollConfig.body_age),
                      actuation_age=act)
     return tuple(sorted(growth.resolved(env).to_dict().items()))
 
@@ -548,39 +604,38 @@ def _growth(values: Any, where: str, body: float | None,
 def _condition(values: Any, i: int, seeds: tuple[int, ...], preset: str,
                env: dict[str, Any] | None = None) -> Condition:
     where = f"conditions[{i}]"
-    values = _table(values, where)
-    _check_keys(values, _CONDITION_KEYS, where)
+    paths = _condition_paths(_table(values, where), where)
+    body_raw, act_raw = paths.get("env.body_age"), paths.get("env.actuation_age")
     growth: tuple[tuple[str, Any], ...] = ()
-    if "growth" in values:
-        growth = _growth(values["growth"], where,
-                         _age(values["body_age"], f"{where}.body_age")
-                         if "body_age" in values else None,
-                         _age(values["actuation_age"], f"{where}.actuation_age")
-                         if "actuation_age" in values else None)
-        final = dict(growth)
-        values = {**values, "body_age": final["body_to"], "actuation_age": final["actuation_to"]}
-    if "body_age" not in values:
+    growth_values = _section(paths, "growth")
+    if growth_values:
+        growth = _growth(growth_values, where,
+                         None if body_raw is None else _age(body_raw, f"{where}.env.body_age"),
+                         None if act_raw is None else _age(act_raw, f"{where}.env.actuation_age"))
+        body_raw, act_raw = dict(growth)["body_to"], dict(growth)["actuation_to"]
+    if body_raw is None:
         raise ValueError(f"{where} needs body_age (months)")
-    body = _age(values["body_age"], f"{where}.body_age")
-    act = _age(values.get("actuation_age", body), f"{where}.actuation_age")
-    switches = _switches(values, env or {}, where)
-    cond_preset = _preset(_str(values.get("preset", preset), f"{where}.preset"),
-                          f"{where}.preset")
-    alpha = _float(values.get("alpha", DEFAULT_ALPHA), f"{where}.alpha")
-    lr = _float(values.get("lr", ppo_preset(cond_preset).learning_rate), f"{where}.lr",
-                positive=True)
-    cond_seeds = _seeds(values["seeds"], f"{where}.seeds") if "seeds" in values else seeds
-    exploration = _exploration(values, where)
-    name = values.get("name") or (_default_name(body, act, alpha, lr, cond_preset, preset,
-                                                switches, growth)
-                                  + _exploration_suffix(exploration))
+    body = _age(body_raw, f"{where}.env.body_age")
+    act = _age(body if act_raw is None else act_raw, f"{where}.env.actuation_age")
+    switches = _switches(_section(paths, "env", tuple(_CONDITION_ENV_KEYS)), env or {}, where)
+    cond_preset = _preset(paths.get("preset", preset), f"{where}.preset")
+    alpha = check_value(RollConfig, "alpha", paths.get("env.alpha", DEFAULT_ALPHA),
+                        f"{where}.env.alpha")
+    lr = check_value(PPOConfig, "learning_rate",
+                     paths.get("ppo.learning_rate", ppo_preset(cond_preset).learning_rate),
+                     f"{where}.ppo.learning_rate")
+    cond_seeds = _seeds(paths["seeds"], f"{where}.seeds") if "seeds" in paths else seeds
+    ppo = _ppo_settings(_section(paths, "ppo", ("learning_rate",)), where)
+    name = paths.get("name") or (_default_name(body, act, alpha, lr, cond_preset, preset,
+                                               switches, growth)
+                                 + _exploration_suffix(ppo) + _settings_suffix(switches, ppo))
     return Condition(_check_name(_str(name, f"{where}.name"), f"{where}.name"), body, act,
-                     alpha, lr, cond_preset, cond_seeds, switches, growth, exploration)
+                     alpha, lr, cond_preset, cond_seeds, switches, growth, ppo)
 
 
 def _evaluation(values: Any) -> EvaluationPlan:
     values = _table(values, "evaluation")
-    _check_keys(values, _EVALUATION_KEYS, "[evaluation]")
+    reject_unknown(values, _EVALUATION_KEYS, "in [evaluation]")
     d = EvaluationPlan()
     plan = _str(values.get("embodiments", d.embodiments), "evaluation.embodiments")
     if plan not in EMBODIMENT_PLANS:
@@ -609,9 +664,9 @@ def _evaluation(values: Any) -> EvaluationPlan:
 
 def _sweep(values: Any, seeds: tuple[int, ...], preset: str) -> Sweep:
     values = _table(values, "sweep")
-    _check_keys(values, _SWEEP_KEYS, "[sweep]")
-    body = _age(values.get("body_age", 9.0), "sweep.body_age")
-    sweep_preset = _preset(_str(values.get("preset", preset), "sweep.preset"), "sweep.preset")
+    reject_unknown(values, _SWEEP_KEYS, "in [sweep]")
+    body = _age(values.get("body_age", Sweep.body_age), "sweep.body_age")
+    sweep_preset = _preset(values.get("preset", preset), "sweep.preset")
     return Sweep(
         body_age=body,
         actuation_age=_age(values.get("actuation_age", body), "sweep.actuation_age"),
@@ -624,7 +679,7 @@ def _sweep(values: Any, seeds: tuple[int, ...], preset: str) -> Sweep:
 
 def _settings(values: Any, where: str, allowed: list[str], owned: frozenset[str]) -> tuple:
     values = _table(values, where)
-    _check_keys(values, [k for k in allowed if k not in owned], f"[{where}]")
+    reject_unknown(values, [k for k in allowed if k not in owned], f"in [{where}]")
     return tuple(sorted(values.items()))
 
 
@@ -647,7 +702,7 @@ def _resolve_single_model(spec: ExperimentSpec) -> ExperimentSpec:
 def _pick_single_model(conditions: tuple[Condition, ...]) -> str:
     # The paper picks "an individual training instance from a 9-month-old embodiment".
     for c in conditions:
-        if c.matched and c.body_age == 9.0:
+        if c.matched and c.body_age == _SINGLE_MODEL_AGE:
             return c.name
     return max(conditions, key=lambda c: c.body_age).name
 
@@ -662,13 +717,13 @@ def spec_from_dict(values: dict[str, Any]) -> ExperimentSpec:
         value, duplicate condition names, or settings a training run rejects.
     """
     values = _table(values, "spec")
-    _check_keys(values, _TOP_KEYS, "the spec")
+    reject_unknown(values, _TOP_KEYS, "in the spec")
     for key in ("name", "conditions"):
         if key not in values:
             raise ValueError(f"the spec needs `{key}`")
-    preset = _preset(_str(values.get("preset", "paper"), "preset"), "preset")
+    preset = _preset(values.get("preset", ExperimentSpec.preset), "preset")
     seeds = _seeds(values.get("seeds", [0]), "seeds")
-    timesteps = _int(values.get("timesteps", 1_000_000), "timesteps", minimum=1)
+    timesteps = _int(values.get("timesteps", ExperimentSpec.timesteps), "timesteps", minimum=1)
     raw_conditions = values["conditions"]
     if not isinstance(raw_conditions, list) or not raw_conditions:
         raise ValueError("conditions must be a non-empty array of tables ([[conditions]])")
@@ -680,7 +735,8 @@ def spec_from_dict(values: dict[str, Any]) -> ExperimentSpec:
                          for i, c in enumerate(raw_conditions)),
         seeds=seeds,
         timesteps=timesteps,
-        checkpoint_every=_int(values.get("checkpoint_every", min(_DEFAULT_CHECKPOINT, timesteps)),
+        checkpoint_every=_int(values.get("checkpoint_every",
+                                         min(ExperimentSpec.checkpoint_every, timesteps)),
                               "checkpoint_every", minimum=1),
         preset=preset,
         retries=_int(values.get("retries", 2), "retries"),
@@ -707,27 +763,6 @@ def _check_unique(spec: ExperimentSpec) -> None:
     if len(set(settings)) != len(settings):
         raise ValueError("two [[conditions]] have the same ages, alpha, lr, preset, switches, "
                          "growth and exploration settings")
-
-
-def load_spec(source: str | Path) -> ExperimentSpec:
-    """A spec from a TOML file or a preset name (``quick``, ``paper``).
-
-    Raises
-    ------
-    FileNotFoundError
-        If ``source`` is neither an existing file nor a preset.
-    ValueError
-        If the TOML is malformed or invalid (see :func:`spec_from_dict`).
-    """
-    from infantroll.experiments.presets import PRESETS, preset
-
-    path = Path(source)
-    if path.is_file():
-        return read_spec_file(path)
-    if str(source) in PRESETS:
-        return preset(str(source))
-    raise FileNotFoundError(f"{source} is neither a spec file nor a preset; presets: "
-                            f"{sorted(PRESETS)}")
 
 
 def read_spec_file(path: Path) -> ExperimentSpec:

@@ -5,28 +5,40 @@ from __future__ import annotations
 import math
 import tomllib
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 import tomli_w
 
 from infantroll.body.growth import check_age
 from infantroll.env.config import RollConfig
-from infantroll.typed import check_fields
+from infantroll.typed import (
+    SettingError,
+    SettingRow,
+    check_fields,
+    reject_unknown,
+    setting,
+    setting_rows,
+)
 
-NOISE_SCHEDULES: tuple[str, ...] = ("constant", "linear", "infant")
+#: Coloured-noise schedules of ``PPOConfig.noise_schedule``.
+NoiseSchedule = Literal["constant", "linear", "infant"]
+NOISE_SCHEDULES: tuple[str, ...] = get_args(NoiseSchedule)
 #: Exponent of infants' end-effector velocity spectra, 8 weeks -> 30 weeks (López et al.
 #: 2026, arXiv 2606.16590): the ``infant`` noise schedule.
 INFANT_NOISE_BETA: tuple[float, float] = (0.69, 0.88)
 #: Largest allowed noise exponent (2 = Brownian / red noise).
 MAX_NOISE_BETA = 2.0
-INTRINSIC_REWARDS: tuple[str, ...] = ("none", "rnd")
+IntrinsicReward = Literal["none", "rnd"]
+INTRINSIC_REWARDS: tuple[str, ...] = get_args(IntrinsicReward)
 #: Allowed values of ``PPOConfig.vec_env``.
-VEC_ENVS = ("batched", "dummy")
+VecEnv = Literal["batched", "dummy"]
+VEC_ENVS: tuple[str, ...] = get_args(VecEnv)
 #: Allowed values of ``PPOConfig.lr_schedule``.
-LR_SCHEDULES: tuple[str, ...] = ("constant", "linear")
+LrSchedule = Literal["constant", "linear"]
+LR_SCHEDULES: tuple[str, ...] = get_args(LrSchedule)
 
 
 @dataclass(frozen=True)
@@ -34,139 +46,91 @@ class PPOConfig:
     """Stable-Baselines3 PPO settings (SB3 defaults unless a preset says otherwise).
 
     ``n_envs`` environments are stepped in one process; a rollout is
-    ``n_envs * n_steps`` timesteps. ``vec_env`` is how: ``"batched"``
-    (:class:`infantroll.env.batched.BatchedRollEnv`, N worlds of one model, bit-identical
-    to the DummyVecEnv path and faster) or ``"dummy"`` (SB3 ``DummyVecEnv`` of
-    ``Monitor``-wrapped ``RollEnv``; also the fallback for settings the batched env lacks).
-
-    Exploration (all off by default, which is SB3's white Gaussian noise):
-
-    ``noise_beta``, ``noise_schedule``, ``noise_beta_to``
-        Coloured action noise (:mod:`infantroll.train.exploration`): the Gaussian's
-        standard-normal draw comes from a per-env, per-episode 1/f^beta sequence of unit
-        variance (0 = white, 1 = pink). ``constant`` keeps ``noise_beta``; ``linear`` goes
-        from ``noise_beta`` to ``noise_beta_to`` over the run's ``total_timesteps``;
-        ``infant`` is the published infant schedule 0.69 -> 0.88 (López et al. 2026) and
-        ignores both values.
-    ``use_sde``, ``sde_sample_freq``
-        SB3's generalised state-dependent exploration (gSDE); -1 resamples once per rollout.
-    ``intrinsic``, ``intrinsic_coef``
-        ``"rnd"``: random network distillation; ``intrinsic_coef`` times the normalised
-        intrinsic reward is added to the extrinsic reward before advantages are computed.
-
-    ``target_kl``
-        SB3's early stop of an update: the epochs end at the first minibatch whose
-        approximate KL divergence from the rollout's policy exceeds 1.5 x ``target_kl``
-        (0 = off, SB3's ``None``: every epoch runs).
-    ``lr_schedule``
-        ``constant`` (SB3's default) keeps ``learning_rate``; ``linear`` scales it by the
-        fraction of ``total_timesteps`` still to go when an update starts, down to 0 for
-        the update after the last rollout (SB3's ``LinearSchedule``; a resumed run goes
-        on along the same line).
-    ``log_std_init``
-        Initial log standard deviation of the Gaussian policy (SB3's ``log_std_init``; 0
-        = SB3's default, a standard deviation of 1 on every action in [-1, 1]).
-    ``fused_adam``
-        Adam through torch's fused CPU kernel (``torch.optim.Adam(fused=True)``): one
-        kernel per update instead of ~10 tensor operations per weight tensor. The same
-        algorithm with a different floating-point rounding, so weights drift apart from
-        the unfused run's by rounding; off by default (``paper`` stays SB3's optimizer).
-    ``lean_passes``
-        Run the policy's rollout forward pass and its per-minibatch ``evaluate_actions``
-        through :mod:`infantroll.train.lean`: SB3's numbers bit for bit (checked on the
-        policy before each run uses them) with less Python per call. On by default, as it
-        changes no result; ``false`` is SB3's own methods, for timing the difference.
+    ``n_envs * n_steps`` timesteps. The exploration settings (coloured noise, gSDE,
+    RND) are all off by default, which is SB3's white Gaussian noise. Each field's
+    ``doc`` says what it means (``infantroll config --reference`` lists them all).
     """
 
-    learning_rate: float = 3e-4
-    n_envs: int = 1
-    n_steps: int = 2048
-    batch_size: int = 64
-    n_epochs: int = 10
-    gamma: float = 0.99
-    gae_lambda: float = 0.95
-    clip_range: float = 0.2
-    ent_coef: float = 0.0
-    vf_coef: float = 0.5
-    max_grad_norm: float = 0.5
-    net_arch: tuple[int, ...] = (64, 64)
-    torch_threads: int = 1
-    device: str = "cpu"
-    noise_beta: float = 0.0
-    noise_schedule: Literal["constant", "linear", "infant"] = "constant"
-    noise_beta_to: float = 0.0
-    use_sde: bool = False
-    sde_sample_freq: int = -1
-    intrinsic: Literal["none", "rnd"] = "none"
-    intrinsic_coef: float = 1.0
-    vec_env: Literal["batched", "dummy"] = "batched"
-    target_kl: float = 0.0
-    fused_adam: bool = False
-    log_std_init: float = 0.0
-    lr_schedule: Literal["constant", "linear"] = "constant"
-    lean_passes: bool = True
+    learning_rate: float = setting(3e-4, gt=0, doc="Adam step size (SB3's learning_rate).")
+    n_envs: int = setting(1, ge=1, doc="Environments stepped in one process.")
+    n_steps: int = setting(2048, ge=1, doc="Steps per environment and rollout.")
+    batch_size: int = setting(64, ge=1, doc="Minibatch size; must divide n_envs * n_steps.")
+    n_epochs: int = setting(10, ge=1, doc="Passes over each rollout.")
+    gamma: float = setting(0.99, ge=0, le=1, doc="Discount factor.")
+    gae_lambda: float = setting(0.95, ge=0, le=1, doc="GAE bias-variance trade-off.")
+    clip_range: float = setting(0.2, gt=0, doc="PPO clipping parameter.")
+    ent_coef: float = setting(0.0, ge=0, doc="Entropy coefficient of the loss.")
+    vf_coef: float = setting(0.5, ge=0, doc="Value-function coefficient of the loss.")
+    max_grad_norm: float = setting(0.5, gt=0, doc="Gradient clipping norm.")
+    net_arch: tuple[int, ...] = setting((64, 64), doc="Hidden layer widths of the policy and "
+                                                      "value networks.")
+    torch_threads: int = setting(1, ge=1, doc="torch.set_num_threads for the run.")
+    device: str = setting("cpu", doc="torch device.")
+    noise_beta: float = setting(0.0, ge=0, le=MAX_NOISE_BETA,
+                                doc="Coloured action noise (infantroll.train.exploration): the "
+                                    "Gaussian's standard-normal draw comes from a per-env, "
+                                    "per-episode 1/f^beta sequence of unit variance (0 = "
+                                    "white, 1 = pink).")
+    noise_schedule: NoiseSchedule = setting(
+        "constant", doc="constant keeps noise_beta; linear goes from noise_beta to "
+                        "noise_beta_to over the run's total_timesteps; infant is the published "
+                        "infant schedule 0.69 -> 0.88 (López et al. 2026) and ignores both.")
+    noise_beta_to: float = setting(0.0, ge=0, le=MAX_NOISE_BETA,
+                                   doc="Final exponent of the linear noise schedule.")
+    use_sde: bool = setting(False, doc="SB3's generalised state-dependent exploration (gSDE).")
+    sde_sample_freq: int = setting(-1, ge=-1, doc="gSDE resampling period in steps; -1 "
+                                                  "resamples once per rollout.")
+    intrinsic: IntrinsicReward = setting(
+        "none", doc="rnd: random network distillation; intrinsic_coef times the normalised "
+                    "intrinsic reward is added to the extrinsic reward before advantages "
+                    "are computed.")
+    intrinsic_coef: float = setting(1.0, ge=0, doc="Weight of the intrinsic reward.")
+    vec_env: VecEnv = setting(
+        "batched", doc="batched: infantroll.env.batched.BatchedRollEnv, N worlds of one "
+                       "model, bit-identical to the dummy path and faster; dummy: SB3 "
+                       "DummyVecEnv of Monitor-wrapped RollEnv (also the fallback for "
+                       "settings the batched env lacks).")
+    target_kl: float = setting(0.0, ge=0,
+                               doc="SB3's early stop of an update: the epochs end at the first "
+                                   "minibatch whose approximate KL divergence from the "
+                                   "rollout's policy exceeds 1.5 x target_kl (0 = off, SB3's "
+                                   "None: every epoch runs).")
+    fused_adam: bool = setting(False,
+                               doc="Adam through torch's fused CPU kernel: one kernel per "
+                                   "update instead of ~10 tensor operations per weight "
+                                   "tensor; the same algorithm with a different rounding, so "
+                                   "weights drift apart from the unfused run's (paper keeps "
+                                   "SB3's optimizer).")
+    log_std_init: float = setting(0.0, ge=-5, le=2,
+                                  doc="Initial log standard deviation of the Gaussian policy "
+                                      "(SB3's log_std_init; 0 = a standard deviation of 1 on "
+                                      "every action in [-1, 1]).")
+    lr_schedule: LrSchedule = setting(
+        "constant", doc="constant (SB3's default) keeps learning_rate; linear scales it by "
+                        "the fraction of total_timesteps still to go when an update starts, "
+                        "down to 0 for the update after the last rollout (SB3's "
+                        "LinearSchedule; a resumed run goes on along the same line).")
+    lean_passes: bool = setting(True,
+                                doc="Run the policy's rollout forward pass and its "
+                                    "per-minibatch evaluate_actions through "
+                                    "infantroll.train.lean: SB3's numbers bit for bit "
+                                    "(checked on the policy before each run uses them) with "
+                                    "less Python per call; false is SB3's own methods, for "
+                                    "timing the difference.")
 
     def __post_init__(self) -> None:
-        check_fields(self, "ppo.")  # types first, so the range checks compare numbers
-        for name in ("n_envs", "n_steps", "batch_size", "n_epochs", "torch_threads"):
-            value = getattr(self, name)
-            if value < 1:
-                raise ValueError(f"ppo.{name}={value!r} is not allowed; expected an integer >= 1")
+        check_fields(self, "ppo.")  # types, bounds and choices; then what relates fields
         if not self.net_arch or min(self.net_arch) < 1:
             raise ValueError(f"ppo.net_arch={list(self.net_arch)!r} is not allowed; expected a "
                              "non-empty list of layer widths >= 1 (e.g. [64, 64])")
-        _positive(self, "learning_rate", "clip_range", "max_grad_norm")
-        _non_negative(self, "ent_coef", "vf_coef", "target_kl")
-        for name in ("gamma", "gae_lambda"):
-            if not 0 <= getattr(self, name) <= 1:
-                raise ValueError(f"ppo.{name}={getattr(self, name)!r} is not allowed; "
-                                 "expected a number in [0, 1]")
-        if not -5 <= self.log_std_init <= 2:
-            raise ValueError(f"ppo.log_std_init={self.log_std_init!r} is not allowed; expected "
-                             "a number in [-5, 2] (a standard deviation of 0.007 to 7.4)")
-        if self.lr_schedule not in LR_SCHEDULES:
-            raise ValueError(f"ppo.lr_schedule={self.lr_schedule!r} is not allowed; expected "
-                             f"one of {list(LR_SCHEDULES)}")
-        if self.vec_env not in VEC_ENVS:
-            raise ValueError(f"ppo.vec_env={self.vec_env!r} is not allowed; expected one of "
-                             f"{list(VEC_ENVS)}")
         if (self.n_envs * self.n_steps) % self.batch_size:
             raise ValueError(
                 f"ppo.batch_size={self.batch_size} must divide the rollout "
                 f"n_envs*n_steps={self.n_envs * self.n_steps}")
-        self._check_exploration()
-
-    def _check_exploration(self) -> None:
-        for name in ("noise_beta", "noise_beta_to"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float) \
-                    or not 0 <= value <= MAX_NOISE_BETA:
-                raise ValueError(f"ppo.{name}={value!r} is not allowed; expected a number in "
-                                 f"[0, {MAX_NOISE_BETA:g}]")
-        if self.noise_schedule not in NOISE_SCHEDULES:
-            raise ValueError(f"ppo.noise_schedule={self.noise_schedule!r} is not allowed; "
-                             f"expected one of {list(NOISE_SCHEDULES)}")
-        if not isinstance(self.use_sde, bool):
-            raise ValueError(f"ppo.use_sde={self.use_sde!r} is not allowed; expected true or "
-                             "false")
-        freq = self.sde_sample_freq
-        if isinstance(freq, bool) or not isinstance(freq, int) or freq < -1:
-            raise ValueError(f"ppo.sde_sample_freq={freq!r} is not allowed; expected an "
-                             "integer >= -1 (-1: once per rollout)")
         if self.use_sde and self.coloured_noise:
             raise ValueError(f"ppo.use_sde=True cannot be combined with coloured noise "
                              f"(ppo.noise_beta={self.noise_beta!r}, ppo.noise_schedule="
                              f"{self.noise_schedule!r}); gSDE brings its own noise")
-        if self.intrinsic not in INTRINSIC_REWARDS:
-            raise ValueError(f"ppo.intrinsic={self.intrinsic!r} is not allowed; expected one "
-                             f"of {list(INTRINSIC_REWARDS)}")
-        coef = self.intrinsic_coef
-        if isinstance(coef, bool) or not isinstance(coef, int | float) \
-                or not math.isfinite(coef) or coef < 0:
-            raise ValueError(f"ppo.intrinsic_coef={coef!r} is not allowed; expected a finite "
-                             "number >= 0")
-        for name in ("noise_beta", "noise_beta_to", "intrinsic_coef"):
-            object.__setattr__(self, name, float(getattr(self, name)))  # TOML may give ints
 
     @property
     def coloured_noise(self) -> bool:
@@ -212,20 +176,6 @@ class PPOConfig:
         return self.n_envs * self.n_steps
 
 
-def _positive(config: PPOConfig, *names: str) -> None:
-    for name in names:
-        if not getattr(config, name) > 0:
-            raise ValueError(f"ppo.{name}={getattr(config, name)!r} is not allowed; expected "
-                             "a number > 0")
-
-
-def _non_negative(config: PPOConfig, *names: str) -> None:
-    for name in names:
-        if not getattr(config, name) >= 0:
-            raise ValueError(f"ppo.{name}={getattr(config, name)!r} is not allowed; expected "
-                             "a number >= 0")
-
-
 #: ``paper``: SB3 defaults, lr 3e-4, one env (the paper's set-up). ``fast``: eight worlds
 #: in one process with the same 2048-step rollout, a 4x larger minibatch (a quarter of
 #: the per-minibatch update cost), torch's fused Adam, and lr 1.2e-3 with SB3's KL early
@@ -249,9 +199,9 @@ def ppo_preset(name: str) -> PPOConfig:
     """PPO settings of a named preset."""
     try:
         return PPO_PRESETS[name]
-    except KeyError:
-        raise ValueError(f"preset={name!r} is not a PPO preset; allowed: "
-                         f"{sorted(PPO_PRESETS)}") from None
+    except (KeyError, TypeError):
+        raise SettingError(f"preset={name!r} is not allowed; expected one of "
+                           f"{list(PPO_PRESETS)}") from None
 
 
 @dataclass(frozen=True)
@@ -264,26 +214,25 @@ class GrowthConfig:
     The env's ages in ``config.toml`` are then the final ages, which is what an
     evaluation uses by default.
 
-    Attributes
-    ----------
-    body_from, body_to, actuation_from, actuation_to
-        Months at timestep 0 and at ``until_timesteps``.
-    until_timesteps
-        Timestep at which the final ages are reached (0: the end of the run).
-    step_months
-        Largest age change between two rebuilds; the ages move in equal increments of
-        at most this size, so a 3 -> 9 month run grows in 24 steps of 0.25 month.
+    Each field's ``doc`` says what it means.
     """
 
-    body_from: float | None = None
-    body_to: float | None = None
-    actuation_from: float | None = None
-    actuation_to: float | None = None
-    until_timesteps: int = 0
-    step_months: float = 0.25
+    body_from: float | None = setting(None, doc="Body age (months) at timestep 0; set with "
+                                                "body_to or not at all.")
+    body_to: float | None = setting(None, doc="Body age (months) at until_timesteps.")
+    actuation_from: float | None = setting(None, doc="Actuation age (months) at timestep 0; "
+                                                     "none: follows the body's.")
+    actuation_to: float | None = setting(None, doc="Actuation age (months) at "
+                                                   "until_timesteps.")
+    until_timesteps: int = setting(0, ge=0, doc="Timestep at which the final ages are "
+                                                "reached (0: the end of the run).")
+    step_months: float = setting(0.25, gt=0, le=24,
+                                 doc="Largest age change between two rebuilds; the ages move "
+                                     "in equal increments of at most this size, so a 3 -> 9 "
+                                     "month run grows in 24 steps of 0.25 month.")
 
     def __post_init__(self) -> None:
-        check_fields(self, "growth.")  # types first, so the range checks compare numbers
+        check_fields(self, "growth.")  # types, bounds and choices first
         for a, b in (("body_from", "body_to"), ("actuation_from", "actuation_to")):
             first, second = getattr(self, a), getattr(self, b)
             if (first is None) != (second is None):
@@ -291,16 +240,7 @@ class GrowthConfig:
                                  "or neither")
             for name, value in ((a, first), (b, second)):
                 if value is not None:
-                    if isinstance(value, bool):
-                        raise ValueError(f"growth.{name}={value!r} is not a number of months")
                     object.__setattr__(self, name, check_age(value, f"growth.{name}"))
-        if (isinstance(self.until_timesteps, bool) or int(self.until_timesteps)
-                != self.until_timesteps or self.until_timesteps < 0):
-            raise ValueError(f"growth.until_timesteps={self.until_timesteps!r} is not allowed; "
-                             "expected an integer >= 0 (0: the whole run)")
-        if isinstance(self.step_months, bool) or not (0 < self.step_months <= 24):
-            raise ValueError(f"growth.step_months={self.step_months!r} is not allowed; "
-                             "expected months in (0, 24]")
 
     @property
     def enabled(self) -> bool:
@@ -340,33 +280,30 @@ class GrowthConfig:
 
 @dataclass(frozen=True)
 class TrainConfig:
-    """One training run: task, learner, seed, budget and (optional) growth."""
+    """One training run: task, learner, seed, budget and (optional) growth.
+
+    Every setting has a dotted path (``env.alpha``, ``ppo.learning_rate``, ``seed``):
+    the key of ``--set``, of :meth:`with_overrides` and of an experiment condition.
+    """
 
     env: RollConfig = field(default_factory=RollConfig)
     ppo: PPOConfig = field(default_factory=PPOConfig)
-    preset: str = "paper"
-    seed: int = 0
-    total_timesteps: int = 1_000_000
-    checkpoint_every: int = 100_000
+    preset: str = setting("paper", choices=tuple(PPO_PRESETS),
+                          doc="PPO preset the ppo settings start from (setting it re-bases "
+                              "every ppo setting on that preset).")
+    seed: int = setting(0, ge=0, doc="Random seed of PPO and the environments.")
+    total_timesteps: int = setting(1_000_000, gt=0, doc="Environment timesteps of the run.")
+    checkpoint_every: int = setting(100_000, gt=0, doc="Checkpoint period in timesteps.")
     growth: GrowthConfig = field(default_factory=GrowthConfig)
 
     def __post_init__(self) -> None:
         check_fields(self)
-        ppo_preset(self.preset)
         if self.growth.enabled:
             growth = self.growth.resolved(self.env)
             object.__setattr__(self, "growth", growth)
             # The env section holds the final ages: what the policy ends up trained on.
             object.__setattr__(self, "env", replace(self.env, body_age=growth.body_to,
                                                     actuation_age=growth.actuation_to))
-        if int(self.total_timesteps) != self.total_timesteps or self.total_timesteps <= 0:
-            raise ValueError(f"steps={self.total_timesteps!r} is not allowed; expected an "
-                             "integer > 0")
-        if int(self.checkpoint_every) != self.checkpoint_every or self.checkpoint_every <= 0:
-            raise ValueError(f"checkpoint_every={self.checkpoint_every!r}; expected an "
-                             "integer > 0")
-        if int(self.seed) != self.seed or self.seed < 0:
-            raise ValueError(f"seed={self.seed!r}; expected an integer >= 0")
 
     def to_dict(self) -> dict[str, Any]:
         """Nested plain dict, every default resolved (TOML-ready)."""
@@ -380,42 +317,38 @@ class TrainConfig:
     def from_dict(cls, values: dict[str, Any]) -> TrainConfig:
         """Inverse of :meth:`to_dict`; unknown keys anywhere are errors."""
         values = dict(values)
-        _reject_unknown(values, cls, "")
-        env = RollConfig.from_dict(values.pop("env", {}))
-        ppo_values = values.pop("ppo", {})
-        _reject_unknown(ppo_values, PPOConfig, "ppo.")
-        growth_values = values.pop("growth", {})
-        _reject_unknown(growth_values, GrowthConfig, "growth.")
-        return cls(env=env, ppo=PPOConfig(**ppo_values), growth=GrowthConfig(**growth_values),
-                   **values)
+        sections = {"env": RollConfig, "ppo": PPOConfig, "growth": GrowthConfig}
+        nested = {name: values.pop(name, {}) for name in sections}
+        keys = list(values) + [f"{name}.{k}" for name, table in nested.items()
+                               if isinstance(table, dict) for k in table]
+        reject_unknown(keys, setting_paths())
+        for name, table in nested.items():
+            if not isinstance(table, dict):
+                raise ValueError(f"{name}={table!r} is not allowed; expected a table of "
+                                 f"{sections[name].__name__} settings")
+        return cls(env=RollConfig.from_dict(nested["env"]), ppo=PPOConfig(**nested["ppo"]),
+                   growth=GrowthConfig(**nested["growth"]), **values)
 
-    def with_overrides(self, overrides: dict[str, Any]) -> TrainConfig:
+    def with_overrides(self, overrides: Mapping[str, Any]) -> TrainConfig:
         """Apply dotted overrides such as ``{"env.alpha": 0.04, "ppo.learning_rate": 1e-4}``.
 
         ``preset`` re-bases every PPO setting on that preset first; the ``ppo.*`` keys
         given with it then apply on top, so the saved config never carries a preset name
-        with another preset's settings.
+        with another preset's settings. An actuation age that follows the body age
+        (None) goes on following it when ``env.body_age`` is overridden.
         """
-        nested = self.to_dict()
         overrides = dict(overrides)
+        reject_unknown(overrides, setting_paths())
+        nested = self.to_dict()
+        if "env.body_age" in overrides and self.env.actuation_age is None:
+            nested["env"]["actuation_age"] = None
         if "preset" in overrides:
             name = overrides.pop("preset")
             nested["preset"] = name
             nested["ppo"] = asdict(ppo_preset(name)) if isinstance(name, str) else {}
-            nested["ppo"]["net_arch"] = list(nested["ppo"].get("net_arch", []))
-        growth_keys = [f.name for f in fields(GrowthConfig)]
         for key, value in overrides.items():
             section, _, name = key.rpartition(".")
-            target = nested.get(section) if section else nested
-            # Growth ages that are unset (None) are absent from the dict but settable.
-            known = name in growth_keys if section == "growth" else (
-                isinstance(target, dict) and name in target and not isinstance(target[name],
-                                                                                dict))
-            if section not in ("", "env", "ppo", "growth") or not known:
-                allowed = set(_flatten(nested)) | {f"growth.{k}" for k in growth_keys}
-                raise ValueError(f"unknown setting {key!r}; allowed: "
-                                 f"{', '.join(sorted(allowed))}")
-            target[name] = value
+            (nested[section] if section else nested)[name] = value
         return TrainConfig.from_dict(nested)
 
     def differences(self, other: TrainConfig) -> dict[str, tuple[Any, Any]]:
@@ -423,14 +356,6 @@ class TrainConfig:
         mine, theirs = _flatten(self.to_dict()), _flatten(other.to_dict())
         return {k: (mine.get(k), theirs.get(k)) for k in sorted(set(mine) | set(theirs))
                 if mine.get(k) != theirs.get(k)}
-
-
-def _reject_unknown(values: dict[str, Any], cls: type, prefix: str) -> None:
-    allowed = {f.name for f in fields(cls)}
-    unknown = sorted(set(values) - allowed)
-    if unknown:
-        raise ValueError(f"unknown setting(s) {[prefix + u for u in unknown]}; allowed: "
-                         f"{sorted(prefix + a for a in allowed)}")
 
 
 def _flatten(nested: dict[str, Any]) -> dict[str, Any]:
@@ -443,11 +368,22 @@ def _flatten(nested: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def make_config(body_age: float = 9.0, actuation_age: float | None = None, *,
-                preset: str = "paper", seed: int = 0, steps: int = 1_000_000,
-                checkpoint_every: int = 100_000, growth: GrowthConfig | None = None,
-                **env_settings: Any) -> TrainConfig:
-    """Convenience constructor: a preset plus the usual knobs."""
+def setting_paths() -> list[str]:
+    """Every dotted path a :class:`TrainConfig` setting can be given by."""
+    return [row.path for row in settings()]
+
+
+def settings() -> list[SettingRow]:
+    """Every setting of a run (env, ppo, top level, growth) with type, default and doc."""
+    return setting_rows(TrainConfig)
+
+
+def make_config(body_age: float = RollConfig.body_age, actuation_age: float | None = None, *,
+                preset: str = TrainConfig.preset, seed: int = TrainConfig.seed,
+                steps: int = TrainConfig.total_timesteps,
+                checkpoint_every: int = TrainConfig.checkpoint_every,
+                growth: GrowthConfig | None = None, **env_settings: Any) -> TrainConfig:
+    """Convenience constructor: a preset plus the usual knobs (defaults: the fields')."""
     env = RollConfig(body_age=body_age, actuation_age=actuation_age, **env_settings)
     return TrainConfig(env=env, ppo=ppo_preset(preset), preset=preset, seed=seed,
                        total_timesteps=steps, checkpoint_every=checkpoint_every,
