@@ -1,5 +1,7 @@
 """Bad input on the command line: one line naming the problem, nothing written."""
 
+import re
+
 import pytest
 from typer.testing import CliRunner
 
@@ -62,3 +64,63 @@ def test_analyze_prints_sources_and_agreement_and_writes_sensitivity(tmp_path):
 def test_analyze_without_evaluations_is_one_line(tmp_path):
     code, lines = _run(["analyze", str(tmp_path), "--sensitivity"])
     assert code == 2 and len(lines) == 1 and "infantroll evaluate" in lines[0]
+
+
+@pytest.mark.parametrize(("flags", "message"), [
+    (["--steps", "0"], "error: total_timesteps=0 is not allowed; expected an integer > 0"),
+    (["--seed", "-1"], "error: seed=-1 is not allowed; expected an integer >= 0"),
+    (["--preset", "turbo"], "error: preset='turbo' is not allowed; expected one of "
+                            "['paper', 'fast']"),
+    (["--body-age", "30"], "error: env.body_age=30.0 months is outside the supported range "
+                           "[0.5, 24.0] months of the growth data"),
+    (["--actuation-age", "0.1"], "error: env.actuation_age=0.1 months is outside the "
+                                 "supported range [0.5, 24.0] months of the growth data"),
+    (["--checkpoint-every", "0"], "error: checkpoint_every=0 is not allowed; expected an "
+                                  "integer > 0"),
+])
+def test_shorthand_flags_are_the_settings_they_stand_for(tmp_path, flags, message):
+    code, lines = _run(["train", "--out", str(tmp_path / "run"), *flags])
+    assert code == 2 and lines == [message]
+    assert not (tmp_path / "run").exists()
+
+
+def _help(args):
+    result = CliRunner().invoke(app, [*args, "--help"])
+    assert result.exit_code == 0, result.output
+    return re.sub(r"[\s│]+", " ", result.output)
+
+
+def test_help_lists_come_from_the_registries():
+    from infantroll.constants import CAMERAS
+    from infantroll.experiments import PRESETS
+    from infantroll.experiments.backends import BACKENDS
+    from infantroll.train import PPO_PRESETS
+
+    assert " | ".join(PRESETS) in _help(["experiment", "run"])
+    assert " | ".join(BACKENDS) in _help(["experiment", "run"])
+    assert " | ".join(CAMERAS) in _help(["render"])
+    train_help = _help(["train"])
+    assert f"One of {', '.join(PPO_PRESETS)}" in train_help
+    assert "--set env.body_age=...; default 9.0" in train_help
+
+
+def test_rendering_commands_are_built_without_importing_mujoco():
+    """MuJoCo picks its OpenGL backend on import; render must choose it first."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from typer.testing import CliRunner; from infantroll.cli import app; "
+            "r = CliRunner().invoke(app, ['render', '--help']); assert r.exit_code == 0; "
+            "r = CliRunner().invoke(app, ['body', '--help']); assert r.exit_code == 0; "
+            "print('mujoco' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.strip() == "False"
+
+
+def test_config_lists_every_setting():
+    from infantroll.train.config import setting_paths
+
+    result = CliRunner().invoke(app, ["config"], env={"COLUMNS": "250"})
+    assert result.exit_code == 0, result.output
+    assert all(path in result.output for path in setting_paths())

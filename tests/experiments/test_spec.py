@@ -220,3 +220,63 @@ def test_the_ppo_table_sets_the_update_switches_of_every_run():
         spec_from_dict({**tomllib.loads(MINIMAL), "ppo": {"target_kl": -1}})
     with pytest.raises(ValueError, match="lr_schedule='cosine' is not allowed"):
         spec_from_dict({**tomllib.loads(MINIMAL), "ppo": {"lr_schedule": "cosine"}})
+
+
+def test_conditions_take_dotted_paths_and_the_old_aliases_mean_the_same():
+    short = spec_from_dict(tiny_values(conditions=[
+        {"body_age": 6, "alpha": 0.04, "lr": 1e-4, "start": "prone", "noise_beta": 1.0}]))
+    dotted = spec_from_dict(tiny_values(conditions=[
+        {"env.body_age": 6, "env.alpha": 0.04, "ppo.learning_rate": 1e-4,
+         "env": {"start": "prone"}, "ppo": {"noise_beta": 1.0}}]))
+    assert short == dotted and short.conditions[0].name == "age6_alpha0.04_lr0.0001_prone_pink"
+    toml = spec_from_dict(tomllib.loads(MINIMAL.replace(
+        "body_age = 9", "env.body_age = 9\nenv.alpha = 0.04")))
+    assert toml.conditions[1].alpha == 0.04
+
+
+def test_any_run_setting_is_a_condition_key_with_a_default_name_and_round_trips():
+    spec = spec_from_dict(tiny_values(ages=(9,), conditions=[
+        {"body_age": 9}, {"body_age": 9, "ppo.n_epochs": 1, "env.hinge_noise": 0.02}]))
+    cond = spec.conditions[1]
+    assert cond.name == "age9_hinge_noise0.02_n_epochs1"
+    config = spec.train_config(cond, 0)
+    assert (config.ppo.n_epochs, config.env.hinge_noise, config.ppo.n_steps) == (1, 0.02, 128)
+    assert spec.switches(cond) == "hinge_noise 0.02"
+    assert spec.to_dict()["conditions"][1]["env"] == {"hinge_noise": 0.02}
+    assert spec_from_dict(tomllib.loads(spec.to_toml())) == spec
+
+
+@pytest.mark.parametrize(("condition", "match"), [
+    ({"body_age": 9, "env.body_age": 6}, r"conditions\[0\] gives env.body_age twice"),
+    ({"body_age": 9, "env.colour": 1}, r"unknown setting 'env.colour' in conditions\[0\]; "
+                                       r"allowed: .*env.alpha.*lr"),
+    ({"body_age": 9, "seed": 1}, r"unknown setting 'seed' in conditions\[0\]"),
+    ({"body_age": 9, "ppo.gamma": 2}, r"conditions\[0\].ppo.gamma=2 is not allowed; expected "
+                                      r"a number in \[0, 1\]"),
+    ({"body_age": 9, "env": 3}, r"conditions\[0\].env must be a table"),
+])
+def test_bad_dotted_condition_keys_are_one_line(condition, match):
+    with pytest.raises(ValueError, match=match):
+        spec_from_dict(tiny_values(conditions=[condition]))
+
+
+def test_spec_defaults_are_the_run_defaults():
+    from infantroll.experiments.spec import ExperimentSpec, Sweep
+    from infantroll.train import TrainConfig
+
+    spec = spec_from_dict({"name": "x", "conditions": [{"body_age": 3}]})
+    assert (spec.timesteps, spec.checkpoint_every, spec.preset) == (
+        TrainConfig().total_timesteps, TrainConfig().checkpoint_every, TrainConfig().preset)
+    assert ExperimentSpec.timesteps == TrainConfig().total_timesteps
+    assert Sweep().body_age == TrainConfig().env.body_age
+
+
+def test_the_schema_module_does_not_import_the_presets():
+    import ast
+    import inspect
+
+    import infantroll.experiments.spec as schema
+
+    imported = [n.module for n in ast.walk(ast.parse(inspect.getsource(schema)))
+                if isinstance(n, ast.ImportFrom)]
+    assert "infantroll.experiments.presets" not in imported

@@ -1,6 +1,8 @@
 import pytest
 
+from infantroll.env import RollConfig
 from infantroll.train import PPO_PRESETS, TrainConfig, load_config, make_config, save_config
+from infantroll.train.config import PPOConfig, setting_paths, settings
 
 
 def test_presets():
@@ -73,7 +75,8 @@ def test_set_preset_rebases_the_ppo_settings():
     assert fast.preset == "fast" and fast.ppo == PPO_PRESETS["fast"]
     tuned = make_config(9).with_overrides({"ppo.n_steps": 512, "preset": "fast"})
     assert tuned.ppo.n_steps == 512 and tuned.ppo.n_envs == PPO_PRESETS["fast"].n_envs
-    with pytest.raises(ValueError, match="preset='turbo' is not a PPO preset"):
+    with pytest.raises(ValueError, match=r"preset='turbo' is not allowed; expected one of "
+                                         r"\['paper', 'fast'\]"):
         make_config(9).with_overrides({"preset": "turbo"})
 
 
@@ -139,3 +142,49 @@ def test_exploration_settings_round_trip_and_are_off_by_default(tmp_path):
 def test_bad_exploration_values_name_the_value(overrides, message):
     with pytest.raises(ValueError, match=message):
         make_config(9).with_overrides(overrides)
+
+
+def test_make_config_defaults_are_the_fields_defaults():
+    assert make_config() == TrainConfig()
+    assert make_config().env.body_age == RollConfig().body_age
+    assert (make_config().total_timesteps, make_config().checkpoint_every) == (
+        TrainConfig().total_timesteps, TrainConfig().checkpoint_every)
+
+
+def test_every_setting_has_a_doc_and_a_dotted_path_that_with_overrides_takes():
+    rows = settings()
+    assert all(row.doc for row in rows), [row.path for row in rows if not row.doc]
+    paths = setting_paths()
+    assert len(paths) == len(set(paths)) and {"env.alpha", "ppo.noise_beta", "seed",
+                                              "growth.body_from"} <= set(paths)
+    for row in rows:
+        if row.path.startswith("growth."):
+            continue  # an age pair is set together (see test_growth)
+        value = row.default if row.path != "preset" else "fast"
+        assert make_config().with_overrides({row.path: value}) is not None
+
+
+def test_literal_types_are_the_allowed_values():
+    with pytest.raises(ValueError, match=r"ppo.vec_env='subproc' is not allowed; expected one "
+                                         r"of \['batched', 'dummy'\]"):
+        PPOConfig(vec_env="subproc")
+    with pytest.raises(ValueError, match=r"ppo.lr_schedule='cosine'.*\['constant', 'linear'\]"):
+        PPOConfig(lr_schedule="cosine")
+
+
+def test_overriding_the_body_age_moves_an_actuation_age_that_follows_it():
+    cfg = TrainConfig().with_overrides({"env.body_age": 6})
+    assert (cfg.env.body_age, cfg.env.resolved_actuation_age) == (6.0, 6.0)
+    assert cfg.to_dict() == make_config(6).to_dict()
+    fixed = make_config(9, 3).with_overrides({"env.body_age": 6})
+    assert fixed.env.resolved_actuation_age == 3.0
+
+
+def test_unknown_keys_have_one_message_everywhere():
+    for make in (lambda: TrainConfig.from_dict({"colour": 1}),
+                 lambda: TrainConfig.from_dict({"env": {"colour": 1}}),
+                 lambda: make_config().with_overrides({"colour": 1}),
+                 lambda: RollConfig.from_dict({"colour": 1})):
+        with pytest.raises(ValueError, match=r"^unknown setting '(env\.)?colour'; allowed: .*"
+                                             r"env\.alpha"):
+            make()

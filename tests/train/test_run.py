@@ -120,7 +120,7 @@ def test_cli_errors_are_one_line_without_traceback(tmp_path):
                              "--out", str(tmp_path / "x")], capture_output=True, text=True)
     assert result.returncode != 0
     assert result.stderr.strip().splitlines() == [
-        "error: steps=0 is not allowed; expected an integer > 0"]
+        "error: total_timesteps=0 is not allowed; expected an integer > 0"]
     result = subprocess.run([sys.executable, "-m", "infantroll", "evaluate",
                              str(tmp_path / "missing")], capture_output=True, text=True)
     assert result.returncode != 0 and "Traceback" not in result.stderr
