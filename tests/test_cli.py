@@ -100,8 +100,8 @@ def test_help_lists_come_from_the_registries():
     assert " | ".join(BACKENDS) in _help(["experiment", "run"])
     assert " | ".join(CAMERAS) in _help(["render"])
     train_help = _help(["train"])
-    assert f"One of {', '.join(PPO_PRESETS)}" in train_help
-    assert "--set env.body_age=...; default 9.0" in train_help
+    assert f"one of {', '.join(PPO_PRESETS)}; default 'paper'; --set preset=..." in train_help
+    assert "default 9.0; --set env.body_age=..." in train_help
 
 
 def test_rendering_commands_are_built_without_importing_mujoco():

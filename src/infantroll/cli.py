@@ -5,16 +5,16 @@ one line on stderr and a non-zero exit, without a traceback.
 
 Run settings are not restated here: ``--set`` takes any dotted path of
 :func:`infantroll.train.config.settings`, and the shorthand flags of :data:`RUN_FLAGS`
-get their type, default and help from the same fields. Commands whose options come
-from the library's registries are built only when they are invoked (:class:`_LazyGroup`),
-because importing the configuration imports MuJoCo, which ``render`` and
-``body --png`` must not do before choosing an OpenGL backend.
+get their type, default and help from the same fields
+(:func:`infantroll.cli_support.with_setting_flags`). Commands whose options come from
+the library's registries are built only when invoked (:func:`lazy_command`), because
+importing the configuration imports MuJoCo, which ``render`` and ``body --png`` must
+not do before choosing an OpenGL backend.
 """
 
 from __future__ import annotations
 
 import functools
-import inspect
 import tomllib
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -24,8 +24,8 @@ from typing import Any, TypeVar
 import typer
 from rich.console import Console
 from rich.table import Table
-from typer.core import TyperGroup
 
+from infantroll.cli_support import LazyGroup, lazy_command, with_setting_flags
 from infantroll.constants import CAMERAS
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -34,79 +34,13 @@ RUN_FLAGS: Mapping[str, str] = MappingProxyType({
     "body-age": "env.body_age", "actuation-age": "env.actuation_age", "seed": "seed",
     "steps": "total_timesteps", "checkpoint-every": "checkpoint_every", "preset": "preset",
 })
-Builder = Callable[[], Callable[..., Any]]
-#: Commands built on first use, per group ("" is the top level): name -> builder, a
-#: function that returns the command's function.
-_LAZY: dict[str, dict[str, Builder]] = {"": {}, "experiment": {}}
-
-
-class _LazyGroup(TyperGroup):
-    """A command group that builds its commands of :data:`_LAZY` only when asked for."""
-
-    def _lazy(self) -> dict[str, Builder]:
-        return _LAZY["experiment" if self.name == "experiment" else ""]
-
-    def list_commands(self, ctx: Any) -> list[str]:
-        return [*super().list_commands(ctx), *self._lazy()]
-
-    def get_command(self, ctx: Any, name: str) -> Any:
-        if name not in self._lazy():
-            return super().get_command(ctx, name)
-        single = typer.Typer(add_completion=False)
-        single.command(name)(self._lazy()[name]())
-        return typer.main.get_command(single)
-
-
-def _lazy_command(name: str, group: str = "") -> Callable[[Builder], Builder]:
-    def register(build: Builder) -> Builder:
-        _LAZY[group][name] = build
-        return build
-
-    return register
-
-
-app = typer.Typer(add_completion=False, no_args_is_help=True, cls=_LazyGroup,
+app = typer.Typer(add_completion=False, no_args_is_help=True, cls=LazyGroup,
                   help="A simulated infant learns to roll over; measure its rolls like "
                        "infant-motor studies do.")
-experiment_app = typer.Typer(no_args_is_help=True, cls=_LazyGroup,
+experiment_app = typer.Typer(no_args_is_help=True, cls=LazyGroup,
                              help="Experiment grids (many runs).")
 app.add_typer(experiment_app, name="experiment")
 console = Console()
-
-
-def _with_setting_flags(func: Callable[..., Any], flags: Mapping[str, str]) -> Callable[..., Any]:
-    """``func`` with one option per entry of ``flags`` (flag -> dotted setting) added.
-
-    Type, default and help come from the setting's field; an option left out is not
-    passed on, so ``func(settings=...)`` receives only the settings typed.
-    """
-    from infantroll.train.config import settings
-    from infantroll.typed import bounds_text
-
-    rows = {row.path: row for row in settings()}
-    own = [p for p in inspect.signature(func, eval_str=True).parameters.values()
-           if p.name != "settings"]
-    added = []
-    for flag, path in flags.items():
-        row = rows[path]
-        base = next((a for a in getattr(row.hint, "__args__", ()) if a is not type(None)),
-                    row.hint)
-        limits = row.allowed if row.allowed.startswith("one of") or bounds_text(row.meta) \
-            else ""
-        help_text = (f"{row.doc} {limits.capitalize()}{'. ' if limits else ''}(--set "
-                     f"{path}=...; default {row.default!r})")
-        added.append(inspect.Parameter(
-            flag.replace("-", "_"), inspect.Parameter.POSITIONAL_OR_KEYWORD, annotation=base | None,
-            default=typer.Option(None, f"--{flag}", help=help_text, show_default=False)))
-
-    @functools.wraps(func)
-    def wrapper(**kwargs: Any) -> Any:
-        given = {path: kwargs.pop(flag.replace("-", "_")) for flag, path in flags.items()}
-        return func(settings={k: v for k, v in given.items() if v is not None}, **kwargs)
-
-    wrapper.__signature__ = inspect.Signature([*added, *own])  # type: ignore[attr-defined]
-    wrapper.__annotations__ = {p.name: p.annotation for p in (*own, *added)}
-    return wrapper
 
 
 def _expected_errors() -> tuple[type[BaseException], ...]:
@@ -243,9 +177,9 @@ def _validate_body(png: Path | None) -> None:
     typer.echo(milestone_line("leg lift", first["leg lift"]))
 
 
-@_lazy_command("train")
+@lazy_command("train", after="body")
 def _train_command() -> Callable[..., Any]:
-    return _friendly_errors(_with_setting_flags(train, RUN_FLAGS))
+    return _friendly_errors(with_setting_flags(train, RUN_FLAGS))
 
 
 def train(
@@ -408,7 +342,7 @@ def render(
     console.print(f"wrote {result}")
 
 
-@_lazy_command("run", "experiment")
+@lazy_command("run", "experiment")
 def _experiment_run_command() -> Callable[..., Any]:
     from infantroll.experiments import PRESETS
     from infantroll.experiments.backends import BACKENDS
