@@ -17,7 +17,7 @@ from infantroll.experiments.backends import BACKENDS
 from infantroll.experiments.presets import PRESETS
 from infantroll.experiments.spec import CONDITION_ALIASES, EvaluationPlan, ExperimentSpec, Sweep
 from infantroll.train.config import PPO_PRESETS, PPOConfig, settings
-from infantroll.typed import SettingRow, field_types
+from infantroll.typed import SettingRow, field_types, setting_rows
 
 __all__ = ["configuration_reference"]
 
@@ -122,7 +122,8 @@ def configuration_reference(flags: Mapping[str, str] | None = None) -> str:
               "`env = {alpha = 0.04}`). The short keys of earlier spec files stand for "
               "these paths:", "", "| key | setting |", "|---|---|",
               *(f"| `{k}` | `{v}` |" for k, v in CONDITION_ALIASES.items()), "",
-              "`[evaluation]`:", "", *_spec_table(EvaluationPlan, "evaluation."), "",
+              "`[evaluation]`:", "", *_rows_table(setting_rows(EvaluationPlan, "evaluation.")),
+              "",
               "`[sweep]`:", "", *_spec_table(Sweep, "sweep."), "",
               f"Built-in specs (`infantroll experiment run NAME`): "
               f"{', '.join(f'`{p}`' for p in PRESETS)}. Backends (`--backend`): "

@@ -41,7 +41,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any
+from typing import Any, Literal, get_args
 
 import tomli_w
 
@@ -55,13 +55,15 @@ from infantroll.train.config import (
     ppo_preset,
     setting_paths,
 )
-from infantroll.typed import check_value, reject_unknown
+from infantroll.typed import check_fields, check_value, reject_unknown, setting
 
 #: Ages of the cross-embodiment grid (paper Fig. 3).
 GRID_AGES: tuple[float, ...] = (1.0, 3.0, 6.0, 9.0)
-EMBODIMENT_PLANS: tuple[str, ...] = ("matched", "grid")
+EmbodimentPlan = Literal["matched", "grid"]
+EMBODIMENT_PLANS: tuple[str, ...] = get_args(EmbodimentPlan)
 #: How pattern episodes choose actions (success rates always use the policy's mean).
-ACTION_PLANS: tuple[str, ...] = ("deterministic", "sampled")
+ActionPlan = Literal["deterministic", "sampled"]
+ACTION_PLANS: tuple[str, ...] = get_args(ActionPlan)
 #: Task settings that a condition owns; they may not be set for all runs in ``[env]``.
 _CONDITION_ENV_KEYS = frozenset({"body_age", "actuation_age", "alpha"})
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
@@ -274,43 +276,42 @@ def _value_text(value: Any) -> str:
 class EvaluationPlan:
     """How every trained model is evaluated (deterministic policy, seeds 1000, 1001, ...).
 
-    Attributes
-    ----------
-    episodes : int
-        Episodes per model and embodiment for success rates and durations (paper: 40).
-    embodiments : {"matched", "grid"}
-        ``matched``: only the trained embodiment. ``grid``: every (body, actuation)
-        pair of ``grid_ages`` (paper Fig. 3) for the main conditions; sweep conditions
-        are always evaluated matched.
-    grid_ages : tuple of float
-        Ages of the grid (paper: 1, 3, 6, 9 months).
-    pattern_episodes : int
-        Episodes of the trained embodiment for pattern statistics (paper: 100); 0 means
-        ``episodes``. Evaluation seeds are fixed, so the first ``episodes`` of these are
-        the success episodes.
-    single_model_episodes : int
-        Episodes of one model for Fig. 6 (paper: 1000); 0 skips it.
-    single_model : str
-        Condition of that model; "" picks the first main condition trained at 9 months
-        (else the oldest).
-    single_model_seed : int or None
-        Seed of that model; None picks the condition's first seed.
-    actions : {"deterministic", "sampled"}
-        How the pattern (and single-model) episodes choose actions. ``"sampled"`` (as
-        the authors' pattern collector did) adds a sampled-action evaluation of the
-        trained embodiment, ``eval/<embodiment>_sampled/``, from which patterns are
-        taken; success rates and durations always come from the deterministic policy
-        (the paper's).
+    Each field's ``doc`` says what it means (``infantroll config --reference``).
     """
 
-    episodes: int = 40
-    embodiments: str = "matched"
-    grid_ages: tuple[float, ...] = GRID_AGES
-    pattern_episodes: int = 0
-    single_model_episodes: int = 0
-    single_model: str = ""
-    single_model_seed: int | None = None
-    actions: str = "deterministic"
+    episodes: int = setting(40, ge=1, doc="Episodes per model and embodiment for success "
+                                          "rates and durations (paper: 40).")
+    embodiments: EmbodimentPlan = setting(
+        "matched", doc="matched: only the trained embodiment; grid: every (body, actuation) "
+                       "pair of grid_ages (paper Fig. 3) for the main conditions (sweep "
+                       "conditions are always evaluated matched).")
+    grid_ages: tuple[float, ...] = setting(GRID_AGES, doc="Ages of the grid (paper: 1, 3, 6, "
+                                                          "9 months).")
+    pattern_episodes: int = setting(
+        0, ge=0, doc="Episodes of the trained embodiment for pattern statistics (paper: "
+                     "100); 0 means episodes. Evaluation seeds are fixed, so the first "
+                     "episodes of these are the success episodes.")
+    single_model_episodes: int = setting(0, ge=0, doc="Episodes of one model for Fig. 6 "
+                                                      "(paper: 1000); 0 skips it.")
+    single_model: str = setting("", doc='Condition of that model; "" picks the first main '
+                                        "condition trained at 9 months (else the oldest).")
+    single_model_seed: int | None = setting(None, ge=0, doc="Seed of that model; none picks "
+                                                            "the condition's first seed.")
+    actions: ActionPlan = setting(
+        "deterministic", doc="How the pattern (and single-model) episodes choose actions. "
+                             "sampled (as the authors' pattern collector did) adds a "
+                             "sampled-action evaluation of the trained embodiment, "
+                             "eval/<embodiment>_sampled/, from which patterns are taken; "
+                             "success rates and durations always come from the "
+                             "deterministic policy (the paper's).")
+
+    def __post_init__(self) -> None:
+        check_fields(self, "evaluation.")
+        if not self.grid_ages:
+            raise ValueError("evaluation.grid_ages=[] is not allowed; expected a non-empty "
+                             "list of ages")
+        object.__setattr__(self, "grid_ages", tuple(
+            _age(a, f"evaluation.grid_ages[{i}]") for i, a in enumerate(self.grid_ages)))
 
     @property
     def analysed_episodes(self) -> int:
@@ -636,30 +637,7 @@ def _condition(values: Any, i: int, seeds: tuple[int, ...], preset: str,
 def _evaluation(values: Any) -> EvaluationPlan:
     values = _table(values, "evaluation")
     reject_unknown(values, _EVALUATION_KEYS, "in [evaluation]")
-    d = EvaluationPlan()
-    plan = _str(values.get("embodiments", d.embodiments), "evaluation.embodiments")
-    if plan not in EMBODIMENT_PLANS:
-        raise ValueError(f"evaluation.embodiments={plan!r} is not allowed; expected one of "
-                         f"{list(EMBODIMENT_PLANS)}")
-    ages = values.get("grid_ages", list(d.grid_ages))
-    if not isinstance(ages, list) or not ages:
-        raise ValueError(f"evaluation.grid_ages={ages!r}; expected a non-empty list of ages")
-    seed = values.get("single_model_seed")
-    actions = _str(values.get("actions", d.actions), "evaluation.actions")
-    if actions not in ACTION_PLANS:
-        raise ValueError(f"evaluation.actions={actions!r} is not allowed; expected one of "
-                         f"{list(ACTION_PLANS)}")
-    return EvaluationPlan(
-        episodes=_int(values.get("episodes", d.episodes), "evaluation.episodes", minimum=1),
-        embodiments=plan,
-        grid_ages=tuple(_age(a, f"evaluation.grid_ages[{i}]") for i, a in enumerate(ages)),
-        pattern_episodes=_int(values.get("pattern_episodes", 0), "evaluation.pattern_episodes"),
-        single_model_episodes=_int(values.get("single_model_episodes", 0),
-                                   "evaluation.single_model_episodes"),
-        single_model=_str(values.get("single_model", ""), "evaluation.single_model"),
-        single_model_seed=None if seed is None else _int(seed, "evaluation.single_model_seed"),
-        actions=actions,
-    )
+    return EvaluationPlan(**values)
 
 
 def _sweep(values: Any, seeds: tuple[int, ...], preset: str) -> Sweep:
