@@ -207,7 +207,7 @@ def check_value(cls: type, name: str, value: Any, key: str) -> Any:
 
 
 @cache
-def _metadata(cls: type) -> dict[str, Any]:
+def _metadata(cls: Any) -> dict[str, Any]:
     return {f.name: f.metadata for f in dataclasses.fields(cls)}
 
 
