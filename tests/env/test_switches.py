@@ -170,4 +170,8 @@ def test_default_env_steps_exactly_as_before_the_switches():
             series.append(obs)
             rewards.append(reward)
         np.testing.assert_array_equal(np.array(series), golden[f"{key}_obs"])
-        np.testing.assert_array_equal(np.array(rewards), golden[f"{key}_reward"])
+        # The effort term sums squares with numpy, whose SIMD pairwise summation rounds
+        # the last bit differently on CPUs of one architecture (seen: 8e-17 on another
+        # x86_64 host); the physics and observations above stay bit for bit.
+        np.testing.assert_allclose(np.array(rewards), golden[f"{key}_reward"],
+                                   rtol=1e-14, atol=0)
