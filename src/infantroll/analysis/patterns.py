@@ -375,6 +375,32 @@ def movement_pattern(timing: Mapping[str, str], *, f_rule: str = "strict") -> st
     return MOVEMENT_BY_TIMING.get(key, OTHER_MOVEMENT)
 
 
+def oriented_limbs(t: np.ndarray, lateral_mm: Mapping[str, np.ndarray], *,
+                   cutoff_hz: float | None = 6.0, direction: str | None = None,
+                   ) -> tuple[str, dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """Step 1 of :func:`classify_roll`: filter, decide the direction, relabel and orient.
+
+    Returns
+    -------
+    tuple
+        ``(direction, filtered, recorded)``: the side rolled onto, and per limb in
+        :data:`LIMBS` the low-passed (``cutoff_hz``; unfiltered for None) and the
+        unfiltered displacement in mm, positive towards the rolling side. The fits,
+        velocity peaks and stationary test of :func:`classify_roll` use ``filtered``;
+        R² is scored against ``recorded``.
+    """
+    series = {k: np.asarray(v, dtype=np.float64) for k, v in lateral_mm.items()}
+    smooth = series
+    if cutoff_hz is not None:
+        stacked = lowpass(np.stack(list(series.values()), axis=1), fs=sample_rate(t),
+                          cutoff_hz=cutoff_hz)
+        smooth = {k: stacked[:, i] for i, k in enumerate(series)}
+    if direction is None:
+        direction = roll_direction(smooth["torso"])
+    one_of(direction, "direction", DIRECTIONS)
+    return direction, ipsi_contra(smooth, direction), ipsi_contra(series, direction)
+
+
 def _validated(t: np.ndarray, lateral_mm: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
     missing = [k for k in ANALYSIS_SITE_KEYS if k not in lateral_mm]
     if missing:
@@ -546,16 +572,9 @@ def classify_roll(
     needed = MIN_FIT_SAMPLES if cutoff_hz is None else max(MIN_FIT_SAMPLES, min_filter_length())
     if t.size < needed:
         raise ValueError(f"a roll needs at least {needed} samples, got {t.size}")
-    fs = sample_rate(t)
-    smooth = series
-    if cutoff_hz is not None:
-        stacked = lowpass(np.stack(list(series.values()), axis=1), fs=fs, cutoff_hz=cutoff_hz)
-        smooth = {k: stacked[:, i] for i, k in enumerate(series)}
-    if direction is None:
-        direction = roll_direction(smooth["torso"])
-    one_of(direction, "direction", DIRECTIONS)
-    limbs = ipsi_contra(smooth, direction)
-    recorded = ipsi_contra(series, direction)
+    sample_rate(t)  # rejects a non-uniform t before anything is filtered
+    direction, limbs, recorded = oriented_limbs(t, series, cutoff_hz=cutoff_hz,
+                                                direction=direction)
     fit = fit_sigmoid if fit_method == "least_squares" else fit_logit_sigmoid
     # The torso's R² is judged by r2_min (K16's exclusion) below, not twice.
     fits = {limb: fit(t, x, r2_against=recorded[limb],

@@ -257,14 +257,8 @@ def analyze_episode(
         if n < opts.min_samples:
             row["reason"] = too_short
             return row
-        t = np.arange(n) * record.dt
-        if opts.resample_hz is not None:
-            t, lateral = resample(t, lateral, opts.resample_hz)
-        result = classify_roll(t, lateral, window_s=opts.window_s,
-                               threshold_mm_s=opts.threshold_mm_s, r2_min=opts.r2_min,
-                               cutoff_hz=opts.cutoff_hz,
-                               timing_convention=opts.timing_convention,
-                               fit_method=opts.fit_method, f_rule=opts.f_rule)
+        t, lateral = analysed_series(record, index, options=opts)
+        result = classify_roll(t, lateral, **classify_options(opts))
     except (ValueError, ArithmeticError, np.linalg.LinAlgError) as err:
         row["reason"] = f"classification failed: {err}"
         return row
@@ -273,6 +267,42 @@ def analyze_episode(
     row.update(fields)
     row.update({"classified": True, "included": not result.excluded, "reason": reason})
     return row
+
+
+def analysed_series(record: EvaluationRecord, index: int, *,
+                    options: AnalysisOptions | None = None,
+                    ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Times (s) and lateral displacements (mm) that :func:`analyze_episode` classifies.
+
+    The crop of episode ``index`` (module docstring, steps 2-3), resampled when
+    ``options.resample_hz`` asks for it; no checks of success or length.
+    """
+    opts = options or AnalysisOptions()
+    valid = record.episode_slice(index)
+    rho = record.rho[index, valid]
+    n = crop_length(rho, opts.side_lying_rho) if opts.crop == "side_lying" else rho.size
+    lateral = lateral_displacements(record.sites[index, valid][:n], record.lateral_axis[index])
+    t = np.arange(n) * record.dt
+    if opts.resample_hz is not None:
+        t, lateral = resample(t, lateral, opts.resample_hz)
+    return t, lateral
+
+
+def classify_options(options: AnalysisOptions) -> dict[str, Any]:
+    """Keyword arguments of :func:`~infantroll.analysis.patterns.classify_roll` for ``options``."""
+    return {"window_s": options.window_s, "threshold_mm_s": options.threshold_mm_s,
+            "r2_min": options.r2_min, "cutoff_hz": options.cutoff_hz,
+            "timing_convention": options.timing_convention,
+            "fit_method": options.fit_method, "f_rule": options.f_rule}
+
+
+def options_from_summary(summary: Mapping[str, Any]) -> AnalysisOptions:
+    """The :class:`AnalysisOptions` an analysis ``summary.json`` was written with."""
+    from dataclasses import fields
+
+    settings = summary.get("settings", {})
+    return AnalysisOptions(**{f.name: settings[f.name] for f in fields(AnalysisOptions)
+                              if f.name in settings})
 
 
 def resample(t: np.ndarray, series: Mapping[str, np.ndarray],
