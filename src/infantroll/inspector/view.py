@@ -1,0 +1,178 @@
+"""``infantroll inspect``: write the view to one HTML file, or serve it on 127.0.0.1."""
+
+from __future__ import annotations
+
+import json
+import re
+import threading
+from collections import OrderedDict
+from collections.abc import Callable, Sequence
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+from pathlib import Path
+from typing import Any
+
+from infantroll.atomic import atomic_write_text
+from infantroll.inspector.page import VENDOR_FILE, asset, page
+from infantroll.inspector.recording import LABELS, Recording
+
+#: Episodes one written file may hold (each embeds its poses and curves); the server
+#: loads any number on demand.
+MAX_FILE_EPISODES = 24
+#: Episodes the page opens at first (more are picked from its list).
+INITIAL_PANELS = 2
+_EPISODE_URL = re.compile(r"^/api/episode/(\d+)\.json$")
+
+
+def view_config(recording: Recording, selected: Sequence[int], labels: Sequence[str] = (),
+                *, embedded: dict[int, Any] | None = None) -> dict[str, Any]:
+    """What the page needs besides the per-episode data (index, model, choices).
+
+    ``embedded`` holds the episodes of a written file; None means they are fetched
+    from the server (``api/episode/K.json``). The server's index lists every episode,
+    a file's only the ones it holds.
+    """
+    index = recording.index()
+    if embedded is not None:
+        index = [index[k] for k in selected]
+    return {
+        "run": recording.run_dir.name, "embodiment": recording.embodiment,
+        "dt": recording.record.dt, "labels_from": recording.labels_from,
+        "timing_convention": recording.options.timing_convention,
+        "scene": recording.scene(), "index": index,
+        "initial": list(selected[:INITIAL_PANELS]),
+        "label": labels[0] if len(labels) == 1 else "", "label_choices": list(LABELS),
+        "episodes": None if embedded is None else {str(k): v for k, v in embedded.items()},
+    }
+
+
+def write_view(recording: Recording, out: Path | str, selected: Sequence[int],
+               labels: Sequence[str] = ()) -> Path:
+    """Write a self-contained HTML view of the ``selected`` episodes to ``out``."""
+    if not selected:
+        raise ValueError("no episode selected: nothing to write")
+    if len(selected) > MAX_FILE_EPISODES:
+        raise ValueError(f"{len(selected)} episodes selected; a file holds at most "
+                         f"{MAX_FILE_EPISODES}: pick some with --episode or --label, or leave "
+                         "out --out to browse them all from the local server")
+    embedded = {k: recording.episode(k) for k in selected}
+    out = Path(out)
+    atomic_write_text(out, page(view_config(recording, selected, labels, embedded=embedded)))
+    return out
+
+
+class _Cache:
+    """The last few episodes' view data (a replay takes a fraction of a second)."""
+
+    def __init__(self, make: Callable[[int], dict[str, Any]], size: int = 16) -> None:
+        self._make, self._size, self._items = make, size, OrderedDict()
+        self._lock = threading.Lock()
+
+    def __call__(self, k: int) -> bytes:
+        with self._lock:
+            if k in self._items:
+                self._items.move_to_end(k)
+                return self._items[k]
+        body = json.dumps(self._make(k), separators=(",", ":"), allow_nan=False).encode()
+        with self._lock:
+            self._items[k] = body
+            while len(self._items) > self._size:
+                self._items.popitem(last=False)
+        return body
+
+
+def make_server(recording: Recording, selected: Sequence[int], labels: Sequence[str] = (),
+                *, host: str = "127.0.0.1", port: int = 8765) -> ThreadingHTTPServer:
+    """An HTTP server for the view; episodes are replayed when the page asks for them.
+
+    Routes: ``/`` (the page, with the index of every episode), ``/vendor.min.js`` and
+    ``/api/episode/K.json``. Bound to ``host`` (127.0.0.1: this machine only); port 0
+    picks a free one (``server.server_address``).
+    """
+    html = page(view_config(recording, selected, labels), vendor_url="./" + VENDOR_FILE).encode()
+    episode = _Cache(recording.episode)
+    n = recording.record.n_episodes
+
+    class Handler(BaseHTTPRequestHandler):
+        def do_GET(self) -> None:  # noqa: N802 (http.server's name)
+            path = self.path.split("?")[0]
+            if path in ("/", "/index.html"):
+                self._send(200, "text/html; charset=utf-8", html)
+            elif path == "/" + VENDOR_FILE:
+                self._send(200, "text/javascript", asset(VENDOR_FILE), cache=True)
+            elif (m := _EPISODE_URL.match(path)) and int(m.group(1)) < n:
+                try:
+                    body = episode(int(m.group(1)))
+                except Exception as err:  # the page shows it; the server keeps serving
+                    self._send(500, "text/plain", f"{type(err).__name__}: {err}".encode())
+                    return
+                self._send(200, "application/json", body)
+            else:
+                self._send(404, "text/plain", f"not found: {path}".encode())
+
+        def _send(self, code: int, kind: str, body: bytes, cache: bool = False) -> None:
+            self.send_response(code)
+            self.send_header("Content-Type", kind)
+            self.send_header("Content-Length", str(len(body)))
+            if cache:
+                self.send_header("Cache-Control", "max-age=3600")
+            self.end_headers()
+            self.wfile.write(body)
+
+        def log_message(self, format: str, *args: Any) -> None:  # noqa: A002
+            pass  # one line per request would drown the URL the command printed
+
+    return ThreadingHTTPServer((host, port), Handler)
+
+
+def inspect_run(run_dir: Path | str, *, episodes: Sequence[int] = (),
+                embodiment: str | None = None, labels: Sequence[str] = (),
+                out: Path | str | None = None, host: str = "127.0.0.1", port: int = 8765,
+                open_browser: bool = True, echo: Callable[[str], None] = print) -> Path | None:
+    """Write (``out``) or serve the inspector view of a run's evaluation episodes.
+
+    Parameters
+    ----------
+    run_dir
+        A run folder, evaluated (``infantroll evaluate``); analysed or not.
+    episodes, labels
+        Episodes to show (all if none), kept if they carry any of ``labels``
+        (:data:`~infantroll.inspector.recording.LABELS`, e.g. ``other``).
+    embodiment
+        Evaluation folder (default: the trained embodiment's).
+    out
+        Write a self-contained HTML file here and return its path; None serves the view
+        until interrupted (Ctrl-C) and returns None.
+    host, port, open_browser
+        Server address (127.0.0.1: only this machine) and whether to open a browser.
+
+    Raises
+    ------
+    FileNotFoundError, ValueError
+        No evaluation, unknown embodiment, episode or label, or nothing selected.
+    """
+    recording = Recording(run_dir, embodiment)
+    try:
+        selected = recording.select(episodes, labels)
+        if not selected:
+            raise ValueError(f"no episode of {recording.embodiment} carries "
+                             f"{' or '.join(labels)}; labels come from "
+                             f"{recording.labels_from}")
+        if out is not None:
+            return write_view(recording, out, selected, labels)
+        server = make_server(recording, selected, labels, host=host, port=port)
+        url = f"http://{server.server_address[0]}:{server.server_address[1]}/"
+        echo(f"inspecting {len(selected)} of {recording.record.n_episodes} episodes of "
+             f"{recording.embodiment} at {url} (Ctrl-C stops)")
+        if open_browser:
+            import webbrowser
+
+            webbrowser.open(url)
+        try:
+            server.serve_forever()
+        except KeyboardInterrupt:
+            pass
+        finally:
+            server.server_close()
+        return None
+    finally:
+        recording.close()
