@@ -342,6 +342,30 @@ def render(
     console.print(f"wrote {result}")
 
 
+@app.command()
+@_friendly_errors
+def inspect(
+    run_dir: Path = typer.Argument(..., help="An evaluated run folder."),
+    episode: list[int] = typer.Option([], help="Episode to show (repeatable; default all)."),
+    embodiment: str | None = typer.Option(None, help="Evaluation folder, e.g. body9_act9."),
+    label: list[str] = typer.Option([], help="Keep episodes with this label (repeatable), "
+                                    "e.g. other, TS, C, failed."),
+    out: Path | None = typer.Option(None, help="Write one self-contained HTML file instead "
+                                    "of serving the view."),
+    host: str = typer.Option("127.0.0.1", help="Server address (127.0.0.1: this machine)."),
+    port: int = typer.Option(8765, help="Server port (0: any free one)."),
+    browser: bool = typer.Option(True, help="Open the served view in a browser."),
+) -> None:
+    """Browse recorded rolls in 3D, in step with the curves that labelled them."""
+    from infantroll.inspector import inspect_run
+
+    written = inspect_run(run_dir, episodes=episode, embodiment=embodiment, labels=label,
+                          out=out, host=host, port=port, open_browser=browser,
+                          echo=console.print)
+    if written is not None:
+        console.print(f"wrote {written}")
+
+
 @lazy_command("run", "experiment")
 def _experiment_run_command() -> Callable[..., Any]:
     from infantroll.experiments import PRESETS

@@ -276,6 +276,10 @@ class Recording:
                    "parent": int(model.body_parentid[b])} for b in range(model.nbody)]
         return {"bodies": bodies, "geoms": geoms}
 
+    def model(self) -> Any:
+        """The embodiment's ``MjModel`` (the one the episodes are replayed on)."""
+        return self._replayer.model()
+
     def poses(self, qpos: np.ndarray) -> np.ndarray:
         """World pose of every body per state, (T, nbody, 7): x, y, z, qw, qx, qy, qz.
 

@@ -144,6 +144,8 @@ def inspect_run(run_dir: Path | str, *, episodes: Sequence[int] = (),
         until interrupted (Ctrl-C) and returns None.
     host, port, open_browser
         Server address (127.0.0.1: only this machine) and whether to open a browser.
+    echo
+        Where the server's address is printed.
 
     Raises
     ------

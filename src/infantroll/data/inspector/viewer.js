@@ -477,7 +477,9 @@ function wire() {
     if (!state.playing && state.time >= (maxFrames() - 1) * dt) state.time = 0;
     state.playing = !state.playing; syncPlay();
   };
-  $('#scrub').oninput = e => { state.playing = false; syncPlay(); setTime(Number(e.target.value) * dt); };
+  $('#scrub').oninput = e => {
+    state.playing = false; syncPlay(); setTime(Number(e.target.value) * dt); draw();
+  };
   $('#speed').onchange = e => { state.speed = Number(e.target.value); };
   $('#follow').onchange = e => { state.follow = e.target.checked; state.dirty = true; };
   $('#layout').onchange = e => {
