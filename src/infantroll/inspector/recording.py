@@ -52,7 +52,9 @@ from infantroll.analysis.pipeline import (
     options_from_summary,
 )
 from infantroll.rollouts.records import (
+    EPISODES_FILE,
     SITE_KEYS,
+    TRAJECTORIES_FILE,
     EvaluationRecord,
     actions_of,
     embodiment_name,
@@ -102,34 +104,48 @@ class _Replayer:
     _env: Any = None
     _policy: Any = None
     _lock: threading.Lock = field(default_factory=threading.Lock)
+    _policy_lock: threading.RLock = field(default_factory=threading.RLock)
 
     def states(self, seed: int) -> tuple[np.ndarray, np.ndarray]:
         """``qpos`` (T, nq) and analysis sites (T, 5, 3) of the episode reset with ``seed``."""
         from infantroll.rollouts.episode import run_episode
 
         with self._lock:
-            env, policy = self._ready()
+            env, policy = self._env_now(), self._policy_now()
             qpos: list[np.ndarray] = []
             trace = run_episode(env, policy, seed,
                                 observer=lambda e: qpos.append(e.data.qpos.copy()))
             return np.stack(qpos), trace.sites
 
     def model(self) -> Any:
-        """The embodiment's ``MjModel``."""
+        """The embodiment's ``MjModel`` (no policy needed)."""
         with self._lock:
-            return self._ready()[0].model
+            return self._env_now().model
 
-    def _ready(self) -> tuple[Any, Any]:
+    def warm(self) -> None:
+        """Load the policy now, in the background: importing torch takes seconds."""
+        def load() -> None:
+            with self._policy_lock:  # not self._lock: the model stays available meanwhile
+                self._policy_now()
+
+        threading.Thread(target=load, daemon=True, name="inspector-policy").start()
+
+    def _env_now(self) -> Any:
         if self._env is None:
             from infantroll.env import RollEnv
-            from infantroll.rollouts.episode import load_policy
             from infantroll.rollouts.evaluate import embodiment_config
 
             body, act = parse_embodiment(self.embodiment)
-            config = embodiment_config(self.run_dir, body, act)
-            self._env = RollEnv(**config.to_dict())
-            self._policy = load_policy(self.run_dir, actions=actions_of(self.embodiment))
-        return self._env, self._policy
+            self._env = RollEnv(**embodiment_config(self.run_dir, body, act).to_dict())
+        return self._env
+
+    def _policy_now(self) -> Any:
+        with self._policy_lock:
+            if self._policy is None:
+                from infantroll.rollouts.episode import load_policy
+
+                self._policy = load_policy(self.run_dir, actions=actions_of(self.embodiment))
+            return self._policy
 
     def close(self) -> None:
         """Free the environment."""
@@ -148,7 +164,7 @@ def _trained_embodiment(run_dir: Path) -> str | None:
     return embodiment_name(task.body_age, task.resolved_actuation_age)
 
 
-def _analysis_labels(run_dir: Path, embodiment: str, record: EvaluationRecord,
+def _analysis_labels(run_dir: Path, embodiment: str, episodes: pd.DataFrame,
                      ) -> tuple[pd.DataFrame, AnalysisOptions] | None:
     """The run's saved analysis of ``embodiment``, if it describes this very evaluation."""
     import json
@@ -160,7 +176,7 @@ def _analysis_labels(run_dir: Path, embodiment: str, record: EvaluationRecord,
     except (OSError, ValueError):
         return None
     rows = table[table["embodiment"] == embodiment].reset_index(drop=True)
-    ours = record.episodes.reset_index(drop=True)
+    ours = episodes.reset_index(drop=True)
     same = (len(rows) == len(ours)
             and np.array_equal(rows["seed"].to_numpy(), ours["seed"].to_numpy())
             and np.array_equal(rows["length"].to_numpy(), ours["length"].to_numpy()))
@@ -188,19 +204,36 @@ class Recording:
     def __init__(self, run_dir: Path | str, embodiment: str | None = None,
                  options: AnalysisOptions | None = None) -> None:
         self.run_dir = Path(run_dir)
-        self.embodiment, folder = self._folder(embodiment)
-        self.record = load_evaluation(folder)
-        saved = None if options is not None else _analysis_labels(
-            self.run_dir, self.embodiment, self.record)
+        self.embodiment, self.folder = self._folder(embodiment)
+        self._record: EvaluationRecord | None = None
+        self._record_lock = threading.Lock()
+        # With a matching analysis only its small tables are read now; the time series
+        # (trajectories.npz, ~100 MB unpacked for 1000 episodes) wait for the first episode.
+        episodes = pd.read_parquet(self.folder / EPISODES_FILE) if (
+            self.folder / EPISODES_FILE).is_file() else None
+        saved = None if options is not None or episodes is None else _analysis_labels(
+            self.run_dir, self.embodiment, episodes)
         if saved is not None:
             self.table, self.options = saved
             self.labels_from = f"{ANALYSIS_DIR}/episodes.parquet"
+            self.n_episodes = len(self.table)
+            with np.load(self.folder / TRAJECTORIES_FILE, allow_pickle=False) as z:
+                self.dt = float(z["dt"])  # one member of the archive, read alone
         else:
             self.options = options or AnalysisOptions()
             self.table = episode_table(self.record, embodiment=self.embodiment,
                                        run=self.run_dir.name, options=self.options)
             self.labels_from = "analysed now (no matching RUN/analysis)"
+            self.n_episodes, self.dt = self.record.n_episodes, self.record.dt
         self._replayer = _Replayer(self.run_dir, self.embodiment)
+
+    @property
+    def record(self) -> EvaluationRecord:
+        """The evaluation's time series (read on first use)."""
+        with self._record_lock:
+            if self._record is None:
+                self._record = load_evaluation(self.folder)
+            return self._record
 
     def _folder(self, embodiment: str | None) -> tuple[str, Path]:
         folders = find_evaluations(self.run_dir, embodiment)
@@ -217,6 +250,11 @@ class Recording:
         """Free the replay environment."""
         self._replayer.close()
 
+    def warm(self) -> None:
+        """Load the policy and the time series in the background, before they are needed."""
+        self._replayer.warm()
+        threading.Thread(target=lambda: self.record, daemon=True, name="inspector-record").start()
+
     # -- index and selection --------------------------------------------------------------
     def index(self) -> list[dict[str, Any]]:
         """One small row per episode: outcome, labels and why a roll was not classified."""
@@ -231,7 +269,7 @@ class Recording:
         ValueError
             An episode outside the evaluation, or a label not in :data:`LABELS`.
         """
-        n = self.record.n_episodes
+        n = self.n_episodes
         for k in episodes:
             if isinstance(k, bool) or int(k) != k or not 0 <= k < n:
                 raise ValueError(f"--episode {k!r} is not an episode of {self.embodiment} "

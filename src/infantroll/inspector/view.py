@@ -36,7 +36,7 @@ def view_config(recording: Recording, selected: Sequence[int], labels: Sequence[
         index = [index[k] for k in selected]
     return {
         "run": recording.run_dir.name, "embodiment": recording.embodiment,
-        "dt": recording.record.dt, "labels_from": recording.labels_from,
+        "dt": recording.dt, "labels_from": recording.labels_from,
         "timing_convention": recording.options.timing_convention,
         "scene": recording.scene(), "index": index,
         "initial": list(selected[:INITIAL_PANELS]),
@@ -90,7 +90,7 @@ def make_server(recording: Recording, selected: Sequence[int], labels: Sequence[
     """
     html = page(view_config(recording, selected, labels), vendor_url="./" + VENDOR_FILE).encode()
     episode = _Cache(recording.episode)
-    n = recording.record.n_episodes
+    n = recording.n_episodes
 
     class Handler(BaseHTTPRequestHandler):
         def do_GET(self) -> None:  # noqa: N802 (http.server's name)
@@ -162,8 +162,9 @@ def inspect_run(run_dir: Path | str, *, episodes: Sequence[int] = (),
         if out is not None:
             return write_view(recording, out, selected, labels)
         server = make_server(recording, selected, labels, host=host, port=port)
+        recording.warm()  # the policy loads (torch: seconds) while the browser opens the page
         url = f"http://{server.server_address[0]}:{server.server_address[1]}/"
-        echo(f"inspecting {len(selected)} of {recording.record.n_episodes} episodes of "
+        echo(f"inspecting {len(selected)} of {recording.n_episodes} episodes of "
              f"{recording.embodiment} at {url} (Ctrl-C stops)")
         if open_browser:
             import webbrowser

@@ -497,6 +497,7 @@ function wire() {
 
 // -- test and scripting hooks ------------------------------------------------------------
 window.infantroll = {
+  opened: false,
   ready: false,
   episodes: () => state.panels.map(p => p.k),
   setFrame(n) { state.playing = false; syncPlay(); setTime(n * dt); draw(); return Math.round(state.time / dt); },
@@ -526,6 +527,7 @@ window.infantroll = {
 
 async function main() {
   wire();
+  window.infantroll.opened = true;  // controls and episode list are up
   await Promise.all(cfg.initial.map(k => addPanel(k)));
   draw();
   requestAnimationFrame(tick);
