@@ -122,3 +122,25 @@ def test_unanalysed_run_is_analysed_on_the_fly(shipped_run, tmp_path):
             pd.read_parquet(shipped_run / "analysis" / "episodes.parquet")["movement"])
     finally:
         rec.close()
+
+
+def test_report_gets_one_view_per_condition(shipped_run, tmp_path):
+    import shutil
+
+    from infantroll.inspector.view import condition_views
+    from infantroll.report.document import Document, Links
+
+    exp = tmp_path / "exp"
+    shutil.copytree(shipped_run, exp / "runs" / "age9_seed0")
+    runs = pd.DataFrame({"run": ["age9_seed0", "age3_seed0"], "condition": ["age9", "age3"],
+                         "role": ["main", "main"], "status": ["done", "failed"],
+                         "seed": [0, 0]})
+    views = condition_views(exp, runs, exp / "report" / "inspect")
+    assert [(c, p is not None) for c, p, _ in views] == [("age9", True), ("age3", False)]
+    html = views[0][1].read_text()
+    config = json.loads(html.split('id="infantroll-config">')[1].split("</script>")[0])
+    assert sorted(config["episodes"]) == ["0", "1"]
+    doc = Document("t", [Links((("age9", "inspect/age9.html", views[0][2]),
+                                ("age3", None, views[1][2])))])
+    assert '<a href="inspect/age9.html">age9</a>' in doc.html()
+    assert "- [age9](inspect/age9.html)" in doc.markdown()

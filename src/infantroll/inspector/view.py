@@ -179,3 +179,47 @@ def inspect_run(run_dir: Path | str, *, episodes: Sequence[int] = (),
         return None
     finally:
         recording.close()
+
+
+#: Rolls one report view per condition shows.
+REPORT_EPISODES = 4
+
+
+def condition_views(exp_dir: Path | str, runs: Any, out_dir: Path | str,
+                    ) -> list[tuple[str, Path | None, str]]:
+    """One inspector file per main condition of an experiment, for its report.
+
+    For each condition, the lowest-seed finished run with an evaluation of its own
+    embodiment: up to :data:`REPORT_EPISODES` included rolls (else its first episodes),
+    written to ``out_dir/<condition>.html``. Returns ``(condition, file or None, note)``;
+    a condition whose view cannot be made gets None and the reason, never an error.
+    """
+    from infantroll.experiments.jobs import RUNS_DIR
+
+    exp_dir, out_dir = Path(exp_dir), Path(out_dir)
+    done = runs[(runs["role"] == "main") & (runs["status"] == "done")].sort_values("seed")
+    views: list[tuple[str, Path | None, str]] = []
+    for condition in dict.fromkeys(runs.loc[runs["role"] == "main", "condition"]):
+        mine = done[done["condition"] == condition]
+        note, path = "no finished run folder with an evaluation", None
+        for run in mine["run"]:
+            run_dir = exp_dir / RUNS_DIR / run
+            if not (run_dir / "eval").is_dir():
+                continue
+            try:
+                recording = Recording(run_dir)
+                try:
+                    rolls = recording.select(labels=("rolled",))
+                    chosen = [k for k in rolls if bool(recording.table["included"].iloc[k])]
+                    chosen = (chosen or list(range(recording.n_episodes)))[:REPORT_EPISODES]
+                    path = write_view(recording, out_dir / f"{condition}.html", chosen)
+                    note = f"{run}, {recording.embodiment}, episodes {chosen}"
+                finally:
+                    recording.close()
+            except (OSError, ValueError, KeyError, RuntimeError) as err:
+                note = f"{run}: {err}"
+                continue
+            break
+        views.append((condition, path, note))
+    return views
+

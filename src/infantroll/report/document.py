@@ -45,7 +45,14 @@ class Image:
     caption: str
 
 
-Block = Heading | Paragraph | Bullets | TableBlock | Image
+@dataclass(frozen=True)
+class Links:
+    """A bulleted list of links: (text, relative path or None for plain text, note)."""
+
+    items: tuple[tuple[str, str | None, str], ...]
+
+
+Block = Heading | Paragraph | Bullets | TableBlock | Image | Links
 
 
 @dataclass
@@ -90,6 +97,8 @@ def _markdown(block: Block) -> list[str]:
         return [block.text]
     if isinstance(block, Bullets):
         return [f"- {item}" for item in block.items]
+    if isinstance(block, Links):
+        return [f"- [{t}]({h}): {n}" if h else f"- {t}: {n}" for t, h, n in block.items]
     if isinstance(block, TableBlock):
         lines = ["| " + " | ".join(_cell(h) for h in block.header) + " |",
                  "|" + "|".join("---" for _ in block.header) + "|"]
@@ -106,6 +115,10 @@ def _html(block: Block) -> str:
         return f"<p>{esc(block.text)}</p>"
     if isinstance(block, Bullets):
         return "<ul>" + "".join(f"<li>{esc(i)}</li>" for i in block.items) + "</ul>"
+    if isinstance(block, Links):
+        return "<ul>" + "".join(
+            f"<li><a href=\"{esc(h)}\">{esc(t)}</a>: {esc(n)}</li>" if h
+            else f"<li>{esc(t)}: {esc(n)}</li>" for t, h, n in block.items) + "</ul>"
     if isinstance(block, TableBlock):
         head = "".join(f"<th>{esc(h)}</th>" for h in block.header)
         rows = "".join("<tr>" + "".join(f"<td>{esc(c)}</td>" for c in row) + "</tr>"

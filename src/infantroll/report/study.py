@@ -33,7 +33,7 @@ from infantroll.figures.sensitivity import sensitivity_figure
 from infantroll.figures.statistics import main_conditions
 from infantroll.figures.style import save_figure
 from infantroll.report.claims import PAPER_TR_VELOCITY, findings, matched_jsd, pct
-from infantroll.report.document import Bullets, Document, Heading, Image, Paragraph
+from infantroll.report.document import Bullets, Document, Heading, Image, Links, Paragraph
 
 REPORT_DIR = "report"
 FIGURES_DIR = "figures"
@@ -359,6 +359,21 @@ def _exploration(doc: Document, tables: Tables, out: Path) -> list[Path]:
     return written
 
 
+def _views(doc: Document, exp_dir: Path, tables: Tables, out: Path) -> None:
+    """One inspector view (``infantroll inspect``) per main condition, linked."""
+    from infantroll.inspector.view import condition_views
+
+    doc.add(Heading("Inspect the rolls"))
+    views = condition_views(exp_dir, tables["runs"], out / "inspect")
+    if not views:
+        doc.add(Paragraph("No main condition to show."))
+        return
+    doc.add(Paragraph("Each link opens a self-contained page: the roll in 3D beside the "
+                      "curves behind its labels (`infantroll inspect RUN` browses all)."))
+    doc.add(Links(tuple((c, None if p is None else p.relative_to(out).as_posix(), note)
+                        for c, p, note in views)))
+
+
 def _failures(doc: Document, tables: Tables) -> None:
     jobs = tables["jobs"]
     bad = jobs[jobs["status"] != "done"]
@@ -442,6 +457,7 @@ def build_report(exp_dir: Path, tables: Tables, spec: ExperimentSpec, *,
     _exploration(doc, tables, out)
     _timings(doc, tables)
     _sensitivity(doc, exp_dir, out)
+    _views(doc, exp_dir, tables, out)
     _failures(doc, tables)
     _costs(doc, tables)
     _notes(doc)

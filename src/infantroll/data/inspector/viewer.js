@@ -179,7 +179,7 @@ function chart(host, {title, x, series, data, tEnd, draw, height = 130, width}) 
     scales: {x: {time: false, auto: false, range: [0, tEnd]}},
     cursor: {drag: {x: false, y: false}, y: false, points: {show: false}},
     legend: {show: true, live: true},
-    axes: [{size: 28}, {size: 46}],
+    axes: [{size: 28}, {size: 56}],
     series: [{label: 't (s)', value: (u, v) => fmt(v, 2)},
              ...series.map(s => ({points: {show: false}, width: 1.5, ...s,
                                   value: (u, v) => fmt(v, 1)}))],
@@ -329,7 +329,9 @@ async function addPanel(k) {
   root.append(head, el('div', {class: 'body'}, view3d, plots));
   const view = makeView(view3d, data);
   const tEnd = (data.frames - 1) * dt;
-  const cw = state.layout === 'columns' ? 260 : 330;
+  // Two chart columns beside the 3D view, as wide as the window allows.
+  const cw = state.layout === 'columns' ? 260
+    : Math.max(220, Math.min(360, Math.floor((window.innerWidth - 210 - 440 - 70) / 2)));
   const charts = [rhoChart(el('div', {class: 'cell'}), data, 2 * cw, tEnd)];
   plots.append(charts[0].root.parentNode);
   if (data.analysis) charts.push(...limbCharts(plots, data, cw, tEnd));
