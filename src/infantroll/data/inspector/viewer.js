@@ -292,8 +292,9 @@ function labelsBlock(data) {
     const X = a.limbs[limb];
     table.append(el('tr', {}, el('td', {}, limb), el('td', {}, X.timing),
       el('td', {}, X.timing_source),
+      // The reasons' numbers (in brackets) go to the tooltip; the reasons stay visible.
       el('td', {title: X.fit_reason || ''}, X.fit_determined ? `determined (R² ${fmt(X.r2, 2)})`
-                                                         : `not determined: ${X.fit_reason}`),
+        : `not determined: ${X.fit_reason.replace(/\s*\([^)]*\)/g, '')}`),
       el('td', {}, fmt(X.t_used)), el('td', {}, fmt(X.t_vpeak)),
       el('td', {}, X.mean_speed === null ? '' : `${fmt(X.mean_speed, 0)} mm/s`)));
   }
@@ -329,9 +330,7 @@ async function addPanel(k) {
   root.append(head, el('div', {class: 'body'}, view3d, plots));
   const view = makeView(view3d, data);
   const tEnd = (data.frames - 1) * dt;
-  // Two chart columns beside the 3D view, as wide as the window allows.
-  const cw = state.layout === 'columns' ? 260
-    : Math.max(220, Math.min(360, Math.floor((window.innerWidth - 210 - 440 - 70) / 2)));
+  const cw = chartWidth();
   const charts = [rhoChart(el('div', {class: 'cell'}), data, 2 * cw, tEnd)];
   plots.append(charts[0].root.parentNode);
   if (data.analysis) charts.push(...limbCharts(plots, data, cw, tEnd));
@@ -359,14 +358,23 @@ function removePanel(k) {
   updateSlider();
 }
 
+// Side by side: narrow columns, 3D above the charts. Otherwise two chart columns beside
+// the 3D view, as wide as the window allows.
+function chartWidth() {
+  if (state.layout === 'columns') return 250;
+  return Math.max(220, Math.min(360, Math.floor((window.innerWidth - 210 - 440 - 70) / 2)));
+}
+
 function layoutPanels() {
   const host = $('#panels');
   host.className = state.layout;
+  const cw = chartWidth();
   state.panels.forEach((p, i) => {
     const visible = state.layout !== 'sequence' || i === state.sequence;
     p.root.style.display = visible ? '' : 'none';
-    const size = state.layout === 'columns' ? 360 : 440;
-    sizeView(p.view, size, size);
+    const size = state.layout === 'columns' ? 2 * cw + 10 : 440;
+    sizeView(p.view, size, state.layout === 'columns' ? Math.round(size * 0.75) : size);
+    p.charts.forEach((c, j) => c.setSize({width: j === 0 ? 2 * cw : cw, height: c.height}));
   });
   syncList();
   state.dirty = true;
