@@ -144,3 +144,24 @@ def test_report_gets_one_view_per_condition(shipped_run, tmp_path):
                                 ("age3", None, views[1][2])))])
     assert '<a href="inspect/age9.html">age9</a>' in doc.html()
     assert "- [age9](inspect/age9.html)" in doc.markdown()
+
+
+def test_an_unclassified_episode_has_poses_and_rho_but_no_curves(shipped_run, tmp_path):
+    import shutil
+
+    run = tmp_path / "run"
+    shutil.copytree(shipped_run, run, ignore=shutil.ignore_patterns("analysis"))
+    table = run / "eval" / "body9_act9" / "episodes.parquet"
+    episodes = pd.read_parquet(table)
+    episodes.loc[1, "success"] = False  # as if episode 1 had not rolled
+    episodes.to_parquet(table, index=False)
+    rec = Recording(run)
+    try:
+        assert rec.select(labels=["failed"]) == [1]
+        assert rec.select(labels=["C", "other", "IA"]) == [0]  # patterns: classified rolls only
+        view = rec.episode(1)
+        assert view["analysis"] is None and view["labels"]["reason"] == "not successful"
+        assert f32(view["poses"]).size == view["frames"] * rec.model().nbody * 7
+        assert f32(view["rho"]).size == view["frames"]
+    finally:
+        rec.close()
