@@ -5,7 +5,6 @@ from __future__ import annotations
 from functools import lru_cache
 
 import numpy as np
-from scipy.signal import butter, sosfiltfilt
 
 from infantroll.analysis._checks import check_finite, positive
 
@@ -90,6 +89,10 @@ def lowpass(
             f"x has {n} samples along axis {axis}; the order-{order} filter needs at least "
             f"{min_filter_length(int(order))}"
         )
+    # Imported here: scipy.signal takes about a second to import, and commands that only
+    # read tables (inspect, report) need no filter.
+    from scipy.signal import sosfiltfilt
+
     # A copy: the cached design must stay unchanged, and scipy wants a writable array.
     return sosfiltfilt(_design(int(order), cutoff_hz, fs).copy(), arr, axis=axis)
 
@@ -97,4 +100,6 @@ def lowpass(
 @lru_cache(maxsize=32)
 def _design(order: int, cutoff_hz: float, fs: float) -> np.ndarray:
     # Designing the same filter for every marker of every episode costs more than using it.
+    from scipy.signal import butter
+
     return butter(order, cutoff_hz, btype="low", fs=fs, output="sos")

@@ -34,7 +34,6 @@ from types import MappingProxyType
 from typing import Any
 
 import numpy as np
-from scipy.integrate import trapezoid
 
 from infantroll.analysis._checks import as_float_array, one_of, positive, sample_rate
 from infantroll.analysis.filtering import lowpass, min_filter_length
@@ -281,6 +280,8 @@ def window_mean_speed(t: np.ndarray, x: np.ndarray, t_center: float, half_width:
             f"window {t_center - half_width:.3f}..{t_center + half_width:.3f} s does not "
             f"overlap the recording {t[0]:.3f}..{t[-1]:.3f} s"
         )
+    from scipy.integrate import trapezoid  # here: slow to import, needed only to classify
+
     speed = np.abs(np.gradient(x, t))
     inner = t[(t > lo) & (t < hi)]
     grid = np.concatenate(([lo], inner, [hi]))

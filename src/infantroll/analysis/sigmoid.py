@@ -6,7 +6,6 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import least_squares
 from scipy.special import expit
 
 from infantroll.analysis._checks import as_float_array, sample_rate
@@ -340,6 +339,8 @@ def _sse(params: np.ndarray, u: np.ndarray, z: np.ndarray) -> float:
 
 def _fit_normalised(u: np.ndarray, z: np.ndarray, tau_lo: float) -> np.ndarray:
     """Local least-squares refinement of the grid guess inside the bounds."""
+    from scipy.optimize import least_squares  # here: slow to import, needed only to fit
+
     lower = np.array([-1.0 - _AMP_HI, -_AMP_HI, _MID_LO, tau_lo])
     upper = np.array([1.0 + _AMP_HI, _AMP_HI, _MID_HI, _TAU_HI])
     guess = _grid_guess(u, z, tau_lo)
