@@ -81,11 +81,14 @@ def open_time(run: Path) -> dict[str, float]:
             page.goto(url)
             page.wait_for_function("window.infantroll && window.infantroll.opened")
             opened, opened_cpu = time.perf_counter(), cpu_seconds(proc.pid)
+            page.wait_for_function("document.querySelectorAll('.panel .uplot').length >= 11",
+                                   timeout=120_000)
+            curves = time.perf_counter()
             page.wait_for_function("window.infantroll.ready", timeout=120_000)
             ready, ready_cpu = time.perf_counter(), cpu_seconds(proc.pid)
             listed = page.locator("#list .item").count()
             page.locator('#list .item[data-episode="999"] input').check()
-            page.wait_for_function("window.infantroll.episodes().includes(999)")
+            page.wait_for_function("document.querySelectorAll('.view3d canvas').length == 3")
             another = time.perf_counter()
         finally:
             proc.terminate()
@@ -94,7 +97,8 @@ def open_time(run: Path) -> dict[str, float]:
     if errors:
         raise RuntimeError(f"console errors: {errors}")
     return {"command_to_url_s": served - start, "command_to_page_with_list_s": opened - start,
-            "command_to_first_episodes_drawn_s": ready - start,
+            "command_to_first_labels_and_curves_s": curves - start,
+            "command_to_first_episodes_in_3d_s": ready - start,
             "command_cpu_s_until_page": opened_cpu, "command_cpu_s_until_drawn": ready_cpu,
             "load_average_1min": os.getloadavg()[0],
             "listed_episodes": listed, "one_more_episode_s": another - ready}

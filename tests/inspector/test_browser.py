@@ -113,7 +113,10 @@ def test_served_view_loads_episodes_on_demand(browser, recording):
         assert page.evaluate("window.infantroll.episodes()") == [1]
         page.locator('#list .item[data-episode="0"] input').check()
         page.wait_for_function("window.infantroll.episodes().length == 2", timeout=30_000)
+        # Labels and curves come first, the 3D view when the replay is done.
         page.wait_for_function("document.querySelectorAll('.panel .uplot').length == 22",
+                               timeout=30_000)
+        page.wait_for_function("document.querySelectorAll('.view3d canvas').length == 2",
                                timeout=30_000)
         assert page.evaluate("window.infantroll.setFrame(30)") == 30
         shown = np.array(page.evaluate("window.infantroll.bodyPositions(1)"))

@@ -92,6 +92,7 @@ def test_server_serves_page_bundle_and_episodes_on_localhost(recording):
     import threading
 
     server = make_server(recording, [0], port=0)
+    server.start_prefetch()
     host, port = server.server_address
     assert host == "127.0.0.1"
     thread = threading.Thread(target=server.serve_forever, daemon=True)
@@ -103,6 +104,10 @@ def test_server_serves_page_bundle_and_episodes_on_localhost(recording):
         assert len(urllib.request.urlopen(base + "vendor.min.js").read()) > 100_000
         episode = json.loads(urllib.request.urlopen(base + "api/episode/1.json").read())
         assert episode["episode"] == 1 and episode["analysis"] is not None
+        assert "poses" not in episode  # labels and curves need no replay: sent at once
+        poses = json.loads(urllib.request.urlopen(base + "api/poses/1.json").read())
+        assert poses["frames"] == episode["frames"] and poses["replay_error_m"] < 1e-6
+        assert poses["poses"] == recording.body_poses(1)["poses"]
         with pytest.raises(urllib.error.HTTPError, match="404"):
             urllib.request.urlopen(base + "api/episode/9.json")
     finally:

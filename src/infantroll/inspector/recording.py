@@ -104,7 +104,6 @@ class _Replayer:
     _env: Any = None
     _policy: Any = None
     _lock: threading.Lock = field(default_factory=threading.Lock)
-    _policy_lock: threading.RLock = field(default_factory=threading.RLock)
 
     def states(self, seed: int) -> tuple[np.ndarray, np.ndarray]:
         """``qpos`` (T, nq) and analysis sites (T, 5, 3) of the episode reset with ``seed``."""
@@ -122,14 +121,6 @@ class _Replayer:
         with self._lock:
             return self._env_now().model
 
-    def warm(self) -> None:
-        """Load the policy now, in the background: importing torch takes seconds."""
-        def load() -> None:
-            with self._policy_lock:  # not self._lock: the model stays available meanwhile
-                self._policy_now()
-
-        threading.Thread(target=load, daemon=True, name="inspector-policy").start()
-
     def _env_now(self) -> Any:
         if self._env is None:
             from infantroll.env import RollEnv
@@ -140,12 +131,11 @@ class _Replayer:
         return self._env
 
     def _policy_now(self) -> Any:
-        with self._policy_lock:
-            if self._policy is None:
-                from infantroll.rollouts.episode import load_policy
+        if self._policy is None:
+            from infantroll.rollouts.episode import load_policy
 
-                self._policy = load_policy(self.run_dir, actions=actions_of(self.embodiment))
-            return self._policy
+            self._policy = load_policy(self.run_dir, actions=actions_of(self.embodiment))
+        return self._policy
 
     def close(self) -> None:
         """Free the environment."""
@@ -250,11 +240,6 @@ class Recording:
         """Free the replay environment."""
         self._replayer.close()
 
-    def warm(self) -> None:
-        """Load the policy and the time series in the background, before they are needed."""
-        self._replayer.warm()
-        threading.Thread(target=lambda: self.record, daemon=True, name="inspector-record").start()
-
     # -- index and selection --------------------------------------------------------------
     def index(self) -> list[dict[str, Any]]:
         """One small row per episode: outcome, labels and why a roll was not classified."""
@@ -346,10 +331,19 @@ class Recording:
             return qpos, math.inf
         return qpos, float(np.max(np.abs(sites.astype(np.float64) - recorded)))
 
-    def episode(self, k: int) -> dict[str, Any]:
-        """Everything the page draws for episode ``k`` (JSON-ready)."""
-        rec, valid = self.record, self.record.episode_slice(k)
+    def body_poses(self, k: int) -> dict[str, Any]:
+        """Episode ``k``'s replayed body poses (needs the policy) and the replay check."""
         qpos, replay_error = self._replay(k)
+        return {"episode": k, "frames": int(len(qpos)), "poses": _b64(self.poses(qpos)),
+                "replay_error_m": _num(replay_error), "replay_tolerance_m": REPLAY_TOLERANCE_M}
+
+    def episode(self, k: int, *, poses: bool = True) -> dict[str, Any]:
+        """Everything the page draws for episode ``k`` (JSON-ready).
+
+        ``poses=False`` leaves out the body poses (:meth:`body_poses`): the rest needs no
+        replay, so the server sends it at once and the poses when the policy is loaded.
+        """
+        rec, valid = self.record, self.record.episode_slice(k)
         row = analyze_episode(rec, k, options=self.options)
         saved = self.table.iloc[k]
         rho = rec.rho[k, valid]
@@ -358,9 +352,7 @@ class Recording:
         out: dict[str, Any] = {
             "episode": k, "embodiment": self.embodiment, "run": self.run_dir.name,
             "seed": int(rec.episodes["seed"].iloc[k]), "dt": rec.dt,
-            "frames": int(len(qpos)), "success": bool(rec.episodes["success"].iloc[k]),
-            "poses": _b64(self.poses(qpos)),
-            "replay_error_m": _num(replay_error), "replay_tolerance_m": REPLAY_TOLERANCE_M,
+            "frames": int(rec.length[k]) + 1, "success": bool(rec.episodes["success"].iloc[k]),
             "rho": _b64(rho), "side_lying_rho": self.options.side_lying_rho,
             "success_rho": self._success_rho(),
             "t_side_lying": _num(rec.episodes["t_side_lying"].iloc[k]),
@@ -381,6 +373,8 @@ class Recording:
                          "crop": self.options.crop, "resample_hz": self.options.resample_hz},
         }
         out["analysis"] = self._analysis(k) if row["classified"] else None
+        if poses:
+            out.update(self.body_poses(k))
         return out
 
     def _success_rho(self) -> float:

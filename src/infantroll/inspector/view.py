@@ -20,7 +20,7 @@ from infantroll.inspector.recording import LABELS, Recording
 MAX_FILE_EPISODES = 24
 #: Episodes the page opens at first (more are picked from its list).
 INITIAL_PANELS = 2
-_EPISODE_URL = re.compile(r"^/api/episode/(\d+)\.json$")
+_EPISODE_URL = re.compile(r"^/api/(episode|poses)/(\d+)\.json$")
 
 
 def view_config(recording: Recording, selected: Sequence[int], labels: Sequence[str] = (),
@@ -65,31 +65,33 @@ class _Cache:
 
     def __init__(self, make: Callable[[int], dict[str, Any]], size: int = 16) -> None:
         self._make, self._size, self._items = make, size, OrderedDict()
+        # One computation at a time: a request for an episode being prefetched waits for
+        # it instead of computing it twice.
         self._lock = threading.Lock()
 
     def __call__(self, k: int) -> bytes:
         with self._lock:
-            if k in self._items:
-                self._items.move_to_end(k)
-                return self._items[k]
-        body = json.dumps(self._make(k), separators=(",", ":"), allow_nan=False).encode()
-        with self._lock:
-            self._items[k] = body
-            while len(self._items) > self._size:
-                self._items.popitem(last=False)
-        return body
+            if k not in self._items:
+                self._items[k] = json.dumps(self._make(k), separators=(",", ":"),
+                                            allow_nan=False).encode()
+                while len(self._items) > self._size:
+                    self._items.popitem(last=False)
+            self._items.move_to_end(k)
+            return self._items[k]
 
 
 def make_server(recording: Recording, selected: Sequence[int], labels: Sequence[str] = (),
-                *, host: str = "127.0.0.1", port: int = 8765) -> ThreadingHTTPServer:
+                *, host: str = "127.0.0.1", port: int = 8765) -> InspectorServer:
     """An HTTP server for the view; episodes are replayed when the page asks for them.
 
-    Routes: ``/`` (the page, with the index of every episode), ``/vendor.min.js`` and
-    ``/api/episode/K.json``. Bound to ``host`` (127.0.0.1: this machine only); port 0
-    picks a free one (``server.server_address``).
+    Routes: ``/`` (the page, with the index of every episode), ``/vendor.min.js``,
+    ``/api/episode/K.json`` (labels and curves, at once) and ``/api/poses/K.json`` (the
+    replayed body poses, once the policy is loaded). Bound to ``host`` (127.0.0.1: this
+    machine only); port 0 picks a free one (``server.server_address``).
     """
     html = page(view_config(recording, selected, labels), vendor_url="./" + VENDOR_FILE).encode()
-    episode = _Cache(recording.episode)
+    cached = {"episode": _Cache(lambda k: recording.episode(k, poses=False)),
+              "poses": _Cache(recording.body_poses)}
     n = recording.n_episodes
 
     class Handler(BaseHTTPRequestHandler):
@@ -99,9 +101,9 @@ def make_server(recording: Recording, selected: Sequence[int], labels: Sequence[
                 self._send(200, "text/html; charset=utf-8", html)
             elif path == "/" + VENDOR_FILE:
                 self._send(200, "text/javascript", asset(VENDOR_FILE), cache=True)
-            elif (m := _EPISODE_URL.match(path)) and int(m.group(1)) < n:
+            elif (m := _EPISODE_URL.match(path)) and int(m.group(2)) < n:
                 try:
-                    body = episode(int(m.group(1)))
+                    body = cached[m.group(1)](int(m.group(2)))
                 except Exception as err:  # the page shows it; the server keeps serving
                     self._send(500, "text/plain", f"{type(err).__name__}: {err}".encode())
                     return
@@ -121,7 +123,35 @@ def make_server(recording: Recording, selected: Sequence[int], labels: Sequence[
         def log_message(self, format: str, *args: Any) -> None:  # noqa: A002
             pass  # one line per request would drown the URL the command printed
 
-    return ThreadingHTTPServer((host, port), Handler)
+    return InspectorServer((host, port), Handler,
+                           lambda: _prefetch(cached, list(selected[:INITIAL_PANELS])))
+
+
+def _prefetch(cached: dict[str, _Cache], first: list[int]) -> None:
+    """Compute what the page asks for first, in the order it needs it.
+
+    Labels and curves of the first episodes (no policy needed), then their poses (the
+    policy takes seconds to load).
+    """
+    for kind in ("episode", "poses"):
+        for k in first:
+            try:
+                cached[kind](k)
+            except Exception:  # noqa: BLE001 (the page's own request reports it)
+                return
+
+
+class InspectorServer(ThreadingHTTPServer):
+    """The view's HTTP server; :meth:`start_prefetch` computes the first episodes ahead."""
+
+    def __init__(self, address: tuple[str, int], handler: type[BaseHTTPRequestHandler],
+                 prefetch: Callable[[], None]) -> None:
+        super().__init__(address, handler)
+        self._prefetch = prefetch
+
+    def start_prefetch(self) -> None:
+        """Compute the first episodes in the background (while the browser opens)."""
+        threading.Thread(target=self._prefetch, daemon=True, name="inspector-prefetch").start()
 
 
 def inspect_run(run_dir: Path | str, *, episodes: Sequence[int] = (),
@@ -162,7 +192,7 @@ def inspect_run(run_dir: Path | str, *, episodes: Sequence[int] = (),
         if out is not None:
             return write_view(recording, out, selected, labels)
         server = make_server(recording, selected, labels, host=host, port=port)
-        recording.warm()  # the policy loads (torch: seconds) while the browser opens the page
+        server.start_prefetch()
         url = f"http://{server.server_address[0]}:{server.server_address[1]}/"
         echo(f"inspecting {len(selected)} of {recording.n_episodes} episodes of "
              f"{recording.embodiment} at {url} (Ctrl-C stops)")

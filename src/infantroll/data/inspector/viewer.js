@@ -34,6 +34,14 @@ const state = {time: 0, playing: false, speed: 1, follow: false, layout: 'stack'
 const dt = cfg.dt;
 const cache = new Map();
 
+async function getJSON(url) {
+  const res = await fetch(url);
+  if (!res.ok) throw new Error(`${url}: ${res.status} ${await res.text()}`);
+  return res.json();
+}
+
+// Labels and curves; from the server they come at once, the body poses (a replay that
+// needs the policy loaded) separately: see bodyPoses.
 async function episodeData(k) {
   if (cache.has(k)) return cache.get(k);
   let data;
@@ -41,11 +49,14 @@ async function episodeData(k) {
     data = cfg.episodes[String(k)];
     if (!data) throw new Error(`episode ${k} is not in this file`);
   } else {
-    const res = await fetch(`api/episode/${k}.json`);
-    if (!res.ok) throw new Error(`episode ${k}: ${res.status} ${await res.text()}`);
-    data = await res.json();
+    data = await getJSON(`api/episode/${k}.json`);
   }
   cache.set(k, data);
+  return data;
+}
+
+async function bodyPoses(data) {
+  if (!data.poses) Object.assign(data, await getJSON(`api/poses/${data.episode}.json`));
   return data;
 }
 
@@ -270,10 +281,6 @@ function labelsBlock(data) {
                                : 'did not roll';
   box.append(el('div', {class: 'title'},
     `episode ${data.episode} · seed ${data.seed} · ${data.embodiment} · ${outcome}`));
-  if (data.replay_error_m === null || data.replay_error_m > data.replay_tolerance_m) {
-    box.append(el('div', {class: 'warn'}, `replay differs from the recording by up to ` +
-      `${fmt(data.replay_error_m * 1000, 3)} mm: the 3D view may not show the recorded episode`));
-  }
   if (!data.analysis) {
     box.append(el('div', {}, `not classified: ${L.reason}`));
     return box;
@@ -328,16 +335,26 @@ async function addPanel(k) {
   const view3d = el('div', {class: 'view3d'});
   const plots = el('div', {class: 'plots'});
   root.append(head, el('div', {class: 'body'}, view3d, plots));
-  const view = makeView(view3d, data);
   const tEnd = (data.frames - 1) * dt;
   const cw = chartWidth();
   const charts = [rhoChart(el('div', {class: 'cell'}), data, 2 * cw, tEnd)];
   plots.append(charts[0].root.parentNode);
   if (data.analysis) charts.push(...limbCharts(plots, data, cw, tEnd));
-  state.panels.push({k, data, view, charts, root});
+  const panel = {k, data, view: null, charts, root};
+  state.panels.push(panel);
   layoutPanels();
   updateSlider();
   state.dirty = true;
+  view3d.append(el('div', {class: 'loading'}, 'replaying the episode for the 3D view …'));
+  await bodyPoses(data);
+  if (!state.panels.includes(panel)) return;
+  view3d.replaceChildren();
+  if (data.replay_error_m === null || data.replay_error_m > data.replay_tolerance_m) {
+    head.firstChild.append(el('div', {class: 'warn'}, 'replay differs from the recording by ' +
+      `up to ${fmt(data.replay_error_m * 1000, 3)} mm: the 3D view may not show the recorded episode`));
+  }
+  panel.view = makeView(view3d, data);
+  layoutPanels();
 }
 
 function removePanel(k) {
@@ -346,9 +363,11 @@ function removePanel(k) {
   if (i >= 0) {
     const p = state.panels[i];
     p.charts.forEach(c => c.destroy());
-    p.view.controls.dispose();
-    p.view.renderer.dispose();
-    p.view.renderer.forceContextLoss();
+    if (p.view) {
+      p.view.controls.dispose();
+      p.view.renderer.dispose();
+      p.view.renderer.forceContextLoss();
+    }
     p.root.remove();
     state.panels.splice(i, 1);
   } else {
@@ -373,7 +392,7 @@ function layoutPanels() {
     const visible = state.layout !== 'sequence' || i === state.sequence;
     p.root.style.display = visible ? '' : 'none';
     const size = state.layout === 'columns' ? 2 * cw + 10 : 440;
-    sizeView(p.view, size, state.layout === 'columns' ? Math.round(size * 0.75) : size);
+    if (p.view) sizeView(p.view, size, state.layout === 'columns' ? Math.round(size * 0.75) : size);
     p.charts.forEach((c, j) => c.setSize({width: j === 0 ? 2 * cw : cw, height: c.height}));
   });
   syncList();
@@ -406,8 +425,10 @@ function frameOf(p) { return Math.min(Math.round(state.time / dt), p.data.frames
 function draw() {
   for (const p of visiblePanels()) {
     const f = frameOf(p);
-    poseFrame(p.view, f);
-    p.view.renderer.render(p.view.scene, p.view.camera);
+    if (p.view) {
+      poseFrame(p.view, f);
+      p.view.renderer.render(p.view.scene, p.view.camera);
+    }
     const t = f * dt;
     for (const c of p.charts) {
       const left = c.valToPos(t, 'x');
