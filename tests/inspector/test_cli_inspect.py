@@ -27,3 +27,13 @@ def test_bad_inspect_input_is_one_line(shipped_run, tmp_path):
     code, lines = _run(["inspect", str(tmp_path), "--out", "x.html"])
     assert code == 2 and len(lines) == 1 and "infantroll evaluate" in lines[0]
     assert not (tmp_path / "x.html").exists()
+
+
+def test_a_damaged_recording_is_one_line(shipped_run, tmp_path):
+    import shutil
+
+    run = tmp_path / "run"
+    shutil.copytree(shipped_run, run)
+    (run / "eval" / "body9_act9" / "trajectories.npz").write_bytes(b"not an archive")
+    code, lines = _run(["inspect", str(run), "--out", str(tmp_path / "x.html")])
+    assert code == 2 and len(lines) == 1 and "is damaged" in lines[0]

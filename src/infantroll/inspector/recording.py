@@ -21,6 +21,7 @@ from __future__ import annotations
 import base64
 import math
 import threading
+import zipfile
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -207,8 +208,7 @@ class Recording:
             self.table, self.options = saved
             self.labels_from = f"{ANALYSIS_DIR}/episodes.parquet"
             self.n_episodes = len(self.table)
-            with np.load(self.folder / TRAJECTORIES_FILE, allow_pickle=False) as z:
-                self.dt = float(z["dt"])  # one member of the archive, read alone
+            self.dt = self._dt()
         else:
             self.options = options or AnalysisOptions()
             self.table = episode_table(self.record, embodiment=self.embodiment,
@@ -216,6 +216,18 @@ class Recording:
             self.labels_from = "analysed now (no matching RUN/analysis)"
             self.n_episodes, self.dt = self.record.n_episodes, self.record.dt
         self._replayer = _Replayer(self.run_dir, self.embodiment)
+
+    def _dt(self) -> float:
+        """The sample interval, read alone from the archive.
+
+        A damaged or missing archive is reported by
+        :func:`~infantroll.rollouts.records.load_evaluation`.
+        """
+        try:
+            with np.load(self.folder / TRAJECTORIES_FILE, allow_pickle=False) as z:
+                return float(z["dt"])
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
+            return self.record.dt
 
     @property
     def record(self) -> EvaluationRecord:
