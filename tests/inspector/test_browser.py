@@ -95,6 +95,8 @@ def test_file_view_shows_mujocos_body_and_the_analysis(browser, recording, tmp_p
     assert f"support {row['support']}" in text and f"movement {row['movement']}" in text
     assert "T_TR" in text and "83 ms window" in text and "300 mm/s" in text
     assert page.locator(".panel").first.locator(".uplot").count() == 11  # rho + 5 x 2
+    page.keyboard.press("ArrowRight")
+    assert page.evaluate("window.infantroll.frame()") == 21
     page.locator("#play").click()
     page.wait_for_function("window.infantroll.frame() > 25", timeout=20_000)
     assert problems == []

@@ -385,6 +385,7 @@ function chartWidth() {
 }
 
 function layoutPanels() {
+  state.sequence = Math.min(state.sequence, Math.max(0, state.panels.length - 1));
   const host = $('#panels');
   host.className = state.layout;
   const cw = chartWidth();
@@ -521,7 +522,14 @@ function wire() {
     state.sequence = Math.min(state.panels.length - 1, state.sequence + 1); layoutPanels(); updateSlider();
   };
   window.addEventListener('keydown', e => {
-    if (e.key === ' ' && e.target.tagName !== 'INPUT') { e.preventDefault(); $('#play').click(); }
+    if (e.target.tagName === 'INPUT' || e.target.tagName === 'SELECT') return;
+    if (e.key === ' ') { e.preventDefault(); $('#play').click(); }
+    const step = {ArrowRight: 1, ArrowLeft: -1}[e.key];  // one frame (10 ms) at a time
+    if (step) {
+      e.preventDefault();
+      window.infantroll.setFrame(Math.max(0, Math.min(maxFrames() - 1,
+                                                      window.infantroll.frame() + step)));
+    }
   });
   buildList();
 }
