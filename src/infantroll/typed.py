@@ -60,7 +60,7 @@ def describe(hint: Any) -> str:
     if origin is tuple:
         item = args[0] if args else Any
         return f"a list of {describe(item).removeprefix('a ').removeprefix('an ')}s"
-    if dataclasses.is_dataclass(hint):
+    if isinstance(hint, type) and dataclasses.is_dataclass(hint):
         return f"a table of {hint.__name__} settings"
     return getattr(hint, "__name__", str(hint))
 
@@ -157,11 +157,7 @@ def _coerce(value: Any, hint: Any) -> Any:  # noqa: C901 - one branch per kind o
         if len(args) != len(value):
             raise _Mismatch
         return tuple(_coerce(v, a) for v, a in zip(value, args, strict=True))
-    if dataclasses.is_dataclass(hint):
-        if isinstance(value, hint):
-            return value
-        raise _Mismatch
-    if isinstance(hint, type):
+    if isinstance(hint, type):  # a nested dataclass or a plain class
         if isinstance(value, hint):
             return value
         raise _Mismatch

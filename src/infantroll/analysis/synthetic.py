@@ -9,6 +9,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -187,7 +188,7 @@ def synthetic_evaluation(
 
 
 def _episode(spec: str | None, direction: str, index: int, *, dt: float, t_side: float,
-             axis: np.ndarray, forward: np.ndarray, noise_seed: int) -> dict:
+             axis: np.ndarray, forward: np.ndarray, noise_seed: int) -> dict[str, Any]:
     success = spec is not None
     side_at = 0.08 if spec == "short" else t_side
     if success:

@@ -130,7 +130,7 @@ class BatchedRollEnv(VecEnv):
         self._pending_ages = None
         self.config = replace(self.config, body_age=body, actuation_age=act)
         self._build(self.num_envs)
-        if self.readers[0].size != self.observation_space.shape[0]:
+        if self.readers[0].size != self._obs.shape[1]:  # the observation space's size
             raise RuntimeError("the new body changed the observation layout")
 
     # -- VecEnv API --------------------------------------------------------------------
@@ -185,7 +185,7 @@ class BatchedRollEnv(VecEnv):
             truncated = np.logical_or(truncated, np.logical_not(out.success))
         dones = np.logical_or(out.success, truncated)
         infos: list[dict[str, Any]] = [{} for _ in range(n)]
-        for i in np.flatnonzero(dones):
+        for i in np.flatnonzero(dones).tolist():
             infos[i] = self._episode_info(i, bool(out.success[i]), bool(truncated[i]),
                                           bool(diverged[i]))
             if not growing:
@@ -213,11 +213,12 @@ class BatchedRollEnv(VecEnv):
         }
 
     def _reset_world(self, i: int, seed: int | None) -> None:
-        if seed is not None or self._rngs[i] is None:
+        rng = self._rngs[i]
+        if seed is not None or rng is None:
             # gymnasium's own seeding, as RollEnv.reset(seed=...) does it
-            self._rngs[i] = seeding.np_random(seed)[0]
+            rng = self._rngs[i] = seeding.np_random(seed)[0]
         data = self.worlds[i]
-        reset_world(self.model, data, self.config, self._rngs[i])
+        reset_world(self.model, data, self.config, rng)
         self._ctrl[i] = 0.0
         self._steps[i] = 0
         self._rho[i] = roll_progress(self._sign, float(self._hip[i][6]),
@@ -233,7 +234,7 @@ class BatchedRollEnv(VecEnv):
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
         """The attribute of this env, once per selected world."""
-        return [getattr(self, attr_name)] * len(self._get_indices(indices))
+        return [getattr(self, attr_name)] * len(list(self._get_indices(indices)))
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
         """Set an attribute of this env (shared by every world)."""
@@ -248,7 +249,7 @@ class BatchedRollEnv(VecEnv):
     def env_is_wrapped(self, wrapper_class: type[gym.Wrapper],
                        indices: VecEnvIndices = None) -> list[bool]:
         """No world is wrapped (episode statistics come from this class itself)."""
-        return [False] * len(self._get_indices(indices))
+        return [False] * len(list(self._get_indices(indices)))
 
     def get_images(self) -> Sequence[np.ndarray | None]:
         """No rendering here: render a policy with ``RollEnv`` (``infantroll render``)."""

@@ -118,7 +118,7 @@ class LocalBackend:
         self._workers = workers or usable_cores()
         self._blas_threads = blas_threads
         self._pool: ProcessPoolExecutor | None = None
-        self._futures: dict[Future, tuple[Job, int]] = {}
+        self._futures: dict[Future[JobResult], tuple[Job, int]] = {}
 
     def slots(self) -> int:
         """The pool size."""
@@ -144,7 +144,8 @@ class LocalBackend:
             return []
         done, _ = wait_futures(list(self._futures), timeout=timeout,
                                return_when=FIRST_COMPLETED)
-        out, broken = [], False
+        out: list[tuple[Hashable, JobResult]] = []
+        broken = False
         for future in done:
             job, attempt = self._futures.pop(future)
             try:

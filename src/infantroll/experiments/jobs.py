@@ -25,7 +25,7 @@ import traceback
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
 from infantroll.atomic import atomic_write_text
 from infantroll.experiments.spec import Condition, ExperimentSpec
@@ -52,7 +52,7 @@ class Evaluation:
         """Folder name, e.g. ``body9_act1`` (``body9_act9_sampled`` for sampled actions)."""
         return embodiment_name(self.body_age, self.actuation_age, self.actions)
 
-    def key(self) -> tuple:
+    def key(self) -> tuple[Any, ...]:
         """What identifies the evaluation in a fingerprint (unchanged for deterministic)."""
         base = (self.body_age, self.actuation_age, self.episodes)
         return base if self.actions == "deterministic" else (*base, self.actions)
@@ -280,7 +280,15 @@ def _run_lock(job: Job) -> Any:
     return run_lock(job.run_dir)
 
 
-def _stages(job: Job, t0: float, timings: dict[str, float],
+class _StageSeconds(TypedDict, total=False):
+    """The :class:`JobResult` stage times reached so far."""
+
+    train_s: float
+    eval_s: float
+    analysis_s: float
+
+
+def _stages(job: Job, t0: float, timings: _StageSeconds,
             stages: list[str]) -> tuple[str, int, list[str], int, bool]:
     mode, steps = _train_stage(job)
     timings["train_s"] = time.perf_counter() - t0
@@ -315,7 +323,7 @@ def run_job(job: Job, attempt: int = 1) -> JobResult:
     write_state(job, status="running", attempt=attempt, started=_now(), host=host,
                 pid=os.getpid(), error=None, traceback=None)
     t0 = time.perf_counter()
-    timings: dict[str, float] = {}
+    timings: _StageSeconds = {}
     stages: list[str] = []
     try:
         _limit_threads()

@@ -18,6 +18,7 @@ from collections.abc import Hashable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from rich.console import Console
 from rich.table import Table
@@ -79,7 +80,7 @@ class Outcome:
 
 
 # -- the experiment folder -------------------------------------------------------------
-def _differences(a: dict, b: dict) -> list[str]:
+def _differences(a: dict[str, Any], b: dict[str, Any]) -> list[str]:
     return sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
 
 
@@ -217,7 +218,7 @@ def _failures(jobs: Sequence[Job]) -> dict[str, str]:
     return out
 
 
-def write_status(exp_dir: Path, spec: ExperimentSpec, jobs: Sequence[Job]) -> dict:
+def write_status(exp_dir: Path, spec: ExperimentSpec, jobs: Sequence[Job]) -> dict[str, Any]:
     """Write ``status.json``: counts and every failure with its error."""
     done = [j.job_id for j in jobs if is_done(j)]
     failures = _failures(jobs)

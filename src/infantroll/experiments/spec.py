@@ -655,7 +655,8 @@ def _sweep(values: Any, seeds: tuple[int, ...], preset: str) -> Sweep:
     )
 
 
-def _settings(values: Any, where: str, allowed: list[str], owned: frozenset[str]) -> tuple:
+def _settings(values: Any, where: str, allowed: list[str],
+              owned: frozenset[str]) -> tuple[tuple[str, Any], ...]:
     values = _table(values, where)
     reject_unknown(values, [k for k in allowed if k not in owned], f"in [{where}]")
     return tuple(sorted(values.items()))

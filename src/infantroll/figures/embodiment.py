@@ -81,6 +81,7 @@ def cross_embodiment(grid: pd.DataFrame, value: str = "share_successful_models")
         ax.set_xlabel("body age (mo)")
         ax.set_title(f"trained at {age_label(cond['train_body_age'])}", fontsize=10)
     axes[0].set_ylabel("actuation age (mo)")
+    assert image is not None  # conditions is not empty, so the loop drew at least once
     label = "successful models (%)" if value == "share_successful_models" else "success (%)"
     fig.colorbar(image, ax=list(axes), shrink=0.8, label=label)
     return fig

@@ -87,7 +87,7 @@ def exploration_comparison(runs: pd.DataFrame, curves: pd.DataFrame) -> Figure:
     summary = exploration_summary(runs, curves)
     ages = sorted(summary["train_body_age"].unique()) or [np.nan]
     fig = new_figure(max(7.0, 3.2 * len(ages)), 5.6)
-    top, bottom = fig.subfigures(2, 1, height_ratios=[1.1, 1.0])
+    top, bottom = fig.subfigures(2, 1, squeeze=False, height_ratios=[1.1, 1.0])[:, 0]
     for ax, age in zip(np.atleast_1d(top.subplots(1, len(ages))), ages, strict=True):
         _curves(ax, curves, age)
     panels = (("mean_success_rate", "deterministic success (%)", 100.0),

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import cast
 
 import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
+from matplotlib.collections import PolyCollection
 from matplotlib.figure import Figure
 from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
 
@@ -65,7 +67,7 @@ def success_rates(conditions: pd.DataFrame) -> Figure:
     ax.bar(x, shares, color=[age_color(a) for a in ages], edgecolor="0.2", linewidth=0.5)
     for xi, share, k, n in zip(x, shares, rows["n_successful_models"], rows["n_models"],
                                strict=True):
-        ax.text(xi, share + 2, f"{_int(k)}/{_int(n)}", ha="center", fontsize=8)
+        ax.text(float(xi), share + 2, f"{_int(k)}/{_int(n)}", ha="center", fontsize=8)
     ax.set_xticks(x, [age_label(a) for a in ages])
     ax.set_ylim(0, 110)
     ax.set_ylabel("successful models (%)")
@@ -109,14 +111,16 @@ def roll_durations(episodes: pd.DataFrame, reference: pd.DataFrame | None = None
         return fig
     x = np.arange(len(groups))
     parts = ax.violinplot([v for _, v in groups], positions=x, showmedians=True, widths=0.8)
-    for body, (age, _) in zip(parts["bodies"], groups, strict=True):
+    # matplotlib's stub types every entry as one Collection; "bodies" is a list of them
+    bodies = cast(list[PolyCollection], parts["bodies"])
+    for body, (age, _) in zip(bodies, groups, strict=True):
         body.set_facecolor(age_color(age))
         body.set_alpha(0.8)
     for key in ("cbars", "cmins", "cmaxes", "cmedians"):
         parts[key].set_color("0.2")
         parts[key].set_linewidth(0.8)
     for xi, (_, values) in zip(x, groups, strict=True):
-        ax.text(xi, float(np.median(values)) * 1.08, f"{1000 * np.median(values):.0f} ms",
+        ax.text(float(xi), float(np.median(values)) * 1.08, f"{1000 * np.median(values):.0f} ms",
                 ha="center", fontsize=6.5)
     _reference_band(ax, reference)
     ax.set_yscale("log")

@@ -79,7 +79,7 @@ def _share_panel(ax: Axes, rows: pd.DataFrame, label: str) -> None:
         for xi, share, k, n in zip(x, shares, rows["n_successful_models"], rows["n_models"],
                                    strict=True):
             if pd.notna(n):
-                ax.text(xi, share + 2, f"{int(k)}/{int(n)}", ha="center", fontsize=7)
+                ax.text(float(xi), share + 2, f"{int(k)}/{int(n)}", ha="center", fontsize=7)
     ax.axhline(90, color="0.4", linestyle=":", linewidth=0.8)
     ax.set_xticks(x, [f"{v:g}" for v in rows["value"]])
     ax.set_ylim(0, 110)

@@ -198,6 +198,14 @@ def render_episode(env: RollEnv, policy: Policy, seed: int, out: Path | str, *,
     return result
 
 
+def _key_meta(result: RenderResult, key: KeyFrame) -> dict[str, Any]:
+    sample = result.key_samples[key.name]
+    return {"threshold": None if key.name == "start" else key.threshold,
+            "sample": sample,
+            "time_s": None if sample is None else sample * result.trace.dt,
+            "file": key.file if result.key_frames[key.name] is not None else None}
+
+
 def _write_meta(result: RenderResult, keys: tuple[KeyFrame, ...], **settings: Any) -> None:
     trace = result.trace
     meta = {
@@ -209,12 +217,6 @@ def _write_meta(result: RenderResult, keys: tuple[KeyFrame, ...], **settings: An
         "duration_s": trace.length * trace.dt,
         "success": trace.success,
         "rho_max": float(np.max(trace.rho)),
-        "key_frames": {
-            k.name: {"threshold": None if k.name == "start" else k.threshold,
-                     "sample": result.key_samples[k.name],
-                     "time_s": (None if result.key_samples[k.name] is None
-                                else result.key_samples[k.name] * trace.dt),
-                     "file": k.file if result.key_frames[k.name] is not None else None}
-            for k in keys},
+        "key_frames": {k.name: _key_meta(result, k) for k in keys},
     }
     atomic_write_text(result.folder / META_FILE, json.dumps(meta, indent=2) + "\n")

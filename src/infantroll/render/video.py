@@ -62,9 +62,10 @@ def write_mp4(path: Path, frames: Iterable[np.ndarray], fps: float) -> int:
     count = 0
     try:
         # macro_block_size=2: keep the requested size (the default 16 would rescale it).
-        with imageio.get_writer(tmp, format="FFMPEG", mode="I", fps=fps, codec=_CODEC,
-                                pixelformat=_PIXEL_FORMAT, quality=_QUALITY,
-                                macro_block_size=2, ffmpeg_log_level="error") as writer:
+        writer = imageio.get_writer(tmp, format="FFMPEG", mode="I", fps=fps, codec=_CODEC,
+                                    pixelformat=_PIXEL_FORMAT, quality=_QUALITY,
+                                    macro_block_size=2, ffmpeg_log_level="error")
+        with writer:  # not "as": imageio's stub types __enter__ as its base reader-writer
             for frame in frames:
                 writer.append_data(frame)
                 count += 1

@@ -217,7 +217,7 @@ def _figures(doc: Document, tables: Tables, out: Path, assignment: str) -> list[
     return written
 
 
-def _timing_rows(sub: pd.DataFrame, window_s: float) -> list[tuple]:
+def _timing_rows(sub: pd.DataFrame, window_s: float) -> list[tuple[str, str, str]]:
     from infantroll.analysis.summaries import timing_cross_check
 
     rows = []

@@ -91,7 +91,8 @@ def save_evaluation(directory: Path, record: EvaluationRecord, summary: dict[str
         lateral_axis=record.lateral_axis,
         length=record.length,
         dt=np.float64(record.dt),
-        **extra,
+        # numpy's stub types **kwds as if a key could be its own allow_pickle flag
+        **extra,  # type: ignore[arg-type]
     )
     atomic_write_bytes(directory / TRAJECTORIES_FILE, buf.getvalue())
     table = io.BytesIO()

@@ -301,6 +301,7 @@ class TrainConfig:
         if self.growth.enabled:
             growth = self.growth.resolved(self.env)
             object.__setattr__(self, "growth", growth)
+            assert growth.body_to is not None  # resolved() fills every age
             # The env section holds the final ages: what the policy ends up trained on.
             object.__setattr__(self, "env", replace(self.env, body_age=growth.body_to,
                                                     actuation_age=growth.actuation_to))

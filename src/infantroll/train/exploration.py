@@ -22,7 +22,7 @@ Curiosity (RND)
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 import torch
@@ -31,9 +31,17 @@ from stable_baselines3.common.buffers import RolloutBuffer
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.distributions import DiagGaussianDistribution
 from stable_baselines3.common.policies import ActorCriticPolicy
+from stable_baselines3.common.preprocessing import get_action_dim, get_flattened_obs_dim
 
 from infantroll.train.noise import ColoredNoiseProcess, NoiseSchedule
 from infantroll.train.rnd import RND
+
+
+class _NoiseArgs(TypedDict):
+    noise_beta: float
+    noise_length: int
+    noise_seed: int
+    n_envs: int
 
 
 class ColoredGaussianDistribution(DiagGaussianDistribution):
@@ -80,13 +88,14 @@ class ColoredNoisePolicy(ActorCriticPolicy):
 
     def __init__(self, *args: Any, noise_beta: float = 0.0, noise_length: int = 500,
                  noise_seed: int = 0, n_envs: int = 1, **kwargs: Any) -> None:
-        self._noise_args = {"noise_beta": float(noise_beta), "noise_length": int(noise_length),
-                            "noise_seed": int(noise_seed), "n_envs": int(n_envs)}
+        self._noise_args = _NoiseArgs(noise_beta=float(noise_beta),
+                                      noise_length=int(noise_length),
+                                      noise_seed=int(noise_seed), n_envs=int(n_envs))
         super().__init__(*args, **kwargs)
 
     def _build(self, lr_schedule: Any) -> None:
         a = self._noise_args
-        process = ColoredNoiseProcess(a["noise_beta"], int(np.prod(self.action_space.shape)),
+        process = ColoredNoiseProcess(a["noise_beta"], get_action_dim(self.action_space),
                                       a["noise_length"], a["noise_seed"], a["n_envs"])
         self.action_dist = ColoredGaussianDistribution(process.action_dim, process)
         super()._build(lr_schedule)
@@ -94,7 +103,13 @@ class ColoredNoisePolicy(ActorCriticPolicy):
     @property
     def noise(self) -> ColoredNoiseProcess:
         """The per-env noise process shared by rollouts and ``predict``."""
-        return self.action_dist.noise
+        return self._colored.noise
+
+    @property
+    def _colored(self) -> ColoredGaussianDistribution:
+        dist = self.action_dist
+        assert isinstance(dist, ColoredGaussianDistribution)  # _build sets it
+        return dist
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         return {**super()._get_constructor_parameters(), **self._noise_args}
@@ -104,7 +119,7 @@ class ColoredNoisePolicy(ActorCriticPolicy):
         """SB3's ``predict``; envs flagged in ``episode_start`` start fresh sequences."""
         if episode_start is not None and not deterministic:
             flags = np.asarray(episode_start, dtype=bool).reshape(-1)
-            self.action_dist.process_for(flags.shape[0]).reset(flags)
+            self._colored.process_for(flags.shape[0]).reset(flags)
         return super().predict(observation, state, episode_start, deterministic)
 
 
@@ -192,7 +207,7 @@ class ExplorationPPO(PPO):
     def _setup_model(self) -> None:
         super()._setup_model()
         if self.rnd_seed is not None and self.rnd is None:
-            obs_dim = int(np.prod(self.observation_space.shape))
+            obs_dim = get_flattened_obs_dim(self.observation_space)
             self.rnd = RND(obs_dim, self.rnd_seed, gamma=self.gamma)
         if isinstance(self.rollout_buffer, IntrinsicRolloutBuffer) and self.rnd is not None:
             self.rollout_buffer.intrinsic = self._intrinsic_rewards

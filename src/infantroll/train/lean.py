@@ -37,12 +37,15 @@ Layers = list[tuple[torch.Tensor, torch.Tensor]]
 
 def _tanh_mlp(seq: nn.Module) -> Layers | None:
     """(weight, bias) of each layer of ``Linear, Tanh, Linear, Tanh, ...``, else None."""
+    if not isinstance(seq, nn.Sequential):
+        return None
     mods = list(seq)
-    if len(mods) % 2 or not all(isinstance(m, nn.Linear) and m.bias is not None
-                                for m in mods[::2]) \
+    layers: Layers = [(m.weight, m.bias) for m in mods[::2]
+                      if isinstance(m, nn.Linear) and m.bias is not None]
+    if len(mods) % 2 or len(layers) != len(mods[::2]) \
             or not all(type(m) is nn.Tanh for m in mods[1::2]):
         return None
-    return [(m.weight, m.bias) for m in mods[::2]]
+    return layers
 
 
 def unsupported(policy: Any) -> str | None:
@@ -90,7 +93,8 @@ def _gaussian(policy: Any, latent_pi: torch.Tensor) -> tuple[torch.Tensor, torch
     # DiagGaussianDistribution.proba_distribution, then Normal's broadcast_all.
     mean = F.linear(latent_pi, policy.action_net.weight, policy.action_net.bias)
     scale = torch.ones_like(mean) * policy.log_std.exp()
-    mean, scale = torch.broadcast_tensors(mean, scale)
+    # torch leaves broadcast_tensors unannotated
+    mean, scale = torch.broadcast_tensors(mean, scale)  # type: ignore[no-untyped-call]
     return mean, scale
 
 

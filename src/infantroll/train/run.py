@@ -40,12 +40,15 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from importlib import metadata
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from infantroll.atomic import atomic_write_bytes, atomic_write_text
 from infantroll.body import build_spec
 from infantroll.train.config import PPOConfig, TrainConfig, load_config, save_config
 from infantroll.train.lock import LOCK_FILES, run_lock
+
+if TYPE_CHECKING:  # SB3 loads slowly: the functions import it when they run
+    from stable_baselines3 import PPO
 
 CONFIG_FILE = "config.toml"
 META_FILE = "meta.json"
@@ -250,7 +253,7 @@ def make_agent(config: TrainConfig, vec_env: Any, tb_dir: Path | None = None) ->
                           intrinsic_coef=p.intrinsic_coef, rnd_seed=rnd_seed, **kwargs)
 
 
-def agent_class(config: TrainConfig) -> type:
+def agent_class(config: TrainConfig) -> type[PPO]:
     """The SB3 algorithm class :func:`make_agent` builds for ``config`` (for ``load``)."""
     from stable_baselines3 import PPO
 
@@ -506,10 +509,11 @@ def _train_into(run_dir: Path, config: TrainConfig, *, progress: bool, trust: bo
     bar = TrainingProgressBar(config.total_timesteps, start, enabled=progress)
     metrics = EpisodeMetricsCallback(log, bar, n_envs=config.ppo.n_envs,
                                      episode_log=episode_log)
-    exact_resume = checkpoint is not None and exact.has_state(checkpoint.with_suffix(""))
-    if exact_resume:
+    stem = None if checkpoint is None else checkpoint.with_suffix("")
+    exact_resume = stem is not None and exact.has_state(stem)
+    if stem is not None and exact_resume:
         # Each env's saved state carries its ages, so it is rebuilt at the age it had.
-        exact.restore(model, vec_env, metrics, exact.load_state(checkpoint.with_suffix("")))
+        exact.restore(model, vec_env, metrics, exact.load_state(stem))
     elif log.rows:
         metrics.continue_count(int(log.rows[-1].get("episodes", 0)))
     callbacks: list[Any] = []

@@ -66,7 +66,8 @@ def save_state(stem: Path, state: dict[str, Any]) -> None:
     tree = _split(state, arrays, "s")
     npz, js = state_paths(stem)
     buffer = io.BytesIO()
-    np.savez(buffer, **arrays)
+    # numpy's stub types **kwds as if a key could be its own allow_pickle flag
+    np.savez(buffer, **arrays)  # type: ignore[arg-type]
     atomic_write_bytes(npz, buffer.getvalue())
     # The JSON goes last: its presence says the arrays are complete.
     atomic_write_text(js, json.dumps({"format": STATE_FORMAT, "state": tree}))
