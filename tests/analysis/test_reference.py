@@ -1,7 +1,13 @@
+import csv
+import re
+import tomllib
+from importlib.resources import files
+
 import numpy as np
 import pytest
 
 from infantroll.analysis.divergence import jensen_shannon
+from infantroll.analysis.patterns import MOVEMENT_PATTERNS, SUPPORT_PATTERNS
 from infantroll.analysis.reference import (
     ASSIGNMENTS,
     DEFAULT_ASSIGNMENT,
@@ -17,6 +23,27 @@ from infantroll.analysis.reference import (
 
 def dist(study, group, kind, assignment=DEFAULT_ASSIGNMENT):
     return real_infant_distribution(study, group, kind, assignment=assignment)
+
+
+DATA = files("infantroll") / "data" / "real_infants"
+
+
+def _csv_rows():
+    """patterns.csv read with the standard library, apart from the module's pandas reader."""
+    lines = DATA.joinpath("patterns.csv").read_text(encoding="utf-8").splitlines()
+    return list(csv.DictReader(line for line in lines if not line.startswith("#")))
+
+
+def _studies_toml():
+    return tomllib.loads(DATA.joinpath("studies.toml").read_text(encoding="utf-8"))
+
+
+def _from_csv(study, group, kind, assignment):
+    order = SUPPORT_PATTERNS if kind == "support" else MOVEMENT_PATTERNS
+    rows = {r["pattern"]: float(r["percent"]) for r in _csv_rows()
+            if (r["study"], r["infant_group"], r["kind"]) == (study, group, kind)
+            and r["assignment"] in ("both", assignment)}
+    return [rows[p] for p in order]
 
 
 @pytest.mark.parametrize("assignment", ASSIGNMENTS)
@@ -43,20 +70,55 @@ def test_support_rows_sum_to_about_100():
         assert dist(study, group, "support").sum() == pytest.approx(100.0, abs=0.15)
 
 
-def test_published_values():
-    assert dist("K16", "younger", "support").to_dict() == {
-        "TS": 62.8, "IA": 32.6, "IAb": 0.0, "IL": 1.2, "ILb": 0.0, "NS": 3.5}
-    assert dist("K21", "older", "movement").tolist() == [8.5, 15.5, 14.0, 13.2, 6.2, 6.2]
-    assert dist("S24", "younger", "movement").tolist() == [6.9, 9.7, 26.4, 20.8, 9.7, 26.4]
+@pytest.mark.parametrize("assignment", ASSIGNMENTS)
+def test_distributions_are_the_shipped_rows(assignment):
+    triples = {(r["study"], r["infant_group"], r["kind"]) for r in _csv_rows()}
+    assert set(reference_sets(assignment)) == triples
+    for study, group, kind in triples:
+        assert dist(study, group, kind, assignment).tolist() == _from_csv(study, group, kind,
+                                                                          assignment)
 
 
-def test_k16_movement_rows_by_assignment():
-    assert dist("K16", "older", "movement", "paper").tolist() == [23.3, 17.4, 11.6, 5.8, 1.2, 1.2]
-    assert dist("K16", "younger", "movement", "paper").tolist() == [14.2, 15.0, 23.6, 7.9, 5.5, 3.9]
-    assert dist("K16", "younger", "movement", "corrected").tolist() == [
-        17.4, 23.3, 11.6, 5.8, 1.2, 1.2]
-    assert dist("K16", "older", "movement", "corrected").tolist() == [
-        14.2, 15.0, 23.6, 7.9, 5.5, 3.9]
+def _fits(percent, n_rolls):
+    """Whether ``percent`` is k of ``n_rolls`` rolls for some k, rounded to one decimal."""
+    return abs(100 * round(percent * n_rolls / 100) / n_rolls - percent) <= 0.05 + 1e-9
+
+
+def test_percentages_are_counts_of_the_stated_rolls():
+    rows = _csv_rows()
+    for r in rows:
+        if r["assignment"] != "paper":
+            assert _fits(float(r["percent"]), int(r["n_rolls"])), r
+    # The code's K16 movement labels are the ones that do not fit their group's roll count
+    # (studies.toml, reason 1): some row under each label misses.
+    for group in ("younger", "older"):
+        paper = [r for r in rows if (r["assignment"], r["infant_group"]) == ("paper", group)]
+        assert not all(_fits(float(r["percent"]), int(r["n_rolls"])) for r in paper)
+
+
+def _described_rows(assignment):
+    """The K16 movement rows that studies.toml's description of ``assignment`` states."""
+    text = " ".join(_studies_toml()["assignments"][assignment]["description"].split())
+    out = {}
+    for group in ("younger", "older"):
+        row = re.search(group + r" = ((?:[A-F] [0-9]+\.[0-9]+(?:, )?)+)", text).group(1)
+        out[group] = [float(v) for v in re.findall(r"[A-F] ([0-9]+\.[0-9]+)", row)]
+    return out
+
+
+@pytest.mark.parametrize("assignment", ASSIGNMENTS)
+def test_k16_movement_rows_are_the_ones_their_description_states(assignment):
+    for group, row in _described_rows(assignment).items():
+        assert dist("K16", group, "movement", assignment).tolist() == row
+
+
+def test_corrected_swaps_the_papers_k16_movement_rows_between_the_age_groups():
+    paper = {g: dist("K16", g, "movement", "paper") for g in ("younger", "older")}
+    corrected = {g: dist("K16", g, "movement", "corrected") for g in ("younger", "older")}
+    assert corrected["older"].tolist() == paper["younger"].tolist()
+    # ... with A and B exchanged in the 86-roll (younger) group
+    swapped = paper["older"].rename({"A": "B", "B": "A"}).reindex(list(MOVEMENT_PATTERNS))
+    assert corrected["younger"].tolist() == swapped.tolist()
     for study, group, kind in (("K21", "older", "movement"), ("K16", "older", "support")):
         assert dist(study, group, kind, "paper").equals(dist(study, group, kind, "corrected"))
 
@@ -83,23 +145,26 @@ def test_k16_older_against_k21_in_nats_as_derived_in_the_reference():
     k21 = dist("K21", "older", "movement")
     paper = jensen_shannon(dist("K16", "older", "movement", "paper"), k21, base=np.e)
     corrected = jensen_shannon(dist("K16", "older", "movement", "corrected"), k21, base=np.e)
-    assert paper == pytest.approx(0.072, abs=5e-4)
-    assert corrected == pytest.approx(0.021, abs=5e-4)
+    text = " ".join(_studies_toml()["assignments"]["corrected"]["description"].split())
+    stated = re.search(r"JSD\(K16 older, K21\) drops from ([0-9.]+) to ([0-9.]+)", text)
+    assert paper == pytest.approx(float(stated.group(1)), abs=5e-4)
+    assert corrected == pytest.approx(float(stated.group(2)), abs=5e-4)
     support = jensen_shannon(dist("K16", "older", "support"), dist("K21", "older", "support"),
                              base=np.e)
     assert support == pytest.approx(0.026, abs=5e-4)
 
 
-def test_s24_duration():
+def test_durations_are_the_shipped_ones():
     rows = real_infant_durations()
+    assert rows.to_dict("records") == _studies_toml()["durations"]
     s24 = rows[rows.study == "S24"].iloc[0]
-    assert (s24.mean_s, s24.sd_s, s24.n_infants) == (3.6, 2.8, 24)
-    assert s24.quantity == "supine_to_lateral"
-    assert s24.source
+    assert s24.quantity == "supine_to_lateral" and s24.source
+    # the group is the one the study analysed (studies.toml: "24 analysed")
+    assert f"{s24.n_infants} analysed" in study_info()["S24"]["groups"]
 
 
 def test_assignment_note_and_default():
-    assert DEFAULT_ASSIGNMENT == "corrected"
+    assert DEFAULT_ASSIGNMENT == _studies_toml()["default_assignment"]
     note = assignment_note("paper")
     assert note["used"] == "paper" and note["default"] == "corrected"
     assert not note["is_default"] and note["alternative"] == "corrected"

@@ -1,17 +1,96 @@
+import inspect
+from dataclasses import fields
+
 import pytest
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.policies import ActorCriticPolicy
 
 from infantroll.env import RollConfig
-from infantroll.train import PPO_PRESETS, TrainConfig, load_config, make_config, save_config
+from infantroll.train import (
+    PPO_PRESETS,
+    TrainConfig,
+    load_config,
+    make_agent,
+    make_config,
+    make_vec_env,
+    save_config,
+)
 from infantroll.train.config import PPOConfig, setting_paths, settings
 
 
-def test_presets():
-    assert PPO_PRESETS["paper"].rollout_size == 2048 == PPO_PRESETS["fast"].rollout_size
-    assert PPO_PRESETS["paper"].learning_rate == 3e-4 and PPO_PRESETS["paper"].batch_size == 64
-    assert PPO_PRESETS["fast"].n_envs > 1 and PPO_PRESETS["fast"].batch_size > 64
-    # paper keeps SB3's update; fast's switches are fields, off by default
-    assert PPO_PRESETS["paper"].target_kl == 0 and not PPO_PRESETS["paper"].fused_adam
-    assert PPO_PRESETS["fast"].target_kl > 0 and PPO_PRESETS["fast"].fused_adam
+def _defaults(function):
+    return {name: p.default for name, p in inspect.signature(function).parameters.items()
+            if p.default is not inspect.Parameter.empty}
+
+
+#: The paper (Appendix, training hyperparameters) selected lr 3e-4, SB3's own default, and
+#: "for all other model hyperparameters we used the defaults from the Stable-Baselines3
+#: implementation of PPO", on one environment. PPOConfig fields that are no argument of
+#: SB3's PPO or policy, with the value that leaves SB3's algorithm as it is:
+_SB3_AS_IS = {
+    "n_envs": 1,  # one env, as the paper trained (SB3 wraps a single env in a VecEnv of one)
+    "noise_beta": 0.0, "noise_schedule": "constant", "noise_beta_to": 0.0,  # white noise
+    "intrinsic": "none",  # no curiosity bonus
+    "fused_adam": False,  # SB3's Adam (no optimizer_kwargs)
+    "lr_schedule": "constant",  # SB3 takes the number itself
+}
+#: Fields that say where and how fast the same numbers are computed, not which: CPU
+#: ("auto" would take a GPU where one is present), torch threads, the batched env and the
+#: lean passes (bit-identical: tests/env/test_batched.py, tests/train/test_lean.py), and
+#: the RND weight, unused while ``intrinsic`` is "none".
+_NOT_THE_ALGORITHM = {"device", "torch_threads", "vec_env", "lean_passes", "intrinsic_coef"}
+
+
+def test_paper_preset_is_sb3s_ppo_defaults():
+    paper = PPO_PRESETS["paper"]
+    ppo, policy = _defaults(PPO.__init__), _defaults(ActorCriticPolicy.__init__)
+    unclassified = []
+    for f in fields(paper):
+        value = getattr(paper, f.name)
+        if f.name in _NOT_THE_ALGORITHM:
+            continue
+        if f.name == "target_kl":  # 0 is how a config says SB3's None (no early stop)
+            assert ppo["target_kl"] is None and value == 0
+        elif f.name == "net_arch":  # SB3's None: two 64-unit layers for policy and value
+            assert policy["net_arch"] is None and value == (64, 64)
+        elif f.name in ppo:
+            assert value == ppo[f.name], f.name
+        elif f.name in policy:
+            assert value == policy[f.name], f.name
+        elif f.name in _SB3_AS_IS:
+            assert value == _SB3_AS_IS[f.name], f.name
+        else:
+            unclassified.append(f.name)
+    assert not unclassified, f"say how these fields relate to SB3's PPO: {unclassified}"
+
+
+def _attribute(model, name):
+    return getattr(model, name) if hasattr(model, name) else getattr(model, f"_{name}")
+
+
+def test_paper_agent_is_sb3s_default_ppo():
+    config = make_config(9, preset="paper", seed=5)
+    vec_env = make_vec_env(config)  # nothing is stepped: the two agents can share it
+    ours = make_agent(config, vec_env)
+    sb3 = PPO("MlpPolicy", vec_env, seed=5, device=config.ppo.device)
+    assert type(ours) is PPO and ours.n_envs == 1
+    skip = {"policy", "env", "policy_kwargs", "tensorboard_log", "verbose", "seed", "device",
+            "_init_setup_model"}
+    for name in set(_defaults(PPO.__init__)) - skip:
+        a, b = _attribute(ours, name), _attribute(sb3, name)
+        if callable(a) and not isinstance(a, type):  # schedules: compare their values
+            a, b = [a(x) for x in (1.0, 0.5, 0.0)], [b(x) for x in (1.0, 0.5, 0.0)]
+        assert a == b, name
+    assert repr(ours.policy) == repr(sb3.policy)  # layers, activations, distribution
+    assert ours.policy.optimizer.defaults == sb3.policy.optimizer.defaults
+    for a, b in zip(ours.policy.parameters(), sb3.policy.parameters(), strict=True):
+        assert torch.equal(a, b)  # same seed, same construction: the same initial weights
+
+
+def test_fast_collects_the_papers_rollout_per_update():
+    assert PPO_PRESETS["fast"].rollout_size == PPO_PRESETS["paper"].rollout_size
+    assert PPO_PRESETS["fast"].rollout_size == _defaults(PPO.__init__)["n_steps"]
 
 
 def test_toml_round_trip(tmp_path):

@@ -7,6 +7,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from infantroll.train import make_agent, make_config, make_vec_env, train
 from infantroll.train.exploration import ColoredNoisePolicy, ExplorationPPO
+from infantroll.train.rnd import RND
 
 TINY = {"ppo.n_steps": 128, "ppo.batch_size": 64, "env.max_steps": 100, "ppo.n_envs": 2}
 
@@ -117,19 +118,74 @@ def test_stochastic_predict_consumes_the_per_env_sequences():
     np.testing.assert_array_equal(mean, agent.predict(obs, deterministic=True)[0])
 
 
+class RolloutSnapshot(BaseCallback):
+    """Each step's next observation, and the first rollout's buffer right after GAE."""
+
+    def __init__(self):
+        super().__init__()
+        self.next_obs, self.buffer = [], None
+
+    def _on_step(self):
+        obs = np.array(self.locals["new_obs"], dtype=np.float64)
+        for i in np.flatnonzero(self.locals["dones"]):  # SB3 has reset those envs already
+            obs[i] = self.locals["infos"][i]["terminal_observation"]
+        self.next_obs.append(obs)
+        return True
+
+    def _on_rollout_end(self):
+        if self.buffer is None:
+            b = self.model.rollout_buffer
+            self.buffer = {k: np.array(getattr(b, k)) for k in (
+                "observations", "rewards", "values", "advantages", "episode_starts")}
+            self.buffer["last_dones"] = np.array(self.locals["dones"], dtype=np.float32)
+
+
+def _first_rollout(config):
+    agent = make_agent(config, make_vec_env(config))
+    snapshot = RolloutSnapshot()
+    agent.learn(config.ppo.rollout_size, callback=snapshot)
+    return agent, snapshot
+
+
+def _gae_of(bonus, episode_starts, last_dones, gamma, lam):
+    """What adding ``bonus`` to the rewards adds to SB3's GAE advantages (values fixed)."""
+    shift, carry = np.zeros_like(bonus, dtype=np.float64), np.zeros(bonus.shape[1])
+    for t in reversed(range(bonus.shape[0])):
+        continues = 1.0 - (last_dones if t == bonus.shape[0] - 1 else episode_starts[t + 1])
+        carry = bonus[t] + gamma * lam * continues * carry
+        shift[t] = carry
+    return shift
+
+
 def test_rnd_adds_a_logged_bonus_before_advantages(tmp_path):
-    config = _config(steps=384, **{"ppo.intrinsic": "rnd", "ppo.intrinsic_coef": 2.0})
+    coef = 2.0
+    config = _config(steps=256, **{"ppo.intrinsic": "rnd", "ppo.intrinsic_coef": coef})
     run = train(config, tmp_path / "rnd", progress=False)
     progress = pd.read_csv(run / "progress.csv")
     assert (progress["intrinsic"] > 0).all() and (progress["noise_beta"] == 0).all()
     # extrinsic terms and success are the env's own: the bonus is not in them
     assert {"recent_return", "recent_success"} <= set(progress)
-    agent = make_agent(config, make_vec_env(config))
-    agent.learn(128)  # one rollout: rewards in the buffer = extrinsic + bonus
-    buffer = agent.rollout_buffer
+    agent, rnd = _first_rollout(config)
+    _, plain = _first_rollout(_config(steps=256))
     assert agent.last_intrinsic == pytest.approx(progress["intrinsic"].iloc[0], rel=1e-6)
-    gap = buffer.returns - buffer.values
-    np.testing.assert_allclose(gap, buffer.advantages, rtol=1e-5, atol=1e-5)
+    # RND is seeded apart from torch's global stream: both agents took the same first rollout
+    np.testing.assert_array_equal(rnd.buffer["observations"], plain.buffer["observations"])
+    np.testing.assert_array_equal(rnd.buffer["values"], plain.buffer["values"])
+    # The rewards carry coef x the normalised RND reward of each step's next observation...
+    next_obs = np.stack(rnd.next_obs)
+    expected = coef * RND(next_obs.shape[-1], config.seed, gamma=config.ppo.gamma).rewards(
+        next_obs)
+    assert expected.min() > 0
+    added = rnd.buffer["rewards"].astype(np.float64) - plain.buffer["rewards"]
+    scale = float(np.abs(plain.buffer["rewards"]).max()) + 1.0
+    np.testing.assert_allclose(added, expected, rtol=1e-5, atol=1e-6 * scale)
+    assert agent.last_intrinsic == pytest.approx(expected.mean(), rel=1e-5)
+    # ... before GAE: the advantages move by the bonus's own discounted sum
+    shift = _gae_of(expected, plain.buffer["episode_starts"], plain.buffer["last_dones"],
+                    config.ppo.gamma, config.ppo.gae_lambda)
+    moved = rnd.buffer["advantages"].astype(np.float64) - plain.buffer["advantages"]
+    scale = float(np.abs(plain.buffer["advantages"]).max()) + 1.0
+    np.testing.assert_allclose(moved, shift, rtol=1e-4, atol=1e-5 * scale)
 
 
 def test_gsde_is_sb3s_own():
