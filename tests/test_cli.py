@@ -1,5 +1,6 @@
 """Bad input on the command line: one line naming the problem, nothing written."""
 
+import json
 import re
 
 import pytest
@@ -59,6 +60,15 @@ def test_analyze_prints_sources_and_agreement_and_writes_sensitivity(tmp_path):
     assert "timing sources and fit vs model-free agreement" in result.output
     assert "3 classified rolls, 3 in A-F" in result.output
     assert (run / "analysis" / "sensitivity.csv").is_file()
+    # the timing shares analysis/summary.json holds, one row per limb, in percent
+    summary = json.loads((run / "analysis" / "summary.json").read_text())
+    shares = summary["per_embodiment"]["body9_act9"]["timing_shares"]
+    assert "body9_act9: timing shares per limb" in result.output
+    rows = {line.split()[1]: line.split()[3::2] for line in result.output.splitlines()
+            if line.startswith("│") and line.split()[1] in shares}
+    assert rows == {limb: [f"{100 * v:.0f}" for v in row.values()]
+                    for limb, row in shares.items()}
+    assert any(v > 0 for row in shares.values() for v in row.values())
 
 
 def test_analyze_without_evaluations_is_one_line(tmp_path):

@@ -305,6 +305,18 @@ def _print_cross_check(name: str, emb: dict[str, Any]) -> None:
                   for s in ("fit", "velocity_peak", "stationary", "undetermined")]
         table.add_row(row["limb"], *counts, agree)
     console.print(table)
+    _print_timing_shares(name, emb["timing_shares"])
+
+
+def _print_timing_shares(name: str, shares: dict[str, dict[str, float]]) -> None:
+    labels = list(next(iter(shares.values()), {}))
+    table = Table(title=f"{name}: timing shares per limb (% of included rolls)")
+    table.add_column("limb")
+    for label in labels:
+        table.add_column(label, justify="right")
+    for limb, row in shares.items():
+        table.add_row(limb, *("-" if v != v else f"{100 * v:.0f}" for v in row.values()))
+    console.print(table)
 
 
 @app.command()

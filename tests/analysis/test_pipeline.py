@@ -202,3 +202,13 @@ def test_resampled_to_60_hz_still_classifies_clean_rolls():
 def test_bad_analysis_options_name_the_field(field, value):
     with pytest.raises(ValueError, match=field):
         AnalysisOptions(**{field: value})
+
+
+def test_episode_table_takes_the_action_mode_the_evaluation_recorded():
+    record = synthetic_evaluation(["A", "B"])
+    assert set(episode_table(record, embodiment="body9_act9")["actions"]) == {"deterministic"}
+    record.episodes["actions"] = "sampled"
+    table = episode_table(record, embodiment="body9_act9")
+    assert list(table.columns[:5]) == ["run", "embodiment", "body_age", "actuation_age",
+                                       "actions"]
+    assert set(table["actions"]) == {"sampled"}

@@ -3,6 +3,7 @@
 import json
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from infantroll.report.demo import install_shipped_run
@@ -22,10 +23,13 @@ def test_sampled_evaluation_is_reproducible_and_has_its_own_folder(shipped):
     again = load_evaluation(evaluate(shipped, 2, actions="sampled")).sites
     np.testing.assert_array_equal(first, again)
     assert json.loads((out / "summary.json").read_text())["actions"] == "sampled"
+    # ... and in the episode file itself, not only in summary.json
+    assert set(pd.read_parquet(out / "episodes.parquet")["actions"]) == {"sampled"}
     det = evaluate(shipped, 2)
     assert det.name == "body9_act9"
     summary = json.loads((det / "summary.json").read_text())
     assert summary["actions"] == "deterministic" and summary["deterministic"] is True
+    assert set(pd.read_parquet(det / "episodes.parquet")["actions"]) == {"deterministic"}
     n = min(first.shape[1], load_evaluation(det).sites.shape[1])
     assert not np.allclose(first[:, :n], load_evaluation(det).sites[:, :n], equal_nan=True)
 

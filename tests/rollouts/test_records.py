@@ -26,12 +26,25 @@ def _record(n=3, t=5):
 
 def test_round_trip(tmp_path):
     record = _record()
+    record.episodes["actions"] = "sampled"  # the file's own record wins over the folder name
     save_evaluation(tmp_path / "e", record, {"episodes": 3})
     loaded = load_evaluation(tmp_path / "e")
     pd.testing.assert_frame_equal(loaded.episodes, record.episodes)
     np.testing.assert_array_equal(loaded.sites, record.sites)
     assert loaded.dt == 0.01 and loaded.episode_slice(2) == slice(0, 3)
     assert not list((tmp_path / "e").glob("*.tmp"))
+
+
+@pytest.mark.parametrize(("folder", "actions"), [("body9_act9", "deterministic"),
+                                                 ("body9_act9_sampled", "sampled")])
+def test_files_without_the_actions_column_read_as_written(tmp_path, folder, actions):
+    # Before the column, `evaluate` named sampled-action folders <embodiment>_sampled.
+    record = _record()
+    save_evaluation(tmp_path / folder, record, {"episodes": 3})
+    assert "actions" not in pd.read_parquet(tmp_path / folder / "episodes.parquet")
+    loaded = load_evaluation(tmp_path / folder)
+    assert (loaded.episodes["actions"] == actions).all()
+    pd.testing.assert_frame_equal(loaded.episodes.drop(columns="actions"), record.episodes)
 
 
 def test_missing_files_name_the_command(tmp_path):

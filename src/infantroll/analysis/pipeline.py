@@ -89,6 +89,7 @@ from infantroll.analysis.summaries import (
 )
 from infantroll.atomic import atomic_write_bytes, atomic_write_text
 from infantroll.rollouts.records import (
+    ACTIONS_COLUMN,
     SITE_KEYS,
     EvaluationRecord,
     actions_of,
@@ -348,7 +349,10 @@ def episode_table(
     table.insert(1, "embodiment", embodiment)
     table.insert(2, "body_age", body)
     table.insert(3, "actuation_age", act)
-    table.insert(4, "actions", actions_of(embodiment or ""))
+    # The evaluation's own record of its actions; a record built in memory may lack it.
+    actions = (table.pop(ACTIONS_COLUMN) if ACTIONS_COLUMN in table
+               else actions_of(embodiment or ""))
+    table.insert(4, "actions", actions)
     table["success"] = table["success"].astype(bool)
     return pd.concat([table, analysis.reset_index(drop=True)], axis=1)
 

@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any, TypedDict
 
 from infantroll.atomic import atomic_write_text
-from infantroll.experiments.spec import Condition, ExperimentSpec
+from infantroll.experiments.spec import Condition, EvaluationPlan, ExperimentSpec
 from infantroll.rollouts.records import embodiment_name
 from infantroll.train.config import TrainConfig
 
@@ -74,6 +74,9 @@ class Job:
         The run's training configuration.
     evaluations : tuple of Evaluation
         Embodiments to evaluate, the trained one first.
+    sensitivity_of : str or None
+        Embodiment whose pattern episodes are also re-analysed under every analysis
+        variant (``analysis/sensitivity.csv``; spec ``evaluation.sensitivity``), or None.
     """
 
     job_id: str
@@ -84,11 +87,14 @@ class Job:
     state_path: Path
     config: TrainConfig
     evaluations: tuple[Evaluation, ...]
+    sensitivity_of: str | None = None
 
     def fingerprint(self) -> str:
         """Hash of what the job computes (not where), to notice a changed spec."""
-        payload = {"config": self.config.to_dict(),
-                   "evaluations": [e.key() for e in self.evaluations]}
+        payload: dict[str, Any] = {"config": self.config.to_dict(),
+                                   "evaluations": [e.key() for e in self.evaluations]}
+        if self.sensitivity_of is not None:  # absent when off: earlier jobs stay done
+            payload["sensitivity_of"] = self.sensitivity_of
         blob = json.dumps(payload, sort_keys=True, default=str).encode()
         return hashlib.sha256(blob).hexdigest()[:16]
 
@@ -149,6 +155,14 @@ def _evaluations(spec: ExperimentSpec, condition: Condition, role: str,
     return (*first, *others)
 
 
+def _sensitivity_of(plan: EvaluationPlan, role: str,
+                    evaluations: tuple[Evaluation, ...]) -> str | None:
+    if not plan.sensitivity or role != "main":
+        return None  # sweep runs have no pattern episodes
+    # The pattern episodes: the sampled evaluation where actions are sampled.
+    return evaluations[1 if plan.actions == "sampled" else 0].embodiment
+
+
 def expand_jobs(spec: ExperimentSpec, exp_dir: Path) -> list[Job]:
     """One job per (condition, seed), main conditions first.
 
@@ -165,17 +179,20 @@ def expand_jobs(spec: ExperimentSpec, exp_dir: Path) -> list[Job]:
         In spec order: conditions, then seeds.
     """
     exp_dir = Path(exp_dir).resolve()
+    plan = spec.evaluation
     jobs = []
     for condition in spec.all_conditions():
         role = spec.role(condition.name)
         for seed in condition.seeds:
             name = job_id(condition.name, seed)
+            evaluations = _evaluations(spec, condition, role, seed)
             jobs.append(Job(
                 job_id=name, condition=condition.name, role=role, seed=seed,
                 run_dir=exp_dir / RUNS_DIR / name,
                 state_path=exp_dir / JOBS_DIR / f"{name}.json",
                 config=spec.train_config(condition, seed),
-                evaluations=_evaluations(spec, condition, role, seed),
+                evaluations=evaluations,
+                sensitivity_of=_sensitivity_of(plan, role, evaluations),
             ))
     return jobs
 
@@ -258,12 +275,17 @@ def _analysis_current(job: Job) -> bool:
 def _analysis_stage(job: Job, fresh_evaluations: bool) -> bool:
     # The analysis package is imported here only, so the runner works without it
     # until a job actually reaches this stage.
-    from infantroll.analysis.pipeline import analyze_run
+    from infantroll.analysis.pipeline import ANALYSIS_DIR, analyze_run
+    from infantroll.analysis.sensitivity import SENSITIVITY_FILE, write_sensitivity
 
-    if not fresh_evaluations and _analysis_current(job):
-        return False
-    analyze_run(job.run_dir)
-    return True
+    analysed = fresh_evaluations or not _analysis_current(job)
+    if analysed:
+        analyze_run(job.run_dir)
+    if job.sensitivity_of is not None and (
+            analysed or not (job.run_dir / ANALYSIS_DIR / SENSITIVITY_FILE).is_file()):
+        write_sensitivity(job.run_dir, job.sensitivity_of)
+        analysed = True
+    return analysed
 
 
 def _limit_threads() -> None:

@@ -15,7 +15,8 @@ A spec is a TOML file (or a built-in preset, :mod:`infantroll.experiments.preset
     episodes = 2
     # optional: embodiments ("matched" | "grid"), grid_ages, pattern_episodes,
     # single_model_episodes, single_model, single_model_seed,
-    # actions ("deterministic" | "sampled": how pattern episodes choose actions)
+    # actions ("deterministic" | "sampled": how pattern episodes choose actions),
+    # sensitivity (true: each main run also writes analysis/sensitivity.csv)
     # optional tables:
     # [sweep]  body_age, actuation_age, alpha = [...], lr = [...], seeds, preset
     # [env]    task settings for every run (e.g. max_steps); see RollConfig
@@ -304,6 +305,11 @@ class EvaluationPlan:
                              "eval/<embodiment>_sampled/, from which patterns are taken; "
                              "success rates and durations always come from the "
                              "deterministic policy (the paper's).")
+    sensitivity: bool = setting(
+        False, doc="Also re-analyse each main run's pattern episodes under every analysis "
+                   "variant (infantroll.analysis.sensitivity) into analysis/sensitivity.csv, "
+                   "which the report's sensitivity section shows. Off by default: it "
+                   "re-analyses each run about ten times.")
 
     def __post_init__(self) -> None:
         check_fields(self, "evaluation.")
@@ -319,7 +325,10 @@ class EvaluationPlan:
         return max(self.pattern_episodes, self.episodes)
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain TOML-ready dict (``single_model_seed`` left out while None)."""
+        """Plain TOML-ready dict (unset ``single_model_seed`` and ``sensitivity`` omitted).
+
+        Omitted while unset, so the specs of earlier experiment folders still match.
+        """
         out: dict[str, Any] = {"episodes": self.episodes, "embodiments": self.embodiments,
                                "grid_ages": list(self.grid_ages),
                                "pattern_episodes": self.pattern_episodes,
@@ -328,6 +337,8 @@ class EvaluationPlan:
                                "actions": self.actions}
         if self.single_model_seed is not None:
             out["single_model_seed"] = self.single_model_seed
+        if self.sensitivity:
+            out["sensitivity"] = True
         return out
 
 

@@ -24,7 +24,12 @@ from infantroll.rollouts.episode import (
     load_policy,
     run_episode,
 )
-from infantroll.rollouts.records import EvaluationRecord, embodiment_name, save_evaluation
+from infantroll.rollouts.records import (
+    ACTIONS_COLUMN,
+    EvaluationRecord,
+    embodiment_name,
+    save_evaluation,
+)
 from infantroll.train.config import load_config
 from infantroll.train.run import CONFIG_FILE
 
@@ -33,7 +38,7 @@ MODEL_SUCCESS_SHARE = 0.75
 EVAL_DIR = "eval"
 
 
-def _stack(traces: list[EpisodeTrace]) -> EvaluationRecord:
+def _stack(traces: list[EpisodeTrace], actions: str) -> EvaluationRecord:
     n, t = len(traces), max(tr.length for tr in traces) + 1
     nu, nsite = traces[0].ctrl.shape[1], traces[0].sites.shape[1]
     rho = np.full((n, t), np.nan)
@@ -51,6 +56,7 @@ def _stack(traces: list[EpisodeTrace]) -> EvaluationRecord:
         "t_success": [tr.first_time(0.95) if tr.success else math.nan for tr in traces],
         "rho_max": [float(np.max(tr.rho)) for tr in traces],
         "return": [tr.episode_return for tr in traces],
+        ACTIONS_COLUMN: actions,
     })
     touch = None
     if traces[0].touch is not None:
@@ -123,7 +129,8 @@ def evaluate(run_dir: Path | str, episodes: int = 40, *, body_age: float | None 
     Ages as in :func:`on_embodiment`. ``actions="sampled"`` draws every action from the
     policy's Gaussian (as the authors' pattern collector did), reseeded per episode so
     that a seed always gives the same episode, and writes ``<embodiment>_sampled/``;
-    the mode is recorded as ``"actions"`` in ``summary.json``.
+    the mode is recorded as ``"actions"`` in ``summary.json`` and in every row of
+    ``episodes.parquet``.
     """
     run_dir = Path(run_dir)
     if int(episodes) != episodes or episodes < 1:
@@ -139,7 +146,7 @@ def evaluate(run_dir: Path | str, episodes: int = 40, *, body_age: float | None 
         traces = [run_episode(env, policy, first_seed + i) for i in range(episodes)]
     finally:
         env.close()
-    record = _stack(traces)
+    record = _stack(traces, actions)
     summary = summarize(record.episodes)
     summary.update(body_age=env_config.body_age, actuation_age=env_config.resolved_actuation_age,
                    trained_body_age=trained.body_age,

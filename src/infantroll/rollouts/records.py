@@ -6,7 +6,11 @@ An evaluation folder ``<run>/eval/<embodiment>/`` holds
     One row per episode: ``episode`` (index), ``seed`` (reset seed), ``success``
     (bool, rho reached 0.95), ``length`` (control steps taken), ``t_side_lying`` and
     ``t_success`` (s from the first observation to the first sample with rho >= 0.5 /
-    >= 0.95, NaN if never), ``rho_max`` and ``return`` (undiscounted reward sum).
+    >= 0.95, NaN if never), ``rho_max`` and ``return`` (undiscounted reward sum), and
+    ``actions`` (``"deterministic"`` or ``"sampled"``: how the policy chose actions).
+    Files written before the ``actions`` column existed load with it filled in from the
+    folder name, as they were written: ``<embodiment>_sampled/`` for sampled actions,
+    deterministic otherwise.
 ``trajectories.npz``
     Time series sampled at 100 Hz, one sample at reset plus one after every control
     step, NaN-padded after each episode's end (sample count ``length + 1``):
@@ -48,6 +52,8 @@ EPISODE_COLUMNS = (
     "rho_max",
     "return",
 )
+#: Column of ``episodes.parquet`` naming the action mode (see the module docstring).
+ACTIONS_COLUMN = "actions"
 
 
 @dataclass(frozen=True)
@@ -131,6 +137,8 @@ def load_evaluation(directory: Path) -> EvaluationRecord:
     except (OSError, ValueError) as err:
         raise ValueError(f"{directory / EPISODES_FILE} is damaged ({type(err).__name__}); "
                          "re-run `infantroll evaluate RUN_DIR` to rewrite it") from None
+    if ACTIONS_COLUMN not in episodes:  # written before the column existed
+        episodes[ACTIONS_COLUMN] = actions_of(directory.name)
     return EvaluationRecord(
         episodes=episodes,
         rho=arrays["rho"],
