@@ -425,11 +425,12 @@ def config(
 
 @app.command()
 @_friendly_errors
-def report(exp_dir: Path = typer.Argument(..., help="An experiment folder.")) -> None:
-    """Write every figure of the paper plus report.md/.html from an experiment's tables."""
-    from infantroll.report import write_report
+def report(folder: Path = typer.Argument(..., help="An experiment folder, or one run "
+                                         "folder (its evaluations and sensitivity).")) -> None:
+    """Write report.md/.html: every paper figure for an experiment, or one run's report."""
+    from infantroll.report import write_folder_report
 
-    console.print(f"wrote {write_report(exp_dir)}")
+    console.print(f"wrote {write_folder_report(folder)}")
 
 
 def main() -> None:

@@ -1,9 +1,13 @@
 import json
+from dataclasses import replace
 
+import pandas as pd
 import pytest
 
-from infantroll.experiments.jobs import expand_jobs, is_done, read_state, run_job
+from infantroll.analysis.synthetic import synthetic_evaluation
+from infantroll.experiments.jobs import _analysis_stage, expand_jobs, is_done, read_state, run_job
 from infantroll.experiments.spec import spec_from_dict
+from infantroll.rollouts.records import save_evaluation
 from infantroll.train.run import checkpoints, read_meta
 
 from .helpers import TINY_EVALUATION, tiny_values
@@ -109,3 +113,33 @@ def test_sampled_actions_add_a_sampled_pattern_evaluation(tmp_path):
     assert jobs[0].fingerprint() != det[0].fingerprint()
     # Deterministic plans keep their old fingerprints (finished experiments stay done).
     assert det[0].evaluations[0].key() == (3.0, 3.0, 3)
+
+
+def test_sensitivity_plans_the_pattern_evaluation_of_main_runs_only(tmp_path):
+    def jobs(**evaluation):
+        spec = tiny_values(evaluation={"episodes": 1, **evaluation}, sweep={"alpha": [0.04]})
+        return expand_jobs(spec_from_dict(spec), tmp_path)
+
+    off, on = jobs(), jobs(sensitivity=True)
+    assert [j.sensitivity_of for j in off] == [None, None, None]
+    assert [j.fingerprint() for j in jobs(sensitivity=False)] == [j.fingerprint() for j in off]
+    assert [j.sensitivity_of for j in on] == ["body3_act3", "body9_act9", None]  # no sweep
+    assert on[0].fingerprint() != off[0].fingerprint()
+    sampled = jobs(sensitivity=True, actions="sampled")
+    assert sampled[0].sensitivity_of == "body3_act3_sampled"  # where the patterns come from
+
+
+def test_the_analysis_stage_writes_the_sensitivity_table_when_asked(tmp_path):
+    spec = spec_from_dict(tiny_values(ages=(9,), evaluation={"episodes": 1,
+                                                             "sensitivity": True}))
+    job = expand_jobs(spec, tmp_path)[0]
+    save_evaluation(job.run_dir / "eval" / "body9_act9", synthetic_evaluation(["A", "B"]), {})
+    table = job.run_dir / "analysis" / "sensitivity.csv"
+    assert _analysis_stage(job, True) and table.is_file()
+    assert set(pd.read_csv(table)["embodiment"]) == {"body9_act9"}
+    assert not _analysis_stage(job, False)  # analysis and table current: nothing to do
+    table.unlink()
+    assert _analysis_stage(job, False) and table.is_file()
+    table.unlink()
+    assert not _analysis_stage(replace(job, sensitivity_of=None), False)
+    assert not table.exists()

@@ -280,3 +280,15 @@ def test_the_schema_module_does_not_import_the_presets():
     imported = [n.module for n in ast.walk(ast.parse(inspect.getsource(schema)))
                 if isinstance(n, ast.ImportFrom)]
     assert "infantroll.experiments.presets" not in imported
+
+
+def test_evaluation_sensitivity_is_off_by_default_and_saved_only_when_on():
+    off = spec_from_dict(tiny_values())
+    assert not off.evaluation.sensitivity
+    assert "sensitivity" not in off.to_dict()["evaluation"]  # earlier folders still match
+    on = spec_from_dict(tiny_values(evaluation={"episodes": 1, "sensitivity": True}))
+    assert on.evaluation.sensitivity and on.to_dict()["evaluation"]["sensitivity"] is True
+    assert spec_from_dict(on.to_dict()) == on
+    with pytest.raises(ValueError, match="^evaluation.sensitivity='yes' is not allowed; "
+                                         "expected true or false$"):
+        spec_from_dict(tiny_values(evaluation={"episodes": 1, "sensitivity": "yes"}))

@@ -1,10 +1,34 @@
-"""Reports: the study report of an experiment folder (``infantroll report EXP_DIR``).
+"""Reports: the study report of an experiment folder, or the report of one run.
 
 :func:`write_report` writes every paper figure (PNG and PDF) plus ``report.md`` and
-``report.html`` into ``EXP_DIR/report/``. (``infantroll.report.demo`` holds the
-separate ``infantroll demo`` report.)
+``report.html`` into ``EXP_DIR/report/``; :func:`write_run_report` writes a run's
+evaluations and sensitivity figure into ``RUN_DIR/report/``; :func:`write_folder_report`
+(``infantroll report FOLDER``) picks the one that fits the folder.
+(``infantroll.report.demo`` holds the separate ``infantroll demo`` report.)
 """
 
+from pathlib import Path
+
+from infantroll.experiments.jobs import SPEC_FILE
+from infantroll.report.run import RUN_MARKERS, is_run_folder, write_run_report
 from infantroll.report.study import build_report, write_report
 
-__all__ = ["build_report", "write_report"]
+__all__ = ["build_report", "write_folder_report", "write_report", "write_run_report"]
+
+
+def write_folder_report(folder: Path | str) -> Path:
+    """The study report of an experiment folder, else the run report of a run folder.
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``folder`` is neither; the message says what each would hold.
+    """
+    folder = Path(folder)
+    if (folder / SPEC_FILE).is_file():
+        return write_report(folder)
+    if is_run_folder(folder):
+        return write_run_report(folder)
+    raise FileNotFoundError(f"{folder} is neither an experiment folder (no {SPEC_FILE}; run "
+                            "`infantroll experiment run SPEC --out DIR`) nor a run folder "
+                            f"(none of {', '.join(RUN_MARKERS)}; run `infantroll train`)")

@@ -29,11 +29,11 @@ from infantroll.figures.exploration import (
 )
 from infantroll.figures.paper import infant_groups, paper_figures
 from infantroll.figures.patterns import jsd_intervals
-from infantroll.figures.sensitivity import sensitivity_figure
 from infantroll.figures.statistics import main_conditions
 from infantroll.figures.style import save_figure
 from infantroll.report.claims import PAPER_TR_VELOCITY, findings, matched_jsd, pct
 from infantroll.report.document import Bullets, Document, Heading, Image, Links, Paragraph
+from infantroll.report.sensitivity import sensitivity_section
 
 REPORT_DIR = "report"
 FIGURES_DIR = "figures"
@@ -273,25 +273,9 @@ def _sensitivity(doc: Document, exp_dir: Path, out: Path) -> list[Path]:
     from infantroll.analysis.sensitivity import SENSITIVITY_FILE
 
     paths = sorted((exp_dir / "runs").glob(f"*/analysis/{SENSITIVITY_FILE}"))
-    doc.add(Heading("Sensitivity of the pattern conclusions"))
-    if not paths:
-        doc.add(Paragraph("No sensitivity tables: run `infantroll analyze RUN --sensitivity` "
-                          "on the runs of interest, then rebuild the report."))
-        return []
-    table = pd.concat([pd.read_csv(p).assign(run=p.parent.parent.name) for p in paths],
-                      ignore_index=True)
-    key = "sensitivity"
-    written = save_figure(sensitivity_figure(table), out / FIGURES_DIR / key)
-    doc.add(Image(f"{FIGURES_DIR}/{key}.png", "JSD against K16 older infants under each "
-                  "analysis variant (one setting changed from the default per row), "
-                  "with 95 % bootstrap bars."))
-    movement = table[table["kind"] == "movement"]
-    doc.table(("run", "embodiment", "variant", "rolls (A-F)", "other", "undetermined",
-               "JSD K16 older"),
-              [(r.run, r.embodiment, r.variant, f"{r.n_rolls} ({int(r.n_a_to_f)})",
-                pct(r.share_other), pct(r.share_undetermined), _num(r.jsd_K16_older, ".3f"))
-               for r in movement.itertuples()])
-    return written
+    return sensitivity_section(doc, paths, out, "set `sensitivity = true` in the spec's "
+                               "[evaluation], or run `infantroll analyze RUN --sensitivity` "
+                               "on the runs of interest, then rebuild the report.")
 
 
 def _switch_panels(doc: Document, tables: Tables, out: Path) -> list[Path]:
