@@ -1,9 +1,12 @@
 import re
 
+import pandas as pd
 import pytest
 
+from infantroll.experiments.spec import spec_from_dict
 from infantroll.report import write_report
-from infantroll.report.study import preset_caveat
+from infantroll.report.document import Document
+from infantroll.report.study import _overview, preset_caveat
 
 
 @pytest.fixture(scope="module")
@@ -62,3 +65,14 @@ def test_a_report_off_the_papers_ppo_settings_says_so():
     assert text.startswith("Not the paper's training set-up: runs used the PPO preset(s) fast.")
     assert "lowers a success rate" in text
     assert "lowers" not in preset_caveat({"another"})
+
+
+def test_the_overview_names_the_single_model_or_says_there_is_none(report):
+    md = (report / "report.md").read_text()
+    assert "single model (Fig. 6): age9 seed 0 with 60 episodes" in md
+    spec = spec_from_dict({"name": "plain", "seeds": 1, "conditions": [{"body_age": 9}]})
+    doc = Document("plain")
+    _overview(doc, spec, {"runs": pd.DataFrame({"status": ["done"]})})
+    text = doc.markdown()
+    assert "no single-model evaluation (Fig. 6)" in text
+    assert "seed None" not in text and "with 0 episodes" not in text

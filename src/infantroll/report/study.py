@@ -70,9 +70,8 @@ def _overview(doc: Document, spec: ExperimentSpec, tables: Tables) -> None:
         f"budget: {spec.timesteps:,} timesteps per run; presets: "
         f"{', '.join(sorted({c.preset for c in spec.all_conditions()}))}",
         f"evaluation: {_plural(plan.episodes, 'episode')} per model and embodiment "
-        f"({plan.embodiments}); pattern episodes {plan.analysed_episodes}; single model "
-        f"{plan.single_model or '-'} seed {plan.single_model_seed} with "
-        f"{plan.single_model_episodes} episodes",
+        f"({plan.embodiments}); pattern episodes {plan.analysed_episodes}; "
+        + _single_model(spec),
         f"actions: success rates and durations from the deterministic policy; pattern "
         f"episodes {plan.actions}",
         f"runs: {int((runs['status'] == 'done').sum())} of {len(runs)} done, "
@@ -81,6 +80,15 @@ def _overview(doc: Document, spec: ExperimentSpec, tables: Tables) -> None:
     caveat = preset_caveat({c.preset for c in spec.all_conditions()})
     if caveat:
         doc.add(Paragraph(caveat))
+
+
+def _single_model(spec: ExperimentSpec) -> str:
+    chosen = spec.single_model_run()
+    if chosen is None:
+        return "no single-model evaluation (Fig. 6)"
+    condition, seed = chosen
+    return (f"single model (Fig. 6): {condition} seed {seed} with "
+            f"{_plural(spec.evaluation.single_model_episodes, 'episode')}")
 
 
 def preset_caveat(presets: set[str]) -> str | None:
