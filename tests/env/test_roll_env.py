@@ -11,6 +11,15 @@ import infantroll  # noqa: F401  (registers the env)
 from infantroll.body.pose import posture_quat
 from infantroll.env import ENV_ID, RollEnv
 
+#: The checkers' advice that the paper's spaces do not follow, on purpose: the action
+#: space is the actuators' asymmetric force range (gymnasium and SB3 advise [-1, 1]) and
+#: the observations are unbounded (gymnasium advises finite bounds). Messages start with
+#: gymnasium's coloured "WARN:" prefix, hence the leading ".*".
+CHECKER_ADVICE = (
+    r".*recommend (you to )?us(e|ing) a symmetric and normalized",
+    r".*A Box observation space (minimum|maximum) value is -?infinity",
+)
+
 
 @pytest.fixture(scope="module")
 def env():
@@ -24,11 +33,11 @@ def env():
 def test_env_checkers_pass(body_age, actuation_age, start):
     made = gym.make(ENV_ID, body_age=body_age, actuation_age=actuation_age, start=start)
     with warnings.catch_warnings():
-        # The checkers advise [-1, 1] actions and finite bounds; the paper's action space
-        # is the asymmetric force range and its observations are unbounded.
-        warnings.simplefilter("ignore", UserWarning)
+        warnings.simplefilter("error", UserWarning)  # any other finding fails the test
+        for advice in CHECKER_ADVICE:
+            warnings.filterwarnings("ignore", message=advice, category=UserWarning)
         gym_check_env(made.unwrapped, skip_render_check=True)
-        sb3_check_env(made.unwrapped, warn=False)
+        sb3_check_env(made.unwrapped, warn=True)
     made.close()
 
 
