@@ -1,4 +1,5 @@
 import pandas as pd
+import pytest
 from rich.console import Console
 
 from infantroll.experiments import load_tables, run_experiment
@@ -8,6 +9,7 @@ from infantroll.report.study import write_report
 from .helpers import TINY_BUDGET, write_spec
 
 
+@pytest.mark.slow
 def test_exploration_study_runs_and_reports_every_method(tmp_path):
     values = exploration_quick_values()
     values.update(TINY_BUDGET)

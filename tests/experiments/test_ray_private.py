@@ -95,6 +95,7 @@ SERVE = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow
 def test_a_local_ray_instance_listens_on_loopback_only(tmp_path):
     token = tmp_path / "token"
     token.write_text(secrets.token_hex(32))  # a private token: ~/.ray stays untouched

@@ -33,6 +33,7 @@ def local_quick(tmp_path_factory):
     return run_experiment(spec, folder / "exp", backend="local", workers=2, console=quiet())
 
 
+@pytest.mark.slow
 def test_quick_preset_runs_end_to_end_locally(local_quick):
     tables = load_tables(local_quick)
     runs = tables["runs"]
@@ -49,6 +50,7 @@ def test_quick_preset_runs_end_to_end_locally(local_quick):
     assert (local_quick / "experiment.toml").is_file()
 
 
+@pytest.mark.slow
 def test_report_from_real_tables(local_quick):
     out = write_report(local_quick)
     for name in ("report.md", "report.html"):
@@ -60,6 +62,7 @@ def test_report_from_real_tables(local_quick):
     assert "classified rolls" in md and "Timing tuples (IL, IA, CA, CL)" in md
 
 
+@pytest.mark.slow
 def test_rerun_skips_finished_jobs(local_quick):
     before = {j: read_state_file(local_quick, j) for j in QUICK_JOBS}
     run_experiment(local_quick / "experiment.toml", local_quick, backend="local",
@@ -130,6 +133,7 @@ def _stop(head, log, previous_token):
         os.environ["RAY_AUTH_TOKEN_PATH"] = previous_token
 
 
+@pytest.mark.slow
 def test_ray_backend_gives_the_same_tables_as_local(local_quick, ray_address, tmp_path):
     spec = write_spec(tmp_path / "quick.toml", shrunk_quick())
     exp = run_experiment(spec, tmp_path / "exp", backend="ray", address=ray_address,
@@ -140,6 +144,7 @@ def test_ray_backend_gives_the_same_tables_as_local(local_quick, ray_address, tm
         pd.testing.assert_frame_equal(ray_tables[name], local_tables[name], obj=name)
 
 
+@pytest.mark.slow
 def test_killed_runner_resumes_without_redoing_finished_jobs(tmp_path):
     spec = write_spec(tmp_path / "tiny.toml", tiny_values(ages=(3, 6, 9)))
     exp = tmp_path / "exp"

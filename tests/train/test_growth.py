@@ -61,6 +61,7 @@ def test_set_ages_takes_effect_at_the_next_reset_with_identical_spaces():
 
 
 @pytest.mark.parametrize("vec_env", ["batched", "dummy"])
+@pytest.mark.slow
 def test_growth_run_logs_every_episode_age_and_resumes_at_the_right_age(tmp_path, vec_env):
     growth = GrowthConfig(body_from=3, body_to=9, until_timesteps=1024, step_months=1.0)
     cfg = make_config(9, steps=1536, checkpoint_every=768,

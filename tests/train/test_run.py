@@ -87,6 +87,7 @@ def test_corrupt_checkpoints_are_a_clear_error(tmp_path):
         resume(run, progress=False)
 
 
+@pytest.mark.slow
 def test_resume_after_kill_9_reaches_the_configured_total(tmp_path):
     run = tmp_path / "killed"
     cmd = [sys.executable, "-m", "infantroll", "train", "--steps", "2048",
