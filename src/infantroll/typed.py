@@ -212,9 +212,10 @@ def check_fields(instance: Any, prefix: str = "") -> None:
 
     ``prefix`` (e.g. ``"env."``) makes the error name the dotted key a user types.
     """
-    for name in field_types(type(instance)):
+    cls: type = type(instance)  # type(Any) is type[Any], which mypy cannot hash
+    for name in field_types(cls):
         value = getattr(instance, name)
-        checked = check_value(type(instance), name, value, f"{prefix}{name}")
+        checked = check_value(cls, name, value, f"{prefix}{name}")
         if checked is not value:
             object.__setattr__(instance, name, checked)
 
