@@ -64,7 +64,8 @@ class _Cache:
     """The last few episodes' view data (a replay takes a fraction of a second)."""
 
     def __init__(self, make: Callable[[int], dict[str, Any]], size: int = 16) -> None:
-        self._make, self._size, self._items = make, size, OrderedDict()
+        self._make, self._size = make, size
+        self._items: OrderedDict[int, bytes] = OrderedDict()
         # One computation at a time: a request for an episode being prefetched waits for
         # it instead of computing it twice.
         self._lock = threading.Lock()
@@ -193,7 +194,9 @@ def inspect_run(run_dir: Path | str, *, episodes: Sequence[int] = (),
             return write_view(recording, out, selected, labels)
         server = make_server(recording, selected, labels, host=host, port=port)
         server.start_prefetch()
-        url = f"http://{server.server_address[0]}:{server.server_address[1]}/"
+        bound = server.server_address[0]  # typed str | bytes: socketserver serves AF_UNIX too
+        bound_host = bound.decode() if isinstance(bound, bytes | bytearray) else bound
+        url = f"http://{bound_host}:{server.server_address[1]}/"
         echo(f"inspecting {len(selected)} of {recording.n_episodes} episodes of "
              f"{recording.embodiment} at {url} (Ctrl-C stops)")
         if open_browser:
