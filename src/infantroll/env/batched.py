@@ -149,16 +149,32 @@ class BatchedRollEnv(VecEnv):
 
     def step_wait(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict[str, Any]]]:
         """Step every world; finished episodes are reset, their last observation kept."""
-        cfg, ctrl, worlds = self.config, self._ctrl, self.worlds
+        start_time = self.begin_step()
+        simulate(self.model, self.worlds, self.frame_skip)
+        return self.end_step(start_time)
+
+    def begin_step(self) -> np.ndarray:
+        """Clip the stored actions into every world's controls; the worlds' start times.
+
+        :meth:`step_wait` is ``begin_step``, the physics (``simulate``), ``end_step``; a
+        caller that advances the physics of many envs at once
+        (:class:`~infantroll.env.cohort.CohortWorlds`) calls the two halves itself.
+        """
+        ctrl = self._ctrl
         # As RollEnv.step: float32 actions cast to float64 by maximum/minimum.
         np.maximum(self._actions, self._low, out=ctrl)
         np.minimum(ctrl, self._high, out=ctrl)
-        n = self.num_envs
-        start_time = np.empty(n)
-        for i, data in enumerate(worlds):
+        start_time = np.empty(self.num_envs)
+        for i, data in enumerate(self.worlds):
             data.ctrl[:] = ctrl[i]
             start_time[i] = data.time
-        simulate(self.model, worlds, self.frame_skip)
+        return start_time
+
+    def end_step(self, start_time: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict[str, Any]]]:
+        """Observe, reward and reset after the physics of a step (see :meth:`begin_step`)."""
+        cfg, ctrl, worlds = self.config, self._ctrl, self.worlds
+        n = self.num_envs
         self._steps += 1
         effort = np.empty(n)
         diverged = np.empty(n, dtype=bool)

@@ -1,0 +1,195 @@
+"""The rolling worlds of a whole cohort of models, stepped together.
+
+:class:`CohortWorlds` holds ``K`` models' worlds, ``N`` per model (``K x N`` in all), one
+:class:`~infantroll.env.config.RollConfig` per model, so models of different body ages
+share one call. Each model's worlds are a
+:class:`~infantroll.env.batched.BatchedRollEnv`, which computes rewards, terminations,
+resets and observations for all its worlds at once with the shared functions of
+:mod:`infantroll.env.task`; the physics of all ``K x N`` worlds advances in one call that
+spreads the worlds over a pool of threads, each running MuJoCo's ``mj_step`` (which
+releases the GIL) on its share. So model ``k`` sees exactly the observations, rewards and
+episode ends of ``BatchedRollEnv(N, configs[k])`` seeded alike, bit for bit, whatever
+``K`` and the thread count.
+
+Why not ``mujoco.rollout``: it advances many worlds in MuJoCo's native thread pool, but
+it hands back only the ``mjSTATE_FULLPHYSICS`` state and the sensors of each step, not
+``qacc_warmstart`` (the constraint solver's starting point), nor ``xmat`` (the belly
+axes the reward reads). A control step that starts without the previous step's warm
+start converges to a slightly different solution (measured: qpos differs by 3e-8 after
+one step, 1e-6 after 300), so a cohort stepped through it would no longer be its
+preset's learner bit for bit. The thread pool here keeps every ``MjData`` (warm start
+included) and costs the same native ``mj_step`` calls.
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+from infantroll.env.batched import BatchedRollEnv, batched_support
+from infantroll.env.config import RollConfig
+from infantroll.env.task import simulate
+
+
+def default_threads() -> int:
+    """Cores this process may run on (the physics thread pool's default size)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def cohort_env_support(configs: Sequence[RollConfig]) -> str | None:
+    """None if :class:`CohortWorlds` implements every config, else why not (one line)."""
+    for k, config in enumerate(configs):
+        reason = batched_support(config)
+        if reason:
+            return f"model {k}: {reason}"
+    return None
+
+
+class CohortWorlds:
+    """``K`` models x ``N`` rolling worlds, stepped in one call.
+
+    Interface (a GPU implementation offers the same; arrays may then be torch tensors,
+    and callers use ``torch.as_tensor`` / ``np.asarray`` on what they get):
+
+    ``CohortWorlds(configs, n_envs, *, threads=None)``
+        ``configs``: one :class:`RollConfig` per model (``K = len(configs)``; body ages
+        may differ, observation and action sizes may not); ``n_envs``: worlds per model
+        (``N``); ``threads``: physics threads (default: the usable cores).
+    ``num_models``, ``num_envs``, ``observation_space``, ``action_space``
+        ``K``, ``N`` and one world's spaces (the same for every model).
+    ``seed(seeds)``
+        One seed (or None) per model: model ``k``'s world ``i`` is reset with
+        ``seeds[k] + i`` at the next :meth:`reset`, as SB3 seeds a ``VecEnv``.
+    ``reset() -> obs``
+        Reset every world; ``obs`` is ``(K, N, obs_dim)`` float32.
+    ``step(actions) -> (obs, rewards, dones, infos)``
+        ``actions`` ``(K, N, nu)``; ``obs`` ``(K, N, obs_dim)`` float32, ``rewards``
+        ``(K, N)`` float32, ``dones`` ``(K, N)`` bool, ``infos[k][i]`` a dict. SB3
+        ``VecEnv`` auto-reset: a finished world is reset at once and ``obs`` holds its
+        new episode's first observation; its info holds ``terminal_observation``,
+        ``episode`` (``r``, ``l``, ``t``), ``episode_stats``, ``is_success``,
+        ``diverged``, ``TimeLimit.truncated``, ``body_age`` and ``actuation_age``
+        (empty dict while an episode runs).
+    ``get_state() -> dict`` / ``set_state(state)``
+        Everything an exact continuation needs (numpy arrays, numbers, strings):
+        ``{"n_models": K, "envs": [BatchedRollEnv.get_state() of each model]}``.
+    ``envs``
+        The ``K`` :class:`BatchedRollEnv` (SB3 ``VecEnv``); model ``k``'s one is what
+        its SB3 ``PPO`` object is built on.
+    ``close()``
+        Stop the thread pool.
+    """
+
+    def __init__(self, configs: Sequence[RollConfig], n_envs: int, *,
+                 threads: int | None = None) -> None:
+        configs = list(configs)
+        if not configs:
+            raise ValueError("configs is empty; expected one RollConfig per model")
+        reason = cohort_env_support(configs)
+        if reason:
+            raise ValueError(reason)
+        self.envs = [BatchedRollEnv(n_envs, c) for c in configs]
+        first = self.envs[0]
+        for k, env in enumerate(self.envs[1:], 1):
+            if env.observation_space.shape != first.observation_space.shape \
+                    or env.action_space.shape != first.action_space.shape:
+                raise ValueError(f"model {k} has observations {env.observation_space.shape}"
+                                 f" and actions {env.action_space.shape}; model 0 has "
+                                 f"{first.observation_space.shape} and "
+                                 f"{first.action_space.shape}")
+        self.num_models = len(self.envs)
+        self.num_envs = int(n_envs)
+        self.observation_space: gym.spaces.Box = first.observation_space
+        self.action_space: gym.spaces.Box = first.action_space
+        threads = default_threads() if threads is None else int(threads)
+        if threads < 1:
+            raise ValueError(f"threads={threads!r} is not allowed; expected an integer >= 1")
+        self.threads = min(threads, self.num_models * self.num_envs)
+        self._plan = self._partition()
+        self._pool = ThreadPoolExecutor(self.threads) if self.threads > 1 else None
+
+    def _partition(self) -> list[list[tuple[mujoco.MjModel, list[mujoco.MjData], int]]]:
+        """Each thread's share: (its own copy of a model, that model's worlds, skip).
+
+        ``simulate`` switches the sensors off and on in the model it steps, so every
+        thread needs its own copy of each model it touches (thread 0 uses the original).
+        """
+        worlds = [(k, i) for k in range(self.num_models) for i in range(self.num_envs)]
+        bounds = np.linspace(0, len(worlds), self.threads + 1).round().astype(int)
+        plan = []
+        for t in range(self.threads):
+            share: dict[int, list[mujoco.MjData]] = {}
+            for k, i in worlds[bounds[t]: bounds[t + 1]]:
+                share.setdefault(k, []).append(self.envs[k].worlds[i])
+            plan.append([(self.envs[k].model if t == 0 else copy.copy(self.envs[k].model),
+                          data, self.envs[k].frame_skip) for k, data in share.items()])
+        return plan
+
+    @staticmethod
+    def _advance(share: list[tuple[mujoco.MjModel, list[mujoco.MjData], int]]) -> None:
+        for model, worlds, skip in share:
+            simulate(model, worlds, skip)
+
+    # -- interface -----------------------------------------------------------------------
+    def seed(self, seeds: Sequence[int | None]) -> None:
+        """Model ``k``'s world ``i`` resets with ``seeds[k] + i`` at the next :meth:`reset`."""
+        if len(seeds) != self.num_models:
+            raise ValueError(f"{len(seeds)} seeds for {self.num_models} models")
+        for env, seed in zip(self.envs, seeds, strict=True):
+            env.seed(seed)
+
+    def reset(self) -> np.ndarray:
+        """Reset every world; observations ``(K, N, obs_dim)`` float32."""
+        return np.stack([env.reset() for env in self.envs])
+
+    def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                          list[list[dict[str, Any]]]]:
+        """One control step of every world (see the class docstring)."""
+        actions = np.asarray(actions, dtype=np.float32)
+        expected = (self.num_models, self.num_envs, *self.action_space.shape)
+        if actions.shape != expected:
+            raise ValueError(f"actions have shape {actions.shape}; expected {expected}")
+        starts = []
+        for env, act in zip(self.envs, actions, strict=True):
+            env.step_async(act)
+            starts.append(env.begin_step())
+        if self._pool is None:
+            self._advance(self._plan[0])
+        else:
+            list(self._pool.map(self._advance, self._plan))
+        results = [env.end_step(start) for env, start in zip(self.envs, starts, strict=True)]
+        obs = np.stack([r[0] for r in results])
+        rewards = np.stack([r[1] for r in results])
+        dones = np.stack([r[2] for r in results])
+        return obs, rewards, dones, [r[3] for r in results]
+
+    def get_state(self) -> dict[str, Any]:
+        """Every model's worlds' state (see :meth:`BatchedRollEnv.get_state`)."""
+        return {"n_models": self.num_models, "envs": [env.get_state() for env in self.envs]}
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Restore :meth:`get_state`."""
+        if int(state["n_models"]) != self.num_models:
+            raise ValueError(f"state has {int(state['n_models'])} models; these worlds have "
+                             f"{self.num_models}")
+        for env, saved in zip(self.envs, state["envs"], strict=True):
+            env.set_state(saved)
+        self._plan = self._partition()  # a state of other ages rebuilt a model
+
+    def close(self) -> None:
+        """Stop the physics threads."""
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
+        for env in self.envs:
+            env.close()

@@ -1,0 +1,85 @@
+"""CohortWorlds: each model's worlds are exactly a BatchedRollEnv of its config, seeded alike."""
+
+import numpy as np
+import pytest
+
+from infantroll.env.batched import BatchedRollEnv
+from infantroll.env.cohort import CohortWorlds
+from infantroll.env.config import RollConfig
+
+# Two body ages in one cohort; short episodes so that resets happen within the test.
+CONFIGS = [RollConfig(body_age=9.0, max_steps=12), RollConfig(body_age=3.0, max_steps=9)]
+SEEDS = [4, 11]
+
+
+def _actions(rng, k, n, nu):
+    return rng.uniform(-1.2, 1.2, (k, n, nu)).astype(np.float32)
+
+
+def _assert_infos_equal(got, want):
+    assert got.keys() == want.keys()
+    for key in got:
+        if key == "episode":  # the wall-clock time differs
+            assert {k: v for k, v in got[key].items() if k != "t"} == \
+                {k: v for k, v in want[key].items() if k != "t"}
+        elif isinstance(got[key], np.ndarray):
+            np.testing.assert_array_equal(got[key], want[key])
+        else:
+            assert got[key] == want[key], key
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_each_model_steps_as_its_own_batched_env_bit_for_bit(threads):
+    worlds = CohortWorlds(CONFIGS, 3, threads=threads)
+    alone = [BatchedRollEnv(3, c) for c in CONFIGS]
+    worlds.seed(SEEDS)
+    for env, seed in zip(alone, SEEDS, strict=True):
+        env.seed(seed)
+    obs = worlds.reset()
+    assert obs.shape == (2, 3, worlds.observation_space.shape[0]) and obs.dtype == np.float32
+    for k, env in enumerate(alone):
+        np.testing.assert_array_equal(obs[k], env.reset())
+    rng = np.random.default_rng(0)
+    ends = 0
+    for _ in range(25):
+        actions = _actions(rng, 2, 3, worlds.action_space.shape[0])
+        obs, rewards, dones, infos = worlds.step(actions)
+        assert rewards.shape == dones.shape == (2, 3)
+        for k, env in enumerate(alone):
+            o, r, d, i = env.step(actions[k])
+            np.testing.assert_array_equal(obs[k], o)
+            np.testing.assert_array_equal(rewards[k], r)
+            np.testing.assert_array_equal(dones[k], d)
+            for got, want in zip(infos[k], i, strict=True):
+                _assert_infos_equal(got, want)
+        ends += int(dones.sum())
+    assert ends >= 6  # both models' episodes ended and were reset at least once
+    worlds.close()
+
+
+def test_state_round_trip_continues_exactly():
+    worlds = CohortWorlds(CONFIGS, 2, threads=2)
+    worlds.seed(SEEDS)
+    worlds.reset()
+    rng = np.random.default_rng(1)
+    nu = worlds.action_space.shape[0]
+    for _ in range(7):
+        worlds.step(_actions(rng, 2, 2, nu))
+    state = worlds.get_state()
+    later = [_actions(rng, 2, 2, nu) for _ in range(8)]
+    want = [worlds.step(a)[:3] for a in later]
+    other = CohortWorlds(CONFIGS, 2, threads=1)
+    other.set_state(state)
+    for a, (obs, rewards, dones) in zip(later, want, strict=True):
+        got = other.step(a)
+        np.testing.assert_array_equal(got[0], obs)
+        np.testing.assert_array_equal(got[1], rewards)
+        np.testing.assert_array_equal(got[2], dones)
+
+
+def test_bad_input_is_refused_in_one_line():
+    with pytest.raises(ValueError, match="touch"):
+        CohortWorlds([RollConfig(touch="segments")], 1)
+    worlds = CohortWorlds(CONFIGS[:1], 1, threads=1)
+    with pytest.raises(ValueError, match="expected"):
+        worlds.step(np.zeros((2, 1, worlds.action_space.shape[0])))
