@@ -1,0 +1,866 @@
+"""Cohort training: K PPO models learn in lockstep in one process, each its preset's learner.
+
+A cohort is ``K`` run configurations that share every PPO setting and the budget (they
+differ in seed, and may differ in the task, e.g. the body age). Each model keeps what a
+plain run has: its own policy and value networks, Adam state, rollout buffer, RNG
+streams, seed and run folder (``config.toml``, ``progress.csv`` with the same columns,
+checkpoints, ``meta.json``, ``model.zip``). What is batched:
+
+* the physics of all ``K x N`` worlds: one :class:`~infantroll.env.cohort.CohortWorlds`
+  step per control step (a thread pool of native ``mj_step`` calls);
+* the policy passes: the ``K`` networks are stacked tensors, one batched matmul per
+  layer for all models (:class:`StackedPolicy`), forward and backward;
+* the update: per-model minibatches are gathered into ``(K, batch, ...)`` tensors and one
+  loss of all models is differentiated; advantage normalisation, the losses, gradient
+  clipping (each model's own norm), Adam (:class:`StackedAdam`, per-model step counts) and
+  SB3's KL early stop act per model. A model whose stop fired is masked (no gradient, no
+  Adam step, no further minibatch permutations) while the others finish the update.
+
+Per model, the random streams are the ones a plain run draws from, each in its own
+generator: the policy is initialised by the model's own SB3 ``PPO`` object (built by
+:func:`infantroll.train.run.make_agent`, which seeds everything with the model's seed),
+actions are sampled from a ``torch.Generator`` that continues torch's global stream from
+there, minibatch permutations come from a ``numpy.random.RandomState`` seeded as SB3
+seeds numpy's global one, and world ``i`` is reset with ``seed + i``. So with ``K = 1`` the
+rollout (actions, observations, rewards) is a plain run's bit for bit, and the weights
+after an update equal its weights up to float rounding in the batched matmuls' backward
+and the gradient norm (``tests/train/test_cohort.py``; ``docs/cohort.md``).
+
+Checkpoints are plain ones: each model's ``step_<t>.zip`` is its SB3 ``PPO`` object with
+the model's weights and Adam state put back, and its state files hold its worlds, its
+generators (in the fields where a plain run keeps torch's and numpy's global states)
+and its episode counters. A cohort checkpoint at step ``t`` is the set of its members'
+step-``t`` checkpoints; :func:`resume_cohort` continues from the newest step that every
+member has complete, and ``infantroll train --resume DIR/seed<N>`` continues one member
+alone, exactly, as a plain run.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import random
+import time
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from infantroll.atomic import atomic_write_bytes
+from infantroll.train.config import TrainConfig, load_config
+
+#: Run folders of a cohort: ``DIR/seed<N>``.
+MEMBER_DIR = "seed{seed}"
+
+
+class CohortError(ValueError):
+    """A cohort cannot be trained as asked (members differ, folders missing, ...)."""
+
+
+# -- what the cohort path implements ---------------------------------------------------
+def cohort_support(configs: Sequence[TrainConfig]) -> str | None:
+    """None if :func:`train_cohort` implements these configs together, else why not.
+
+    Implemented: plain SB3 ``MlpPolicy`` PPO (white Gaussian noise, no gSDE, no RND, no
+    growth) on the batched env, every PPO setting and the budget the same for all models.
+    """
+    from infantroll.env.cohort import cohort_env_support
+
+    if not configs:
+        return "the cohort is empty"
+    first = configs[0]
+    for k, c in enumerate(configs):
+        p = c.ppo
+        unsupported = [name for name, on in (
+            ("growth", c.growth.enabled), ("coloured noise", p.coloured_noise),
+            ("gSDE (ppo.use_sde)", p.use_sde), ("ppo.intrinsic", p.intrinsic != "none"),
+            ("ppo.vec_env='dummy'", p.vec_env != "batched"),
+            ("ppo.device other than cpu", p.device != "cpu")) if on]
+        if unsupported:
+            return f"model {k} (seed {c.seed}) uses {', '.join(unsupported)}"
+        if p != first.ppo or c.preset != first.preset:
+            return f"model {k} (seed {c.seed}) has other PPO settings than model 0"
+        if (c.total_timesteps, c.checkpoint_every) != (first.total_timesteps,
+                                                       first.checkpoint_every):
+            return f"model {k} (seed {c.seed}) has another budget or checkpoint interval"
+    seeds = [c.seed for c in configs]
+    if len(set(seeds)) != len(seeds):
+        return f"seeds {seeds} repeat"
+    return cohort_env_support([c.env for c in configs])
+
+
+# -- the K networks as stacked tensors --------------------------------------------------
+def _linear(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor) -> torch.Tensor:
+    """``F.linear`` of every model at once: ``x (K, B, in)``, ``weight (K, out, in)``."""
+    if weight.shape[1] == 1:
+        # A one-output layer: torch runs F.linear as a matrix-vector product, whose
+        # numbers this form of bmm gives (baddbmm's differ in the last bit).
+        return torch.bmm(weight, x.transpose(1, 2)).transpose(1, 2) + bias.unsqueeze(1)
+    return torch.baddbmm(bias.unsqueeze(1), x, weight.transpose(1, 2))
+
+
+#: log(sqrt(2 pi)) and 0.5 + 0.5 log(2 pi), as torch's Normal computes them.
+_LOG_SQRT_2PI = math.log(math.sqrt(2 * math.pi))
+_ENTROPY_CONST = 0.5 + 0.5 * math.log(2 * math.pi)
+
+
+class StackedPolicy:
+    """The weights of ``K`` SB3 ``MlpPolicy`` networks as ``(K, ...)`` tensors.
+
+    ``params`` follows ``policy.named_parameters()`` (``names``), which is also the order
+    of SB3's gradient clipping. Every pass computes, per model, the torch kernels SB3's
+    (lean) passes compute, batched over the model axis.
+    """
+
+    def __init__(self, policies: Sequence[Any]) -> None:
+        from infantroll.train.lean import _tanh_mlp, unsupported
+
+        for k, policy in enumerate(policies):
+            why = unsupported(policy)
+            if why:
+                raise CohortError(f"model {k}'s policy is {why}; the cohort trains SB3's "
+                                  "plain MlpPolicy only")
+        self.names = [name for name, _ in policies[0].named_parameters()]
+        self.params = [torch.stack([dict(p.named_parameters())[name].detach()
+                                    for p in policies]).clone().requires_grad_(True)
+                       for name in self.names]
+        index = {name: i for i, name in enumerate(self.names)}
+        first = policies[0]
+
+        def layers(seq: Any, prefix: str) -> list[tuple[int, int]]:
+            found = _tanh_mlp(seq)
+            assert found is not None
+            return [(index[f"{prefix}.{j}.weight"], index[f"{prefix}.{j}.bias"])
+                    for j in range(0, 2 * len(found), 2)]
+
+        self._pi = layers(first.mlp_extractor.policy_net, "mlp_extractor.policy_net")
+        self._vf = layers(first.mlp_extractor.value_net, "mlp_extractor.value_net")
+        self._action = (index["action_net.weight"], index["action_net.bias"])
+        self._value = (index["value_net.weight"], index["value_net.bias"])
+        self._log_std = index["log_std"]
+        self.num_models = len(policies)
+
+    def _latents(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        p = self.params
+        features = obs.float()
+        latent_pi = features
+        for w, b in self._pi:
+            latent_pi = torch.tanh(_linear(latent_pi, p[w], p[b]))
+        latent_vf = features
+        for w, b in self._vf:
+            latent_vf = torch.tanh(_linear(latent_vf, p[w], p[b]))
+        return latent_pi, latent_vf
+
+    def _gaussian(self, latent_pi: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        w, b = self._action
+        mean = _linear(latent_pi, self.params[w], self.params[b])
+        scale = torch.ones_like(mean) * self.params[self._log_std].exp().unsqueeze(1)
+        return mean, scale
+
+    def _values_exact(self, latent_vf: torch.Tensor) -> torch.Tensor:
+        # Per model, as F.linear computes it for any batch size (bmm matches it only for
+        # batches of 8 and more).
+        w, b = self._value
+        return torch.stack([torch.nn.functional.linear(latent_vf[k], self.params[w][k],
+                                                       self.params[b][k])[:, 0]
+                            for k in range(self.num_models)])
+
+    @torch.no_grad()
+    def act(self, obs: torch.Tensor, generators: Sequence[torch.Generator]
+            ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Sampled actions ``(K, N, nu)``, values ``(K, N)``, log-probabilities ``(K, N)``.
+
+        Model ``k``'s standard-normal draw comes from ``generators[k]``, as SB3's rollout
+        draws it from torch's global generator.
+        """
+        latent_pi, latent_vf = self._latents(obs)
+        values = self._values_exact(latent_vf)
+        mean, scale = self._gaussian(latent_pi)
+        eps = torch.stack([torch.empty(mean.shape[1:], dtype=mean.dtype).normal_(generator=g)
+                           for g in generators])
+        actions = mean + eps * scale
+        return actions, values, self._log_prob(actions, mean, scale)
+
+    @torch.no_grad()
+    def value_of(self, k: int, obs: torch.Tensor) -> torch.Tensor:
+        """Model ``k``'s values of ``obs (B, obs_dim)``, ``(B, 1)``, through ``F.linear``."""
+        p, linear = self.params, torch.nn.functional.linear
+        latent = obs.float()
+        for w, b in self._vf:
+            latent = torch.tanh(linear(latent, p[w][k], p[b][k]))
+        w, b = self._value
+        return linear(latent, p[w][k], p[b][k])
+
+    @torch.no_grad()
+    def values(self, obs: torch.Tensor) -> torch.Tensor:
+        """State values ``(K, N)`` (SB3's ``predict_values``)."""
+        return self._values_exact(self._latents(obs)[1])
+
+    @staticmethod
+    def _log_prob(actions: torch.Tensor, mean: torch.Tensor,
+                  scale: torch.Tensor) -> torch.Tensor:
+        var = scale**2
+        log_scale = scale.log()
+        per_dim = -((actions - mean) ** 2) / (2 * var) - log_scale - _LOG_SQRT_2PI
+        return per_dim.sum(dim=-1)
+
+    def evaluate(self, obs: torch.Tensor, actions: torch.Tensor
+                 ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """SB3's ``evaluate_actions`` of every model: values, log-probs, entropies ``(K, B)``."""
+        latent_pi, latent_vf = self._latents(obs)
+        mean, scale = self._gaussian(latent_pi)
+        log_prob = self._log_prob(actions, mean, scale)
+        w, b = self._value
+        values = _linear(latent_vf, self.params[w], self.params[b])[..., 0]
+        entropy = (_ENTROPY_CONST + torch.log(scale)).sum(dim=-1)
+        return values, log_prob, entropy
+
+    def clip_grad_norm_(self, max_norm: float) -> torch.Tensor:
+        """``torch.nn.utils.clip_grad_norm_`` of each model's own gradients; the norms."""
+        k = self.num_models
+        grads = [p.grad for p in self.params]
+        norms = torch.stack([torch.linalg.vector_norm(g.reshape(k, -1), 2, dim=1)
+                             for g in grads], dim=1)
+        total = torch.linalg.vector_norm(norms, 2, dim=1)
+        coef = torch.clamp(max_norm / (total + 1e-6), max=1.0)
+        for g in grads:
+            g.mul_(coef.view(k, *([1] * (g.dim() - 1))))
+        return total
+
+    def copy_into(self, k: int, policy: Any) -> None:
+        """Write model ``k``'s weights into an SB3 policy of the same architecture."""
+        with torch.no_grad():
+            named = dict(policy.named_parameters())
+            for name, p in zip(self.names, self.params, strict=True):
+                named[name].copy_(p[k])
+
+
+@dataclass
+class StackedAdam:
+    """``K`` independent ``torch.optim.Adam`` (no weight decay, no amsgrad) on stacked params.
+
+    Per element it computes what torch's single-tensor Adam computes (``lerp_``,
+    ``mul_().addcmul_()``, ``sqrt() / bias_correction2_sqrt + eps``, ``addcdiv_``), with
+    each model's own step count and learning rate; a masked model's weights, moments and
+    step count stay as they were. torch's fused CPU kernel (``ppo.fused_adam``) is the same
+    algorithm with fused multiply-adds, so its roundings differ.
+    """
+
+    params: list[torch.Tensor]
+    betas: tuple[float, float] = (0.9, 0.999)
+    eps: float = 1e-5
+    steps: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    exp_avg: list[torch.Tensor] = field(default_factory=list)
+    exp_avg_sq: list[torch.Tensor] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        k = self.params[0].shape[0]
+        if not len(self.steps):
+            self.steps = np.zeros(k, dtype=np.int64)
+        if not self.exp_avg:
+            self.exp_avg = [torch.zeros_like(p, memory_format=torch.preserve_format)
+                            for p in self.params]
+            self.exp_avg_sq = [torch.zeros_like(p, memory_format=torch.preserve_format)
+                               for p in self.params]
+
+    def zero_grad(self) -> None:
+        """Drop every gradient (``set_to_none``, as torch's optimizers do)."""
+        for p in self.params:
+            p.grad = None
+
+    @torch.no_grad()
+    def step(self, lrs: Sequence[float], active: np.ndarray) -> None:
+        """One Adam step of the models where ``active`` is True (``lrs``: one per model)."""
+        active = np.asarray(active, dtype=bool)
+        if not active.any():
+            return
+        self.steps[active] += 1
+        idx = np.flatnonzero(active)
+        beta1, beta2 = self.betas
+        step_size, bc2_sqrt = [], []
+        for k in idx:
+            step = float(self.steps[k])
+            step_size.append(lrs[k] / (1 - beta1**step))
+            bc2_sqrt.append((1 - beta2**step) ** 0.5)  # as torch: ** 0.5, not sqrt
+        uniform = len(set(step_size)) == 1 and len(set(bc2_sqrt)) == 1
+        every = bool(active.all())
+        rows = torch.as_tensor(idx)
+        for p, m, v in zip(self.params, self.exp_avg, self.exp_avg_sq, strict=True):
+            grad = p.grad
+            if every:
+                pp, mm, vv, gg = p, m, v, grad
+            else:
+                pp, mm, vv, gg = p[rows], m[rows], v[rows], grad[rows]
+            mm.lerp_(gg, 1 - beta1)
+            vv.mul_(beta2).addcmul_(gg, gg, value=1 - beta2)
+            shape = (len(idx), *([1] * (p.dim() - 1)))
+            if uniform:
+                denom = (vv.sqrt() / bc2_sqrt[0]).add_(self.eps)
+                pp.addcdiv_(mm, denom, value=-step_size[0])
+            else:
+                denom = (vv.sqrt() / torch.tensor(bc2_sqrt, dtype=p.dtype).view(shape)
+                         ).add_(self.eps)
+                # addcdiv_'s order of operations: param + (value * t1) / t2
+                pp.add_(torch.tensor([-s for s in step_size], dtype=p.dtype).view(shape)
+                        * mm / denom)
+            if not every:
+                p[rows] = pp
+                m[rows] = mm
+                v[rows] = vv
+
+    def load_from(self, k: int, optimizer: torch.optim.Optimizer,
+                  params: Sequence[torch.nn.Parameter]) -> None:
+        """Take model ``k``'s state from a torch Adam over ``params`` (in ``self.params`` order)."""
+        steps = set()
+        with torch.no_grad():
+            for j, p in enumerate(params):
+                state = optimizer.state.get(p, {})
+                if not state:
+                    steps.add(0)
+                    continue
+                steps.add(int(float(state["step"])))
+                self.exp_avg[j][k] = state["exp_avg"]
+                self.exp_avg_sq[j][k] = state["exp_avg_sq"]
+        if len(steps) != 1:
+            raise CohortError(f"model {k}'s Adam state has differing step counts {steps}")
+        self.steps[k] = steps.pop()
+
+    def store_into(self, k: int, optimizer: torch.optim.Optimizer,
+                   params: Sequence[torch.nn.Parameter]) -> None:
+        """Put model ``k``'s state into a torch Adam over ``params`` (for saving)."""
+        if self.steps[k] == 0:
+            return
+        for j, p in enumerate(params):
+            step_dtype = torch.float32
+            optimizer.state[p] = {
+                "step": torch.tensor(float(self.steps[k]), dtype=step_dtype),
+                "exp_avg": self.exp_avg[j][k].detach().clone(),
+                "exp_avg_sq": self.exp_avg_sq[j][k].detach().clone()}
+
+
+# -- one member of the cohort ---------------------------------------------------------------
+@dataclass
+class Member:
+    """What the cohort keeps per model besides its stacked weights and Adam state."""
+
+    config: TrainConfig
+    run_dir: Path
+    agent: Any  # its SB3 PPO object: initial weights, saving, loading
+    torch_rng: torch.Generator
+    numpy_rng: np.random.RandomState
+    log: Any
+    metrics: Any
+    bar: Any
+    meta: dict[str, Any]
+    num_timesteps: int = 0
+    n_updates: int = 0
+    last_obs: Any = None  # (N, obs_dim): where the next rollout starts
+    last_starts: Any = None  # (N,) bool: whether each world's episode starts there
+
+
+def _numpy_state(rs: np.random.RandomState) -> dict[str, Any]:
+    name, keys, pos, has_gauss, gauss = rs.get_state()
+    return {"name": name, "keys": keys, "pos": int(pos), "has_gauss": int(has_gauss),
+            "gauss": float(gauss)}
+
+
+def _rng_of(member: Member) -> dict[str, Any]:
+    """The member's generators in :func:`infantroll.train.state.rng_state`'s format."""
+    version, internal, gauss_next = random.getstate()
+    return {"torch": member.torch_rng.get_state().numpy().copy(),
+            "numpy": _numpy_state(member.numpy_rng),
+            "python": {"version": version, "internal": np.array(internal, dtype=np.int64),
+                       "gauss_next": gauss_next}}
+
+
+def _generators_from(torch_state: Any, numpy_state: Any) -> tuple[torch.Generator,
+                                                                  np.random.RandomState]:
+    gen = torch.Generator()
+    gen.set_state(torch.as_tensor(np.asarray(torch_state, dtype=np.uint8)))
+    rs = np.random.RandomState()
+    if isinstance(numpy_state, dict):
+        n = numpy_state
+        numpy_state = (n["name"], np.asarray(n["keys"], dtype=np.uint32), n["pos"],
+                       n["has_gauss"], n["gauss"])
+    rs.set_state(numpy_state)
+    return gen, rs
+
+
+# -- the trainer ----------------------------------------------------------------------------
+class CohortTrainer:
+    """``K`` PPO learners in lockstep (see the module docstring).
+
+    ``CohortTrainer(members_configs, run_dirs, worlds=None)`` builds (or, for run folders
+    with checkpoints, loads) every member; :meth:`learn` trains all to the budget and
+    writes their run folders. ``worlds`` may be any object with
+    :class:`~infantroll.env.cohort.CohortWorlds`' interface whose ``envs[k]`` is an SB3
+    ``VecEnv`` for model ``k``'s PPO object.
+    """
+
+    def __init__(self, configs: Sequence[TrainConfig], run_dirs: Sequence[Path], *,
+                 trust: bool = True, progress: bool = False, worlds: Any = None,
+                 threads: int | None = None) -> None:
+        from infantroll.env.cohort import CohortWorlds
+
+        reason = cohort_support(configs)
+        if reason:
+            raise CohortError(reason)
+        self.configs = list(configs)
+        self.ppo = self.configs[0].ppo
+        self.total_timesteps = self.configs[0].total_timesteps
+        torch.set_num_threads(self.ppo.torch_threads)
+        n = self.ppo.n_envs
+        self.worlds = worlds if worlds is not None else CohortWorlds(
+            [c.env for c in self.configs], n, threads=threads)
+        self.k = len(self.configs)
+        self.progress = progress
+        self.members: list[Member] = []
+        self.start = self._build_members([Path(d) for d in run_dirs], trust=trust)
+        policies = [m.agent.policy for m in self.members]
+        self.policy = StackedPolicy(policies)
+        optimizer = policies[0].optimizer
+        group = optimizer.param_groups[0]
+        if group.get("weight_decay", 0) or group.get("amsgrad", False):
+            raise CohortError("the cohort's Adam has no weight decay or amsgrad")
+        self.adam = StackedAdam(self.policy.params, betas=tuple(group["betas"]),
+                                eps=float(group["eps"]))
+        for k, m in enumerate(policies):
+            named = dict(m.named_parameters())
+            self.adam.load_from(k, m.optimizer, [named[name] for name in self.policy.names])
+        space = self.worlds.action_space
+        self._low, self._high = space.low, space.high
+        self._check_rollout_pass()
+
+    # -- members ---------------------------------------------------------------------------
+    def _build_members(self, run_dirs: list[Path], *, trust: bool) -> int:
+        from infantroll.train import run
+        from infantroll.train import state as exact
+        from infantroll.train.callbacks import EpisodeMetricsCallback
+        from infantroll.train.progress import ProgressLog, TrainingProgressBar
+
+        starts = []
+        common = _common_checkpoint(run_dirs)
+        for k, (config, run_dir) in enumerate(zip(self.configs, run_dirs, strict=True)):
+            env = self.worlds.envs[k]
+            meta = run.read_meta(run_dir)
+            checkpoint = None
+            if common is not None:
+                checkpoint = run_dir / run.CHECKPOINT_DIR / f"step_{common:09d}.zip"
+                if not trust:
+                    run.check_trusted(run_dir, checkpoint, meta)
+                agent = run.agent_class(config).load(checkpoint, env=env, device="cpu")
+                if not exact.has_state(checkpoint.with_suffix("")):
+                    raise CohortError(f"{checkpoint} has no resume state; continue it with "
+                                      f"`infantroll train --resume {run_dir}`")
+                saved = exact.load_state(checkpoint.with_suffix(""))
+                gen, rs = _generators_from(saved["rng"]["torch"], saved["rng"]["numpy"])
+            else:
+                agent = run.make_agent(config, env)
+                # make_agent seeded torch's and numpy's global generators with the seed
+                # and drew the initial weights: the model's streams continue from here.
+                gen, rs = _generators_from(torch.get_rng_state().numpy(),
+                                           np.random.get_state())
+            start = int(agent.num_timesteps)
+            log = ProgressLog.load(run_dir / run.PROGRESS_FILE, up_to=start)
+            bar = TrainingProgressBar(config.total_timesteps, start, enabled=False)
+            metrics = EpisodeMetricsCallback(log, bar, n_envs=config.ppo.n_envs)
+            from stable_baselines3.common.logger import Logger
+
+            agent.set_logger(Logger(folder=None, output_formats=[]))
+            metrics.init_callback(agent)
+            member = Member(config, run_dir, agent, gen, rs, log, metrics, bar, meta,
+                            num_timesteps=start, n_updates=int(agent._n_updates))
+            if checkpoint is not None:
+                exact.set_vec_env_state(env, saved["vec_env"])
+                metrics.set_state(saved["metrics"])
+                member.last_obs = np.asarray(saved["last_obs"], dtype=np.float32).copy()
+                member.last_starts = np.asarray(saved["last_episode_starts"]).copy()
+            meta.update(status="running", started=meta.get("started", run._now()))
+            meta.setdefault("resumed_at", [])
+            if start:
+                meta["resumed_at"].append({"timesteps": start, "time": run._now(),
+                                           "exact": True, "checkpoint": checkpoint.name})
+            meta["cohort"] = {"size": self.k, "index": k,
+                              "seeds": [c.seed for c in self.configs]}
+            run._write_meta(run_dir, meta)
+            self.members.append(member)
+            starts.append(start)
+        if len(set(starts)) != 1:
+            raise CohortError(f"members start at different timesteps {starts}")
+        return starts[0]
+
+    def _check_rollout_pass(self) -> None:
+        """Warn if the stacked rollout pass differs from SB3's own in this torch version."""
+        from infantroll.train.run import policy_kwargs
+
+        rng = torch.get_rng_state()
+        try:
+            obs = torch.randn((self.k, self.ppo.n_envs, *self.worlds.observation_space.shape),
+                              generator=torch.Generator().manual_seed(0))
+            gens = [torch.Generator().manual_seed(k) for k in range(self.k)]
+            got = self.policy.act(obs, gens)
+            same = True
+            for k, m in enumerate(self.members):
+                policy = type(m.agent.policy)(m.agent.observation_space, m.agent.action_space,
+                                              lambda _: 0.0, **policy_kwargs(m.config))
+                self.policy.copy_into(k, policy)
+                torch.manual_seed(k)
+                with torch.no_grad():
+                    want = policy(obs[k])
+                same &= all(torch.equal(a[k], b.reshape(a[k].shape))
+                            for a, b in zip(got, want, strict=True))
+        finally:
+            torch.set_rng_state(rng)
+        if not same:
+            warnings.warn("infantroll.train.cohort: the stacked rollout pass differs from "
+                          "SB3's in the last bits with this torch version; every model is "
+                          "still its preset's learner, equal to a plain run only up to "
+                          "rounding", stacklevel=3)
+
+    # -- rollouts --------------------------------------------------------------------------
+    def _collect(self, obs: np.ndarray, starts: np.ndarray) -> tuple[dict[str, np.ndarray],
+                                                                     np.ndarray, np.ndarray]:
+        p, k, n = self.ppo, self.k, self.ppo.n_envs
+        dim = obs.shape[-1]
+        nu = self._low.shape[0]
+        buf = {"obs": np.zeros((p.n_steps, k, n, dim), np.float32),
+               "actions": np.zeros((p.n_steps, k, n, nu), np.float32),
+               "rewards": np.zeros((p.n_steps, k, n), np.float32),
+               "starts": np.zeros((p.n_steps, k, n), np.float32),
+               "values": np.zeros((p.n_steps, k, n), np.float32),
+               "log_probs": np.zeros((p.n_steps, k, n), np.float32)}
+        gens = [m.torch_rng for m in self.members]
+        for step in range(p.n_steps):
+            actions, values, log_probs = self.policy.act(torch.as_tensor(obs), gens)
+            actions = actions.numpy()
+            clipped = np.clip(actions, self._low, self._high)
+            new_obs, rewards, dones, infos = self.worlds.step(clipped)
+            new_obs, rewards = np.asarray(new_obs), np.array(rewards, dtype=np.float32)
+            dones = np.asarray(dones)
+            for j, m in enumerate(self.members):
+                m.num_timesteps += n
+                m.agent.num_timesteps = m.num_timesteps
+                m.metrics.update_locals({"infos": infos[j], "dones": dones[j]})
+                m.metrics.on_step()
+            self._bootstrap_timeouts(rewards, dones, infos)
+            buf["obs"][step] = obs
+            buf["actions"][step] = actions
+            buf["rewards"][step] = rewards
+            buf["starts"][step] = starts
+            buf["values"][step] = values.numpy()
+            buf["log_probs"][step] = log_probs.numpy()
+            obs, starts = new_obs, dones
+            if self._bar is not None:
+                self._bar.update(sum(m.num_timesteps for m in self.members),
+                                 float("nan"))
+        last_values = self.policy.values(torch.as_tensor(obs)).numpy()
+        advantages = self._gae(buf, last_values, dones)
+        buf["advantages"] = advantages
+        buf["returns"] = advantages + buf["values"]
+        for m in self.members:
+            m.metrics.on_rollout_end()
+        return buf, obs, starts
+
+    def _bootstrap_timeouts(self, rewards: np.ndarray, dones: np.ndarray,
+                            infos: list[list[dict[str, Any]]]) -> None:
+        # SB3: a truncated episode's reward gets gamma * V(terminal observation).
+        for k, i in zip(*np.nonzero(dones), strict=True):
+            info = infos[k][i]
+            if info.get("terminal_observation") is None or \
+                    not info.get("TimeLimit.truncated", False):
+                continue
+            terminal = torch.as_tensor(np.asarray(info["terminal_observation"])).reshape(1, -1)
+            value = self.policy.value_of(int(k), terminal)[0]
+            rewards[k, i] += self.ppo.gamma * value
+
+    def _gae(self, buf: dict[str, np.ndarray], last_values: np.ndarray,
+             dones: np.ndarray) -> np.ndarray:
+        # SB3's RolloutBuffer.compute_returns_and_advantage, on (K, N) arrays per step.
+        gamma, lam = self.ppo.gamma, self.ppo.gae_lambda
+        advantages = np.zeros_like(buf["rewards"])
+        last = 0
+        steps = buf["rewards"].shape[0]
+        for step in reversed(range(steps)):
+            if step == steps - 1:
+                non_terminal = 1.0 - dones.astype(np.float32)
+                next_values = last_values
+            else:
+                non_terminal = 1.0 - buf["starts"][step + 1]
+                next_values = buf["values"][step + 1]
+            delta = buf["rewards"][step] + gamma * next_values * non_terminal \
+                - buf["values"][step]
+            last = delta + gamma * lam * non_terminal * last
+            advantages[step] = last
+        return advantages
+
+    # -- the update -------------------------------------------------------------------------
+    def _schedules(self) -> tuple[list[float], float]:
+        """Each model's learning rate and the clip range of this update (SB3's schedules)."""
+        progress = [1.0 - float(m.num_timesteps) / float(self.total_timesteps)
+                    for m in self.members]
+        lrs = [m.agent.lr_schedule(r) for m, r in zip(self.members, progress, strict=True)]
+        clip = {m.agent.clip_range(r) for m, r in zip(self.members, progress, strict=True)}
+        if len(clip) != 1:
+            raise CohortError(f"members have different clip ranges {sorted(clip)}")
+        for m, lr, r in zip(self.members, lrs, progress, strict=True):
+            m.agent._current_progress_remaining = r
+            for group in m.agent.policy.optimizer.param_groups:
+                group["lr"] = lr
+        return lrs, clip.pop()
+
+    def _update(self, buf: dict[str, np.ndarray]) -> None:
+        p, k = self.ppo, self.k
+        lrs, clip_range = self._schedules()
+
+        def flat(name: str) -> torch.Tensor:
+            # SB3's swap_and_flatten, per model: (steps, K, N, ...) -> (K, N * steps, ...)
+            arr = buf[name]
+            arr = np.moveaxis(arr, 0, 2)
+            return torch.as_tensor(arr.reshape(k, -1, *arr.shape[3:]).copy())
+
+        data = {name: flat(name) for name in ("obs", "actions", "log_probs",
+                                              "advantages", "returns")}
+        size = data["obs"].shape[1]
+        rows = torch.arange(k).unsqueeze(1)
+        stopped = np.zeros(k, dtype=bool)
+        target = p.target_kl or None
+        for _ in range(p.n_epochs):
+            perms = np.zeros((k, size), dtype=np.int64)
+            for j, m in enumerate(self.members):
+                if not stopped[j]:
+                    perms[j] = m.numpy_rng.permutation(size)
+                    m.n_updates += 1
+            perms_t = torch.as_tensor(perms)
+            for start in range(0, size, p.batch_size):
+                idx = perms_t[:, start: start + p.batch_size]
+                loss, kl = self._losses(data, rows, idx, clip_range)
+                if target is not None:  # SB3: the minibatch that crosses it is not applied
+                    stopped |= ~stopped & (kl > 1.5 * target)
+                active = ~stopped
+                if not active.any():
+                    break
+                self.adam.zero_grad()
+                (loss * torch.as_tensor(active, dtype=loss.dtype)).sum().backward()
+                self.policy.clip_grad_norm_(p.max_grad_norm)
+                self.adam.step(lrs, active)
+            if stopped.all():
+                break
+        for m in self.members:
+            m.agent._n_updates = m.n_updates
+
+    def _losses(self, data: dict[str, torch.Tensor], rows: torch.Tensor, idx: torch.Tensor,
+                clip_range: float) -> tuple[torch.Tensor, np.ndarray]:
+        """Each model's PPO loss ``(K,)`` on its minibatch ``idx`` and its approximate KL."""
+        p = self.ppo
+        values, log_prob, entropy = self.policy.evaluate(data["obs"][rows, idx],
+                                                         data["actions"][rows, idx])
+        adv = data["advantages"][rows, idx]
+        if adv.shape[1] > 1:  # SB3 normalises the advantages per minibatch
+            adv = (adv - adv.mean(dim=1, keepdim=True)) / (adv.std(dim=1, keepdim=True) + 1e-8)
+        old_log_prob = data["log_probs"][rows, idx]
+        ratio = torch.exp(log_prob - old_log_prob)
+        loss_1 = adv * ratio
+        loss_2 = adv * torch.clamp(ratio, 1 - clip_range, 1 + clip_range)
+        policy_loss = -torch.min(loss_1, loss_2).mean(dim=1)
+        value_loss = ((data["returns"][rows, idx] - values) ** 2).mean(dim=1)  # F.mse_loss
+        entropy_loss = -torch.mean(entropy, dim=1)
+        loss = policy_loss + p.ent_coef * entropy_loss + p.vf_coef * value_loss
+        with torch.no_grad():
+            log_ratio = log_prob - old_log_prob
+            kl = torch.mean((torch.exp(log_ratio) - 1) - log_ratio, dim=1).numpy()
+        return loss, kl
+
+    # -- saving -----------------------------------------------------------------------------
+    def _sync_agent(self, k: int) -> Any:
+        m = self.members[k]
+        agent = m.agent
+        self.policy.copy_into(k, agent.policy)
+        named = dict(agent.policy.named_parameters())
+        self.adam.store_into(k, agent.policy.optimizer, [named[n] for n in self.policy.names])
+        agent.num_timesteps = m.num_timesteps
+        agent._n_updates = m.n_updates
+        agent._last_obs = m.last_obs.copy()
+        agent._last_episode_starts = m.last_starts.copy()
+        return agent
+
+    def _checkpoint(self, steps: int) -> None:
+        from infantroll.train import run
+        from infantroll.train import state as exact
+
+        for k, m in enumerate(self.members):
+            agent = self._sync_agent(k)
+            path = m.run_dir / run.CHECKPOINT_DIR / f"step_{steps:09d}.zip"
+            state = {"num_timesteps": int(m.num_timesteps),
+                     "last_obs": m.last_obs.copy(),
+                     "last_episode_starts": m.last_starts.copy(),
+                     "rng": _rng_of(m), "vec_env": exact.vec_env_state(self.worlds.envs[k]),
+                     "metrics": m.metrics.get_state(), "exploration": {}}
+            exact.save_state(path.with_suffix(""), state)
+            payload = run.model_bytes(agent)
+            m.log.save()
+            run._record_hash(m.run_dir, m.meta, path, payload)
+            atomic_write_bytes(path, payload)
+            run._prune_checkpoints(m.run_dir)
+            m.meta["timesteps"] = steps
+            run._write_meta(m.run_dir, m.meta)
+
+    def _finish(self, wall: float, cpu: float) -> None:
+        from infantroll.train import run
+
+        for k, m in enumerate(self.members):
+            payload = run.model_bytes(self._sync_agent(k))
+            run._record_hash(m.run_dir, m.meta, m.run_dir / run.MODEL_FILE, payload)
+            atomic_write_bytes(m.run_dir / run.MODEL_FILE, payload)
+            m.log.save()
+            m.meta.update(status="finished", finished=run._now(),
+                          timesteps=int(m.num_timesteps),
+                          wall_s_last_session=round(time.perf_counter() - wall, 3),
+                          cpu_s_last_session=round(time.process_time() - cpu, 3))
+            run._write_meta(m.run_dir, m.meta)
+
+    # -- the loop ---------------------------------------------------------------------------
+    def learn(self) -> list[Path]:
+        """Train every member to the budget; returns the run folders."""
+        from infantroll.train.progress import TrainingProgressBar
+
+        wall, cpu = time.perf_counter(), time.process_time()
+        if self.start == 0:
+            obs = np.asarray(self.worlds.reset(), dtype=np.float32)
+            starts = np.ones((self.k, self.ppo.n_envs), dtype=bool)
+            for j, m in enumerate(self.members):
+                m.last_obs, m.last_starts = obs[j].copy(), starts[j].copy()
+        else:
+            obs = np.stack([m.last_obs for m in self.members])
+            starts = np.stack([m.last_starts for m in self.members])
+        every = self.configs[0].checkpoint_every
+        next_checkpoint = None
+        bar = TrainingProgressBar(self.k * self.total_timesteps, self.k * self.start,
+                                  enabled=self.progress)
+        self._bar = bar if self.progress else None
+        with bar:
+            while self.members[0].num_timesteps < self.total_timesteps:
+                steps = self.members[0].num_timesteps
+                # As CheckpointCallback: at the start of the rollout after the update
+                # that crossed a multiple of ``checkpoint_every``.
+                if next_checkpoint is None:
+                    next_checkpoint = (steps // every + 1) * every
+                elif steps >= next_checkpoint:
+                    self._checkpoint(steps)
+                    next_checkpoint = (steps // every + 1) * every
+                buf, obs, starts = self._collect(obs, starts)
+                for j, m in enumerate(self.members):
+                    m.last_obs, m.last_starts = obs[j].copy(), starts[j].copy()
+                self._update(buf)
+        self._finish(wall, cpu)
+        return [m.run_dir for m in self.members]
+
+    def close(self) -> None:
+        """Release the worlds' threads."""
+        close = getattr(self.worlds, "close", None)
+        if callable(close):
+            close()
+
+
+# -- entry points --------------------------------------------------------------------------
+def _common_checkpoint(run_dirs: Sequence[Path]) -> int | None:
+    """The newest step at which every member has a complete checkpoint (None: fresh)."""
+    from infantroll.train import run
+    from infantroll.train import state as exact
+
+    sets = []
+    for d in run_dirs:
+        sets.append({s for s, path in run.checkpoints(d)
+                     if run._readable(path) and exact.has_state(path.with_suffix(""))})
+    if not any(sets):
+        return None
+    common = set.intersection(*sets)
+    if not common:
+        raise CohortError("the members share no complete checkpoint; resume each alone "
+                          "with `infantroll train --resume DIR/seed<N>`")
+    return max(common)
+
+
+def cohort_configs(config: TrainConfig, k: int) -> list[TrainConfig]:
+    """``config`` with seeds ``config.seed`` .. ``config.seed + k - 1``."""
+    if int(k) != k or k < 1:
+        raise CohortError(f"--cohort {k!r} is not allowed; expected an integer >= 1")
+    return [replace(config, seed=config.seed + j) for j in range(int(k))]
+
+
+def member_dirs(out: Path, configs: Sequence[TrainConfig]) -> list[Path]:
+    """``out/seed<N>`` of each member."""
+    return [Path(out) / MEMBER_DIR.format(seed=c.seed) for c in configs]
+
+
+def train_cohort(configs: Sequence[TrainConfig], out: Path | str, *, overwrite: bool = False,
+                 progress: bool = True, threads: int | None = None) -> list[Path]:
+    """Train ``configs`` as one cohort into ``out/seed<N>``; returns the run folders.
+
+    Configs the cohort does not implement (:func:`cohort_support`) are trained one after
+    the other by :func:`infantroll.train.run.train`, with a warning saying why. Each run
+    folder's writer lock is held for the whole training.
+    """
+    from infantroll.train import run
+    from infantroll.train.lock import run_lock
+
+    configs = list(configs)
+    dirs = member_dirs(Path(out), configs)
+    reason = cohort_support(configs)
+    if reason:
+        warnings.warn(f"cohort training: {reason}; training each model on its own "
+                      "(same results, slower)", stacklevel=2)
+        return [run.train(c, d, overwrite=overwrite, progress=progress)
+                for c, d in zip(configs, dirs, strict=True)]
+    with contextlib.ExitStack() as stack:
+        for d in dirs:
+            stack.enter_context(run_lock(d))
+        for c, d in zip(configs, dirs, strict=True):
+            run.prepare_run(c, d, overwrite=overwrite)
+        return _run(configs, dirs, progress=progress, trust=True, threads=threads)
+
+
+def resume_cohort(run_dirs: Sequence[Path | str], *, progress: bool = True,
+                  trust: bool = False, threads: int | None = None) -> list[Path]:
+    """Continue an interrupted cohort from the newest checkpoint all members share, exactly."""
+    from infantroll.train import run
+    from infantroll.train.lock import run_lock
+
+    dirs = [Path(d) for d in run_dirs]
+    for d in dirs:
+        if not (d / run.CONFIG_FILE).is_file():
+            raise CohortError(f"{d} is not a run folder (no {run.CONFIG_FILE})")
+    with contextlib.ExitStack() as stack:
+        for d in dirs:
+            stack.enter_context(run_lock(d))
+        configs = [load_config(d / run.CONFIG_FILE) for d in dirs]
+        if all(run.run_status(d).finished for d in dirs):
+            raise CohortError(f"every member of {dirs[0].parent} is already finished")
+        reason = cohort_support(configs)
+        if reason:
+            raise CohortError(f"{reason}; resume each with `infantroll train --resume DIR`")
+        return _run(configs, dirs, progress=progress, trust=trust, threads=threads)
+
+
+def cohort_members(out: Path | str) -> list[Path]:
+    """The member run folders ``out/seed<N>`` of a cohort folder, by seed."""
+    found = [d for d in Path(out).glob("seed*") if (d / "config.toml").is_file()
+             and d.name.removeprefix("seed").isdigit()]
+    if not found:
+        raise CohortError(f"{out} holds no cohort member folders (seed<N>/config.toml)")
+    return sorted(found, key=lambda d: int(d.name.removeprefix("seed")))
+
+
+def _run(configs: list[TrainConfig], dirs: list[Path], *, progress: bool, trust: bool,
+         threads: int | None) -> list[Path]:
+    validate = torch.distributions.Distribution._validate_args
+    torch.distributions.Distribution.set_default_validate_args(False)
+    trainer = CohortTrainer(configs, dirs, trust=trust, progress=progress, threads=threads)
+    try:
+        return trainer.learn()
+    finally:
+        trainer.close()
+        torch.distributions.Distribution.set_default_validate_args(validate)
