@@ -1,0 +1,205 @@
+"""Cohort training: each member is its preset's learner, in a plain run folder, resumable."""
+
+import io
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import zipfile
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+
+from infantroll.train import make_config, train
+from infantroll.train.cohort import (
+    CohortTrainer,
+    StackedAdam,
+    cohort_configs,
+    cohort_support,
+    member_dirs,
+    resume_cohort,
+    train_cohort,
+)
+from infantroll.train.run import checkpoints, prepare_run
+
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
+
+TINY = {"ppo.n_steps": 256, "ppo.batch_size": 128, "ppo.n_epochs": 2, "env.max_steps": 60}
+COHORT = cohort_configs(make_config(9, steps=1024, checkpoint_every=512, seed=5)
+                        .with_overrides(TINY), 2)
+
+
+def _weights(run):
+    with zipfile.ZipFile(run / "model.zip") as archive:
+        return torch.load(io.BytesIO(archive.read("policy.pth")), weights_only=True)
+
+
+def _progress(run):
+    return pd.read_csv(run / "progress.csv").drop(columns=["fps", "wall_s"])
+
+
+def test_stacked_adam_equals_independent_torch_adams_and_masks_models():
+    gen = torch.Generator().manual_seed(0)
+    shapes = [(5, 3), (3,)]
+    start = [[torch.randn(s, generator=gen) for s in shapes] for _ in range(3)]
+    params = [torch.nn.ParameterList([torch.nn.Parameter(t.clone()) for t in m]) for m in start]
+    adams = [torch.optim.Adam(p, lr=lr, eps=1e-5) for p, lr in zip(params, (1e-2, 3e-3, 1e-3),
+                                                                  strict=True)]
+    stacked = [torch.stack([m[j] for m in start]).requires_grad_(True)
+               for j in range(len(shapes))]
+    adam = StackedAdam(stacked, eps=1e-5)
+    masks = [[1, 1, 1], [1, 0, 1], [0, 0, 1], [1, 1, 1]]
+    for mask in masks:
+        grads = [torch.randn((3, *s), generator=gen) for s in shapes]
+        for k in range(3):
+            if mask[k]:
+                for p, g in zip(params[k], grads, strict=True):
+                    p.grad = g[k].clone()
+                adams[k].step()
+        for p, g in zip(stacked, grads, strict=True):
+            p.grad = g.clone()
+        adam.step([1e-2, 3e-3, 1e-3], np.array(mask, dtype=bool))
+    assert list(adam.steps) == [3, 2, 4]
+    for k in range(3):
+        for j in range(len(shapes)):
+            assert torch.equal(stacked[j][k], params[k][j]), (k, j)
+            state = adams[k].state[params[k][j]]
+            assert torch.equal(adam.exp_avg[j][k], state["exp_avg"])
+            assert torch.equal(adam.exp_avg_sq[j][k], state["exp_avg_sq"])
+
+
+def test_one_member_cohort_is_a_plain_paper_run(tmp_path):
+    """K = 1: the rollout is the plain run's bit for bit; the first update's weights agree
+    to float rounding (the stacked matmuls' backward and the gradient norm's reduction
+    order differ from SB3's per-model kernels)."""
+    config = make_config(9, steps=2048, checkpoint_every=10**9, seed=0)
+    plain = train(config, tmp_path / "plain", progress=False)
+    [member] = train_cohort([config], tmp_path / "cohort", progress=False)
+    assert member == tmp_path / "cohort" / "seed0"
+    pd.testing.assert_frame_equal(_progress(member), _progress(plain))
+    ours, theirs = _weights(member), _weights(plain)
+    assert ours.keys() == theirs.keys()
+    for key in ours:
+        scale = float(theirs[key].abs().max())
+        assert torch.allclose(ours[key], theirs[key], rtol=0, atol=2e-6 * max(scale, 1.0)), key
+    start = _initial(config)
+    assert all(not torch.equal(ours[key], start[key]) for key in ours)  # the update moved all
+
+
+def _initial(config):
+    from infantroll.env.batched import BatchedRollEnv
+    from infantroll.train.run import make_agent
+
+    agent = make_agent(config, BatchedRollEnv(1, config.env))
+    return {k: v.detach() for k, v in agent.policy.state_dict().items()}
+
+
+def test_members_learn_as_if_alone_with_per_model_kl_stops(tmp_path):
+    """A member of a cohort of two ends where it would in a cohort of its own, also when
+    the KL early stops of the two fire at different minibatches."""
+    base = make_config(9, preset="fast", steps=512, checkpoint_every=10**9, seed=2) \
+        .with_overrides({"ppo.n_steps": 32, "ppo.batch_size": 64, "ppo.n_epochs": 4,
+                         "ppo.target_kl": 0.005, "env.max_steps": 40})
+    pair = cohort_configs(base, 2)
+    dirs = member_dirs(tmp_path / "pair", pair)
+    for c, d in zip(pair, dirs, strict=True):
+        prepare_run(c, d)
+    trainer = CohortTrainer(pair, dirs)
+    trainer.learn()
+    updates = [m.n_updates for m in trainer.members]
+    assert updates[0] != updates[1] and max(updates) < 2 * 4, updates  # stops fired
+    [alone] = train_cohort([pair[1]], tmp_path / "alone", progress=False)
+    pd.testing.assert_frame_equal(_progress(alone), _progress(dirs[1]))
+    for key, value in _weights(alone).items():
+        assert torch.allclose(value, _weights(dirs[1])[key], rtol=0, atol=1e-6), key
+
+
+# Trains COHORT; right after its first checkpoint it says so and waits to be killed.
+KILLED = textwrap.dedent("""
+    import sys, time
+    from infantroll.train.cohort import CohortTrainer, cohort_configs, train_cohort
+    from infantroll.train.config import load_config
+
+    original = CohortTrainer._checkpoint
+
+    def checkpoint(self, steps):
+        original(self, steps)
+        print("checkpoint", flush=True)
+        time.sleep(120)
+
+    CohortTrainer._checkpoint = checkpoint
+    train_cohort(cohort_configs(load_config(sys.argv[1]), 2), sys.argv[2], progress=False)
+""")
+
+
+@pytest.fixture(scope="module")
+def full(tmp_path_factory):
+    """COHORT trained without interruption."""
+    return train_cohort(COHORT, tmp_path_factory.mktemp("full") / "cohort", progress=False)
+
+
+def test_a_killed_cohort_resumes_to_the_same_weights(full, tmp_path):
+    from infantroll.train import save_config
+
+    save_config(tmp_path / "config.toml", COHORT[0])
+    out = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-c", KILLED, str(tmp_path / "config.toml"),
+                             str(out)], stdout=subprocess.PIPE,
+                            env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
+    try:
+        assert proc.stdout.readline().strip() == b"checkpoint", "no checkpoint was written"
+    finally:
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+    dirs = member_dirs(out, COHORT)
+    assert all([s for s, _ in checkpoints(d)] == [512] for d in dirs)
+    assert not any((d / "model.zip").exists() for d in dirs)
+    resumed = resume_cohort(dirs, progress=False)
+    for ours, theirs in zip(resumed, full, strict=True):
+        a, b = _weights(ours), _weights(theirs)
+        assert all(torch.equal(a[key], b[key]) for key in a)
+        pd.testing.assert_frame_equal(_progress(ours), _progress(theirs))
+        meta = json.loads((ours / "meta.json").read_text())
+        assert meta["status"] == "finished" and meta["resumed_at"][0]["timesteps"] == 512
+
+
+def test_cohort_run_folders_load_and_evaluate_as_plain_runs(full):
+    from stable_baselines3 import PPO
+
+    from infantroll.rollouts.evaluate import evaluate
+    from infantroll.train.config import load_config
+    from infantroll.train.run import load_policy_weights
+
+    run = full[1]
+    assert load_config(run / "config.toml") == COHORT[1]
+    model = PPO.load(run / "model.zip", device="cpu")
+    assert model.num_timesteps == 1024
+    policy = load_policy_weights(COHORT[1], run / "model.zip")
+    obs = torch.zeros((1, *policy.observation_space.shape))
+    with torch.no_grad():
+        assert torch.equal(policy(obs, deterministic=True)[0],
+                           model.policy(obs, deterministic=True)[0])
+    out = evaluate(run, episodes=1)
+    assert (out / "summary.json").is_file()
+    plain_columns = set(_progress(full[0]).columns)
+    assert {"timesteps", "episodes", "recent_success", "recent_rho_max"} <= plain_columns
+
+
+def test_unsupported_settings_train_each_model_alone(tmp_path, monkeypatch):
+    from infantroll.train import cohort, run
+
+    grown = [c.with_overrides({"growth.body_from": 3.0, "growth.body_to": 9.0})
+             for c in COHORT]
+    assert "growth" in cohort_support(grown)
+    assert "PPO settings" in cohort_support([COHORT[0], COHORT[1].with_overrides(
+        {"ppo.learning_rate": 1e-4})])
+    assert "repeat" in cohort_support([COHORT[0], COHORT[0]])
+    calls = []
+    monkeypatch.setattr(run, "train", lambda c, d, **kw: calls.append((c.seed, d)) or d)
+    with pytest.warns(UserWarning, match="growth"):
+        got = cohort.train_cohort(grown, tmp_path, progress=False)
+    assert calls == [(5, tmp_path / "seed5"), (6, tmp_path / "seed6")] and len(got) == 2
