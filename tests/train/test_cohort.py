@@ -203,3 +203,17 @@ def test_unsupported_settings_train_each_model_alone(tmp_path, monkeypatch):
     with pytest.warns(UserWarning, match="growth"):
         got = cohort.train_cohort(grown, tmp_path, progress=False)
     assert calls == [(5, tmp_path / "seed5"), (6, tmp_path / "seed6")] and len(got) == 2
+
+
+def test_cli_cohort_trains_seed_folders(tmp_path):
+    from typer.testing import CliRunner
+
+    from infantroll.cli import app
+
+    args = ["train", "--cohort", "2", "--seed", "3", "--steps", "128", "--set",
+            "ppo.n_steps=128", "--set", "ppo.batch_size=64", "--set", "ppo.n_epochs=1",
+            "--out", str(tmp_path / "c"), "--no-progress"]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
+    assert sorted(p.name for p in (tmp_path / "c").iterdir()) == ["seed3", "seed4"]
+    assert all((tmp_path / "c" / s / "model.zip").is_file() for s in ("seed3", "seed4"))
