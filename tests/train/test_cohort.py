@@ -197,7 +197,8 @@ def test_unsupported_settings_train_each_model_alone(tmp_path, monkeypatch):
     assert "growth" in cohort_support(grown)
     assert "PPO settings" in cohort_support([COHORT[0], COHORT[1].with_overrides(
         {"ppo.learning_rate": 1e-4})])
-    assert "repeat" in cohort_support([COHORT[0], COHORT[0]])
+    with pytest.raises(ValueError, match="repeat"):
+        train_cohort([COHORT[0], COHORT[0]], tmp_path / "same")
     calls = []
     monkeypatch.setattr(run, "train", lambda c, d, **kw: calls.append((c.seed, d)) or d)
     with pytest.warns(UserWarning, match="growth"):

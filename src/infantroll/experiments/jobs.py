@@ -77,6 +77,9 @@ class Job:
     sensitivity_of : str or None
         Embodiment whose pattern episodes are also re-analysed under every analysis
         variant (``analysis/sensitivity.csv``; spec ``evaluation.sensitivity``), or None.
+    cohort : tuple of Job
+        With ``--cohort``: the other members this job (their leader) trains together
+        with its own run (:mod:`infantroll.experiments.cohorts`); empty otherwise.
     """
 
     job_id: str
@@ -88,6 +91,7 @@ class Job:
     config: TrainConfig
     evaluations: tuple[Evaluation, ...]
     sensitivity_of: str | None = None
+    cohort: tuple[Job, ...] = ()
 
     def fingerprint(self) -> str:
         """Hash of what the job computes (not where), to notice a changed spec."""
@@ -229,6 +233,10 @@ def _train_stage(job: Job) -> tuple[str, int]:
     from infantroll.train import RunError, load_config, resume, run_status, train
     from infantroll.train.run import CONFIG_FILE
 
+    if job.cohort:
+        from infantroll.experiments.cohorts import train_cohort_stage
+
+        return train_cohort_stage(job)
     config_path = job.run_dir / CONFIG_FILE
     if not config_path.is_file():
         train(job.config, job.run_dir, progress=False)

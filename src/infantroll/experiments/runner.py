@@ -246,7 +246,8 @@ def _print_failures(console: Console, failures: dict[str, str], exp_dir: Path) -
 def run_experiment(spec: str | Path | ExperimentSpec, out: str | Path, *,
                    backend: str = "local", address: str | None = None,
                    workers: int | None = None, console: Console | None = None,
-                   live: bool | None = None, raise_on_failure: bool = True) -> Path:
+                   live: bool | None = None, raise_on_failure: bool = True,
+                   cohort: int = 0) -> Path:
     """Run every job of an experiment, then aggregate its tables.
 
     Parameters
@@ -272,6 +273,9 @@ def run_experiment(spec: str | Path | ExperimentSpec, out: str | Path, *,
         Live progress bar on/off; None = only on a terminal.
     raise_on_failure : bool
         Raise :class:`ExperimentFailed` (after aggregating) if any job failed.
+    cohort : int
+        Train jobs that share preset and budget in cohorts of up to this many models,
+        one cohort per worker (:mod:`infantroll.experiments.cohorts`); 0: off.
 
     Returns
     -------
@@ -305,10 +309,19 @@ def run_experiment(spec: str | Path | ExperimentSpec, out: str | Path, *,
                 workers = plan.workers
             runner = make_backend(backend, address=address, workers=workers,
                                   blas_threads=plan.blas_threads)
+            rounds = [todo]
+            if cohort:
+                from infantroll.experiments.cohorts import plan_cohorts
+
+                grouped = plan_cohorts(todo, cohort)
+                console.print(grouped.describe(), highlight=False, markup=False,
+                              soft_wrap=True)
+                rounds = [grouped.first, grouped.later]
             try:
                 with ProgressView(len(jobs), len(jobs) - len(todo), console=console,
                                   live=live) as view:
-                    schedule(todo, runner, retries=spec.retries, view=view)
+                    for jobs_now in rounds:  # cohort members after their leaders
+                        schedule(jobs_now, runner, retries=spec.retries, view=view)
             finally:
                 runner.close()
         aggregate(spec, exp_dir, jobs)

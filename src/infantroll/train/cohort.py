@@ -87,9 +87,6 @@ def cohort_support(configs: Sequence[TrainConfig]) -> str | None:
         if (c.total_timesteps, c.checkpoint_every) != (first.total_timesteps,
                                                        first.checkpoint_every):
             return f"model {k} (seed {c.seed}) has another budget or checkpoint interval"
-    seeds = [c.seed for c in configs]
-    if len(set(seeds)) != len(seeds):
-        return f"seeds {seeds} repeat"
     return cohort_env_support([c.env for c in configs])
 
 
@@ -801,14 +798,29 @@ def train_cohort(configs: Sequence[TrainConfig], out: Path | str, *, overwrite: 
     """Train ``configs`` as one cohort into ``out/seed<N>``; returns the run folders.
 
     Configs the cohort does not implement (:func:`cohort_support`) are trained one after
-    the other by :func:`infantroll.train.run.train`, with a warning saying why. Each run
-    folder's writer lock is held for the whole training.
+    the other by :func:`infantroll.train.run.train`, with a warning saying why.
+    """
+    configs = list(configs)
+    seeds = [c.seed for c in configs]
+    if len(set(seeds)) != len(seeds):
+        raise CohortError(f"seeds {seeds} repeat; each member needs its own seed<N> folder")
+    return train_members(configs, member_dirs(Path(out), configs), overwrite=overwrite,
+                         progress=progress, threads=threads)
+
+
+def train_members(configs: Sequence[TrainConfig], run_dirs: Sequence[Path | str], *,
+                  overwrite: bool = False, progress: bool = True,
+                  threads: int | None = None) -> list[Path]:
+    """Train fresh run folders ``run_dirs`` (one per config) as one cohort.
+
+    Each folder's writer lock is held for the whole training. Unsupported configs
+    (:func:`cohort_support`) are trained one after the other by
+    :func:`infantroll.train.run.train`, with a warning saying why.
     """
     from infantroll.train import run
     from infantroll.train.lock import run_lock
 
-    configs = list(configs)
-    dirs = member_dirs(Path(out), configs)
+    configs, dirs = list(configs), [Path(d) for d in run_dirs]
     reason = cohort_support(configs)
     if reason:
         warnings.warn(f"cohort training: {reason}; training each model on its own "
