@@ -2,6 +2,7 @@
 
 import io
 
+import pytest
 from rich.console import Console
 
 from infantroll.experiments import load_tables, run_experiment
@@ -11,6 +12,8 @@ from infantroll.experiments.spec import spec_from_dict
 from infantroll.train.run import read_meta
 
 from .helpers import tiny_values
+
+pytestmark = pytest.mark.slow  # a whole experiment: training, evaluation, analysis
 
 
 def test_jobs_are_grouped_into_cohorts_and_finish(tmp_path):
