@@ -25,6 +25,15 @@ A preset may carry ``:key=value,...`` overrides (any ``infantroll train --set`` 
 
 measures each exploration option (pink noise, the infant schedule, gSDE, RND) as a
 throughput ratio to the same preset without it, all in one run (see ``exploration``).
+    python bench/train.py --cohort [--cohort-sizes paper=16 fast=8] [--cohort-steps 2048]
+
+measures cohort training (``infantroll train --cohort K``, all cores, docs/cohort.md):
+per preset, the timesteps/s of all K models together against two plain runs of the
+preset side by side (one per core, summed), and the machine's physics limit measured in
+the same run (both cores stepping the same K x N worlds through ``CohortWorlds`` with
+recorded controls of an untrained policy, no learning), each figure also as a share
+of that limit. Every figure is the median over ``--repeats``, alternated.
+
 Needs ``taskset`` (util-linux); the machine should be otherwise idle, and timings on a
 shared machine are noisy: compare only numbers from the same run.
 """
@@ -160,6 +169,76 @@ def exploration(presets: list[str], steps: int, repeats: int) -> None:
             print(f"{name:8s} {median:12.0f} {median / base:7.2f}  {runs}")
 
 
+_COHORT_CHILD = """
+import json, sys, tempfile
+from pathlib import Path
+from infantroll.train import make_config
+from infantroll.train.cohort import cohort_configs, train_cohort
+preset, k, steps = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+configs = cohort_configs(make_config(9, preset=preset, steps=steps,
+                                     checkpoint_every=10**9), k)
+with tempfile.TemporaryDirectory() as tmp:
+    runs = train_cohort(configs, tmp, progress=False)
+    meta = json.loads((Path(runs[0]) / "meta.json").read_text())
+print(json.dumps({"fps": k * meta["timesteps"] / meta["wall_s_last_session"],
+                  "cpu": k * meta["timesteps"] / meta["cpu_s_last_session"]}))
+"""
+_PHYSICS_CHILD = """
+import json, sys, time
+import numpy as np
+from infantroll.env.cohort import CohortWorlds
+from infantroll.env.config import RollConfig
+k, n, steps = int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
+worlds = CohortWorlds([RollConfig()] * k, n)
+worlds.seed(list(range(k)))
+worlds.reset()
+space = worlds.action_space
+# An untrained policy's actions: mean ~0 and unit standard deviation, clipped as SB3 does.
+rng = np.random.default_rng(0)
+controls = np.clip(rng.standard_normal((steps, k, n, space.shape[0])), space.low,
+                   space.high).astype(np.float32)
+start, cpu = time.perf_counter(), time.process_time()
+for action in controls:
+    worlds.step(action)
+wall, cpu = time.perf_counter() - start, time.process_time() - cpu
+print(json.dumps({"fps": k * n * steps / wall, "cpu": k * n * steps / cpu}))
+"""
+
+
+def _child(code: str, *args: object) -> tuple[float, float]:
+    result = subprocess.run([sys.executable, "-c", code, *map(str, args)], env=_env(),
+                            capture_output=True, text=True)
+    if result.returncode:
+        raise SystemExit(f"bench child failed:\n{result.stderr[-2000:]}")
+    out = json.loads(result.stdout.strip().splitlines()[-1])
+    return float(out["fps"]), float(out["cpu"])
+
+
+def cohorts(sizes: list[str], steps: int, repeats: int) -> None:
+    """Print each cohort's timesteps/s against two plain runs and the physics limit."""
+    from infantroll.train.config import ppo_preset
+
+    for item in sizes:
+        preset, _, k_text = item.partition("=")
+        k, n = int(k_text), ppo_preset(preset).n_envs
+        rates: dict[str, list[float]] = {"cohort": [], "two": [], "physics": []}
+        for _ in range(repeats):  # alternated, so load changes hit every set-up alike
+            rates["cohort"].append(_child(_COHORT_CHILD, preset, k, steps)[0])
+            rates["two"].append(side_by_side(preset, steps, [0, 1])[0])
+            rates["physics"].append(_child(_PHYSICS_CHILD, k, n, max(steps // 8, 64))[0])
+        med = {name: statistics.median(v) for name, v in rates.items()}
+        print(f"cohort of {k} {preset} ({k} x {n} worlds), {steps} timesteps per model, "
+              f"{repeats} repeats; medians, timesteps/s of all models together")
+        print(f"{'set-up':28s} {'timesteps/s':>12s} {'x two runs':>11s} {'of physics':>11s}"
+              "  all runs")
+        names = {"cohort": f"cohort of {k} {preset}", "two": f"two {preset} side by side",
+                 "physics": "physics limit (both cores)"}
+        for name, values in rates.items():
+            runs = " ".join(f"{v:.0f}" for v in values)
+            print(f"{names[name]:28s} {med[name]:12.0f} {med[name] / med['two']:10.2f}x "
+                  f"{med[name] / med['physics']:10.0%}  {runs}")
+
+
 def _row(name: str, values: list[tuple[float, float]], plain: list[tuple[float, float]],
          width: int) -> str:
     wall = [v[0] for v in values]
@@ -181,9 +260,18 @@ def main() -> None:
                         help="fast runs started together, one per core (0: skip)")
     parser.add_argument("--exploration", action="store_true",
                         help="ratio of each exploration option to its preset without it")
+    parser.add_argument("--cohort", action="store_true",
+                        help="cohort training against two plain runs and the physics limit")
+    parser.add_argument("--cohort-sizes", nargs="+", default=["paper=16", "fast=8"],
+                        help="PRESET=K cohorts to measure")
+    parser.add_argument("--cohort-steps", type=int, default=2048,
+                        help="timesteps per model (and per side-by-side run)")
     args = parser.parse_args()
     if args.exploration:
         exploration(args.presets, args.steps, args.repeats)
+        return
+    if args.cohort:
+        cohorts(args.cohort_sizes, args.cohort_steps, args.repeats)
         return
     variants = ["plain SB3", *args.presets]
     rates: dict[str, list[tuple[float, float]]] = {v: [] for v in variants}
