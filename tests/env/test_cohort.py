@@ -7,7 +7,9 @@ from infantroll.env.batched import BatchedRollEnv
 from infantroll.env.cohort import CohortWorlds
 from infantroll.env.config import RollConfig
 
-# Two body ages in one cohort; short episodes so that resets happen within the test.
+# Two body ages in one cohort; short episodes so that resets happen within the test. With
+# the same task, one step serves all worlds; with another task each env steps its own.
+SAME_TASK = [RollConfig(body_age=9.0, max_steps=12), RollConfig(body_age=3.0, max_steps=12)]
 CONFIGS = [RollConfig(body_age=9.0, max_steps=12), RollConfig(body_age=3.0, max_steps=9)]
 SEEDS = [4, 11]
 
@@ -28,10 +30,12 @@ def _assert_infos_equal(got, want):
             assert got[key] == want[key], key
 
 
-@pytest.mark.parametrize("threads", [1, 2])
-def test_each_model_steps_as_its_own_batched_env_bit_for_bit(threads):
-    worlds = CohortWorlds(CONFIGS, 3, threads=threads)
-    alone = [BatchedRollEnv(3, c) for c in CONFIGS]
+@pytest.mark.parametrize(("configs", "threads"), [(SAME_TASK, 1), (SAME_TASK, 2),
+                                                 (CONFIGS, 2)])
+def test_each_model_steps_as_its_own_batched_env_bit_for_bit(configs, threads):
+    worlds = CohortWorlds(configs, 3, threads=threads)
+    assert (worlds._shared is not None) == (configs is SAME_TASK)
+    alone = [BatchedRollEnv(3, c) for c in configs]
     worlds.seed(SEEDS)
     for env, seed in zip(alone, SEEDS, strict=True):
         env.seed(seed)
@@ -57,8 +61,9 @@ def test_each_model_steps_as_its_own_batched_env_bit_for_bit(threads):
     worlds.close()
 
 
-def test_state_round_trip_continues_exactly():
-    worlds = CohortWorlds(CONFIGS, 2, threads=2)
+@pytest.mark.parametrize("configs", [SAME_TASK, CONFIGS])
+def test_state_round_trip_continues_exactly(configs):
+    worlds = CohortWorlds(configs, 2, threads=2)
     worlds.seed(SEEDS)
     worlds.reset()
     rng = np.random.default_rng(1)
@@ -68,7 +73,7 @@ def test_state_round_trip_continues_exactly():
     state = worlds.get_state()
     later = [_actions(rng, 2, 2, nu) for _ in range(8)]
     want = [worlds.step(a)[:3] for a in later]
-    other = CohortWorlds(CONFIGS, 2, threads=1)
+    other = CohortWorlds(configs, 2, threads=1)
     other.set_state(state)
     for a, (obs, rewards, dones) in zip(later, want, strict=True):
         got = other.step(a)

@@ -190,7 +190,7 @@ class BatchedRollEnv(VecEnv):
         rho = roll_progress(self._sign, pelvis_z, torso_z)[0]
         out = step_outcome(cfg, rho, self._rho, effort, diverged, self._steps)
         reward = out.reward
-        self._rho = rho
+        self._rho[:] = rho  # in place: CohortWorlds holds views of these arrays
         self.divergences += diverged
         self._ep_return += reward
         np.maximum(self._ep_rho_max, rho, out=self._ep_rho_max)

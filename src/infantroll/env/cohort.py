@@ -35,7 +35,11 @@ import numpy as np
 
 from infantroll.env.batched import BatchedRollEnv, batched_support
 from infantroll.env.config import RollConfig
-from infantroll.env.task import simulate
+from infantroll.env.task import roll_progress, simulate, step_outcome
+
+#: The per-world arrays of a BatchedRollEnv that a shared task step updates in place.
+_SHARED = ("_ctrl", "_obs", "_rho", "_steps", "_ep_return", "_ep_rho_max", "_ep_terms",
+           "divergences")
 
 
 def default_threads() -> int:
@@ -116,7 +120,9 @@ class CohortWorlds:
             raise ValueError(f"threads={threads!r} is not allowed; expected an integer >= 1")
         self.threads = min(threads, self.num_models * self.num_envs)
         self._plan = self._partition()
-        self._pool = ThreadPoolExecutor(self.threads) if self.threads > 1 else None
+        # The calling thread steps the first share itself.
+        self._pool = ThreadPoolExecutor(self.threads - 1) if self.threads > 1 else None
+        self._shared = self._share_arrays(configs)
 
     def _partition(self) -> list[list[tuple[mujoco.MjModel, list[mujoco.MjData], int]]]:
         """Each thread's share: (its own copy of a model, that model's worlds, skip).
@@ -140,6 +146,94 @@ class CohortWorlds:
         for model, worlds, skip in share:
             simulate(model, worlds, skip)
 
+    def _physics(self) -> None:
+        if self._pool is None:
+            self._advance(self._plan[0])
+            return
+        others = [self._pool.submit(self._advance, share) for share in self._plan[1:]]
+        self._advance(self._plan[0])
+        for future in others:
+            future.result()
+
+    def _share_arrays(self, configs: list[RollConfig]) -> dict[str, Any] | None:
+        """(K, N) arrays whose rows are every env's own per-world arrays, or None.
+
+        When the models differ only in their ages, one task step computes the rewards,
+        flags and episode sums of all ``K x N`` worlds with the same numpy operations
+        each env would run on its ``N`` (so bit for bit the same numbers); the envs'
+        arrays become views of these, so their resets, ``get_state`` and ``set_state``
+        keep working on them. Otherwise each env steps its own worlds.
+        """
+        neutral = [c.to_dict() | {"body_age": 0.0, "actuation_age": None} for c in configs]
+        if any(n != neutral[0] for n in neutral):
+            return None
+        shared: dict[str, Any] = {}
+        for name in _SHARED:
+            stacked = np.stack([getattr(env, name) for env in self.envs])
+            for k, env in enumerate(self.envs):
+                setattr(env, name, stacked[k])
+            shared[name] = stacked
+        shared["low"] = np.stack([env._low for env in self.envs])[:, None, :]
+        shared["high"] = np.stack([env._high for env in self.envs])[:, None, :]
+        shared["worlds"] = [(env.worlds[i], env.readers[i], env._hip[i], env._chest[i])
+                            for env in self.envs for i in range(self.num_envs)]
+        shared["step_dt"] = np.repeat([env._step_dt for env in self.envs], self.num_envs)
+        return shared
+
+    def _step_shared(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                         list[list[dict[str, Any]]]]:
+        # BatchedRollEnv.begin_step / end_step of every env at once (see _share_arrays).
+        sh, n = self._shared, self.num_envs
+        assert sh is not None
+        ctrl = sh["_ctrl"]
+        np.maximum(actions, sh["low"], out=ctrl)
+        np.minimum(ctrl, sh["high"], out=ctrl)
+        flat_ctrl = ctrl.reshape(-1, ctrl.shape[-1])
+        worlds = sh["worlds"]
+        total = len(worlds)
+        start_time = np.empty(total)
+        for j, (data, _, _, _) in enumerate(worlds):
+            data.ctrl[:] = flat_ctrl[j]
+            start_time[j] = data.time
+        self._physics()
+        steps = sh["_steps"]
+        steps += 1
+        effort, now = np.empty(total), np.empty(total)
+        pelvis_z, torso_z = np.empty(total), np.empty(total)
+        obs = sh["_obs"].reshape(total, -1)
+        for j, (data, reader, hip, chest) in enumerate(worlds):
+            row = flat_ctrl[j]
+            effort[j] = row @ row  # one dot per world, as RollEnv sums it
+            now[j] = data.time
+            pelvis_z[j] = hip[6]
+            torso_z[j] = chest[6]
+            obs[j] = reader.fill(row)
+        # has_diverged for every world
+        diverged = (now < start_time + sh["step_dt"] - 1e-9) | ~np.isfinite(effort)
+        env0 = self.envs[0]
+        rho = roll_progress(env0._sign, pelvis_z, torso_z)[0]
+        flat = {name: sh[name].reshape(total, *sh[name].shape[2:]) for name in _SHARED}
+        out = step_outcome(env0.config, rho, flat["_rho"], effort, diverged,
+                           flat["_steps"])
+        reward = out.reward
+        flat["_rho"][:] = rho
+        flat["divergences"] += diverged
+        flat["_ep_return"] += reward
+        np.maximum(flat["_ep_rho_max"], rho, out=flat["_ep_rho_max"])
+        flat["_ep_terms"] += np.stack([out.success_term, out.progress_term,
+                                       out.effort_term], 1)
+        dones = np.logical_or(out.success, out.truncated)
+        infos: list[list[dict[str, Any]]] = [[{} for _ in range(n)] for _ in self.envs]
+        for j in np.flatnonzero(dones):
+            k, i = divmod(int(j), n)
+            env = self.envs[k]
+            infos[k][i] = env._episode_info(i, bool(out.success[j]), bool(out.truncated[j]),
+                                            bool(diverged[j]))
+            env._reset_world(i, None)
+        shape = (self.num_models, n)
+        return (sh["_obs"].copy(), reward.astype(np.float32).reshape(shape),
+                dones.reshape(shape), infos)
+
     # -- interface -----------------------------------------------------------------------
     def seed(self, seeds: Sequence[int | None]) -> None:
         """Model ``k``'s world ``i`` resets with ``seeds[k] + i`` at the next :meth:`reset`."""
@@ -159,14 +253,13 @@ class CohortWorlds:
         expected = (self.num_models, self.num_envs, *self.action_space.shape)
         if actions.shape != expected:
             raise ValueError(f"actions have shape {actions.shape}; expected {expected}")
+        if self._shared is not None:
+            return self._step_shared(actions)
         starts = []
         for env, act in zip(self.envs, actions, strict=True):
             env.step_async(act)
             starts.append(env.begin_step())
-        if self._pool is None:
-            self._advance(self._plan[0])
-        else:
-            list(self._pool.map(self._advance, self._plan))
+        self._physics()
         results = [env.end_step(start) for env, start in zip(self.envs, starts, strict=True)]
         obs = np.stack([r[0] for r in results])
         rewards = np.stack([r[1] for r in results])
@@ -185,6 +278,10 @@ class CohortWorlds:
         for env, saved in zip(self.envs, state["envs"], strict=True):
             env.set_state(saved)
         self._plan = self._partition()  # a state of other ages rebuilt a model
+        if self._shared is not None:
+            self._shared["worlds"] = [(env.worlds[i], env.readers[i], env._hip[i],
+                                       env._chest[i])
+                                      for env in self.envs for i in range(self.num_envs)]
 
     def close(self) -> None:
         """Stop the physics threads."""
