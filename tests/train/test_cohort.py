@@ -118,17 +118,22 @@ def test_members_learn_as_if_alone_with_per_model_kl_stops(tmp_path):
         assert torch.allclose(value, _weights(dirs[1])[key], rtol=0, atol=1e-6), key
 
 
-# Trains COHORT; right after its first checkpoint it says so and waits to be killed.
+# Trains COHORT (two groups, one thread each); once both groups wrote their first
+# checkpoint it says so and waits to be killed.
 KILLED = textwrap.dedent("""
-    import sys, time
+    import sys, threading, time
     from infantroll.train.cohort import CohortTrainer, cohort_configs, train_cohort
     from infantroll.train.config import load_config
 
     original = CohortTrainer._checkpoint
+    lock, written = threading.Lock(), []
 
     def checkpoint(self, steps):
         original(self, steps)
-        print("checkpoint", flush=True)
+        with lock:
+            written.append(steps)
+            if len(written) == 2:
+                print("checkpoint", flush=True)
         time.sleep(120)
 
     CohortTrainer._checkpoint = checkpoint

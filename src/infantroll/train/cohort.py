@@ -43,6 +43,7 @@ import random
 import time
 import warnings
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -55,6 +56,8 @@ from infantroll.train.config import TrainConfig, load_config
 
 #: Run folders of a cohort: ``DIR/seed<N>``.
 MEMBER_DIR = "seed{seed}"
+#: Stacked groups a cohort is split into, each advanced by its own thread (see ``_run``).
+DEFAULT_GROUPS = 2
 
 
 class CohortError(ValueError):
@@ -400,7 +403,7 @@ class CohortTrainer:
 
     def __init__(self, configs: Sequence[TrainConfig], run_dirs: Sequence[Path], *,
                  trust: bool = True, progress: bool = False, worlds: Any = None,
-                 threads: int | None = None) -> None:
+                 threads: int | None = None, cohort: dict[str, Any] | None = None) -> None:
         from infantroll.env.cohort import CohortWorlds
 
         reason = cohort_support(configs)
@@ -416,6 +419,8 @@ class CohortTrainer:
         self.k = len(self.configs)
         self.progress = progress
         self.members: list[Member] = []
+        self._cohort = cohort or {"seeds": [c.seed for c in self.configs], "groups": 1,
+                                  "group": 0}
         self.start = self._build_members([Path(d) for d in run_dirs], trust=trust)
         policies = [m.agent.policy for m in self.members]
         self.policy = StackedPolicy(policies)
@@ -481,8 +486,8 @@ class CohortTrainer:
             if start:
                 meta["resumed_at"].append({"timesteps": start, "time": run._now(),
                                            "exact": True, "checkpoint": checkpoint.name})
-            meta["cohort"] = {"size": self.k, "index": k,
-                              "seeds": [c.seed for c in self.configs]}
+            meta["cohort"] = {**self._cohort, "size": len(self._cohort["seeds"]),
+                              "group_size": self.k, "index_in_group": k}
             run._write_meta(run_dir, meta)
             self.members.append(member)
             starts.append(start)
@@ -794,7 +799,7 @@ def member_dirs(out: Path, configs: Sequence[TrainConfig]) -> list[Path]:
 
 
 def train_cohort(configs: Sequence[TrainConfig], out: Path | str, *, overwrite: bool = False,
-                 progress: bool = True, threads: int | None = None) -> list[Path]:
+                 progress: bool = True, groups: int | None = None) -> list[Path]:
     """Train ``configs`` as one cohort into ``out/seed<N>``; returns the run folders.
 
     Configs the cohort does not implement (:func:`cohort_support`) are trained one after
@@ -805,12 +810,12 @@ def train_cohort(configs: Sequence[TrainConfig], out: Path | str, *, overwrite: 
     if len(set(seeds)) != len(seeds):
         raise CohortError(f"seeds {seeds} repeat; each member needs its own seed<N> folder")
     return train_members(configs, member_dirs(Path(out), configs), overwrite=overwrite,
-                         progress=progress, threads=threads)
+                         progress=progress, groups=groups)
 
 
 def train_members(configs: Sequence[TrainConfig], run_dirs: Sequence[Path | str], *,
                   overwrite: bool = False, progress: bool = True,
-                  threads: int | None = None) -> list[Path]:
+                  groups: int | None = None) -> list[Path]:
     """Train fresh run folders ``run_dirs`` (one per config) as one cohort.
 
     Each folder's writer lock is held for the whole training. Unsupported configs
@@ -832,11 +837,11 @@ def train_members(configs: Sequence[TrainConfig], run_dirs: Sequence[Path | str]
             stack.enter_context(run_lock(d))
         for c, d in zip(configs, dirs, strict=True):
             run.prepare_run(c, d, overwrite=overwrite)
-        return _run(configs, dirs, progress=progress, trust=True, threads=threads)
+        return _run(configs, dirs, progress=progress, trust=True, groups=groups)
 
 
 def resume_cohort(run_dirs: Sequence[Path | str], *, progress: bool = True,
-                  trust: bool = False, threads: int | None = None) -> list[Path]:
+                  trust: bool = False) -> list[Path]:
     """Continue an interrupted cohort from the newest checkpoint all members share, exactly."""
     from infantroll.train import run
     from infantroll.train.lock import run_lock
@@ -854,7 +859,9 @@ def resume_cohort(run_dirs: Sequence[Path | str], *, progress: bool = True,
         reason = cohort_support(configs)
         if reason:
             raise CohortError(f"{reason}; resume each with `infantroll train --resume DIR`")
-        return _run(configs, dirs, progress=progress, trust=trust, threads=threads)
+        saved = run.read_meta(dirs[0]).get("cohort", {})
+        return _run(configs, dirs, progress=progress, trust=trust,
+                    groups=int(saved.get("groups", DEFAULT_GROUPS)))
 
 
 def cohort_members(out: Path | str) -> list[Path]:
@@ -867,12 +874,36 @@ def cohort_members(out: Path | str) -> list[Path]:
 
 
 def _run(configs: list[TrainConfig], dirs: list[Path], *, progress: bool, trust: bool,
-         threads: int | None) -> list[Path]:
+         groups: int | None) -> list[Path]:
+    """Train the cohort as ``groups`` stacked groups, each in its own thread.
+
+    A model's numbers depend (in the last bits) on how many models share its stacked
+    tensors, never on the others' values, so the grouping is part of the run: fixed by
+    ``groups`` (default :data:`DEFAULT_GROUPS`), recorded in ``meta.json`` and reused on
+    resume, whatever the machine. The groups' threads overlap: MuJoCo's ``mj_step`` and
+    torch's kernels release the GIL.
+    """
+    groups = min(DEFAULT_GROUPS if groups is None else int(groups), len(configs))
+    if groups < 1:
+        raise CohortError(f"groups={groups!r} is not allowed; expected an integer >= 1")
+    bounds = np.linspace(0, len(configs), groups + 1).round().astype(int)
+    info = {"seeds": [c.seed for c in configs], "groups": groups}
     validate = torch.distributions.Distribution._validate_args
     torch.distributions.Distribution.set_default_validate_args(False)
-    trainer = CohortTrainer(configs, dirs, trust=trust, progress=progress, threads=threads)
+    trainers: list[CohortTrainer] = []
     try:
-        return trainer.learn()
+        # Built one after the other: make_agent seeds torch's and numpy's global RNGs.
+        for g in range(groups):
+            part = slice(bounds[g], bounds[g + 1])
+            trainers.append(CohortTrainer(configs[part], dirs[part], trust=trust,
+                                          progress=progress and g == 0, threads=1,
+                                          cohort={**info, "group": g}))
+        if groups == 1:
+            return trainers[0].learn()
+        with ThreadPoolExecutor(groups) as pool:
+            done = list(pool.map(CohortTrainer.learn, trainers))
+        return [d for part in done for d in part]
     finally:
-        trainer.close()
+        for trainer in trainers:
+            trainer.close()
         torch.distributions.Distribution.set_default_validate_args(validate)
