@@ -26,6 +26,7 @@ A preset may carry ``:key=value,...`` overrides (any ``infantroll train --set`` 
 measures each exploration option (pink noise, the infant schedule, gSDE, RND) as a
 throughput ratio to the same preset without it, all in one run (see ``exploration``).
     python bench/train.py --cohort [--cohort-sizes paper=16 fast=8] [--cohort-steps 2048]
+                          [--cohort-groups 1 2]
 
 measures cohort training (``infantroll train --cohort K``, all cores, docs/cohort.md):
 per preset, the timesteps/s of all K models together against two plain runs of the
@@ -174,11 +175,11 @@ import json, sys, tempfile
 from pathlib import Path
 from infantroll.train import make_config
 from infantroll.train.cohort import cohort_configs, train_cohort
-preset, k, steps = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+preset, k, steps, groups = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
 configs = cohort_configs(make_config(9, preset=preset, steps=steps,
                                      checkpoint_every=10**9), k)
 with tempfile.TemporaryDirectory() as tmp:
-    runs = train_cohort(configs, tmp, progress=False)
+    runs = train_cohort(configs, tmp, progress=False, groups=groups)
     meta = json.loads((Path(runs[0]) / "meta.json").read_text())
 print(json.dumps({"fps": k * meta["timesteps"] / meta["wall_s_last_session"],
                   "cpu": k * meta["timesteps"] / meta["cpu_s_last_session"]}))
@@ -214,28 +215,35 @@ def _child(code: str, *args: object) -> tuple[float, float]:
     return float(out["fps"]), float(out["cpu"])
 
 
-def cohorts(sizes: list[str], steps: int, repeats: int) -> None:
-    """Print each cohort's timesteps/s against two plain runs and the physics limit."""
+def cohorts(sizes: list[str], steps: int, repeats: int, groups: list[int]) -> None:
+    """Print each cohort's timesteps/s against two plain runs and the physics limit.
+
+    ``groups``: the cohort is measured split into each of these numbers of stacked
+    groups (one thread each; 1 = one group whose physics alone is threaded).
+    """
     from infantroll.train.config import ppo_preset
 
     for item in sizes:
         preset, _, k_text = item.partition("=")
         k, n = int(k_text), ppo_preset(preset).n_envs
-        rates: dict[str, list[float]] = {"cohort": [], "two": [], "physics": []}
+        rates: dict[str, list[float]] = {f"cohort{g}": [] for g in groups}
+        rates.update(two=[], physics=[])
         for _ in range(repeats):  # alternated, so load changes hit every set-up alike
-            rates["cohort"].append(_child(_COHORT_CHILD, preset, k, steps)[0])
+            for g in groups:
+                rates[f"cohort{g}"].append(_child(_COHORT_CHILD, preset, k, steps, g)[0])
             rates["two"].append(side_by_side(preset, steps, [0, 1])[0])
             rates["physics"].append(_child(_PHYSICS_CHILD, k, n, max(steps // 8, 64))[0])
         med = {name: statistics.median(v) for name, v in rates.items()}
         print(f"cohort of {k} {preset} ({k} x {n} worlds), {steps} timesteps per model, "
               f"{repeats} repeats; medians, timesteps/s of all models together")
-        print(f"{'set-up':28s} {'timesteps/s':>12s} {'x two runs':>11s} {'of physics':>11s}"
+        print(f"{'set-up':32s} {'timesteps/s':>12s} {'x two runs':>11s} {'of physics':>11s}"
               "  all runs")
-        names = {"cohort": f"cohort of {k} {preset}", "two": f"two {preset} side by side",
-                 "physics": "physics limit (both cores)"}
+        names = {f"cohort{g}": f"cohort of {k} {preset}, {g} group{'s' * (g > 1)}"
+                 for g in groups}
+        names.update(two=f"two {preset} side by side", physics="physics limit (both cores)")
         for name, values in rates.items():
             runs = " ".join(f"{v:.0f}" for v in values)
-            print(f"{names[name]:28s} {med[name]:12.0f} {med[name] / med['two']:10.2f}x "
+            print(f"{names[name]:32s} {med[name]:12.0f} {med[name] / med['two']:10.2f}x "
                   f"{med[name] / med['physics']:10.0%}  {runs}")
 
 
@@ -266,12 +274,14 @@ def main() -> None:
                         help="PRESET=K cohorts to measure")
     parser.add_argument("--cohort-steps", type=int, default=2048,
                         help="timesteps per model (and per side-by-side run)")
+    parser.add_argument("--cohort-groups", type=int, nargs="+", default=[1, 2],
+                        help="stacked groups (threads) to split each cohort into")
     args = parser.parse_args()
     if args.exploration:
         exploration(args.presets, args.steps, args.repeats)
         return
     if args.cohort:
-        cohorts(args.cohort_sizes, args.cohort_steps, args.repeats)
+        cohorts(args.cohort_sizes, args.cohort_steps, args.repeats, args.cohort_groups)
         return
     variants = ["plain SB3", *args.presets]
     rates: dict[str, list[tuple[float, float]]] = {v: [] for v in variants}

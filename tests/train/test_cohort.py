@@ -137,14 +137,16 @@ KILLED = textwrap.dedent("""
         time.sleep(120)
 
     CohortTrainer._checkpoint = checkpoint
-    train_cohort(cohort_configs(load_config(sys.argv[1]), 2), sys.argv[2], progress=False)
+    train_cohort(cohort_configs(load_config(sys.argv[1]), 2), sys.argv[2], progress=False,
+                 groups=2)
 """)
 
 
 @pytest.fixture(scope="module")
 def full(tmp_path_factory):
-    """COHORT trained without interruption."""
-    return train_cohort(COHORT, tmp_path_factory.mktemp("full") / "cohort", progress=False)
+    """COHORT trained without interruption, as two stacked groups in two threads."""
+    return train_cohort(COHORT, tmp_path_factory.mktemp("full") / "cohort", progress=False,
+                        groups=2)
 
 
 def test_a_killed_cohort_resumes_to_the_same_weights(full, tmp_path):
@@ -170,6 +172,7 @@ def test_a_killed_cohort_resumes_to_the_same_weights(full, tmp_path):
         pd.testing.assert_frame_equal(_progress(ours), _progress(theirs))
         meta = json.loads((ours / "meta.json").read_text())
         assert meta["status"] == "finished" and meta["resumed_at"][0]["timesteps"] == 512
+        assert meta["cohort"]["groups"] == 2 and meta["cohort"]["seeds"] == [5, 6]
 
 
 def test_cohort_run_folders_load_and_evaluate_as_plain_runs(full):

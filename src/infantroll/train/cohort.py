@@ -57,7 +57,7 @@ from infantroll.train.config import TrainConfig, load_config
 #: Run folders of a cohort: ``DIR/seed<N>``.
 MEMBER_DIR = "seed{seed}"
 #: Stacked groups a cohort is split into, each advanced by its own thread (see ``_run``).
-DEFAULT_GROUPS = 2
+DEFAULT_GROUPS = 1
 
 
 class CohortError(ValueError):
@@ -895,8 +895,10 @@ def _run(configs: list[TrainConfig], dirs: list[Path], *, progress: bool, trust:
         # Built one after the other: make_agent seeds torch's and numpy's global RNGs.
         for g in range(groups):
             part = slice(bounds[g], bounds[g + 1])
+            # One group: its physics alone is threaded; several: one thread per group.
             trainers.append(CohortTrainer(configs[part], dirs[part], trust=trust,
-                                          progress=progress and g == 0, threads=1,
+                                          progress=progress and g == 0,
+                                          threads=None if groups == 1 else 1,
                                           cohort={**info, "group": g}))
         if groups == 1:
             return trainers[0].learn()
