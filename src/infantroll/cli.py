@@ -198,13 +198,22 @@ def train(
     trust: bool = typer.Option(False, help="With --resume: load a checkpoint whose hash is "
                                "not the one meta.json recorded (it is unpickled: only for "
                                "folders you trust)."),
+    cohort: int = typer.Option(0, help="Train seeds SEED..SEED+K-1 together in one process "
+                               "into OUT/seed<N> (docs/cohort.md); with --resume DIR, "
+                               "continue the cohort in DIR. 0: off."),
 ) -> None:
     """Train a PPO policy (the paper's set-up by default)."""
     from infantroll.train import TrainConfig, load_config
+    from infantroll.train import cohort as cohorts
     from infantroll.train import resume as resume_run
     from infantroll.train import train as train_run
 
     overrides = {**settings, **_parse_overrides(set_)}
+    if cohort and resume is not None:
+        done = cohorts.resume_cohort(cohorts.cohort_members(resume), progress=progress,
+                                     trust=trust)
+        console.print(f"resumed and finished {', '.join(map(str, done))}")
+        return
     if resume is not None:
         if out is not None or overwrite:
             raise ValueError("--out and --overwrite do not apply to --resume (it continues "
@@ -216,6 +225,11 @@ def train(
     cfg = (load_config(config) if config else TrainConfig()).with_overrides(overrides)
     target = out or Path("runs") / (f"{cfg.preset}_body{cfg.env.body_age:g}_act"
                                     f"{cfg.env.resolved_actuation_age:g}_seed{cfg.seed}")
+    if cohort:
+        done = cohorts.train_cohort(cohorts.cohort_configs(cfg, cohort), target,
+                                    overwrite=overwrite, progress=progress)
+        console.print(f"finished {', '.join(map(str, done))}")
+        return
     console.print(f"finished {train_run(cfg, target, overwrite=overwrite, progress=progress)}")
 
 
@@ -391,11 +405,14 @@ def _experiment_run_command() -> Callable[..., Any]:
         backend: str = typer.Option(BACKENDS[0], help=f"{' | '.join(BACKENDS)}."),
         address: str | None = typer.Option(None, help="Ray cluster address (ray backend)."),
         workers: int | None = typer.Option(None, help="Parallel jobs (default: cores)."),
+        cohort: int = typer.Option(0, help="Train jobs sharing preset and budget in cohorts "
+                                   "of up to K models, one per worker (docs/cohort.md)."),
     ) -> None:
         """Run every job of an experiment (train, evaluate, analyse), resumably, then aggregate."""
         from infantroll.experiments import run_experiment
 
-        result = run_experiment(spec, out, backend=backend, address=address, workers=workers)
+        result = run_experiment(spec, out, backend=backend, address=address, workers=workers,
+                                cohort=cohort)
         console.print(f"experiment folder: {result}")
 
     return experiment_run
