@@ -210,9 +210,9 @@ def train(
 
     overrides = {**settings, **_parse_overrides(set_)}
     if cohort and resume is not None:
-        done = cohorts.resume_cohort(cohorts.cohort_members(resume), progress=progress,
-                                     trust=trust)
-        console.print(f"resumed and finished {', '.join(map(str, done))}")
+        members = cohorts.resume_cohort(cohorts.cohort_members(resume), progress=progress,
+                                        trust=trust)
+        console.print(f"resumed and finished {', '.join(map(str, members))}")
         return
     if resume is not None:
         if out is not None or overwrite:
@@ -226,9 +226,9 @@ def train(
     target = out or Path("runs") / (f"{cfg.preset}_body{cfg.env.body_age:g}_act"
                                     f"{cfg.env.resolved_actuation_age:g}_seed{cfg.seed}")
     if cohort:
-        done = cohorts.train_cohort(cohorts.cohort_configs(cfg, cohort), target,
-                                    overwrite=overwrite, progress=progress)
-        console.print(f"finished {', '.join(map(str, done))}")
+        members = cohorts.train_cohort(cohorts.cohort_configs(cfg, cohort), target,
+                                       overwrite=overwrite, progress=progress)
+        console.print(f"finished {', '.join(map(str, members))}")
         return
     console.print(f"finished {train_run(cfg, target, overwrite=overwrite, progress=progress)}")
 

@@ -113,8 +113,8 @@ class CohortWorlds:
                                  f"{first.action_space.shape}")
         self.num_models = len(self.envs)
         self.num_envs = int(n_envs)
-        self.observation_space: gym.spaces.Box = first.observation_space
-        self.action_space: gym.spaces.Box = first.action_space
+        self.observation_space: gym.spaces.Box = first.observation_space  # type: ignore[assignment]
+        self.action_space: gym.spaces.Box = first.action_space  # type: ignore[assignment]
         threads = default_threads() if threads is None else int(threads)
         if threads < 1:
             raise ValueError(f"threads={threads!r} is not allowed; expected an integer >= 1")
@@ -224,11 +224,12 @@ class CohortWorlds:
                                        out.effort_term], 1)
         dones = np.logical_or(out.success, out.truncated)
         infos: list[list[dict[str, Any]]] = [[{} for _ in range(n)] for _ in self.envs]
-        for j in np.flatnonzero(dones):
-            k, i = divmod(int(j), n)
+        for world in np.flatnonzero(dones):
+            k, i = divmod(int(world), n)
             env = self.envs[k]
-            infos[k][i] = env._episode_info(i, bool(out.success[j]), bool(out.truncated[j]),
-                                            bool(diverged[j]))
+            infos[k][i] = env._episode_info(i, bool(out.success[world]),
+                                            bool(out.truncated[world]),
+                                            bool(diverged[world]))
             env._reset_world(i, None)
         shape = (self.num_models, n)
         return (sh["_obs"].copy(), reward.astype(np.float32).reshape(shape),

@@ -94,6 +94,12 @@ def cohort_support(configs: Sequence[TrainConfig]) -> str | None:
 
 
 # -- the K networks as stacked tensors --------------------------------------------------
+def _grad(p: torch.Tensor) -> torch.Tensor:
+    if p.grad is None:
+        raise CohortError("a stacked parameter has no gradient; call backward() first")
+    return p.grad
+
+
 def _linear(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor) -> torch.Tensor:
     """``F.linear`` of every model at once: ``x (K, B, in)``, ``weight (K, out, in)``."""
     if weight.shape[1] == 1:
@@ -222,7 +228,7 @@ class StackedPolicy:
     def clip_grad_norm_(self, max_norm: float) -> torch.Tensor:
         """``torch.nn.utils.clip_grad_norm_`` of each model's own gradients; the norms."""
         k = self.num_models
-        grads = [p.grad for p in self.params]
+        grads = [_grad(p) for p in self.params]
         norms = torch.stack([torch.linalg.vector_norm(g.reshape(k, -1), 2, dim=1)
                              for g in grads], dim=1)
         total = torch.linalg.vector_norm(norms, 2, dim=1)
@@ -284,13 +290,13 @@ class StackedAdam:
         step_size, bc2_sqrt = [], []
         for k in idx:
             step = float(self.steps[k])
-            step_size.append(lrs[k] / (1 - beta1**step))
+            step_size.append(lrs[int(k)] / (1 - beta1**step))
             bc2_sqrt.append((1 - beta2**step) ** 0.5)  # as torch: ** 0.5, not sqrt
         uniform = len(set(step_size)) == 1 and len(set(bc2_sqrt)) == 1
         every = bool(active.all())
         rows = torch.as_tensor(idx)
         for p, m, v in zip(self.params, self.exp_avg, self.exp_avg_sq, strict=True):
-            grad = p.grad
+            grad = _grad(p)
             if every:
                 pp, mm, vv, gg = p, m, v, grad
             else:
@@ -485,7 +491,8 @@ class CohortTrainer:
             meta.setdefault("resumed_at", [])
             if start:
                 meta["resumed_at"].append({"timesteps": start, "time": run._now(),
-                                           "exact": True, "checkpoint": checkpoint.name})
+                                           "exact": True,
+                                           "checkpoint": getattr(checkpoint, "name", None)})
             meta["cohort"] = {**self._cohort, "size": len(self._cohort["seeds"]),
                               "group_size": self.k, "index_in_group": k}
             run._write_meta(run_dir, meta)
@@ -537,8 +544,8 @@ class CohortTrainer:
                "log_probs": np.zeros((p.n_steps, k, n), np.float32)}
         gens = [m.torch_rng for m in self.members]
         for step in range(p.n_steps):
-            actions, values, log_probs = self.policy.act(torch.as_tensor(obs), gens)
-            actions = actions.numpy()
+            sampled, values, log_probs = self.policy.act(torch.as_tensor(obs), gens)
+            actions = sampled.numpy()
             clipped = np.clip(actions, self._low, self._high)
             new_obs, rewards, dones, infos = self.worlds.step(clipped)
             new_obs, rewards = np.asarray(new_obs), np.array(rewards, dtype=np.float32)
@@ -646,7 +653,8 @@ class CohortTrainer:
                 if not active.any():
                     break
                 self.adam.zero_grad()
-                (loss * torch.as_tensor(active, dtype=loss.dtype)).sum().backward()
+                total = (loss * torch.as_tensor(active, dtype=loss.dtype)).sum()
+                total.backward()  # type: ignore[no-untyped-call]
                 self.policy.clip_grad_norm_(p.max_grad_norm)
                 self.adam.step(lrs, active)
             if stopped.all():
