@@ -94,6 +94,13 @@ def cohort_support(configs: Sequence[TrainConfig]) -> str | None:
 
 
 # -- the K networks as stacked tensors --------------------------------------------------
+def _numpy(x: Any) -> np.ndarray:
+    """A worlds' output as a numpy array (a GPU backend may hand back torch tensors)."""
+    if isinstance(x, torch.Tensor):
+        return x.detach().cpu().numpy()
+    return np.asarray(x)
+
+
 def _grad(p: torch.Tensor) -> torch.Tensor:
     if p.grad is None:
         raise CohortError("a stacked parameter has no gradient; call backward() first")
@@ -548,8 +555,8 @@ class CohortTrainer:
             actions = sampled.numpy()
             clipped = np.clip(actions, self._low, self._high)
             new_obs, rewards, dones, infos = self.worlds.step(clipped)
-            new_obs, rewards = np.asarray(new_obs), np.array(rewards, dtype=np.float32)
-            dones = np.asarray(dones)
+            new_obs, rewards = _numpy(new_obs), _numpy(rewards).astype(np.float32)
+            dones = _numpy(dones).astype(bool)
             for j, m in enumerate(self.members):
                 m.num_timesteps += n
                 m.agent.num_timesteps = m.num_timesteps
@@ -739,7 +746,7 @@ class CohortTrainer:
 
         wall, cpu = time.perf_counter(), time.process_time()
         if self.start == 0:
-            obs = np.asarray(self.worlds.reset(), dtype=np.float32)
+            obs = _numpy(self.worlds.reset()).astype(np.float32)
             starts = np.ones((self.k, self.ppo.n_envs), dtype=bool)
             for j, m in enumerate(self.members):
                 m.last_obs, m.last_starts = obs[j].copy(), starts[j].copy()
