@@ -46,14 +46,9 @@ from scipy import stats
 
 from infantroll.train import TrainConfig, load_config
 from infantroll.train.config import ppo_preset
+from infantroll.train.progress import first_reaching
 
 MARKS = range(100_000, 1_000_001, 100_000)
-
-
-def first_reaching(progress: pd.DataFrame, threshold: float) -> int | None:
-    """First logged timestep whose recent training success is >= ``threshold``."""
-    hit = progress.loc[progress["recent_success"] >= threshold, "timesteps"]
-    return int(hit.iloc[0]) if len(hit) else None
 
 
 def _at(progress: pd.DataFrame, step: int) -> str:

@@ -14,7 +14,7 @@ import json
 import os
 import socket
 from collections import deque
-from collections.abc import Hashable, Iterator, Sequence
+from collections.abc import Callable, Hashable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -42,6 +42,16 @@ from infantroll.experiments.jobs import (
 )
 from infantroll.experiments.presets import load_spec
 from infantroll.experiments.progress import ProgressView
+from infantroll.experiments.results import (
+    ResultsMismatch,
+    claim_results,
+    export_run,
+    link_results,
+    spec_differences,
+    sync_results,
+    union_spec,
+    update_results,
+)
 from infantroll.experiments.spec import ExperimentSpec, read_spec_file, save_spec
 from infantroll.experiments.tables import aggregate
 from infantroll.train.run import RunError
@@ -84,8 +94,16 @@ def _differences(a: dict[str, Any], b: dict[str, Any]) -> list[str]:
     return sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
 
 
-def claim_folder(exp_dir: Path, spec: ExperimentSpec) -> None:
+def claim_folder(exp_dir: Path, spec: ExperimentSpec) -> ExperimentSpec:
     """Save the resolved spec as ``experiment.toml``, or check it matches the saved one.
+
+    A spec that differs from the saved one only in its seeds extends the study: the
+    folder's spec becomes the union of both seed lists (finished runs are kept).
+
+    Returns
+    -------
+    ExperimentSpec
+        The spec the folder now holds.
 
     Raises
     ------
@@ -96,13 +114,20 @@ def claim_folder(exp_dir: Path, spec: ExperimentSpec) -> None:
     if not path.is_file():
         exp_dir.mkdir(parents=True, exist_ok=True)
         save_spec(path, spec)
-        return
+        return spec
     saved = read_spec_file(path)
-    if saved.to_dict() != spec.to_dict():
-        diff = _differences(saved.to_dict(), spec.to_dict())
-        raise ValueError(f"{exp_dir} holds another experiment ({saved.name!r}; the specs "
-                         f"differ in {diff}); choose another --out, or continue that one "
-                         f"with `infantroll experiment run {path} --out {exp_dir}`")
+    if saved.to_dict() == spec.to_dict():
+        return saved
+    if saved.name == spec.name and not spec_differences(saved, spec) and (
+            {c.preset for c in saved.all_conditions()}
+            == {c.preset for c in spec.all_conditions()}):
+        merged = union_spec(saved, spec)
+        save_spec(path, merged)
+        return merged
+    diff = _differences(saved.to_dict(), spec.to_dict())
+    raise ValueError(f"{exp_dir} holds another experiment ({saved.name!r}; the specs "
+                     f"differ in {diff}); choose another --out, or continue that one "
+                     f"with `infantroll experiment run {path} --out {exp_dir}`")
 
 
 def _pid_alive(pid: int) -> bool:
@@ -167,8 +192,10 @@ def check_no_orphans(jobs: Sequence[Job]) -> None:
 
 # -- scheduling ------------------------------------------------------------------------
 def schedule(jobs: Sequence[Job], backend: Backend, *, retries: int,
-             view: ProgressView) -> Outcome:
+             view: ProgressView, on_done: Callable[[Job], None] | None = None) -> Outcome:
     """Run ``jobs`` on ``backend``; a failed job runs again up to ``retries`` times.
+
+    ``on_done`` is called in this process with every job that finished.
 
     Returns
     -------
@@ -191,6 +218,8 @@ def schedule(jobs: Sequence[Job], backend: Backend, *, retries: int,
                 results[job.job_id] = result
                 write_state(job, attempts=n)
                 view.finished(job, result)
+                if on_done is not None:
+                    on_done(job)
             elif n <= retries:
                 view.retrying(job, result, n)
                 queue.append(job)
@@ -218,7 +247,8 @@ def _failures(jobs: Sequence[Job]) -> dict[str, str]:
     return out
 
 
-def write_status(exp_dir: Path, spec: ExperimentSpec, jobs: Sequence[Job]) -> dict[str, Any]:
+def write_status(exp_dir: Path, spec: ExperimentSpec, jobs: Sequence[Job],
+                 results: Path | None = None) -> dict[str, Any]:
     """Write ``status.json``: counts and every failure with its error."""
     done = [j.job_id for j in jobs if is_done(j)]
     failures = _failures(jobs)
@@ -228,6 +258,7 @@ def write_status(exp_dir: Path, spec: ExperimentSpec, jobs: Sequence[Job]) -> di
         "failures": [{"job": k, "error": v, "state": f"jobs/{k}.json"}
                      for k, v in sorted(failures.items())],
         "tables": "tables/",
+        "results": str(results) if results is not None else None,
     }
     atomic_write_text(exp_dir / STATUS_FILE, json.dumps(status, indent=2))
     return status
@@ -242,12 +273,26 @@ def _print_failures(console: Console, failures: dict[str, str], exp_dir: Path) -
     console.print(table)
 
 
+def _results_hook(spec: ExperimentSpec, results: Path,
+                  console: Console) -> Callable[[Job], None]:
+    """Export a finished job into the results folder and refresh its summaries."""
+    def hook(job: Job) -> None:
+        try:
+            export_run(spec, job, results)
+            update_results(results)
+        except (OSError, ValueError, KeyError, ResultsMismatch) as err:
+            # The run itself is fine; the final sync_results tries again (and raises).
+            console.print(f"results of {job.job_id} not yet in {results}: {err}",
+                          highlight=False, markup=False, soft_wrap=True)
+    return hook
+
+
 # -- entry point -----------------------------------------------------------------------
 def run_experiment(spec: str | Path | ExperimentSpec, out: str | Path, *,
                    backend: str = "local", address: str | None = None,
                    workers: int | None = None, console: Console | None = None,
                    live: bool | None = None, raise_on_failure: bool = True,
-                   cohort: int = 0) -> Path:
+                   cohort: int = 0, results: str | Path | None = None) -> Path:
     """Run every job of an experiment, then aggregate its tables.
 
     Parameters
@@ -276,6 +321,10 @@ def run_experiment(spec: str | Path | ExperimentSpec, out: str | Path, *,
     cohort : int
         Train jobs that share preset and budget in cohorts of up to this many models,
         one cohort per worker (:mod:`infantroll.experiments.cohorts`); 0: off.
+    results : str, pathlib.Path or None
+        Compact results folder (:mod:`infantroll.experiments.results`), kept up to date
+        as jobs finish; None: the one used before, else ``<out>/results``. It may hold
+        runs of other sittings of the same study (other seeds), which stay.
 
     Returns
     -------
@@ -285,7 +334,8 @@ def run_experiment(spec: str | Path | ExperimentSpec, out: str | Path, *,
     Raises
     ------
     ValueError
-        Invalid spec or backend settings, or a folder holding another experiment.
+        Invalid spec or backend settings, or a folder holding another experiment, or a
+        results folder holding another study or other package versions.
     ExperimentFailed
         If jobs failed after their retries (the others finished; tables are written).
     """
@@ -293,7 +343,9 @@ def run_experiment(spec: str | Path | ExperimentSpec, out: str | Path, *,
     spec = spec if isinstance(spec, ExperimentSpec) else load_spec(spec)
     exp_dir = Path(out).resolve()
     console = console or Console()
-    claim_folder(exp_dir, spec)
+    spec = claim_folder(exp_dir, spec)
+    results_dir = link_results(exp_dir, results)
+    claim_results(results_dir, spec)
     jobs = expand_jobs(spec, exp_dir)
     with runner_lock(exp_dir):
         todo = [j for j in jobs if not is_done(j)]
@@ -320,12 +372,15 @@ def run_experiment(spec: str | Path | ExperimentSpec, out: str | Path, *,
             try:
                 with ProgressView(len(jobs), len(jobs) - len(todo), console=console,
                                   live=live) as view:
+                    hook = _results_hook(spec, results_dir, console)
                     for jobs_now in rounds:  # cohort members after their leaders
-                        schedule(jobs_now, runner, retries=spec.retries, view=view)
+                        schedule(jobs_now, runner, retries=spec.retries, view=view,
+                                 on_done=hook)
             finally:
                 runner.close()
         aggregate(spec, exp_dir, jobs)
-        status = write_status(exp_dir, spec, jobs)
+        sync_results(spec, jobs, results_dir, [j.job_id for j in jobs if is_done(j)])
+        status = write_status(exp_dir, spec, jobs, results_dir)
     failures = {f["job"]: f["error"] for f in status["failures"]}
     if failures:
         _print_failures(console, failures, exp_dir)

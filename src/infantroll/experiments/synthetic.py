@@ -129,14 +129,8 @@ def synthetic_tables(spec: ExperimentSpec | None = None, *,
         for ev in job.evaluations:
             rows += _episode_rows(rng, run, ev.body_age, ev.actuation_age, ev.episodes)
     ep = agg.flag_episodes(spec, pd.DataFrame(rows))
-    conditions = agg.conditions_table(spec, info, ep)
-    return {
-        "runs": agg.runs_table(info, ep), "episodes": ep, "conditions": conditions,
-        "grid": agg.grid_table(info, ep), "patterns": agg.patterns_table(ep),
-        "jsd": agg.divergence_table(spec, ep), "sweep": agg.sweep_table(spec, conditions),
-        "learning_curves": _curves(rng, info), "actuation": _actuation(rng, ep),
-        "jobs": _jobs(rng, jobs), **agg.reference_tables(),
-    }
+    return agg.derive_tables(spec, info, ep, _curves(rng, info), _actuation(rng, ep),
+                             _jobs(rng, jobs))
 
 
 def _curves(rng: np.random.Generator, info: pd.DataFrame) -> pd.DataFrame:
@@ -192,3 +186,53 @@ def _jobs(rng: np.random.Generator, jobs: Sequence[Any]) -> pd.DataFrame:
                      "train_s": train_s, "eval_s": eval_s, "analysis_s": 0.05 * job.episodes,
                      "total_s": train_s + eval_s + 0.05 * job.episodes + 3})
     return pd.DataFrame(rows)
+
+
+def write_synthetic_results(folder: Path | str, spec: ExperimentSpec | None = None, *,
+                            seed: int = 0, runs: Sequence[str] | None = None) -> Path:
+    """A results folder (:mod:`infantroll.experiments.results`) of synthetic runs.
+
+    Every run of :func:`synthetic_tables` (or only ``runs``) is written with the same
+    writer the runner uses, so :func:`~infantroll.experiments.results.load_results`
+    reads it back into tables equal to :func:`synthetic_tables` in every derived table.
+
+    Returns
+    -------
+    pathlib.Path
+        ``folder``.
+    """
+    import tomli_w
+
+    from infantroll.experiments import results as res
+
+    spec = spec or synthetic_spec()
+    tables = synthetic_tables(spec, seed=seed)
+    folder = Path(folder)
+    res.claim_results(folder, spec)
+    versions = res.current_versions()
+    label = ["condition", "role", "train_body_age", "train_actuation_age", "alpha", "lr",
+             "train_seed", "matched", "success_set", "pattern_set", "single_model"]
+    jobs = tables["jobs"].set_index("run")
+    for job in expand_jobs(spec, Path("synthetic")):
+        if runs is not None and job.job_id not in runs:
+            continue
+        c = spec.condition(job.condition)
+        ep = tables["episodes"]
+        episodes = ep[ep["run"] == job.job_id].drop(columns=label).reset_index(drop=True)
+        cost = jobs.loc[job.job_id]
+        meta = {"run": job.job_id, "condition": job.condition, "seed": job.seed,
+                "fingerprint": job.fingerprint(), "finished": "synthetic", "attempts": 1,
+                "host": "synthetic", "versions": versions, "git_commit": None,
+                "timesteps": job.config.total_timesteps,
+                "wall_s": float(cost["train_s"]), "cpu_s": float(cost["train_s"]) * 0.98,
+                "train_body_age": c.body_age, "train_actuation_age": c.actuation_age,
+                **{k: float(cost[k]) for k in ("trained_steps", "evaluated_episodes",
+                                                "train_s", "eval_s", "analysis_s",
+                                                "total_s")}}
+        curves = tables["learning_curves"]
+        act = tables["actuation"]
+        res.write_run(folder, meta, episodes, tomli_w.dumps(job.config.to_dict()),
+                      curve=curves[curves["run"] == job.job_id],
+                      actuation=act[act["run"] == job.job_id])
+    res.update_results(folder)
+    return folder

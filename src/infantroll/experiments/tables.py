@@ -12,7 +12,8 @@ Tables
     seed, ages, alpha, lr, exploration method (``PPOConfig.exploration``), status;
     success over the first ``episodes`` of the trained embodiment (``success_rate``,
     ``successful_model`` >= 75 %, durations to side-lying, laterality); velocities and
-    unique-pattern counts over the pattern episodes.
+    unique-pattern counts over the pattern episodes; ``first_70_timestep``, the first
+    logged timestep at which training success reached 70 % (NaN if never).
 ``episodes``
     Every analysed episode of every embodiment (``seed`` is the episode's reset seed,
     ``train_seed`` the run's), with flags ``matched`` (trained
@@ -143,6 +144,30 @@ def _empty_episodes() -> pd.DataFrame:
     return pd.DataFrame({c: pd.Series(dtype=object) for c in columns})
 
 
+def label_episodes(frame: pd.DataFrame, run: str,
+                   row: pd.Series | dict[str, Any]) -> pd.DataFrame:
+    """A run's ``analysis/episodes.parquet`` with its run and condition columns in front.
+
+    ``row`` is the run's :func:`run_info` row; ``frame`` is changed in place.
+    """
+    frame["run"] = run
+    # ``seed`` is already the episode's reset seed; the training seed is train_seed.
+    for col, src in (("switches", "switches"), ("start", "start"),
+                     ("lr", "lr"), ("alpha", "alpha"),
+                     ("train_actuation_age", "train_actuation_age"),
+                     ("train_body_age", "train_body_age"), ("train_seed", "seed"),
+                     ("role", "role"), ("condition", "condition")):
+        frame.insert(frame.columns.get_loc("run") + 1, col, row[src])
+    return frame
+
+
+def combine_episodes(spec: ExperimentSpec, frames: Sequence[pd.DataFrame]) -> pd.DataFrame:
+    """Labelled episode frames of several runs as one flagged table (empty: the schema)."""
+    if not frames:
+        return _empty_episodes()
+    return flag_episodes(spec, pd.concat(frames, ignore_index=True))
+
+
 def episode_frame(spec: ExperimentSpec, jobs: Sequence[Job],
                   info: pd.DataFrame) -> pd.DataFrame:
     """Analysed episodes of every finished run, with condition columns and set flags."""
@@ -154,18 +179,8 @@ def episode_frame(spec: ExperimentSpec, jobs: Sequence[Job],
         if meta.at[job.job_id, "status"] != "done":
             continue
         frame = pd.read_parquet(job.run_dir / ANALYSIS_DIR / EPISODES_FILE)
-        frame["run"] = job.job_id
-        # ``seed`` is already the episode's reset seed; the training seed is train_seed.
-        for col, src in (("switches", "switches"), ("start", "start"),
-                         ("lr", "lr"), ("alpha", "alpha"),
-                         ("train_actuation_age", "train_actuation_age"),
-                         ("train_body_age", "train_body_age"), ("train_seed", "seed"),
-                         ("role", "role"), ("condition", "condition")):
-            frame.insert(frame.columns.get_loc("run") + 1, col, meta.at[job.job_id, src])
-        frames.append(frame)
-    if not frames:
-        return _empty_episodes()
-    return flag_episodes(spec, pd.concat(frames, ignore_index=True))
+        frames.append(label_episodes(frame, job.job_id, meta.loc[job.job_id]))
+    return combine_episodes(spec, frames)
 
 
 def flag_episodes(spec: ExperimentSpec, ep: pd.DataFrame) -> pd.DataFrame:
@@ -368,6 +383,29 @@ def sweep_table(spec: ExperimentSpec, conditions: pd.DataFrame) -> pd.DataFrame:
     return out.sort_values(["parameter", "value"], ignore_index=True)
 
 
+#: Meta columns of a learning-curve row, outermost first.
+_CURVE_META = ("run", "condition", "role", "seed", "alpha", "lr", "train_body_age",
+               "exploration")
+
+
+def curve_columns(progress: pd.DataFrame) -> pd.DataFrame:
+    """The deterministic columns of ``progress.csv`` that the tables keep."""
+    return progress[[c for c in _CURVE_COLUMNS if c in progress.columns]].copy()
+
+
+def label_curve(curve: pd.DataFrame, row: pd.Series | dict[str, Any]) -> pd.DataFrame:
+    """``curve`` (:func:`curve_columns`) with the run's meta columns in front."""
+    frame = curve.copy()
+    for col in reversed(_CURVE_META):
+        frame.insert(0, col, row[col])
+    return frame
+
+
+def empty_curves() -> pd.DataFrame:
+    """A learning-curve table without rows."""
+    return pd.DataFrame({c: pd.Series(dtype=float) for c in (*_CURVE_META, *_CURVE_COLUMNS)})
+
+
 def learning_curves(jobs: Sequence[Job], info: pd.DataFrame) -> pd.DataFrame:
     """Training progress of every finished run."""
     from infantroll.train.run import PROGRESS_FILE
@@ -378,17 +416,10 @@ def learning_curves(jobs: Sequence[Job], info: pd.DataFrame) -> pd.DataFrame:
         path = job.run_dir / PROGRESS_FILE
         if meta.at[job.job_id, "status"] != "done" or not path.is_file():
             continue
-        frame = pd.read_csv(path)
-        frame = frame[[c for c in _CURVE_COLUMNS if c in frame.columns]].copy()
-        for col in ("exploration", "train_body_age", "lr", "alpha", "seed", "role",
-                    "condition"):
-            frame.insert(0, col, meta.at[job.job_id, col])
-        frame.insert(0, "run", job.job_id)
-        frames.append(frame)
+        frames.append(label_curve(curve_columns(pd.read_csv(path)),
+                                  {"run": job.job_id, **meta.loc[job.job_id].to_dict()}))
     if not frames:
-        return pd.DataFrame({c: pd.Series(dtype=float) for c in
-                             ("run", "condition", "role", "seed", "alpha", "lr",
-                              "train_body_age", "exploration", *_CURVE_COLUMNS)})
+        return empty_curves()
     return pd.concat(frames, ignore_index=True)
 
 
@@ -436,25 +467,61 @@ def _trace_rows(record: Any, row: pd.Series, run: str) -> list[dict[str, Any]]:
 
 
 # -- all together ----------------------------------------------------------------------
-def build_tables(spec: ExperimentSpec, jobs: Sequence[Job]) -> dict[str, pd.DataFrame]:
-    """Every table of the module docstring, from the run folders of ``jobs``."""
-    info = run_info(spec, jobs)
-    ep = episode_frame(spec, jobs, info)
+def first_learned(curves: pd.DataFrame, runs: Sequence[str]) -> pd.Series:
+    """First timestep of each run's training success at 70 % (NaN if never or no curve)."""
+    from infantroll.train.progress import first_reaching
+
+    out = {}
+    for run, curve in curves.groupby("run", sort=False):
+        first = first_reaching(curve)
+        out[run] = np.nan if first is None else float(first)
+    return pd.Series([out.get(r, np.nan) for r in runs], dtype=float)
+
+
+def derive_tables(spec: ExperimentSpec, info: pd.DataFrame, ep: pd.DataFrame,
+                  curves: pd.DataFrame, actuation: pd.DataFrame,
+                  jobs: pd.DataFrame) -> dict[str, pd.DataFrame]:
+    """Every table of the module docstring from the per-run parts.
+
+    The one route from runs to tables: :func:`build_tables` (run folders), the compact
+    results folder (:mod:`infantroll.experiments.results`) and the synthetic tables all
+    call it, so their tables cannot drift apart.
+
+    Parameters
+    ----------
+    spec : ExperimentSpec
+        The experiment.
+    info : pandas.DataFrame
+        :func:`run_info` rows (every planned run, with its status).
+    ep : pandas.DataFrame
+        Analysed episodes of the done runs with condition columns (:func:`flag_episodes`).
+    curves, actuation, jobs : pandas.DataFrame
+        The ``learning_curves``, ``actuation`` and ``jobs`` tables.
+    """
     conditions = conditions_table(spec, info, ep)
-    tables = {
-        "runs": runs_table(info, ep),
+    runs = runs_table(info, ep)
+    runs["first_70_timestep"] = first_learned(curves, list(runs["run"])).to_numpy()
+    return {
+        "runs": runs,
         "episodes": ep,
         "conditions": conditions,
         "grid": grid_table(info, ep),
         "patterns": patterns_table(ep),
         "jsd": divergence_table(spec, ep),
         "sweep": sweep_table(spec, conditions),
-        "learning_curves": learning_curves(jobs, info),
-        "actuation": actuation_table(spec, jobs, ep),
-        "jobs": job_table(jobs),
+        "learning_curves": curves,
+        "actuation": actuation,
+        "jobs": jobs,
         **reference_tables(),
     }
-    return tables
+
+
+def build_tables(spec: ExperimentSpec, jobs: Sequence[Job]) -> dict[str, pd.DataFrame]:
+    """Every table of the module docstring, from the run folders of ``jobs``."""
+    info = run_info(spec, jobs)
+    ep = episode_frame(spec, jobs, info)
+    return derive_tables(spec, info, ep, learning_curves(jobs, info),
+                         actuation_table(spec, jobs, ep), job_table(jobs))
 
 
 def _write_parquet(path: Path, frame: pd.DataFrame) -> None:

@@ -35,12 +35,21 @@ def sensitivity_section(doc: Document, paths: Sequence[Path], out: Path, hint: s
     list of pathlib.Path
         The figure files written (none without tables).
     """
+    table = (pd.concat([pd.read_csv(p).assign(run=p.parent.parent.name) for p in paths],
+                       ignore_index=True) if paths else pd.DataFrame())
+    return sensitivity_table_section(doc, table, out, hint)
+
+
+def sensitivity_table_section(doc: Document, table: pd.DataFrame, out: Path,
+                              hint: str) -> list[Path]:
+    """:func:`sensitivity_section` from the runs' tables concatenated (column ``run``).
+
+    The study report reads them from a results folder, where no run folders are.
+    """
     doc.add(Heading("Sensitivity of the pattern conclusions"))
-    if not paths:
+    if table.empty:
         doc.add(Paragraph(f"No sensitivity tables: {hint}"))
         return []
-    table = pd.concat([pd.read_csv(p).assign(run=p.parent.parent.name) for p in paths],
-                      ignore_index=True)
     written = save_figure(sensitivity_figure(table), out / FIGURES_DIR / FIGURE_KEY)
     doc.add(Image(f"{FIGURES_DIR}/{FIGURE_KEY}.png", "JSD against K16 older infants under "
                   "each analysis variant (one setting changed from the default per row), "

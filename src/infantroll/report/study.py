@@ -1,12 +1,14 @@
-"""``infantroll report EXP_DIR``: every paper figure plus report.md / report.html.
+"""``infantroll report DIR``: every paper figure plus report.md / report.html.
 
-Reads only the experiment's tables (``tables/*.parquet``) and ``experiment.toml``,
-so a report can be rebuilt at any time, also while runs are still missing (their
-absence is listed).
+Reads only a compact results folder (:mod:`infantroll.experiments.results`): the one
+an experiment folder keeps up to date, or one given directly (committed, copied from
+another machine, merged), so a report renders without the run folders and can be
+rebuilt at any time, also while runs are still missing (their absence is listed).
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -18,8 +20,14 @@ from infantroll.experiments.costs import ANCHOR_COSTS, estimate_wall_time, measu
 from infantroll.experiments.jobs import SPEC_FILE
 from infantroll.experiments.presets import preset
 from infantroll.experiments.progress import format_seconds
+from infantroll.experiments.results import (
+    claim_results,
+    is_results_folder,
+    load_results,
+    results_dir_for,
+    sync_results,
+)
 from infantroll.experiments.spec import ExperimentSpec, read_spec_file
-from infantroll.experiments.tables import load_tables
 from infantroll.figures.embodiment import grid_shares
 from infantroll.figures.exploration import (
     LEARNED_SUCCESS,
@@ -33,7 +41,7 @@ from infantroll.figures.statistics import main_conditions
 from infantroll.figures.style import save_figure
 from infantroll.report.claims import PAPER_TR_VELOCITY, findings, matched_jsd, pct
 from infantroll.report.document import Bullets, Document, Heading, Image, Links, Paragraph
-from infantroll.report.sensitivity import sensitivity_section
+from infantroll.report.sensitivity import sensitivity_table_section
 
 REPORT_DIR = "report"
 FIGURES_DIR = "figures"
@@ -276,14 +284,12 @@ def _timings(doc: Document, tables: Tables) -> None:
                                  "undetermined")]) for limb in shares])
 
 
-def _sensitivity(doc: Document, exp_dir: Path, out: Path) -> list[Path]:
-    """Figure and table from the runs' ``analysis/sensitivity.csv``, where present."""
-    from infantroll.analysis.sensitivity import SENSITIVITY_FILE
-
-    paths = sorted((exp_dir / "runs").glob(f"*/analysis/{SENSITIVITY_FILE}"))
-    return sensitivity_section(doc, paths, out, "set `sensitivity = true` in the spec's "
-                               "[evaluation], or run `infantroll analyze RUN --sensitivity` "
-                               "on the runs of interest, then rebuild the report.")
+def _sensitivity(doc: Document, tables: Tables, out: Path) -> list[Path]:
+    """Figure and table from the runs' sensitivity tables (results folder), where present."""
+    return sensitivity_table_section(
+        doc, tables.get("sensitivity", pd.DataFrame()), out,
+        "set `sensitivity = true` in the spec's [evaluation], or run `infantroll analyze "
+        "RUN --sensitivity` on the runs of interest, then rebuild the report.")
 
 
 def _switch_panels(doc: Document, tables: Tables, out: Path) -> list[Path]:
@@ -429,58 +435,106 @@ def _notes(doc: Document) -> None:
 def _load_spec(exp_dir: Path) -> ExperimentSpec:
     path = exp_dir / SPEC_FILE
     if not path.is_file():
-        raise FileNotFoundError(f"{path} not found: {exp_dir} is not an experiment folder "
-                                "(run `infantroll experiment run SPEC --out DIR` first)")
+        raise FileNotFoundError(f"{path} not found: {exp_dir} is neither an experiment nor "
+                                "a results folder (run `infantroll experiment run SPEC "
+                                "--out DIR` first)")
     return read_spec_file(path)
 
 
+def _run_versions(exp_dir: Path) -> dict[str, str] | None:
+    """Versions of a finished run of an experiment folder (None: no run has any)."""
+    for meta in sorted((exp_dir / "runs").glob("*/meta.json")):
+        try:
+            versions = json.loads(meta.read_text()).get("versions")
+        except (OSError, json.JSONDecodeError):
+            continue
+        if versions:
+            return versions
+    return None
+
+
+def results_of(path: Path | str) -> Path:
+    """The results folder behind ``path`` (a results folder, or an experiment folder).
+
+    An experiment folder made before results folders existed gets one, from its run
+    folders, so that every report is built from the same compact tables.
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``path`` is neither.
+    """
+    from infantroll.experiments.jobs import expand_jobs, is_done
+
+    path = Path(path).resolve()
+    if is_results_folder(path):
+        return path
+    spec = _load_spec(path)
+    results = results_dir_for(path)
+    if not is_results_folder(results):
+        claim_results(results, spec, versions=_run_versions(path))
+        jobs = expand_jobs(spec, path)
+        sync_results(spec, jobs, results, [j.job_id for j in jobs if is_done(j)])
+    return results
+
+
 def build_report(exp_dir: Path, tables: Tables, spec: ExperimentSpec, *,
-                 assignment: str = "corrected") -> Document:
-    """The report document; figures are written into ``exp_dir/report/figures/``."""
-    out = exp_dir / REPORT_DIR
+                 assignment: str = "corrected", out: Path | None = None,
+                 experiment: Path | None = None) -> Document:
+    """The report document; figures are written into ``out`` (default ``exp_dir/report``).
+
+    ``exp_dir`` is the results folder the tables come from; ``experiment`` the
+    experiment folder whose run folders the inspector views replay (None: ``exp_dir``).
+    """
+    out = out or exp_dir / REPORT_DIR
     doc = Document(f"infantroll study report: {spec.name}")
     doc.add(Paragraph("Reproduction of Philipp, López & Triesch (ICDL 2026), 'Embodiment "
                       "Shapes Rolling Behavior in a Multimodal Infant Model', from the "
-                      f"tables in {exp_dir.name}/tables/."))
+                      f"compact results in {exp_dir.name}/."))
     _overview(doc, spec, tables)
     _findings(doc, tables)
     _figures(doc, tables, out, assignment)
     _switch_panels(doc, tables, out)
     _exploration(doc, tables, out)
     _timings(doc, tables)
-    _sensitivity(doc, exp_dir, out)
-    _views(doc, exp_dir, tables, out)
+    _sensitivity(doc, tables, out)
+    # The inspector replays trajectories, which only the run folders hold.
+    _views(doc, experiment or exp_dir, tables, out)
     _failures(doc, tables)
     _costs(doc, tables)
     _notes(doc)
     return doc
 
 
-def write_report(exp_dir: Path | str, *, assignment: str = "corrected") -> Path:
+def write_report(path: Path | str, *, assignment: str = "corrected",
+                 out: Path | str | None = None) -> Path:
     """Write every paper figure (PNG and PDF), ``report.md`` and ``report.html``.
 
     Parameters
     ----------
-    exp_dir : pathlib.Path or str
-        An experiment folder (``experiment.toml`` and ``tables/``).
+    path : pathlib.Path or str
+        A results folder, or an experiment folder (its results folder is read).
     assignment : {"corrected", "paper"}
         K16 movement-row assignment used in Fig. 4.
+    out : pathlib.Path, str or None
+        Report folder; default ``report/`` in ``path``.
 
     Returns
     -------
     pathlib.Path
-        ``exp_dir/report``.
+        The report folder.
 
     Raises
     ------
     FileNotFoundError
-        If ``exp_dir`` is not an experiment folder or has no tables yet.
+        If ``path`` is neither an experiment nor a results folder.
     """
-    exp_dir = Path(exp_dir).resolve()
-    spec = _load_spec(exp_dir)
-    tables = load_tables(exp_dir)
-    doc = build_report(exp_dir, tables, spec, assignment=assignment)
-    out = exp_dir / REPORT_DIR
+    path = Path(path).resolve()
+    results = results_of(path)
+    spec, tables = load_results(results)
+    out = Path(out).resolve() if out is not None else path / REPORT_DIR
+    doc = build_report(results, tables, spec, assignment=assignment, out=out,
+                       experiment=None if path == results else path)
     atomic_write_text(out / "report.md", doc.markdown())
     atomic_write_text(out / "report.html", doc.html())
     return out

@@ -15,6 +15,27 @@ from infantroll.atomic import atomic_write_bytes
 
 #: The progress bar redraws when the timestep count is a multiple of this.
 REFRESH_EVERY = 512
+#: Training success (``recent_success``) at which a run counts as having learned to roll.
+LEARNED_THRESHOLD = 0.7
+
+
+def first_reaching(progress: pd.DataFrame, threshold: float = LEARNED_THRESHOLD) -> int | None:
+    """First logged timestep whose recent training success is >= ``threshold``.
+
+    Parameters
+    ----------
+    progress : pandas.DataFrame
+        ``progress.csv`` rows (columns ``timesteps`` and ``recent_success``), in order.
+    threshold : float
+        Share of the last 100 training episodes that rolled.
+
+    Returns
+    -------
+    int or None
+        None if the run never got there.
+    """
+    hit = progress.loc[progress["recent_success"] >= threshold, "timesteps"]
+    return int(hit.iloc[0]) if len(hit) else None
 
 
 class ProgressLog:
