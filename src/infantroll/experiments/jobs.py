@@ -142,14 +142,19 @@ def _evaluations(spec: ExperimentSpec, condition: Condition, role: str,
                  seed: int) -> tuple[Evaluation, ...]:
     plan = spec.evaluation
     own = plan.analysed_episodes
-    if spec.single_model_run() == (condition.name, seed):
+    single = spec.single_model_run() == (condition.name, seed)
+    if single:
         own = max(own, plan.single_model_episodes)
-    # Sweep runs only answer "how often does it roll", so they skip pattern episodes.
-    own = own if role == "main" else plan.episodes
+    # Sweep runs only answer "how often does it roll", so they skip pattern episodes;
+    # so do main conditions outside evaluation.pattern_ages (the single model aside).
+    patterns = role == "main" and (single or plan.has_patterns(condition.body_age))
+    own = own if patterns else plan.episodes
     first: tuple[Evaluation, ...] = (Evaluation(condition.body_age, condition.actuation_age, own),)
-    if role == "main" and plan.actions == "sampled":
-        # Success rates from the policy's mean, patterns from sampled actions.
-        first = (Evaluation(condition.body_age, condition.actuation_age, plan.episodes),
+    if patterns and plan.actions != "deterministic":
+        # Success rates from the policy's mean, patterns from sampled actions ("both":
+        # from the mean too, as many episodes).
+        det = own if plan.actions == "both" else plan.episodes
+        first = (Evaluation(condition.body_age, condition.actuation_age, det),
                  Evaluation(condition.body_age, condition.actuation_age, own, "sampled"))
     if role != "main" or plan.embodiments != "grid" or not condition.matched:
         return first

@@ -1,4 +1,13 @@
-"""Built-in experiment specs: ``paper``, ``quick``, ``exploration``, ``exploration_quick``.
+"""Built-in experiment specs: ``paper``, ``quick``, ``exploration``, ``exploration_quick``,
+``reproduction`` and ``reproduction_paper``.
+
+``reproduction`` is the paper's main study at population scale (issue 24,
+``docs/results.md``): matched ages 1, 3, 6 (8 seeds each) and 9 months (16 seeds),
+10^6 timesteps with the ``paper`` preset; every model on the 4x4 cross-embodiment grid
+(40 episodes per cell); 100 pattern episodes per 6- and 9-month model, deterministic
+and sampled; 1000 episodes of the 9-month seed-0 model, no sweep. ``reproduction_paper``
+is the same study (same name) with the paper's 18/18/18/36 seeds: run it into the same
+``--out`` (or ``--results``) and only the runs not yet there are trained.
 
 ``quick`` runs in minutes; ``exploration`` compares exploration methods (below) and
 ``exploration_quick`` is its minutes-long variant.
@@ -122,11 +131,43 @@ def exploration_quick_values() -> dict[str, Any]:
     }
 
 
+#: Seeds per age of ``reproduction`` (issue 24's minimum) and of the paper (§3.10).
+REPRODUCTION_SEEDS: Mapping[float, int] = MappingProxyType({1: 8, 3: 8, 6: 8, 9: 16})
+PAPER_SEEDS: Mapping[float, int] = MappingProxyType({1: 18, 3: 18, 6: 18, 9: 36})
+
+
+def reproduction_values(seeds: Mapping[float, int] = REPRODUCTION_SEEDS) -> dict[str, Any]:
+    """The ``reproduction`` spec with ``seeds[age]`` seeds (0, 1, ...) per matched age.
+
+    Every variant is the study named ``reproduction``, so runs of one seed count are
+    reused by a larger one (the runner and the results folder take the union of seeds).
+    """
+    return {
+        "name": "reproduction",
+        "timesteps": 1_000_000,
+        "checkpoint_every": 100_000,
+        "preset": "paper",
+        "conditions": [{"body_age": age, "seeds": n} for age, n in seeds.items()],
+        "evaluation": {
+            "episodes": 40, "embodiments": "grid", "grid_ages": [1, 3, 6, 9],
+            "pattern_episodes": 100, "pattern_ages": [6, 9], "actions": "both",
+            "single_model_episodes": 1000, "single_model": "age9", "single_model_seed": 0,
+        },
+    }
+
+
+def reproduction_paper_values() -> dict[str, Any]:
+    """``reproduction`` with the paper's 18/18/18/36 seeds."""
+    return reproduction_values(PAPER_SEEDS)
+
+
 PRESETS: Mapping[str, Callable[[], dict[str, Any]]] = MappingProxyType({
     "paper": paper_values,
     "quick": quick_values,
     "exploration": exploration_values,
     "exploration_quick": exploration_quick_values,
+    "reproduction": reproduction_values,
+    "reproduction_paper": reproduction_paper_values,
 })
 
 

@@ -15,7 +15,8 @@ A spec is a TOML file (or a built-in preset, :mod:`infantroll.experiments.preset
     episodes = 2
     # optional: embodiments ("matched" | "grid"), grid_ages, pattern_episodes,
     # single_model_episodes, single_model, single_model_seed,
-    # actions ("deterministic" | "sampled": how pattern episodes choose actions),
+    # actions ("deterministic" | "sampled" | "both": how pattern episodes choose
+    # actions), pattern_ages (main ages that get pattern episodes; [] = all),
     # sensitivity (true: each main run also writes analysis/sensitivity.csv)
     # optional tables:
     # [sweep]  body_age, actuation_age, alpha = [...], lr = [...], seeds, preset
@@ -63,7 +64,7 @@ GRID_AGES: tuple[float, ...] = (1.0, 3.0, 6.0, 9.0)
 EmbodimentPlan = Literal["matched", "grid"]
 EMBODIMENT_PLANS: tuple[str, ...] = get_args(EmbodimentPlan)
 #: How pattern episodes choose actions (success rates always use the policy's mean).
-ActionPlan = Literal["deterministic", "sampled"]
+ActionPlan = Literal["deterministic", "sampled", "both"]
 ACTION_PLANS: tuple[str, ...] = get_args(ActionPlan)
 #: Task settings that a condition owns; they may not be set for all runs in ``[env]``.
 _CONDITION_ENV_KEYS = frozenset({"body_age", "actuation_age", "alpha"})
@@ -303,13 +304,19 @@ class EvaluationPlan:
                              "sampled (as the authors' pattern collector did) adds a "
                              "sampled-action evaluation of the trained embodiment, "
                              "eval/<embodiment>_sampled/, from which patterns are taken; "
-                             "success rates and durations always come from the "
+                             "both evaluates the pattern episodes deterministic and "
+                             "sampled, patterns in the tables from the sampled ones (the "
+                             "deterministic ones stay in the episodes table, column "
+                             "actions); success rates and durations always come from the "
                              "deterministic policy (the paper's).")
     sensitivity: bool = setting(
         False, doc="Also re-analyse each main run's pattern episodes under every analysis "
                    "variant (infantroll.analysis.sensitivity) into analysis/sensitivity.csv, "
                    "which the report's sensitivity section shows. Off by default: it "
                    "re-analyses each run about ten times.")
+    pattern_ages: tuple[float, ...] = setting(
+        (), doc="Body ages of the main conditions that get pattern_episodes (and sampled "
+                "ones); the others get episodes only. Empty: every condition.")
 
     def __post_init__(self) -> None:
         check_fields(self, "evaluation.")
@@ -318,11 +325,22 @@ class EvaluationPlan:
                              "list of ages")
         object.__setattr__(self, "grid_ages", tuple(
             _age(a, f"evaluation.grid_ages[{i}]") for i, a in enumerate(self.grid_ages)))
+        object.__setattr__(self, "pattern_ages", tuple(
+            _age(a, f"evaluation.pattern_ages[{i}]") for i, a in enumerate(self.pattern_ages)))
 
     @property
     def analysed_episodes(self) -> int:
         """Episodes of the trained embodiment that enter pattern statistics."""
         return max(self.pattern_episodes, self.episodes)
+
+    @property
+    def pattern_actions(self) -> str:
+        """How the episodes of the tables' pattern set chose their actions."""
+        return "deterministic" if self.actions == "deterministic" else "sampled"
+
+    def has_patterns(self, body_age: float) -> bool:
+        """True if main conditions of this body age get pattern episodes."""
+        return not self.pattern_ages or body_age in self.pattern_ages
 
     def to_dict(self) -> dict[str, Any]:
         """Plain TOML-ready dict (unset ``single_model_seed`` and ``sensitivity`` omitted).
@@ -339,6 +357,8 @@ class EvaluationPlan:
             out["single_model_seed"] = self.single_model_seed
         if self.sensitivity:
             out["sensitivity"] = True
+        if self.pattern_ages:  # left out while empty: older specs stay the same
+            out["pattern_ages"] = list(self.pattern_ages)
         return out
 
 

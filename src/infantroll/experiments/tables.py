@@ -19,8 +19,8 @@ Tables
     ``train_seed`` the run's), with flags ``matched`` (trained
     embodiment), ``success_set`` (one of the first ``episodes``, deterministic actions),
     ``pattern_set`` (trained embodiment, one of the first ``pattern_episodes``, with the
-    spec's ``evaluation.actions``) and ``single_model``; ``actions`` says how each
-    episode chose its actions.
+    spec's ``evaluation.actions``, sampled for "both") and ``single_model``;
+    ``actions`` says how each episode chose its actions.
 ``conditions``
     One row per condition: share of successful models, pooled durations, velocities,
     laterality and unique-pattern shares, runs planned / done / failed; ``start`` and
@@ -195,10 +195,11 @@ def flag_episodes(spec: ExperimentSpec, ep: pd.DataFrame) -> pd.DataFrame:
     actions = ep["actions"] if "actions" in ep else pd.Series("deterministic", index=ep.index)
     ep["success_set"] = (ep["episode"] < plan.episodes) & (actions == "deterministic")
     ep["pattern_set"] = (ep["matched"] & (ep["episode"] < plan.analysed_episodes)
-                         & (actions == plan.actions))
+                         & (actions == plan.pattern_actions))
     single = spec.single_model_run()
     single_id = f"{single[0]}_seed{single[1]}" if single else None
-    ep["single_model"] = ep["matched"] & (ep["run"] == single_id) & (actions == plan.actions)
+    ep["single_model"] = (ep["matched"] & (ep["run"] == single_id)
+                          & (actions == plan.pattern_actions))
     return ep
 
 
