@@ -159,3 +159,85 @@ def estimate_wall_time(spec: ExperimentSpec, costs: RunCosts = ANCHOR_COSTS, *,
     return WallTimeEstimate(nodes, cores_per_node, len(durations), float(sum(durations)),
                             float(max(slots)), float(durations[0]) if durations else 0.0,
                             costs.source)
+
+
+def _makespan(durations: list[float], slots: int) -> float:
+    """Longest-first list scheduling of ``durations`` on ``slots`` parallel slots."""
+    heap = [0.0] * max(1, slots)
+    for d in sorted(durations, reverse=True):
+        heapq.heappush(heap, heapq.heappop(heap) + d)
+    return float(max(heap))
+
+
+@dataclass(frozen=True)
+class StudyCost:
+    """What a study's finished runs cost, and what all its planned runs will cost.
+
+    Attributes
+    ----------
+    runs, planned : int
+        Finished runs, and runs the spec plans.
+    job_s : float
+        Summed job wall time (train + evaluate + analyse, every attempt) of the
+        finished runs: core-seconds, since each job runs on one core.
+    train_wall_s, train_cpu_s : float
+        Summed wall and CPU time of the finished runs' last training session
+        (``meta.json``: ``wall_s_last_session``, ``cpu_s_last_session``).
+    job_seconds : tuple of float
+        Job wall time of every planned run: measured where finished, else the mean of
+        the finished runs of its condition (or of all finished runs).
+    """
+
+    runs: int
+    planned: int
+    job_s: float
+    train_wall_s: float
+    train_cpu_s: float
+    job_seconds: tuple[float, ...]
+
+    def projected_wall_s(self, cores: int) -> float:
+        """Wall time of every planned run on ``cores`` slots (one job per core).
+
+        The local backend runs one job per core; a Ray cluster of ``nodes`` machines
+        with ``c`` cores each is ``cores = nodes * c``.
+        """
+        if cores < 1:
+            raise ValueError(f"cores={cores}; must be >= 1")
+        return _makespan(list(self.job_seconds), cores)
+
+    def describe(self) -> str:
+        """One paragraph in words."""
+        util = self.train_cpu_s / self.train_wall_s if self.train_wall_s else float("nan")
+        return (f"{self.runs} of {self.planned} planned runs finished, using "
+                f"{self.job_s / 3600:.1f} core-hours of job time (training, evaluation and "
+                f"analysis, every attempt); their last training sessions took "
+                f"{self.train_wall_s / 3600:.1f} h wall and {self.train_cpu_s / 3600:.1f} h "
+                f"CPU time ({util:.2f} CPU per wall second). All {self.planned} planned "
+                f"runs need about {sum(self.job_seconds) / 3600:.1f} core-hours (runs not "
+                "yet finished at the mean of their condition); projected wall times below "
+                "pack them longest first, one job per core (a Ray cluster of N machines "
+                "with C cores each counts N x C).")
+
+
+def study_cost(jobs: pd.DataFrame) -> StudyCost:
+    """:class:`StudyCost` from a ``jobs`` table (compact results: with ``wall_s``, ``cpu_s``).
+
+    Parameters
+    ----------
+    jobs : pandas.DataFrame
+        One row per planned run: ``run``, ``condition``, ``status``, ``total_s`` and,
+        where known, ``wall_s`` and ``cpu_s``.
+    """
+    done = jobs[jobs["status"] == "done"]
+    mean_all = float(done["total_s"].mean()) if not done.empty else 0.0
+    by_condition = done.groupby("condition")["total_s"].mean().to_dict()
+    seconds = tuple(float(r.total_s) if r.status == "done"
+                    else float(by_condition.get(r.condition, mean_all))
+                    for r in jobs.itertuples())
+
+    def total(col: str) -> float:
+        return float(done[col].fillna(0).sum()) if col in done else 0.0
+
+    return StudyCost(runs=len(done), planned=len(jobs), job_s=total("total_s"),
+                     train_wall_s=total("wall_s"), train_cpu_s=total("cpu_s"),
+                     job_seconds=seconds)

@@ -1,5 +1,4 @@
-"""Built-in experiment specs: ``paper``, ``quick``, ``exploration``, ``exploration_quick``,
-``reproduction`` and ``reproduction_paper``.
+"""Built-in experiment specs: ``paper``, ``quick``, ``exploration`` and the others below.
 
 ``reproduction`` is the paper's main study at population scale (issue 24,
 ``docs/results.md``): matched ages 1, 3, 6 (8 seeds each) and 9 months (16 seeds),

@@ -74,12 +74,15 @@ def _episode_rows(rng: np.random.Generator, run: dict[str, Any], body: float, ac
                "t_side_lying": float(rng.lognormal(np.log(0.75 - 0.03 * act), 0.25))
                if success else np.nan,
                "direction": direction if success else None, "classified": success,
+               # No random draws here, so every other synthetic number stays as it was.
+               "rho_max": 1.0 if success else 0.25 + 0.05 * act,
                "included": included,
                "support": rng.choice(_SUPPORT, p=_SUPPORT_P) if success else None,
                "movement": rng.choice(_MOVEMENT, p=_MOVEMENT_P) if success else None}
         for limb, mean in (("TR", v_tr), ("CA", v_ca), ("CL", v_cl), ("IA", 3.0),
                            ("IL", 3.0)):
             row[f"v_{limb}"] = float(rng.normal(mean, 1.4)) if included else np.nan
+        row["t_success"] = 1.4 * row["t_side_lying"]  # full roll after side-lying
         row.update(_timing_columns(row["movement"]))
         rows.append(row)
     return rows
