@@ -407,12 +407,15 @@ def _experiment_run_command() -> Callable[..., Any]:
         workers: int | None = typer.Option(None, help="Parallel jobs (default: cores)."),
         cohort: int = typer.Option(0, help="Train jobs sharing preset and budget in cohorts "
                                    "of up to K models, one per worker (docs/cohort.md)."),
+        results: Path | None = typer.Option(
+            None, help="Compact results folder kept up to date as jobs finish (e.g. "
+            "results/reproduction; default OUT/results or the one used before)."),
     ) -> None:
         """Run every job of an experiment (train, evaluate, analyse), resumably, then aggregate."""
         from infantroll.experiments import run_experiment
 
         result = run_experiment(spec, out, backend=backend, address=address, workers=workers,
-                                cohort=cohort)
+                                cohort=cohort, results=results)
         console.print(f"experiment folder: {result}")
 
     return experiment_run
@@ -440,14 +443,40 @@ def config(
     console.print(table)
 
 
+@experiment_app.command("merge")
+@_friendly_errors
+def experiment_merge(
+    a: Path = typer.Argument(..., help="A results folder."),
+    b: Path = typer.Argument(..., help="Another results folder of the same study."),
+    out: Path = typer.Option(..., help="Merged results folder (new, empty, A or B)."),
+) -> None:
+    """Merge the compact results of one study made on other machines or in other sittings."""
+    from infantroll.experiments.results import merge_results, stored_runs
+
+    merged = merge_results(a, b, out)
+    console.print(f"merged {len(stored_runs(merged))} runs into {merged}", highlight=False)
+
+
 @app.command()
 @_friendly_errors
-def report(folder: Path = typer.Argument(..., help="An experiment folder, or one run "
-                                         "folder (its evaluations and sensitivity).")) -> None:
-    """Write report.md/.html: every paper figure for an experiment, or one run's report."""
+def report(
+    folder: Path = typer.Argument(..., help="A results folder, an experiment folder, or one "
+                                  "run folder (its evaluations and sensitivity)."),
+    out: Path | None = typer.Option(None, help="Report folder of a study (default "
+                                    "FOLDER/report)."),
+    markdown: Path | None = typer.Option(
+        None, help="Write only the reproduction document of a study (findings with 95 % "
+        "intervals) to this Markdown file, e.g. docs/reproduction.md."),
+) -> None:
+    """Write report.md/.html: a study's paper figures (compact results alone), or a run's."""
+    if markdown is not None:
+        from infantroll.report.reproduction import write_reproduction
+
+        console.print(f"wrote {write_reproduction(folder, markdown)}")
+        return
     from infantroll.report import write_folder_report
 
-    console.print(f"wrote {write_folder_report(folder)}")
+    console.print(f"wrote {write_folder_report(folder, out=out)}")
 
 
 def main() -> None:

@@ -49,4 +49,4 @@ def test_a_folder_that_is_neither_is_one_line(tmp_path):
     result = CliRunner().invoke(app, ["report", str(tmp_path)])
     lines = result.output.strip().splitlines()
     assert result.exit_code == 2 and len(lines) == 1
-    assert "neither an experiment folder" in lines[0] and "nor a run folder" in lines[0]
+    assert "neither a results or experiment folder" in lines[0] and "nor a run folder" in lines[0]

@@ -35,7 +35,6 @@ from __future__ import annotations
 import io
 import json
 import platform
-import shutil
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -579,9 +578,3 @@ def folder_size(results: Path | str) -> int:
     return sum(p.stat().st_size for p in results.rglob("*")
                if p.is_file() and "report" not in p.relative_to(results).parts)
 
-
-def remove_runs(results: Path | str, runs: Sequence[str]) -> None:
-    """Delete stored runs (e.g. to split a folder) and refresh the summaries."""
-    for run in runs:
-        shutil.rmtree(Path(results) / RUNS_DIR / run)
-    update_results(results)

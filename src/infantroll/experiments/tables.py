@@ -210,7 +210,9 @@ def _summary(frame: pd.DataFrame, by: Sequence[str], columns: Sequence[str],
 
     keys = list(by)
     if frame.empty:
-        out = pd.DataFrame({c: pd.Series(dtype=float) for c in [*keys, *columns]})
+        # Keys stay object columns so that merging on them with run info works.
+        out = pd.DataFrame({c: pd.Series(dtype=object if c in keys else float)
+                            for c in [*keys, *columns]})
     else:
         out = model_summary(frame, by=keys)[[*keys, *columns]]
     return out.rename(columns=rename or {})

@@ -1,4 +1,4 @@
-"""Reports: the study report of an experiment folder, or the report of one run.
+"""Reports: the study report of a results or experiment folder, or one run's report.
 
 :func:`write_report` writes every paper figure (PNG and PDF) plus ``report.md`` and
 ``report.html`` into ``EXP_DIR/report/``; :func:`write_run_report` writes a run's
@@ -16,8 +16,10 @@ from infantroll.report.study import build_report, write_report
 __all__ = ["build_report", "write_folder_report", "write_report", "write_run_report"]
 
 
-def write_folder_report(folder: Path | str) -> Path:
-    """The study report of an experiment folder, else the run report of a run folder.
+def write_folder_report(folder: Path | str, out: Path | str | None = None) -> Path:
+    """The study report of a results or experiment folder, else a run folder's report.
+
+    ``out`` (study reports only): the report folder, default ``folder/report``.
 
     Raises
     ------
@@ -26,9 +28,10 @@ def write_folder_report(folder: Path | str) -> Path:
     """
     folder = Path(folder)
     if (folder / SPEC_FILE).is_file():
-        return write_report(folder)
+        return write_report(folder, out=out)
     if is_run_folder(folder):
         return write_run_report(folder)
-    raise FileNotFoundError(f"{folder} is neither an experiment folder (no {SPEC_FILE}; run "
+    raise FileNotFoundError(f"{folder} is neither a results or experiment folder (no "
+                            f"{SPEC_FILE}; run "
                             "`infantroll experiment run SPEC --out DIR`) nor a run folder "
                             f"(none of {', '.join(RUN_MARKERS)}; run `infantroll train`)")

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -469,3 +470,31 @@ def reproduction_document(spec: ExperimentSpec, tables: Tables, *,
     )))
     return doc
 
+
+
+def write_reproduction(path: str | Path, markdown: str | Path) -> Path:
+    """Write the reproduction document of a results (or experiment) folder as Markdown.
+
+    Returns
+    -------
+    pathlib.Path
+        ``markdown``.
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``path`` is neither a results nor an experiment folder.
+    """
+    from infantroll.atomic import atomic_write_text
+    from infantroll.experiments.results import load_results
+    from infantroll.report.study import results_of
+
+    results = results_of(path)
+    spec, tables = load_results(results)
+    markdown = Path(markdown)
+    try:
+        source = f"{results.relative_to(Path.cwd().resolve())}/"
+    except ValueError:
+        source = f"{results}/"
+    atomic_write_text(markdown, reproduction_document(spec, tables, source=source).markdown())
+    return markdown
