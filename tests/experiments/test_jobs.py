@@ -143,3 +143,18 @@ def test_the_analysis_stage_writes_the_sensitivity_table_when_asked(tmp_path):
     table.unlink()
     assert not _analysis_stage(replace(job, sensitivity_of=None), False)
     assert not table.exists()
+
+
+def test_both_actions_and_pattern_ages_choose_each_conditions_pattern_episodes(tmp_path):
+    spec = spec_from_dict(tiny_values(evaluation={"episodes": 1, "pattern_episodes": 3,
+                                                  "actions": "both", "pattern_ages": [9]}))
+    three, nine = expand_jobs(spec, tmp_path)
+    assert [(e.embodiment, e.episodes) for e in three.evaluations] == [("body3_act3", 1)]
+    assert [(e.embodiment, e.episodes, e.actions) for e in nine.evaluations] == [
+        ("body9_act9", 3, "deterministic"), ("body9_act9_sampled", 3, "sampled")]
+    assert spec.evaluation.pattern_actions == "sampled"
+    # Left out while empty, so older specs and their fingerprints stay as they were.
+    plain = spec_from_dict(tiny_values(evaluation={"episodes": 1}))
+    assert "pattern_ages" not in plain.to_dict()["evaluation"]
+    with pytest.raises(ValueError, match=r"evaluation.pattern_ages=6 is not allowed"):
+        spec_from_dict(tiny_values(evaluation={"pattern_ages": 6}))

@@ -106,7 +106,8 @@ def test_presets_match_the_paper_and_stay_small():
     assert {lr for a, lr in sweep if a == 0.02} == {5e-5, 1e-4, 2e-4, 3e-4, 1e-3}
     quick = preset("quick")
     assert quick.n_runs <= 8 and quick.timesteps <= 25_000
-    assert set(PRESETS) == {"paper", "quick", "exploration", "exploration_quick"}
+    assert set(PRESETS) == {"paper", "quick", "exploration", "exploration_quick",
+                            "reproduction", "reproduction_paper"}
 
 
 def test_load_spec_accepts_preset_names_and_explains_unknown_sources(tmp_path):
@@ -292,3 +293,28 @@ def test_evaluation_sensitivity_is_off_by_default_and_saved_only_when_on():
     with pytest.raises(ValueError, match="^evaluation.sensitivity='yes' is not allowed; "
                                          "expected true or false$"):
         spec_from_dict(tiny_values(evaluation={"episodes": 1, "sensitivity": "yes"}))
+
+
+def test_reproduction_preset_is_the_issues_study_and_extends_to_the_papers_seeds(tmp_path):
+    from infantroll.experiments.jobs import expand_jobs
+    from infantroll.experiments.runner import claim_folder
+
+    spec = preset("reproduction")
+    assert [(c.body_age, len(c.seeds)) for c in spec.conditions] == [
+        (1.0, 8), (3.0, 8), (6.0, 8), (9.0, 16)]
+    assert spec.timesteps == 1_000_000 and {c.preset for c in spec.conditions} == {"paper"}
+    assert spec.sweep is None and spec.single_model_run() == ("age9", 0)
+    jobs = {j.job_id: j for j in expand_jobs(spec, tmp_path)}
+    assert len(jobs) == 40
+    grid = {e.embodiment for e in jobs["age1_seed0"].evaluations}
+    assert len(grid) == 16 and jobs["age1_seed0"].episodes == 16 * 40
+    six = [(e.embodiment, e.episodes) for e in jobs["age6_seed3"].evaluations[:2]]
+    assert six == [("body6_act6", 100), ("body6_act6_sampled", 100)]
+    assert jobs["age9_seed0"].evaluations[1].episodes == 1000
+    full = preset("reproduction_paper")
+    assert full.name == spec.name and full.n_runs == 90
+    # The larger study continues in the folder of the smaller one.
+    claim_folder(tmp_path, spec)
+    assert claim_folder(tmp_path, full).to_dict() == full.to_dict()
+    with pytest.raises(ValueError, match="holds another experiment"):
+        claim_folder(tmp_path, preset("paper"))

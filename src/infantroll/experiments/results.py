@@ -40,6 +40,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from infantroll.atomic import atomic_write_bytes, atomic_write_text
@@ -69,9 +70,8 @@ VERSIONED: tuple[str, ...] = ("python", "infantroll", "mujoco", "gymnasium",
                               "stable-baselines3", "torch", "numpy")
 #: What ``outcomes.parquet`` keeps of an episode on an embodiment it was not trained on.
 OUTCOME_COLUMNS: tuple[str, ...] = ("run", "embodiment", "body_age", "actuation_age",
-                                    "actions", "episode", "seed", "success", "length",
-                                    "t_side_lying", "t_success", "rho_max", "return",
-                                    "direction")
+                                    "actions", "episode", "seed", "success",
+                                    "t_side_lying", "t_success", "rho_max", "direction")
 _JOB_COLUMNS = ("run", "condition", "seed", "status", "attempts", "error", "host",
                 "timesteps", "planned_episodes", "trained_steps", "evaluated_episodes",
                 "train_s", "eval_s", "analysis_s", "total_s", "wall_s", "cpu_s")
@@ -82,10 +82,29 @@ class ResultsMismatch(ValueError):
 
 
 # -- small helpers ---------------------------------------------------------------------
+def _float32(frame: pd.DataFrame) -> pd.DataFrame:
+    """``frame`` with 64-bit float columns stored as 32-bit (7 significant digits).
+
+    Every quantity in an episode table (seconds, 1/s, rho, R²) is far coarser than
+    that, and it takes a study's folder from about 10 MB to a few.
+    """
+    out = frame.copy()
+    for col in out.columns:
+        if out[col].dtype == np.float64:
+            out[col] = out[col].astype(np.float32)
+    return out
+
+
 def _parquet_bytes(frame: pd.DataFrame) -> bytes:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    # Neither pandas' schema metadata nor column statistics: for a run's few hundred
+    # episodes they are half the file, and these tables read back the same without them
+    # (plain columns, a range index).
+    table = pa.Table.from_pandas(frame, preserve_index=False).replace_schema_metadata(None)
     buf = io.BytesIO()
-    # No column statistics: nothing filters these small files, and they cost 10-20 %.
-    frame.to_parquet(buf, index=False, compression="zstd", write_statistics=False)
+    pq.write_table(table, buf, compression="zstd", write_statistics=False)
     return buf.getvalue()
 
 
@@ -291,9 +310,9 @@ def write_run(results: Path, meta: dict[str, Any], episodes: pd.DataFrame, confi
     out = Path(results) / RUNS_DIR / str(meta["run"])
     matched, others = split_episodes(episodes, meta["train_body_age"],
                                      meta["train_actuation_age"])
-    atomic_write_bytes(out / EPISODES_FILE, _parquet_bytes(matched))
+    atomic_write_bytes(out / EPISODES_FILE, _parquet_bytes(_float32(matched)))
     if not others.empty:
-        atomic_write_bytes(out / OUTCOMES_FILE, _parquet_bytes(others))
+        atomic_write_bytes(out / OUTCOMES_FILE, _parquet_bytes(_float32(others)))
     atomic_write_text(out / CONFIG_FILE, config_text)
     if curve is not None:
         atomic_write_text(out / CURVE_FILE, agg.curve_columns(curve).to_csv(
@@ -358,15 +377,18 @@ class StoredRun:
         return str(self.meta["run"])
 
     def episodes(self) -> pd.DataFrame:
-        """Its analysed episodes, trained embodiment first.
+        """Its analysed episodes, trained embodiment first, floats as 64-bit again.
 
         The other embodiments' episodes have their outcome columns only (the rest NaN).
         """
-        matched = pd.read_parquet(self.path / EPISODES_FILE)
-        others = self.path / OUTCOMES_FILE
-        if not others.is_file():
-            return matched
-        return pd.concat([matched, pd.read_parquet(others)], ignore_index=True)
+        frames = [pd.read_parquet(self.path / EPISODES_FILE)]
+        if (self.path / OUTCOMES_FILE).is_file():
+            frames.append(pd.read_parquet(self.path / OUTCOMES_FILE))
+        out = pd.concat(frames, ignore_index=True) if len(frames) > 1 else frames[0]
+        for col in out.columns:
+            if out[col].dtype == np.float32:
+                out[col] = out[col].astype(np.float64)
+        return out
 
     def curve(self) -> pd.DataFrame | None:
         """Its learning curve, or None."""

@@ -1,0 +1,111 @@
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from infantroll.cli import app
+from infantroll.experiments.costs import study_cost
+from infantroll.report.reproduction import (
+    COMMAND,
+    bootstrap_models,
+    grid_effects,
+    grid_row,
+    success_rows,
+    wilson,
+    write_reproduction,
+)
+
+
+def hand_wilson(k, n, z=1.959963984540054):
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return centre - half, centre + half
+
+
+def test_wilson_interval_of_3_of_8_is_the_textbook_one():
+    low, high = wilson(3, 8)
+    want = hand_wilson(3, 8)
+    assert low == pytest.approx(want[0], abs=1e-12) and high == pytest.approx(want[1], abs=1e-12)
+    assert (round(low, 4), round(high, 4)) == (0.1368, 0.6943)
+    assert all(math.isnan(x) for x in wilson(0, 0))
+
+
+def _runs(age, successful, n):
+    return pd.DataFrame({"run": [f"age{age}_seed{i}" for i in range(n)],
+                         "condition": f"age{age}", "role": "main", "switches": "",
+                         "status": "done", "seed": range(n), "train_body_age": float(age),
+                         "train_actuation_age": float(age),
+                         "successful_model": [i < successful for i in range(n)]})
+
+
+def test_success_row_states_the_share_and_its_wilson_interval():
+    (row,) = success_rows({"runs": _runs(1, 3, 8)})
+    assert row.ours == "3/8 (38 %)" and row.interval == "14 %-69 %"
+    assert row.verdict == "consistent"  # the paper: a fraction of 1-month models roll
+    (none,) = success_rows({"runs": _runs(1, 0, 8)})
+    assert none.verdict == "not reproduced" and none.interval == "0 %-32 %"
+
+
+def _grid(models, success):
+    rows = []
+    for m in models:
+        for body in (1.0, 3.0, 6.0, 9.0):
+            for act in (1.0, 3.0, 6.0, 9.0):
+                rows.append({"run": m, "body_age": body, "actuation_age": act,
+                             "success_rate": success(m, body, act)})
+    return pd.DataFrame(rows)
+
+
+def test_grid_statistic_is_actuation_minus_body_effect_with_a_model_bootstrap():
+    models = [f"age9_seed{i}" for i in range(6)]
+    # Success rises with actuation age only: effect 8/9, body effect 0.
+    grid = _grid(models, lambda m, b, a: a / 9.0)
+    effects = grid_effects(grid)
+    assert np.allclose(effects["actuation_effect"], 8 / 9)
+    assert np.allclose(effects["body_effect"], 0.0)
+    row = grid_row({"grid": grid, "runs": _runs(9, 6, 6)})
+    assert row.ours.startswith("+0.89") and row.interval == "+0.89 to +0.89"
+    assert row.verdict == "consistent"
+    # Body size only: the statistic is negative and the claim is not reproduced.
+    body_only = grid_row({"grid": _grid(models, lambda m, b, a: b / 9.0 - 0.01 * int(m[-1])),
+                          "runs": _runs(9, 6, 6)})
+    assert body_only.verdict == "not reproduced"
+
+
+def test_model_bootstrap_resamples_models():
+    values = np.array([0.0, 1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0])
+    low, high = bootstrap_models(len(values), lambda idx: float(values[idx].mean()))
+    assert 0.1 < low < 0.5 < high < 0.9
+    assert bootstrap_models(1, lambda idx: 2.0) == (2.0, 2.0)
+
+
+def test_study_cost_projects_measured_jobs_onto_cores():
+    jobs = pd.DataFrame({"run": ["a", "b", "c", "d"], "condition": ["x", "x", "y", "y"],
+                         "status": ["done", "done", "done", "missing"],
+                         "total_s": [100.0, 300.0, 50.0, 0.0], "wall_s": [90.0, 280.0, 40.0, None],
+                         "cpu_s": [85.0, 270.0, 38.0, None]})
+    cost = study_cost(jobs)
+    assert cost.runs == 3 and cost.planned == 4 and cost.job_s == 450.0
+    assert cost.train_wall_s == 410.0 and cost.train_cpu_s == 393.0
+    assert cost.job_seconds == (100.0, 300.0, 50.0, 50.0)  # d at its condition's mean
+    assert cost.projected_wall_s(1) == 500.0 and cost.projected_wall_s(2) == 300.0
+    assert "3 of 4 planned runs" in cost.describe()
+    with pytest.raises(ValueError, match="cores=0"):
+        cost.projected_wall_s(0)
+
+
+def test_the_document_regenerates_from_a_results_folder(synthetic_exp, tmp_path):
+    md = write_reproduction(synthetic_exp, tmp_path / "reproduction.md").read_text()
+    assert COMMAND in md.splitlines()[2]
+    for text in ("successful models (>= 75 %", "time to side-lying / full roll, 9 mo",
+                 "normalised velocity (1/s), 6 mo", "actuation age vs body age",
+                 "JSD support, MIMo 9 mo vs K16 older", "bits", "exactly one unique movement",
+                 "absolute laterality index 1", "The paper's qualitative claims", "## Cost"):
+        assert text in md, text
+    again = CliRunner().invoke(app, ["report", str(synthetic_exp), "--markdown",
+                                     str(tmp_path / "again.md")])
+    assert again.exit_code == 0, again.output
+    assert (tmp_path / "again.md").read_text() == md
