@@ -42,7 +42,9 @@ def quiet() -> Console:
 def tiny_study(tmp_path_factory):
     """Two tiny jobs run inline, recording what the results folder held at each update."""
     folder = tmp_path_factory.mktemp("tiny_results")
-    spec = spec_from_dict(tiny_values(evaluation=dict(TINY_EVALUATION)))
+    # Both action modes and pattern episodes at 9 months only, as `reproduction` has.
+    spec = spec_from_dict(tiny_values(evaluation={**TINY_EVALUATION, "actions": "both",
+                                                  "pattern_ages": [9]}))
     seen: list[list[str]] = []
     real_update = runner_module.update_results
 
@@ -90,6 +92,20 @@ def test_report_renders_the_same_claims_without_the_run_folders(tiny_study, tmp_
     assert out == copy / "results" / "report"
     for finding in from_runs:
         assert finding.ours.replace("|", "\\|") in md
+
+
+def test_the_reproduction_document_renders_from_real_tiny_results(tiny_study, tmp_path):
+    from infantroll.report.reproduction import COMMAND, write_reproduction
+
+    exp, _ = tiny_study
+    _, tables = load_results(exp / "results")
+    ep = tables["episodes"]
+    nine = ep[(ep["run"] == "age9_seed0") & ep["matched"]]
+    assert sorted(nine["actions"].unique()) == ["deterministic", "sampled"]
+    assert not ep[(ep["run"] == "age3_seed0") & (ep["actions"] == "sampled")].size
+    md = write_reproduction(exp / "results", tmp_path / "r.md").read_text()
+    assert COMMAND in md and "successful models (>= 75 %" in md
+    assert "strength milestones of the body model, 3 mo" in md
 
 
 def test_runs_csv_first_70_timestep_is_the_bench_function(whole):

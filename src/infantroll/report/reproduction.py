@@ -398,6 +398,38 @@ def rho_rows(tables: Tables) -> list[Row]:
     return rows
 
 
+#: Ages at which MIMo v2 reports the milestones (months; the issue's reading of it).
+MIMO_V2_MILESTONES: Mapping[str, float] = {"head lift": 2.0, "leg lift": 4.0}
+
+
+def milestone_rows(ages: Sequence[float]) -> list[Row]:
+    """The strength milestones of ``infantroll body --validate`` at each study age.
+
+    A property of the installed body model (not of the results), stated here because
+    it bears on why young bodies roll or not.
+    """
+    from infantroll.body.validate import LIFT_CLEARANCE_M, lifts
+
+    rows = []
+    for age in ages:
+        clearance = lifts(float(age))
+        parts, verdicts = [], []
+        for name, expected in MIMO_V2_MILESTONES.items():
+            done = clearance[name] >= LIFT_CLEARANCE_M
+            parts.append(f"{name} {'yes' if done else 'no'} "
+                         f"({1000 * clearance[name]:.0f} mm clearance)")
+            if done != (age >= expected):
+                verdicts.append(f"{name} {'earlier than' if done else 'missing unlike'} "
+                                "MIMo v2")
+        rows.append(Row(f"strength milestones of the body model, {age:g} mo "
+                        f"(`body --validate` procedure)",
+                        ", ".join(f"{k} from about {v:g} mo" for k, v in
+                                  MIMO_V2_MILESTONES.items()) + " (MIMo v2)",
+                        "; ".join(parts), f"threshold {1000 * LIFT_CLEARANCE_M:.0f} mm",
+                        ", ".join(verdicts) or "as MIMo v2"))
+    return rows
+
+
 def all_rows(tables: Tables) -> list[Row]:
     """Every row of the findings table, in the paper's order."""
     rows = [*success_rows(tables), *duration_rows(tables), *velocity_rows(tables)]
@@ -444,7 +476,8 @@ def _cost(doc: Document, cost: StudyCost) -> None:
 
 
 def reproduction_document(spec: ExperimentSpec, tables: Tables, *,
-                          source: str = "results/reproduction/") -> Document:
+                          source: str = "results/reproduction/",
+                          milestones: bool = True) -> Document:
     """The reproduction document (rows of :func:`all_rows`, claims, cost)."""
     doc = Document(f"Reproduction of the paper's findings: {spec.name}")
     _overview(doc, spec, tables, source)
@@ -461,10 +494,17 @@ def reproduction_document(spec: ExperimentSpec, tables: Tables, *,
     doc.add(Heading("The paper's qualitative claims"))
     doc.table(("fig.", "claim", "paper", "this study", "verdict"),
               [(f.figure, f.claim, f.paper, f.ours, f.verdict) for f in findings(tables)])
+    if milestones and _ages(tables):
+        doc.add(Heading("Young bodies: what the body model can lift"),
+                Paragraph("Computed from the installed body model when this document was "
+                          "generated (versions.json names the versions the runs used); "
+                          "together with the best rho per model above it bears on why "
+                          "young bodies roll or not."))
+        doc.table(("finding", "reference", "this body", "", "verdict"),
+                  [(r.finding, r.paper, r.ours, r.interval, r.verdict)
+                   for r in milestone_rows(_ages(tables))])
     _cost(doc, study_cost(tables["jobs"]))
     doc.add(Heading("Not covered here"), Bullets((
-        "the milestone check of `infantroll body --validate` (a property of the body "
-        "model, not of the results; run it next to this document)",
         "the hyperparameter sweep (Fig. 7) and the actuation profiles (Fig. 6b): "
         "`infantroll report` on the same folder draws every figure",
     )))
