@@ -43,7 +43,7 @@ def _runs(age, successful, n):
 
 def test_success_row_states_the_share_and_its_wilson_interval():
     (row,) = success_rows({"runs": _runs(1, 3, 8)})
-    assert row.ours == "3/8 (38 %)" and row.interval == "14 %-69 %"
+    assert row.ours == "3/8 (38 %); first 4 seeds 3/4" and row.interval == "14 %-69 %"
     assert row.verdict == "consistent"  # the paper: a fraction of 1-month models roll
     (none,) = success_rows({"runs": _runs(1, 0, 8)})
     assert none.verdict == "not reproduced" and none.interval == "0 %-32 %"

@@ -29,6 +29,7 @@ from infantroll.figures.paper import infant_groups
 from infantroll.figures.statistics import paper_task
 from infantroll.report.claims import PAPER_JSD_LIMIT_NATS, findings
 from infantroll.report.document import Bullets, Document, Heading, Paragraph
+from infantroll.report.study import preset_caveat
 
 Tables = Mapping[str, pd.DataFrame]
 #: The command that regenerates the committed document.
@@ -149,8 +150,14 @@ def success_rows(tables: Tables) -> list[Row]:
                        "not reproduced" if high < 0.94 else "higher")
         else:
             paper, verdict = "rises with age (figure values not published)", "see trend"
+        # Whether more seeds change the share: the first half of the seeds alone.
+        half = sub.nsmallest(max(1, n // 2), "seed")
+        k_half = int(half["successful_model"].fillna(False).astype(bool).sum())
+        ours = f"{k}/{n} ({_pct(k / n)})"
+        if n >= 4:
+            ours += f"; first {len(half)} seeds {k_half}/{len(half)}"
         rows.append(Row(f"successful models (>= 75 % of 40 episodes), {age:g} mo", paper,
-                        f"{k}/{n} ({_pct(k / n)})", _range(low, high, _pct), verdict))
+                        ours, _range(low, high, _pct), verdict))
     return rows
 
 
@@ -463,6 +470,9 @@ def _overview(doc: Document, spec: ExperimentSpec, tables: Tables, source: str) 
                 f"single model {plan.single_model or '-'} seed {plan.single_model_seed} "
                 f"with {plan.single_model_episodes} episodes",
             )))
+    caveat = preset_caveat({c.preset for c in spec.all_conditions()})
+    doc.add(Paragraph(caveat or "Trained with the paper's own PPO settings (preset "
+                      "`paper`: SB3 defaults, lr 3e-4)."))
 
 
 def _cost(doc: Document, cost: StudyCost) -> None:
