@@ -241,3 +241,16 @@ def test_a_results_folder_takes_more_seeds_of_its_study_but_no_other_study(tmp_p
     update_results(tmp_path)  # no runs yet: every planned run is missing
     runs = pd.read_csv(tmp_path / "runs.csv")
     assert list(runs["status"]) == ["missing"] * 6
+
+
+def test_an_experiment_folder_without_results_gets_them_from_its_run_folders(tiny_study,
+                                                                              tmp_path):
+    from infantroll.report.study import results_of
+
+    exp, _ = tiny_study
+    copy = tmp_path / "exp"
+    shutil.copytree(exp, copy)
+    shutil.rmtree(copy / "results")  # as made before results folders existed
+    assert results_of(copy) == (copy / "results").resolve()
+    assert ((copy / "results" / "runs.csv").read_text()
+            == (exp / "results" / "runs.csv").read_text())
