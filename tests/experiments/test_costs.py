@@ -1,7 +1,13 @@
 import pandas as pd
 import pytest
 
-from infantroll.experiments.costs import ANCHOR_COSTS, RunCosts, estimate_wall_time, measured_costs
+from infantroll.experiments.costs import (
+    ANCHOR_COSTS,
+    RunCosts,
+    estimate_wall_time,
+    measured_costs,
+    study_cost,
+)
 from infantroll.experiments.presets import preset
 from infantroll.experiments.spec import spec_from_dict
 
@@ -35,3 +41,18 @@ def test_measured_costs_separate_fixed_and_per_step_costs():
     assert costs.overhead_s == pytest.approx(2 + 2)  # intercept + time outside stages
     assert costs.eval_s_per_episode == pytest.approx(0.5)
     assert measured_costs(jobs.assign(trained_steps=0.0)) is None
+
+
+def test_study_cost_projects_measured_jobs_onto_cores():
+    jobs = pd.DataFrame({"run": ["a", "b", "c", "d"], "condition": ["x", "x", "y", "y"],
+                         "status": ["done", "done", "done", "missing"],
+                         "total_s": [100.0, 300.0, 50.0, 0.0], "wall_s": [90.0, 280.0, 40.0, None],
+                         "cpu_s": [85.0, 270.0, 38.0, None]})
+    cost = study_cost(jobs)
+    assert cost.runs == 3 and cost.planned == 4 and cost.job_s == 450.0
+    assert cost.train_wall_s == 410.0 and cost.train_cpu_s == 393.0
+    assert cost.job_seconds == (100.0, 300.0, 50.0, 50.0)  # d at its condition's mean
+    assert cost.projected_wall_s(1) == 500.0 and cost.projected_wall_s(2) == 300.0
+    assert "3 of 4 planned runs" in cost.describe()
+    with pytest.raises(ValueError, match="cores=0"):
+        cost.projected_wall_s(0)

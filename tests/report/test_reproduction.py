@@ -6,7 +6,6 @@ import pytest
 from typer.testing import CliRunner
 
 from infantroll.cli import app
-from infantroll.experiments.costs import study_cost
 from infantroll.report.reproduction import (
     COMMAND,
     bootstrap_models,
@@ -80,21 +79,6 @@ def test_model_bootstrap_resamples_models():
     low, high = bootstrap_models(len(values), lambda idx: float(values[idx].mean()))
     assert 0.1 < low < 0.5 < high < 0.9
     assert bootstrap_models(1, lambda idx: 2.0) == (2.0, 2.0)
-
-
-def test_study_cost_projects_measured_jobs_onto_cores():
-    jobs = pd.DataFrame({"run": ["a", "b", "c", "d"], "condition": ["x", "x", "y", "y"],
-                         "status": ["done", "done", "done", "missing"],
-                         "total_s": [100.0, 300.0, 50.0, 0.0], "wall_s": [90.0, 280.0, 40.0, None],
-                         "cpu_s": [85.0, 270.0, 38.0, None]})
-    cost = study_cost(jobs)
-    assert cost.runs == 3 and cost.planned == 4 and cost.job_s == 450.0
-    assert cost.train_wall_s == 410.0 and cost.train_cpu_s == 393.0
-    assert cost.job_seconds == (100.0, 300.0, 50.0, 50.0)  # d at its condition's mean
-    assert cost.projected_wall_s(1) == 500.0 and cost.projected_wall_s(2) == 300.0
-    assert "3 of 4 planned runs" in cost.describe()
-    with pytest.raises(ValueError, match="cores=0"):
-        cost.projected_wall_s(0)
 
 
 def test_the_document_regenerates_from_a_results_folder(synthetic_exp, tmp_path):
