@@ -95,7 +95,7 @@ def test_report_renders_the_same_claims_without_the_run_folders(tiny_study, tmp_
 
 
 def test_the_reproduction_document_renders_from_real_tiny_results(tiny_study, tmp_path):
-    from infantroll.report.reproduction import COMMAND, write_reproduction
+    from infantroll.report.reproduction import write_reproduction
 
     exp, _ = tiny_study
     _, tables = load_results(exp / "results")
@@ -104,7 +104,7 @@ def test_the_reproduction_document_renders_from_real_tiny_results(tiny_study, tm
     assert sorted(nine["actions"].unique()) == ["deterministic", "sampled"]
     assert not ep[(ep["run"] == "age3_seed0") & (ep["actions"] == "sampled")].size
     md = write_reproduction(exp / "results", tmp_path / "r.md").read_text()
-    assert COMMAND in md and "successful models (>= 75 %" in md
+    assert "--markdown" in md and "successful models (>= 75 %" in md
     assert "strength milestones of the body model, 3 mo" in md
 
 

@@ -7,7 +7,6 @@ from typer.testing import CliRunner
 
 from infantroll.cli import app
 from infantroll.report.reproduction import (
-    COMMAND,
     bootstrap_models,
     grid_effects,
     grid_row,
@@ -82,14 +81,14 @@ def test_model_bootstrap_resamples_models():
 
 
 def test_the_document_regenerates_from_a_results_folder(synthetic_exp, tmp_path):
-    md = write_reproduction(synthetic_exp, tmp_path / "reproduction.md").read_text()
-    assert COMMAND in md.splitlines()[2]
+    out = tmp_path / "reproduction.md"
+    md = write_reproduction(synthetic_exp, out).read_text()
+    assert f"`infantroll report {synthetic_exp} --markdown {out}`" in md.splitlines()[2]
     for text in ("successful models (>= 75 %", "time to side-lying / full roll, 9 mo",
                  "normalised velocity (1/s), 6 mo", "actuation age vs body age",
                  "JSD support, MIMo 9 mo vs K16 older", "bits", "exactly one unique movement",
                  "absolute laterality index 1", "The paper's qualitative claims", "## Cost"):
         assert text in md, text
-    again = CliRunner().invoke(app, ["report", str(synthetic_exp), "--markdown",
-                                     str(tmp_path / "again.md")])
+    again = CliRunner().invoke(app, ["report", str(synthetic_exp), "--markdown", str(out)])
     assert again.exit_code == 0, again.output
-    assert (tmp_path / "again.md").read_text() == md
+    assert out.read_text() == md  # the command at its top regenerates it
