@@ -158,3 +158,13 @@ def test_both_actions_and_pattern_ages_choose_each_conditions_pattern_episodes(t
     assert "pattern_ages" not in plain.to_dict()["evaluation"]
     with pytest.raises(ValueError, match=r"evaluation.pattern_ages=6 is not allowed"):
         spec_from_dict(tiny_values(evaluation={"pattern_ages": 6}))
+
+
+def test_sensitivity_follows_the_pattern_episodes_of_both_and_pattern_ages(tmp_path):
+    spec = spec_from_dict(tiny_values(evaluation={"episodes": 1, "pattern_episodes": 3,
+                                                  "actions": "both", "pattern_ages": [9],
+                                                  "embodiments": "grid", "grid_ages": [3, 9],
+                                                  "sensitivity": True}))
+    three, nine = expand_jobs(spec, tmp_path)
+    assert three.sensitivity_of is None  # no sampled pattern episodes at 3 months
+    assert nine.sensitivity_of == "body9_act9_sampled"

@@ -168,8 +168,10 @@ def _sensitivity_of(plan: EvaluationPlan, role: str,
                     evaluations: tuple[Evaluation, ...]) -> str | None:
     if not plan.sensitivity or role != "main":
         return None  # sweep runs have no pattern episodes
-    # The pattern episodes: the sampled evaluation where actions are sampled.
-    return evaluations[1 if plan.actions == "sampled" else 0].embodiment
+    # The pattern episodes: the sampled evaluation where actions are sampled ("both"
+    # too); none for a condition outside evaluation.pattern_ages that has no such one.
+    chosen = [e for e in evaluations if e.actions == plan.pattern_actions]
+    return chosen[0].embodiment if chosen else None
 
 
 def expand_jobs(spec: ExperimentSpec, exp_dir: Path) -> list[Job]:
