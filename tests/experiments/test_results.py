@@ -58,6 +58,7 @@ def tiny_study(tmp_path_factory):
     return exp, seen
 
 
+@pytest.mark.slow  # trains and evaluates two tiny runs
 def test_results_are_written_as_each_job_finishes(tiny_study):
     exp, seen = tiny_study
     # The runner's hook ran after each job: first one run, then both.
@@ -77,6 +78,7 @@ def test_results_are_written_as_each_job_finishes(tiny_study):
     assert folder_size(results) < 300_000
 
 
+@pytest.mark.slow  # trains and evaluates two tiny runs
 def test_report_renders_the_same_claims_without_the_run_folders(tiny_study, tmp_path):
     exp, _ = tiny_study
     copy = tmp_path / "exp"
@@ -94,6 +96,7 @@ def test_report_renders_the_same_claims_without_the_run_folders(tiny_study, tmp_
         assert finding.ours.replace("|", "\\|") in md
 
 
+@pytest.mark.slow  # trains and evaluates two tiny runs
 def test_the_reproduction_document_renders_from_real_tiny_results(tiny_study, tmp_path):
     from infantroll.report.reproduction import write_reproduction
 
@@ -243,6 +246,7 @@ def test_a_results_folder_takes_more_seeds_of_its_study_but_no_other_study(tmp_p
     assert list(runs["status"]) == ["missing"] * 6
 
 
+@pytest.mark.slow  # trains and evaluates two tiny runs
 def test_an_experiment_folder_without_results_gets_them_from_its_run_folders(tiny_study,
                                                                               tmp_path):
     from infantroll.report.study import results_of

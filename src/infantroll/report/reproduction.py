@@ -18,6 +18,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -103,6 +104,19 @@ def bootstrap_models(n_models: int, statistic: Callable[[np.ndarray], float], *,
     return (float(res.confidence_interval.low), float(res.confidence_interval.high))
 
 
+def pooled_statistic(values: Sequence[np.ndarray],
+                     reduce: Callable[[np.ndarray], Any]) -> Callable[[np.ndarray], float]:
+    """A :func:`bootstrap_models` statistic: ``reduce`` of the chosen models' values.
+
+    ``values`` holds one array per model; models without values are skipped, and NaN
+    comes back when every chosen model has none.
+    """
+    def statistic(idx: np.ndarray) -> float:
+        chosen = [values[i] for i in idx if len(values[i])]
+        return float(reduce(np.concatenate(chosen))) if chosen else float("nan")
+    return statistic
+
+
 def _pct(x: float) -> str:
     return "n/a" if pd.isna(x) else f"{100 * x:.0f} %"
 
@@ -184,9 +198,7 @@ def duration_rows(tables: Tables) -> list[Row]:
             values = [rolled.loc[rolled["run"] == m, col].dropna().to_numpy() for m in models]
             pooled = np.concatenate(values)
             q1, med, q3 = np.percentile(pooled, [25, 50, 75])
-            low, high = bootstrap_models(len(values), lambda idx, v=values: float(
-                np.median(np.concatenate([v[i] for i in idx]))) if any(
-                len(v[i]) for i in idx) else np.nan)
+            low, high = bootstrap_models(len(values), pooled_statistic(values, np.median))
             parts.append(f"{label}: median {_ms(med)} ms (IQR {_ms(q1)}-{_ms(q3)}), "
                          f"min {_ms(pooled.min())} ms, {len(pooled)} rolls")
             intervals.append(f"median {label} {_range(low, high, _ms)} ms")
@@ -221,9 +233,7 @@ def velocity_rows(tables: Tables) -> list[Row]:
             pooled = np.concatenate(values)
             if not len(pooled):
                 continue
-            low, high = bootstrap_models(len(values), lambda idx, v=values: float(
-                np.mean(np.concatenate([v[i] for i in idx]))) if any(
-                len(v[i]) for i in idx) else np.nan)
+            low, high = bootstrap_models(len(values), pooled_statistic(values, np.mean))
             ours.append(f"{limb} {pooled.mean():.2f}")
             intervals.append(f"{limb} {low:.2f}-{high:.2f}")
             inside += int(low <= p_mean <= high)
@@ -399,7 +409,8 @@ def rho_rows(tables: Tables) -> list[Row]:
         if best.empty:
             continue
         v = best.to_numpy()
-        low, high = bootstrap_models(len(v), lambda idx, v=v: float(np.median(v[idx])))
+        low, high = bootstrap_models(len(v), pooled_statistic([np.array([x]) for x in v],
+                                                              np.median))
         side = int((best >= 0.5).sum())
         rows.append(Row(f"best rho per model, {age:g} mo (0.5 side-lying, 0.95 prone)",
                         "not reported",
