@@ -64,7 +64,8 @@ SENSITIVITY_FILE = "sensitivity.csv"
 #: The columns ``runs.csv`` starts with (the rest: every ``runs`` table column).
 RUNS_CSV_COLUMNS: tuple[str, ...] = (
     "run", "condition", "role", "body_age", "actuation_age", "seed", "preset", "timesteps",
-    "status", "eval_successes", "eval_episodes", "first_70_timestep", "wall_s", "cpu_s")
+    "status", "eval_successes", "eval_episodes", "first_70_timestep", "wall_s", "cpu_s",
+    "trainer")
 #: Packages whose versions must agree between runs of one results folder.
 VERSIONED: tuple[str, ...] = ("python", "infantroll", "mujoco", "gymnasium",
                               "stable-baselines3", "torch", "numpy")
@@ -74,7 +75,7 @@ OUTCOME_COLUMNS: tuple[str, ...] = ("run", "embodiment", "body_age", "actuation_
                                     "t_side_lying", "t_success", "rho_max", "direction")
 _JOB_COLUMNS = ("run", "condition", "seed", "status", "attempts", "error", "host",
                 "timesteps", "planned_episodes", "trained_steps", "evaluated_episodes",
-                "train_s", "eval_s", "analysis_s", "total_s", "wall_s", "cpu_s")
+                "train_s", "eval_s", "analysis_s", "total_s", "wall_s", "cpu_s", "trainer")
 
 
 class ResultsMismatch(ValueError):
@@ -275,7 +276,10 @@ def _run_meta(job: Job) -> dict[str, Any]:
             "git_commit": meta.get("git_commit") or meta.get("git"),
             "timesteps": int(meta.get("timesteps", job.config.total_timesteps)),
             "wall_s": meta.get("wall_s_last_session"),
-            "cpu_s": meta.get("cpu_s_last_session"), **costs}
+            "cpu_s": meta.get("cpu_s_last_session"),
+            # Which trainer made it: a plain run, or a member of a cohort of K models.
+            "trainer": f"cohort of {int(meta['cohort'].get('size', 0))}"
+            if isinstance(meta.get("cohort"), dict) else "plain", **costs}
 
 
 def is_exported(job: Job, results: Path) -> bool:
@@ -489,7 +493,7 @@ def _job_rows(jobs: Sequence[Job], stored: Mapping[str, StoredRun],
         meta = stored[job.job_id].meta if states[job.job_id] == "done" else {}
         row = {"run": job.job_id, "condition": job.condition, "seed": job.seed,
                "status": states[job.job_id], "attempts": int(meta.get("attempts", 0)),
-               "error": None, "host": meta.get("host"),
+               "error": None, "host": meta.get("host"), "trainer": meta.get("trainer"),
                "timesteps": job.config.total_timesteps, "planned_episodes": job.episodes}
         for key in ("trained_steps", "evaluated_episodes", "train_s", "eval_s",
                     "analysis_s", "total_s", "wall_s", "cpu_s"):
@@ -519,6 +523,7 @@ def runs_csv(tables: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
     runs["eval_episodes"] = runs["n_episodes"]
     runs["wall_s"] = runs["run"].map(jobs["wall_s"]) if "wall_s" in jobs else float("nan")
     runs["cpu_s"] = runs["run"].map(jobs["cpu_s"]) if "cpu_s" in jobs else float("nan")
+    runs["trainer"] = runs["run"].map(jobs["trainer"]) if "trainer" in jobs else None
     for col in ("eval_successes", "eval_episodes", "first_70_timestep"):
         runs[col] = runs[col].astype("Int64")
     rest = [c for c in runs.columns if c not in RUNS_CSV_COLUMNS]

@@ -229,6 +229,7 @@ def write_synthetic_results(folder: Path | str, spec: ExperimentSpec | None = No
                 "timesteps": job.config.total_timesteps,
                 "wall_s": float(cost["train_s"]), "cpu_s": float(cost["train_s"]) * 0.98,
                 "train_body_age": c.body_age, "train_actuation_age": c.actuation_age,
+                "trainer": "plain",
                 **{k: float(cost[k]) for k in ("trained_steps", "evaluated_episodes",
                                                 "train_s", "eval_s", "analysis_s",
                                                 "total_s")}}

@@ -486,6 +486,13 @@ def _overview(doc: Document, spec: ExperimentSpec, tables: Tables, source: str,
                 f"single model {plan.single_model or '-'} seed {plan.single_model_seed} "
                 f"with {plan.single_model_episodes} episodes",
             )))
+    jobs = tables["jobs"]
+    if "trainer" in jobs:
+        made = jobs.loc[jobs["status"] == "done", "trainer"].fillna("plain").value_counts()
+        doc.add(Paragraph("Trainer: " + ", ".join(
+            f"{n} model{'s' if n != 1 else ''} as {'plain runs' if t == 'plain' else t}"
+            for t, n in made.items()) + " (each run's meta.json records it)."
+            if not made.empty else "Trainer: no finished runs yet."))
     caveat = preset_caveat({c.preset for c in spec.all_conditions()})
     doc.add(Paragraph(caveat or "Trained with the paper's own PPO settings (preset "
                       "`paper`: SB3 defaults, lr 3e-4)."))
