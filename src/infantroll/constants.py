@@ -3,7 +3,7 @@
 Names follow the MIMo roll-over fork so that people who know MIMo find their way:
 bodies by anatomical name, hinges ``robot:<name>``, motors ``act:<name>``, torque sensors
 ``proprio:<name>``, analysis velocity sensors ``kobayashi:<name>``. Tuples are in the
-order the model and the observation use (spec §2.5, §3.1, §5).
+order the model and the observation use (docs/reference.md#joints and the next sections).
 """
 
 from __future__ import annotations
@@ -52,7 +52,7 @@ def _leg(side: str) -> tuple[str, ...]:
     )
 
 
-#: The 49 hinges without prefix, in qpos order (body tree order of spec §1.1).
+#: The 49 hinges without prefix, in qpos order (body tree order of docs/reference.md#body-segments).
 HINGES: tuple[str, ...] = (
     ("hip_lean1", "hip_rot1", "hip_bend1", "hip_lean2", "hip_rot2", "hip_bend2")
     + ("chest_lean", "chest_rot")
@@ -102,7 +102,7 @@ def _leg_motors(side: str) -> tuple[str, ...]:
     )
 
 
-#: The 46 motors without prefix, in action order (spec Table 3.1).
+#: The 46 motors without prefix, in action order (docs/reference.md#motors-and-strength).
 MOTORS: tuple[str, ...] = (
     ("hip_bend", "hip_twist", "hip_lean", "chest_twist", "chest_lean")
     + ("head_swivel", "head_tilt", "head_tilt_side")
@@ -116,7 +116,7 @@ MOTORS: tuple[str, ...] = (
 ACTUATOR_NAMES: tuple[str, ...] = tuple(ACTUATOR_PREFIX + m for m in MOTORS)
 
 #: Torque sensors (name without prefix, body whose joint to its parent is measured),
-#: in observation order (spec §5).
+#: in observation order (docs/reference.md#proprioception).
 TORQUE_SENSORS: tuple[tuple[str, str], ...] = (
     ("neck", "head"),
     ("left_eye", "left_eye"),
@@ -160,7 +160,7 @@ ANALYSIS_SITES: tuple[tuple[str, str, str], ...] = (
 ANALYSIS_SITE_KEYS: tuple[str, ...] = tuple(k for k, _, _ in ANALYSIS_SITES)
 
 #: Actuators (without prefix, left side shown as ``{side}``) that form each body-part
-#: chain in the actuation analysis (the authors' grouping, real-infant-data §3.9).
+#: chain in the actuation analysis (the authors' grouping, docs/reference.md#actuation-groups).
 ACTUATION_CHAINS: Mapping[str, tuple[str, ...]] = MappingProxyType({
     "torso": ("chest_twist", "chest_lean"),
     "hip": ("hip_bend", "hip_twist", "hip_lean"),

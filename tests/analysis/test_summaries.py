@@ -99,7 +99,7 @@ def test_pattern_counts_rejects_unknown_labels():
 
 
 def test_jsd_table_reproduces_the_authors_numbers():
-    # MIMo 9-month "adapted" support counts hard-coded by the authors (reference §5.3);
+    # MIMo 9-month "adapted" support counts of the authors (docs/reference.md#authors-figure-data);
     # their JSD against K16 older was 0.146 in nats.
     counts = {"TS": 168, "IA": 56, "IAb": 0, "IL": 8, "ILb": 58, "NS": 42}
     labels = [p for p, n in counts.items() for _ in range(n)]

@@ -13,7 +13,7 @@ from infantroll.body.pose import place_lying
 AGES = (1, 3, 6, 9)
 SPEC_MASS = {1: 4.96126, 3: 6.52359, 6: 7.92070, 9: 8.95753}
 SPEC_HEIGHT = {1: 0.58376, 3: 0.63326, 6: 0.67700, 9: 0.70992}
-# Gears per actuation age from the spec's Table 3.1.
+# Gears per actuation age from docs/reference.md#motors-and-strength.
 SPEC_GEAR = {
     "act:right_knee": {1: 4.119054, 3: 5.5819439, 6: 7.0838696, 9: 8.2718426},
     "act:hip_bend": {1: 4.7928499, 3: 6.6050439, 6: 8.0088595, 9: 8.9255696},

@@ -4,7 +4,7 @@ import pytest
 from infantroll.body.growth import fit_growth_functions, growth_functions, measurements_at
 from infantroll.body.layout import strength_ratio
 
-# Values of the reference growth functions (spec Table 9.2).
+# Values of the reference growth functions (docs/reference.md#anthropometry).
 SPEC_VALUES = {
     "hip_breadth": (13.1330, 14.6148, 15.5844, 16.1577),
     "head_circumference": (38.5392, 41.5312, 43.6811, 44.9913),

@@ -2,7 +2,7 @@
 
 No XML or temporary files are involved, so any number of processes can build bodies
 at once. Body age sets geometry and mass (:func:`infantroll.body.layout.grow`);
-actuation age sets only the motor gears (strength-geom volume ratio, spec §3.2).
+actuation age sets only the motor gears (volume ratio; docs/reference.md#motors-and-strength).
 """
 
 from __future__ import annotations
@@ -111,7 +111,7 @@ def _add_hinges(body: Any, body_name: str, layout: BodyLayout) -> None:
 
 
 #: Kinematic tree (body, parent), children in model order; ``{side}`` bodies are built
-#: right then left, which fixes the joint order of spec §2.5.
+#: right then left, which fixes the joint order of docs/reference.md#joints.
 _TRUNK_TREE = (("lower_body", "hip"), ("upper_body", "lower_body"), ("chest", "upper_body"))
 _ARM_TREE = (("upper_arm", "chest"), ("lower_arm", "upper_arm"), ("hand", "lower_arm"),
              ("fingers", "hand"))

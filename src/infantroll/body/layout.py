@@ -1,7 +1,7 @@
 """Grow the infant's segments: sizes, positions and masses at one body age.
 
 The rules are those that generate the MIMo roll-over fork's age bodies from the growth
-functions (infant-body-spec §1.7); they reproduce the 1/3/6/9-month bodies exactly and
+functions (docs/reference.md#growth-rules); they reproduce the 1/3/6/9-month bodies exactly and
 extend to any age in [0.5, 24] months. Everything is computed for the left side
 (+y); :mod:`infantroll.body.builder` mirrors it for the right.
 

@@ -1,4 +1,4 @@
-"""Lying postures: the reset pose of the rolling task (spec §8.2), placed on the floor."""
+"""Lying postures: the reset pose (docs/reference.md#scene-and-reset), placed on the floor."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Age-invariant parameters of the infant: joints, tendons and motors (spec §2, §3).
+"""Age-invariant parameters of the infant: joints, tendons and motors (docs/reference.md#joints).
 
 Joint springs, dampers, friction loss, armature, ranges and motor force ranges do not
 change with age; only motor gears do (by strength-geom volume, see

@@ -16,7 +16,7 @@ INCLINE_AXES: tuple[str, ...] = ("lateral", "sagittal")
 
 @dataclass(frozen=True)
 class RollConfig:
-    """Everything that defines one rolling task (paper Methods; spec §4-§8).
+    """Everything that defines one rolling task (paper Methods; docs/reference.md#the-rolling-task).
 
     Each field's ``doc`` says what it means (``infantroll config --reference`` lists
     them all with types, defaults and allowed values).

@@ -1,6 +1,6 @@
 """Proprioception and vestibular sense as one flat float32 vector.
 
-Layout (spec §5, §6; proprioceptive blocks in the reference model's alphabetical order)::
+Layout (docs/reference.md#proprioception; blocks in the reference model's alphabetical order)::
 
     actuation   0:92    46 clipped commands u, then 46 motor torques gear * u (N m)
     limits     92:141   per hinge: max(0, -min(q - (lo + th), (hi - th) - q) / th), th = 0.035

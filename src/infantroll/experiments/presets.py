@@ -11,8 +11,7 @@ is the same study (same name) with the paper's 18/18/18/36 seeds: run it into th
 ``quick`` runs in minutes; ``exploration`` compares exploration methods (below) and
 ``exploration_quick`` is its minutes-long variant.
 
-``paper`` follows the paper and the authors' scripts (real-infant-data.md §3.10-3.12,
-§5.4, §6):
+``paper`` follows the paper and the authors' scripts (docs/reference.md#paper-protocol):
 
 * main conditions: matched ages 1, 3, 6 (18 seeds each) and 9 months (36 seeds),
   10^6 timesteps, SB3 default PPO, alpha 0.02, lr 3e-4;

@@ -35,7 +35,7 @@ _TIMINGS = {"A": ("stationary", "stationary", "synchronous", "synchronous"),
             "F": ("synchronous", "synchronous", "synchronous", "synchronous"),
             "other": ("synchronous", "stationary", "synchronous", "leading")}
 _OFFSET_S = {"stationary": np.nan, "synchronous": 0.0, "leading": -0.15, "following": 0.15}
-#: Normalised velocities (1/s) of TR, CA, CL per age, the authors' figure data (§5.1).
+#: Normalised velocities (1/s) of TR, CA, CL per age (docs/reference.md#authors-figure-data).
 _VELOCITY = {1.0: (2.46, 2.25, 2.34), 3.0: (3.54, 3.36, 4.24), 6.0: (5.76, 5.99, 4.67),
              9.0: (5.67, 6.00, 6.30)}
 

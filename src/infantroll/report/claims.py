@@ -1,7 +1,7 @@
 """The paper's claims next to this experiment's numbers, each with a verdict.
 
 Paper numbers come from the paper's text (its figures are not available) and, where
-marked, from the authors' code as recorded in ``real-infant-data.md`` (§5). Verdicts:
+marked, from the authors' code as recorded in docs/reference.md#authors-figure-data. Verdicts:
 ``consistent``, ``partly``, ``not reproduced``; ``no data`` where the experiment does
 not (yet) hold results; ``not tested in this grid`` where the conditions a claim is
 about (e.g. actuation age 1 month) are not among the experiment's conditions, so
@@ -27,9 +27,9 @@ Tables = Mapping[str, pd.DataFrame]
 NO_DATA = "no data"
 NOT_TESTED = "not tested in this grid"
 NO_CONTRAST = "no contrast"
-#: Normalised torso velocity (1/s) per age in the authors' figure data (§5.1).
+#: Normalised torso velocity (1/s) per age, authors' data (docs/reference.md#authors-figure-data).
 PAPER_TR_VELOCITY = {1.0: 2.46, 3.0: 3.54, 6.0: 5.76, 9.0: 5.67}
-#: The paper's claim is in the authors' unit (natural log; §3.7).
+#: The paper's claim is in the authors' unit (natural log; docs/reference.md#jsd-units).
 PAPER_JSD_LIMIT_NATS = 0.3
 
 
