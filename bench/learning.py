@@ -1,4 +1,4 @@
-"""Learning curves of finished (or partial) training runs, as the README tables give them.
+"""Learning curves of finished (or partial) training runs, as docs/learning.md gives them.
 
 For each run folder: training success (mean over the last 100 episodes, ``progress.csv``
 ``recent_success``) and episode rho_max at every 100k timesteps, the first timestep at

@@ -4,7 +4,7 @@ Two physics presets are offered. ``strict`` is the reference scene (Newton, 50
 iterations, tolerance 1e-10, dense Jacobian, elliptic cones). ``fast`` is the default:
 the same solver with a sparse constraint Jacobian, chosen by ``bench/physics.py``
 because it is mathematically the same computation (deviation ~1e-13 rad over 5 s of
-random actions) and markedly faster for this tree; see the README's solver table.
+random actions) and markedly faster for this tree; see docs/benchmarks.md#physics-options.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Pictures of the infant at given body ages (``infantroll body --png``, the README row)."""
+"""Pictures of the infant at given body ages (``infantroll body --png``, docs/ages.png)."""
 
 from __future__ import annotations
 

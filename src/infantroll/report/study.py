@@ -115,7 +115,7 @@ def preset_caveat(presets: set[str]) -> str | None:
         # True of both settings `fast` has had: a study's runs may predate the change.
         text += (" On the 9-month body, `fast` (its present settings and those it had "
                  "before 2026-12-17 alike) left some seeds without a roll after 1e6 "
-                 "timesteps where `paper` left none (README, Training), which lowers a "
+                 "timesteps where `paper` left none (docs/learning.md), which lowers a "
                  "success rate by itself; each run's settings are in its config.toml.")
     return text
 

@@ -182,7 +182,7 @@ class PPOConfig:
 #: stop (``target_kl`` 0.4): Adam moves each weight about ``lr`` per step, so fewer,
 #: larger steps need a larger lr, and the early stop ends an update once the policy has
 #: moved as far as a KL of 0.6 from the rollout's, which keeps the larger lr from running
-#: away. Measured against ``paper`` in the README (9-month body, seeds 0-32): 3 of 33
+#: away. Measured against ``paper`` in docs/learning.md (9-month body, seeds 0-32): 3 of 33
 #: seeds without 70 % training success by 1e6 steps against ``paper``'s 0 of 34 (Fisher
 #: p = 0.11; not shown to differ, not shown equal), median first 70 % 406k against 397k.
 #: Until 2026-12-17 ``fast`` was lr 1.8e-3 with ``target_kl`` 0.6, which missed on 6 of
