@@ -129,7 +129,7 @@ def exploration_quick_values() -> dict[str, Any]:
     }
 
 
-#: Seeds per age of ``reproduction`` (issue 24) and of the paper (docs/reference.md#paper-protocol).
+#: Seeds per age: ``reproduction`` (issue 24's minimum), paper (docs/reference.md#paper-protocol).
 REPRODUCTION_SEEDS: Mapping[float, int] = MappingProxyType({1: 8, 3: 8, 6: 8, 9: 16})
 PAPER_SEEDS: Mapping[float, int] = MappingProxyType({1: 18, 3: 18, 6: 18, 9: 36})
 
