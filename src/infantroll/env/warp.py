@@ -49,6 +49,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import gymnasium as gym
 import mujoco
 import numpy as np
 import torch
@@ -177,6 +178,9 @@ class WarpWorlds:
                                  "action sizes")
         self.action_low = first.model.actuator_forcerange[:, 0].astype(np.float32)
         self.action_high = first.model.actuator_forcerange[:, 1].astype(np.float32)
+        #: One world's spaces (the same for every model), as CohortWorlds has them.
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (self.obs_dim,), np.float32)
+        self.action_space = gym.spaces.Box(self.action_low, self.action_high, dtype=np.float32)
         with wp.ScopedDevice(self.wp_device):
             for body in self._bodies:
                 self._put(body, wp, mjw)

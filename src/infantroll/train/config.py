@@ -39,6 +39,9 @@ VEC_ENVS: tuple[str, ...] = get_args(VecEnv)
 #: Allowed values of ``PPOConfig.lr_schedule``.
 LrSchedule = Literal["constant", "linear"]
 LR_SCHEDULES: tuple[str, ...] = get_args(LrSchedule)
+#: Allowed values of ``PPOConfig.backend`` (the physics of the training worlds).
+Backend = Literal["mujoco", "warp"]
+BACKENDS: tuple[str, ...] = get_args(Backend)
 
 
 @dataclass(frozen=True)
@@ -117,12 +120,23 @@ class PPOConfig:
                                     "(checked on the policy before each run uses them) with "
                                     "less Python per call; false is SB3's own methods, for "
                                     "timing the difference.")
+    backend: Backend = setting(
+        "mujoco", doc="Physics of the training worlds: mujoco (CPU MuJoCo) or warp (MuJoCo "
+                      "Warp, infantroll.env.warp.WarpWorlds, float32; cohort training only; "
+                      'needs pip install -e ".[gpu]"; docs/gpu.md).')
+    warp_device: str = setting("cuda", doc="Warp device of ppo.backend=warp: cuda, cuda:N or "
+                                           "cpu.")
 
     def __post_init__(self) -> None:
         check_fields(self, "ppo.")  # types, bounds and choices; then what relates fields
         if not self.net_arch or min(self.net_arch) < 1:
             raise ValueError(f"ppo.net_arch={list(self.net_arch)!r} is not allowed; expected a "
                              "non-empty list of layer widths >= 1 (e.g. [64, 64])")
+        device = self.warp_device
+        if device not in ("cpu", "cuda") and not (device.startswith("cuda:")
+                                                  and device[5:].isdigit()):
+            raise ValueError(f"ppo.warp_device={device!r} is not allowed; expected "
+                             '"cuda", "cuda:N" or "cpu"')
         if (self.n_envs * self.n_steps) % self.batch_size:
             raise ValueError(
                 f"ppo.batch_size={self.batch_size} must divide the rollout "

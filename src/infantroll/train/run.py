@@ -182,6 +182,13 @@ def run_status(run_dir: Path) -> RunStatus:
 
 
 # -- the training loop -----------------------------------------------------------------
+def check_backend(config: TrainConfig) -> None:
+    """Raise one line if ``config`` asks for physics this (one-model) trainer lacks."""
+    if config.ppo.backend == "warp":
+        raise ValueError("ppo.backend='warp' needs cohort training (--cohort K); the one-model "
+                         "trainer steps CPU MuJoCo only")
+
+
 def make_vec_env(config: TrainConfig) -> Any:
     """The vectorised training env of ``config``: ``ppo.n_envs`` worlds in one process.
 
@@ -196,6 +203,7 @@ def make_vec_env(config: TrainConfig) -> Any:
     from infantroll.env import RollEnv
     from infantroll.env.batched import BatchedRollEnv, batched_support
 
+    check_backend(config)
     if config.ppo.vec_env == "batched":
         reason = batched_support(config.env)
         if reason is None:
@@ -419,6 +427,7 @@ def train(config: TrainConfig, out: Path | str = "runs/default", *, overwrite: b
     before the folder is created until training ends; a second writer gets
     :class:`~infantroll.train.lock.RunLocked` naming this one.
     """
+    check_backend(config)
     out = Path(out)
     with run_lock(out):
         run_dir = prepare_run(config, out, overwrite=overwrite)

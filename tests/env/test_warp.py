@@ -1,0 +1,143 @@
+"""WarpWorlds on Warp's CPU device against RollEnv: 2 worlds at each of 3 and 9 months.
+
+One module-scoped run feeds the same recorded controls (uniform in [-1, 1], seed
+``CONTROL_SEED``) to WarpWorlds and to one RollEnv per world for ``STEPS`` control steps,
+recording the largest differences; the tests assert them against float32 tolerances.
+
+Why these controls: MuJoCo Warp is float32, CPU MuJoCo float64. Positions agree to ~1e-5
+rad until a contact starts in one simulator a step before the other (a hand reaching the
+floor with a gap of a few micrometres); from there the two trajectories are different
+but equally valid solutions and drift apart chaotically. Under uniform random commands
+that happened in about one world in eight per 100 steps (control seeds 0-7 on this
+version stack, pinned in pyproject's ``gpu`` extra). The recorded controls here are a
+sequence with no such event in these four worlds, so the comparison tests the physics,
+task and observation code, not the chaos; both simulators are deterministic on the CPU.
+
+The first run compiles Warp's kernels (~1-2 min on 2 cores; cached in ~/.cache/warp).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco_warp", reason='MuJoCo Warp not installed (pip install -e ".[gpu]")')
+
+import torch  # noqa: E402
+
+from infantroll.env.config import RollConfig  # noqa: E402
+from infantroll.env.roll import RollEnv  # noqa: E402
+from infantroll.env.warp import WarpWorlds  # noqa: E402
+
+AGES = (3.0, 9.0)
+N_ENVS = 2
+SEEDS = (10, 20)
+STEPS = 100
+CONTROL_SEED = 3
+#: Largest allowed |Warp - CPU MuJoCo| per observation block over all steps (measured
+#: with these controls: motor_torque 2.4e-7, limits 1.5e-3, qpos 1.1e-4, qvel 4.6e-3,
+#: torques 8.7e-3, accelerometer 4.3e-3, gyro 3.3e-4). The limit signal is the hinge
+#: angle scaled by 1/0.035; joint torques and the accelerometer see contact forces.
+OBS_TOL = {"ctrl": 0.0, "motor_torque": 1e-6, "limits": 5e-3, "qpos": 5e-4, "qvel": 2e-2,
+           "torques": 3e-2, "accelerometer": 2e-2, "gyro": 2e-3}
+#: Final state after STEPS control steps (measured: qpos 6.1e-5 rad, qvel 4.1e-4 rad/s,
+#: sensordata 3.6e-4).
+QPOS_TOL, QVEL_TOL, SENSOR_TOL = 5e-4, 5e-3, 5e-3
+#: Per-step reward (measured 1.5e-5; rewards are ~0.1-0.5 a step here).
+REWARD_TOL = 1e-4
+
+
+@pytest.fixture(scope="module")
+def run() -> dict:
+    configs = [RollConfig(body_age=a) for a in AGES]
+    worlds = WarpWorlds(configs, N_ENVS, device="cpu")
+    envs = [[RollEnv(**c.to_dict()) for _ in range(N_ENVS)] for c in configs]
+    worlds.seed(list(SEEDS))
+    obs = worlds.reset().numpy()
+    ref = np.stack([np.stack([envs[k][i].reset(seed=SEEDS[k] + i)[0] for i in range(N_ENVS)])
+                    for k in range(len(AGES))])
+    out = {"reset_obs": np.abs(obs - ref).max(), "obs": dict.fromkeys(OBS_TOL, 0.0),
+           "reward": 0.0, "done_mismatch": 0, "obs_shape": obs.shape}
+    controls = np.random.default_rng(CONTROL_SEED).uniform(
+        -1, 1, (STEPS, len(AGES), N_ENVS, worlds.nu)).astype(np.float32)
+    lay = worlds.obs_layout
+    for t in range(STEPS):
+        if t == STEPS - 10:
+            out["mid_state"] = worlds.get_state()
+        o, r, d, infos = worlds.step(torch.as_tensor(controls[t]))
+        assert o.dtype == torch.float32 and r.shape == (len(AGES), N_ENVS)
+        o, r, d = o.numpy(), r.numpy(), d.numpy()
+        for k in range(len(AGES)):
+            for i in range(N_ENVS):
+                ro, rr, term, trunc, _ = envs[k][i].step(controls[t, k, i])
+                for block in OBS_TOL:
+                    diff = np.abs(o[k, i][lay[block]] - ro[lay[block]]).max()
+                    out["obs"][block] = max(out["obs"][block], float(diff))
+                out["reward"] = max(out["reward"], abs(float(r[k, i]) - rr))
+                out["done_mismatch"] += int(bool(d[k, i]) != (term or trunc))
+                assert bool(d[k, i]) == bool(infos[k][i]), "infos only at an episode's end"
+    state = worlds.get_state()
+    out["final"] = {"qpos": 0.0, "qvel": 0.0, "sensordata": 0.0}
+    for k in range(len(AGES)):
+        for i in range(N_ENVS):
+            data, model = envs[k][i].data, envs[k][i].model
+            physics = state["physics"][k, i]
+            body = worlds._bodies[k]
+            sensors = body.views["sensordata"][body.members.index(k) * N_ENVS + i].numpy()
+            for name, diff in (("qpos", physics[:model.nq] - data.qpos),
+                               ("qvel", physics[model.nq:model.nq + model.nv] - data.qvel),
+                               ("sensordata", sensors - data.sensordata)):
+                out["final"][name] = max(out["final"][name], float(np.abs(diff).max()))
+    out["end_state"], out["end_obs"] = state, o
+    out["worlds"], out["controls"] = worlds, controls
+    print("Warp vs CPU MuJoCo, max |diff|:", out["final"], out["obs"], "reward", out["reward"])
+    return out
+
+
+def test_reset_is_rolls_reset(run: dict) -> None:
+    assert run["obs_shape"] == (len(AGES), N_ENVS, 311)
+    assert run["reset_obs"] == 0.0  # resets run on CPU MuJoCo: the same starts bit for bit
+
+
+def test_state_after_100_steps_matches_cpu_mujoco(run: dict) -> None:
+    final = run["final"]
+    assert final["qpos"] <= QPOS_TOL, final
+    assert final["qvel"] <= QVEL_TOL, final
+    assert final["sensordata"] <= SENSOR_TOL, final
+
+
+def test_observation_blocks_match_at_every_step(run: dict) -> None:
+    for block, tol in OBS_TOL.items():
+        assert run["obs"][block] <= tol, (block, run["obs"][block])
+
+
+def test_rewards_and_terminations_match_at_every_step(run: dict) -> None:
+    assert run["reward"] <= REWARD_TOL
+    assert run["done_mismatch"] == 0
+
+
+def test_set_state_continues_identically(run: dict) -> None:
+    worlds, controls = run["worlds"], run["controls"]
+    worlds.set_state(run["mid_state"])
+    for t in range(STEPS - 10, STEPS):
+        obs = worlds.step(torch.as_tensor(controls[t]))[0].numpy()
+    again = worlds.get_state()
+    np.testing.assert_array_equal(obs, run["end_obs"])
+    np.testing.assert_array_equal(again["physics"], run["end_state"]["physics"])
+    np.testing.assert_array_equal(again["rho"], run["end_state"]["rho"])
+
+
+def test_buffer_overflow_fails_in_one_line(monkeypatch: pytest.MonkeyPatch) -> None:
+    import infantroll.env.warp as warp_env
+
+    monkeypatch.setattr(warp_env, "CONTACTS_PER_GEOM", 0)
+    worlds = WarpWorlds([RollConfig(body_age=9.0)], 1, device="cpu")
+    worlds.reset()
+    with pytest.raises(RuntimeError, match=r"buffer overflow .* nconmax=0") as err:
+        worlds.step(np.zeros((1, 1, worlds.nu), dtype=np.float32))
+    assert "\n" not in str(err.value)
+
+
+def test_unsupported_setting_fails_in_one_line() -> None:
+    with pytest.raises(ValueError, match=r"ppo.backend='warp': .*env\.touch"):
+        WarpWorlds([RollConfig(touch="segments")], 1, device="cpu")
