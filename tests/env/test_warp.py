@@ -81,7 +81,7 @@ def run() -> dict:
     for k in range(len(AGES)):
         for i in range(N_ENVS):
             data, model = envs[k][i].data, envs[k][i].model
-            physics = state["physics"][k, i]
+            physics = state["models"][k]["physics"][i]
             body = worlds._bodies[k]
             sensors = body.views["sensordata"][body.members.index(k) * N_ENVS + i].numpy()
             for name, diff in (("qpos", physics[:model.nq] - data.qpos),
@@ -123,17 +123,20 @@ def test_set_state_continues_identically(run: dict) -> None:
         obs = worlds.step(torch.as_tensor(controls[t]))[0].numpy()
     again = worlds.get_state()
     np.testing.assert_array_equal(obs, run["end_obs"])
-    np.testing.assert_array_equal(again["physics"], run["end_state"]["physics"])
-    np.testing.assert_array_equal(again["rho"], run["end_state"]["rho"])
+    for k in range(len(AGES)):
+        for key in ("physics", "rho", "steps", "episode_return", "rng_state"):
+            np.testing.assert_array_equal(again["models"][k][key],
+                                          run["end_state"]["models"][k][key])
 
 
 def test_buffer_overflow_fails_in_one_line(monkeypatch: pytest.MonkeyPatch) -> None:
     import infantroll.env.warp as warp_env
 
-    monkeypatch.setattr(warp_env, "CONTACTS_PER_GEOM", 0)
+    # A lying infant has 3-9 contacts and 75-90 constraint rows.
+    monkeypatch.setattr(warp_env, "buffer_sizes", lambda model: (2, 40))
     worlds = WarpWorlds([RollConfig(body_age=9.0)], 1, device="cpu")
     worlds.reset()
-    with pytest.raises(RuntimeError, match=r"buffer overflow .* nconmax=0") as err:
+    with pytest.raises(RuntimeError, match=r"buffer overflow .* nconmax=2, njmax=40") as err:
         worlds.step(np.zeros((1, 1, worlds.nu), dtype=np.float32))
     assert "\n" not in str(err.value)
 

@@ -54,6 +54,7 @@ import mujoco
 import numpy as np
 import torch
 from gymnasium.utils import seeding
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
 from infantroll import constants as C
 from infantroll.body import build_model
@@ -117,6 +118,11 @@ def buffer_sizes(model: mujoco.MjModel) -> tuple[int, int]:
     return nconmax, ne + nf + nl + nconmax * rows
 
 
+def _host(tensor: torch.Tensor) -> np.ndarray:
+    """A numpy copy (on the CPU device ``.cpu().numpy()`` would share the tensor's memory)."""
+    return tensor.detach().cpu().numpy().copy()
+
+
 def _warp():  # noqa: ANN202 - the modules are optional
     require_warp()
     import mujoco_warp as mjw
@@ -160,6 +166,7 @@ class WarpWorlds:
             if reason:
                 raise ValueError(f"ppo.backend='warp': {reason}")
         check_warp_device(device)
+        wp.config.quiet = True  # no banner and no line per kernel module loaded
         wp.init()
         self.wp_device = wp.get_device(device)
         if device.startswith("cuda") and not self.wp_device.is_cuda:
@@ -189,6 +196,8 @@ class WarpWorlds:
             [None] * self.num_envs for _ in configs]
         self._seeds: list[int | None] = [None] * self.num_models
         self.divergences = np.zeros((self.num_models, self.num_envs), dtype=np.int64)
+        #: Model ``k``'s worlds as an SB3 VecEnv (what its PPO object is built on).
+        self.envs = [ModelWorlds(self, k) for k in range(self.num_models)]
 
     # -- construction ------------------------------------------------------------------
     def _make_bodies(self) -> list[_Body]:
@@ -466,17 +475,17 @@ class WarpWorlds:
     def _read_state(self, body: _Body) -> np.ndarray:
         v = body.views
         parts = [v["qpos"], v["qvel"], v["act"], v["qacc_warmstart"], v["time"][:, None]]
-        return torch.cat([p.reshape(p.shape[0], -1) for p in parts], -1).cpu().numpy()
+        return _host(torch.cat([p.reshape(p.shape[0], -1) for p in parts], -1))
 
     # -- episode ends --------------------------------------------------------------------
     def _episode_stats(self, ended: list[tuple[int, int]]) -> list[dict[str, Any]]:
         ks = torch.tensor([k for k, _ in ended], device=self.device)
         iis = torch.tensor([i for _, i in ended], device=self.device)
-        ret = self._ep_return[ks, iis].cpu().numpy()
-        steps = self._steps[ks, iis].cpu().numpy()
-        rho_max = self._ep_rho_max[ks, iis].cpu().numpy()
-        terms = self._ep_terms[ks, iis].cpu().numpy()
-        obs = self._obs[ks, iis].cpu().numpy()
+        ret = _host(self._ep_return[ks, iis])
+        steps = _host(self._steps[ks, iis])
+        rho_max = _host(self._ep_rho_max[ks, iis])
+        terms = _host(self._ep_terms[ks, iis])
+        obs = _host(self._obs[ks, iis])
         return [{"r": ret[j], "l": steps[j], "rho_max": rho_max[j], "terms": terms[j],
                  "obs": obs[j]} for j in range(len(ended))]
 
@@ -499,73 +508,127 @@ class WarpWorlds:
 
     # -- exact resume --------------------------------------------------------------------------
     def get_state(self) -> dict[str, Any]:
-        """Plain arrays for :meth:`set_state`: device state, counters, RNGs, pending seeds.
-
-        The physics state per world is ``[qpos, qvel, act, qacc_warmstart, time]`` as
-        float32 (Warp's precision), in model order (K, N, size).
-        """
-        k, n = self.num_models, self.num_envs
-        size = self._read_state(self._bodies[0]).shape[1]
-        physics = np.empty((k, n, size), dtype=np.float32)
-        for body in self._bodies:
-            state = self._read_state(body).reshape(len(body.members), n, size)
-            physics[body.members] = state
-        rngs = [g.bit_generator.state if g is not None else None for row in self._rngs
-                for g in row]
-        return {
-            "n_models": k, "n_envs": n, "physics": physics,
-            "ctrl": self._ctrl.cpu().numpy(), "obs": self._obs.cpu().numpy(),
-            "rho": self._rho.cpu().numpy(), "steps": self._steps.cpu().numpy(),
-            "episode_return": self._ep_return.cpu().numpy(),
-            "episode_rho_max": self._ep_rho_max.cpu().numpy(),
-            "episode_terms": self._ep_terms.cpu().numpy(),
-            "divergences": self.divergences.copy(),
-            "rng_seeded": np.array([r is not None for r in rngs]).reshape(k, n),
-            "rng_state": np.array(["0" if r is None else str(r["state"]["state"])
-                                   for r in rngs]).reshape(k, n),
-            "rng_inc": np.array(["0" if r is None else str(r["state"]["inc"])
-                                 for r in rngs]).reshape(k, n),
-            "rng_has_uint32": np.array([0 if r is None else r["has_uint32"]
-                                        for r in rngs]).reshape(k, n),
-            "rng_uinteger": np.array([0 if r is None else r["uinteger"] for r in rngs],
-                                     dtype=np.int64).reshape(k, n),
-            "pending_seeds": np.array([-1 if s is None else s for s in self._seeds],
-                                      dtype=np.int64),
-        }
+        """Every model's :meth:`get_model_state`: ``{"n_models": K, "models": [...]}``."""
+        return {"n_models": self.num_models,
+                "models": [self.get_model_state(k) for k in range(self.num_models)]}
 
     def set_state(self, state: dict[str, Any]) -> None:
         """Restore a :meth:`get_state` dict of worlds with the same configs and sizes."""
-        k, n = self.num_models, self.num_envs
-        if (int(state["n_models"]), int(state["n_envs"])) != (k, n):
-            raise ValueError(f"state has {int(state['n_models'])} models x "
-                             f"{int(state['n_envs'])} worlds; these worlds are {k} x {n}")
-        physics = np.asarray(state["physics"])
-        for body in self._bodies:
-            rows = physics[body.members].reshape(len(body.members) * n, -1)
-            self._write_state(body, torch.arange(rows.shape[0], device=self.device), rows)
+        if int(state["n_models"]) != self.num_models:
+            raise ValueError(f"state has {int(state['n_models'])} models; these worlds have "
+                             f"{self.num_models}")
+        for k, saved in enumerate(state["models"]):
+            self.set_model_state(k, saved)
+
+    def get_model_state(self, k: int) -> dict[str, Any]:
+        """Model ``k``'s worlds: plain arrays, ints and strings (no pickles).
+
+        ``physics`` is each world's ``[qpos, qvel, act, qacc_warmstart, time]`` as float32
+        (Warp's precision), then the held commands, observations, counters, episode sums,
+        each world's RNG (PCG64 state as decimal strings) and the pending reset seed.
+        """
+        body, slot = self._body_of(k)
+        n = self.num_envs
+        rows = slice(slot * n, (slot + 1) * n)
+        rngs = [None if g is None else g.bit_generator.state for g in self._rngs[k]]
+        return {
+            "n_envs": n, "body_age": float(self.configs[k].body_age),
+            "physics": self._read_state(body)[rows],
+            "ctrl": _host(self._ctrl[k]), "obs": _host(self._obs[k]),
+            "rho": _host(self._rho[k]), "steps": _host(self._steps[k]),
+            "episode_return": _host(self._ep_return[k]),
+            "episode_rho_max": _host(self._ep_rho_max[k]),
+            "episode_terms": _host(self._ep_terms[k]),
+            "divergences": self.divergences[k].copy(),
+            "rng_seeded": np.array([r is not None for r in rngs]),
+            "rng_state": np.array(["0" if r is None else str(r["state"]["state"])
+                                   for r in rngs]),
+            "rng_inc": np.array(["0" if r is None else str(r["state"]["inc"]) for r in rngs]),
+            "rng_has_uint32": np.array([0 if r is None else r["has_uint32"] for r in rngs]),
+            "rng_uinteger": np.array([0 if r is None else r["uinteger"] for r in rngs],
+                                     dtype=np.int64),
+            "pending_seed": -1 if self._seeds[k] is None else int(self._seeds[k]),
+        }
+
+    def set_model_state(self, k: int, state: dict[str, Any]) -> None:
+        """Restore :meth:`get_model_state` into model ``k``'s worlds."""
+        n = self.num_envs
+        if int(state["n_envs"]) != n or float(state["body_age"]) != self.configs[k].body_age:
+            raise ValueError(f"state of {int(state['n_envs'])} worlds at "
+                             f"{float(state['body_age'])} months; model {k} has {n} at "
+                             f"{self.configs[k].body_age}")
+        body, slot = self._body_of(k)
         dev = self.device
-        self._ctrl.copy_(torch.as_tensor(state["ctrl"], device=dev))
-        for body in self._bodies:
-            body.views["ctrl"].copy_(self._ctrl[body.views["members"]].reshape(-1, self.nu))
-        self._obs.copy_(torch.as_tensor(state["obs"], device=dev))
-        self._rho.copy_(torch.as_tensor(state["rho"], device=dev))
-        self._steps.copy_(torch.as_tensor(state["steps"], device=dev))
-        self._ep_return.copy_(torch.as_tensor(state["episode_return"], device=dev))
-        self._ep_rho_max.copy_(torch.as_tensor(state["episode_rho_max"], device=dev))
-        self._ep_terms.copy_(torch.as_tensor(state["episode_terms"], device=dev))
-        self.divergences[:] = state["divergences"]
-        self._ep_start[:] = time.time()
-        for kk in range(k):
-            for i in range(n):
-                if not bool(state["rng_seeded"][kk][i]):
-                    self._rngs[kk][i] = None
-                    continue
-                rng = np.random.Generator(np.random.PCG64())
-                rng.bit_generator.state = {
-                    "bit_generator": "PCG64",
-                    "state": {"state": int(state["rng_state"][kk][i]),
-                              "inc": int(state["rng_inc"][kk][i])},
-                    "has_uint32": int(state["rng_has_uint32"][kk][i]),
-                    "uinteger": int(state["rng_uinteger"][kk][i])}
-                self._rngs[kk][i] = rng
-        self._seeds = [None if int(s) < 0 else int(s) for s in state["pending_seeds"]]
+        index = torch.arange(slot * n, (slot + 1) * n, device=dev)
+        self._write_state(body, index, np.asarray(state["physics"]))
+        self._ctrl[k] = torch.as_tensor(state["ctrl"], device=dev)
+        body.views["ctrl"][index] = self._ctrl[k]
+        self._obs[k] = torch.as_tensor(state["obs"], device=dev)
+        self._rho[k] = torch.as_tensor(state["rho"], device=dev)
+        self._steps[k] = torch.as_tensor(state["steps"], device=dev)
+        self._ep_return[k] = torch.as_tensor(state["episode_return"], device=dev)
+        self._ep_rho_max[k] = torch.as_tensor(state["episode_rho_max"], device=dev)
+        self._ep_terms[k] = torch.as_tensor(state["episode_terms"], device=dev)
+        self.divergences[k] = state["divergences"]
+        self._ep_start[k] = time.time()
+        for i in range(n):
+            if not bool(state["rng_seeded"][i]):
+                self._rngs[k][i] = None
+                continue
+            rng = np.random.Generator(np.random.PCG64())
+            rng.bit_generator.state = {
+                "bit_generator": "PCG64",
+                "state": {"state": int(state["rng_state"][i]), "inc": int(state["rng_inc"][i])},
+                "has_uint32": int(state["rng_has_uint32"][i]),
+                "uinteger": int(state["rng_uinteger"][i])}
+            self._rngs[k][i] = rng
+        seed = int(state["pending_seed"])
+        self._seeds[k] = None if seed < 0 else seed
+
+
+class ModelWorlds(VecEnv):
+    """Model ``k``'s worlds of a :class:`WarpWorlds` as an SB3 ``VecEnv``.
+
+    What its PPO object is built on and saved with (spaces, ``num_envs``, and
+    ``get_state``/``set_state`` for exact resume); the worlds are stepped through the
+    :class:`WarpWorlds` only.
+    """
+
+    def __init__(self, worlds: WarpWorlds, k: int) -> None:
+        self.render_mode = None
+        self._worlds, self._k = worlds, k
+        super().__init__(worlds.num_envs, worlds.observation_space, worlds.action_space)
+
+    def get_state(self) -> dict[str, Any]:
+        """:meth:`WarpWorlds.get_model_state` of this model."""
+        return self._worlds.get_model_state(self._k)
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """:meth:`WarpWorlds.set_model_state` of this model."""
+        self._worlds.set_model_state(self._k, state)
+
+    def _refuse(self, *_: Any, **__: Any) -> Any:
+        raise RuntimeError("a Warp cohort's worlds are stepped together: use WarpWorlds.step")
+
+    reset = step_async = step_wait = _refuse
+
+    def close(self) -> None:
+        """Nothing of its own to release."""
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        """The attribute of this view, once per selected world."""
+        return [getattr(self, attr_name)] * len(self._get_indices(indices))
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        """Set an attribute of this view."""
+        setattr(self, attr_name, value)
+
+    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None,
+                   **method_kwargs: Any) -> list[Any]:
+        """Call a method of this view once per selected world."""
+        return [getattr(self, method_name)(*method_args, **method_kwargs)
+                for _ in self._get_indices(indices)]
+
+    def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
+        """No world is wrapped (episode statistics come from WarpWorlds' infos)."""
+        return [False] * len(self._get_indices(indices))
