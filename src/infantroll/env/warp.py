@@ -599,6 +599,11 @@ class ModelWorlds(VecEnv):
         self._worlds, self._k = worlds, k
         super().__init__(worlds.num_envs, worlds.observation_space, worlds.action_space)
 
+    def seed(self, seed: int | None = None) -> list[int | None]:
+        """Seed this model's worlds ``seed + i`` at the next reset (SB3 seeds a VecEnv so)."""
+        self._worlds._seeds[self._k] = seed
+        return [None if seed is None else seed + i for i in range(self.num_envs)]
+
     def get_state(self) -> dict[str, Any]:
         """:meth:`WarpWorlds.get_model_state` of this model."""
         return self._worlds.get_model_state(self._k)
