@@ -144,3 +144,37 @@ def test_buffer_overflow_fails_in_one_line(monkeypatch: pytest.MonkeyPatch) -> N
 def test_unsupported_setting_fails_in_one_line() -> None:
     with pytest.raises(ValueError, match=r"ppo.backend='warp': .*env\.touch"):
         WarpWorlds([RollConfig(touch="segments")], 1, device="cpu")
+
+
+def test_finished_episodes_auto_reset_as_rollenv() -> None:
+    """SB3 auto-reset: terminal observation and episode stats in infos, new start in obs."""
+    configs = [RollConfig(body_age=a, max_steps=5) for a in AGES]
+    worlds = WarpWorlds(configs, 1, device="cpu", reset_threads=2)
+    envs = [RollEnv(**c.to_dict()) for c in configs]
+    worlds.seed([3, 4])
+    worlds.reset()
+    for k, env in enumerate(envs):
+        env.reset(seed=3 + k)
+    controls = np.random.default_rng(0).uniform(-1, 1, (12, len(AGES), 1, worlds.nu))
+    returns = np.zeros(len(AGES))
+    ends = 0
+    for t in range(12):
+        obs, rewards, dones, infos = worlds.step(controls[t].astype(np.float32))
+        for k, env in enumerate(envs):
+            ref_obs, ref_reward, term, trunc, _ = env.step(controls[t, k, 0].astype(np.float32))
+            returns[k] += ref_reward
+            assert bool(dones[k, 0]) == (term or trunc) == ((t + 1) % 5 == 0)
+            if not dones[k, 0]:
+                continue
+            ends += 1
+            info = infos[k][0]
+            assert info["episode"]["l"] == 5 and info["TimeLimit.truncated"]
+            assert not info["is_success"] and info["body_age"] == AGES[k]
+            assert abs(info["episode"]["r"] - returns[k]) <= 5 * REWARD_TOL
+            terminal = info["terminal_observation"]
+            assert np.abs(terminal[worlds.obs_layout["qpos"]]
+                          - ref_obs[worlds.obs_layout["qpos"]]).max() <= OBS_TOL["qpos"]
+            # the next episode starts where RollEnv's does (its RNG continued), bit for bit
+            np.testing.assert_array_equal(obs[k, 0].numpy(), env.reset()[0])
+            returns[k] = 0.0
+    assert ends == 2 * len(AGES)

@@ -27,7 +27,8 @@ Reset
     jitter from the world's own RNG, seeded as ``BatchedRollEnv`` seeds it, then the settling
     steps), and its integration state is copied to the device: the starts are bit for bit
     those of :class:`RollEnv` under the same seed. This is the one host-side part of the
-    step (a few worlds per step, each ``settle_steps`` CPU physics steps).
+    step (a few worlds per step, each ``settle_steps`` CPU physics steps, spread over a
+    pool of threads: one per usable core by default).
 Divergence
     Warp does not reset a world that blew up; a world whose ``qacc`` went bad (Warp's
     ``BADQACC`` flag) or whose command was not finite is truncated with zero reward terms,
@@ -44,8 +45,10 @@ motor delays, no touch.
 from __future__ import annotations
 
 import importlib.util
+import os
 import time
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -143,9 +146,19 @@ class _Body:
     skip: int
     wmodel: Any = None
     wdata: Any = None
+    spares: dict[int, tuple[mujoco.MjData, ObservationReader]] = field(default_factory=dict)
     views: dict[str, torch.Tensor] = field(default_factory=dict)
     graph: Any = None
     steps_run: int = 0
+
+    def spare(self, thread: int) -> tuple[mujoco.MjData, ObservationReader]:
+        """Reset thread ``thread``'s own scratch data of this body, and its reader."""
+        if thread == 0:
+            return self.scratch, self.reader
+        if thread not in self.spares:
+            data = mujoco.MjData(self.model)
+            self.spares[thread] = (data, ObservationReader(self.model, data))
+        return self.spares[thread]
 
 
 class WarpWorlds:
@@ -155,7 +168,8 @@ class WarpWorlds:
     seeded ``seeds[k] + i`` at the first :meth:`reset` after :meth:`seed`.
     """
 
-    def __init__(self, configs: Sequence[RollConfig], n_envs: int, device: str = "cuda") -> None:
+    def __init__(self, configs: Sequence[RollConfig], n_envs: int, device: str = "cuda", *,
+                 reset_threads: int | None = None) -> None:
         wp, mjw = _warp()
         if not configs:
             raise ValueError("WarpWorlds needs at least one model's RollConfig")
@@ -175,6 +189,15 @@ class WarpWorlds:
         self.configs = list(configs)
         self.num_models, self.num_envs = len(configs), int(n_envs)
         self._bodies = self._make_bodies()
+        #: Model k's (body index, slot among that body's models).
+        self._where = {k: (b, body.members.index(k)) for b, body in enumerate(self._bodies)
+                       for k in body.members}
+        threads = len(os.sched_getaffinity(0)) if reset_threads is None else int(reset_threads)
+        if threads < 1:
+            raise ValueError(f"reset_threads={reset_threads!r} is not allowed; expected >= 1")
+        #: Threads that run the CPU resets (default: the usable cores).
+        self.reset_threads = threads
+        self._pool: ThreadPoolExecutor | None = None
         first = self._bodies[0]
         self.nu = first.model.nu
         self.obs_dim = first.reader.size
@@ -327,7 +350,10 @@ class WarpWorlds:
         return self._obs.clone(), reward.float(), dones, infos
 
     def close(self) -> None:
-        """Release the device arrays."""
+        """Stop the reset threads and release the device arrays."""
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
         self._bodies = []
 
     # -- physics ---------------------------------------------------------------------------
@@ -420,43 +446,68 @@ class WarpWorlds:
 
     # -- resets ------------------------------------------------------------------------------
     def _body_of(self, k: int) -> tuple[_Body, int]:
-        for body in self._bodies:
-            if k in body.members:
-                return body, body.members.index(k)
-        raise KeyError(k)
+        b, slot = self._where[k]
+        return self._bodies[b], slot
 
     def _reset_worlds(self, worlds: list[tuple[int, int]], seeds: list[int | None]) -> None:
-        """Reset these (model, world) pairs on CPU MuJoCo and copy their state to the device."""
-        by_body: dict[int, list[tuple[int, np.ndarray]]] = {}
-        obs = np.empty((len(worlds), self.obs_dim), dtype=np.float32)
-        rho = np.empty(len(worlds))
-        now = time.time()
-        for j, ((k, i), seed) in enumerate(zip(worlds, seeds, strict=True)):
+        """Reset these (model, world) pairs on CPU MuJoCo and copy their state to the device.
+
+        The resets are spread over :attr:`reset_threads` threads (``mj_step`` releases the
+        GIL), thread ``t`` using its own scratch ``MjData`` of each body; every world draws
+        from its own RNG, so the result does not depend on the thread count.
+        """
+        jobs = []
+        for (k, i), seed in zip(worlds, seeds, strict=True):
             if seed is not None or self._rngs[k][i] is None:
                 self._rngs[k][i] = seeding.np_random(seed)[0]
-            body, slot = self._body_of(k)
-            data, cfg = body.scratch, self.configs[k]
-            reset_world(body.model, data, cfg, self._rngs[k][i])
-            sign = -1.0 if cfg.start == "supine" else 1.0
-            rho[j] = roll_progress(sign, float(data.body(C.PELVIS_BODY).xmat[6]),
-                                   float(data.body(C.TORSO_BODY).xmat[6]))[0]
-            obs[j] = body.reader.fill(np.zeros(self.nu))
-            state = np.concatenate([data.qpos, data.qvel, data.act, data.qacc_warmstart,
-                                    [data.time]])
-            by_body.setdefault(self._bodies.index(body), []).append(
-                (slot * self.num_envs + i, state))
+            jobs.append((k, i))
+        threads = min(self.reset_threads, len(jobs))
+        shares = [jobs[t::threads] for t in range(threads)]
+        if threads > 1:
+            if self._pool is None:
+                self._pool = ThreadPoolExecutor(self.reset_threads)
+            done = list(self._pool.map(self._reset_share, range(threads), shares))
+        else:
+            done = [self._reset_share(0, shares[0])]
+        results = {world: out for share, outs in zip(shares, done, strict=True)
+                   for world, out in zip(share, outs, strict=True)}
+        now = time.time()
+        by_body: dict[int, list[tuple[int, np.ndarray]]] = {}
+        obs = np.empty((len(jobs), self.obs_dim), dtype=np.float32)
+        rho = np.empty(len(jobs))
+        for j, (k, i) in enumerate(jobs):
+            state, obs[j], rho[j] = results[(k, i)]
+            b, slot = self._where[k]
+            by_body.setdefault(b, []).append((slot * self.num_envs + i, state))
             self._ep_start[k, i] = now
         for b, rows in by_body.items():
-            body = self._bodies[b]
             index = torch.tensor([r for r, _ in rows], device=self.device)
-            self._write_state(body, index, np.stack([s for _, s in rows]))
-        ks = torch.tensor([k for k, _ in worlds], device=self.device)
-        iis = torch.tensor([i for _, i in worlds], device=self.device)
+            self._write_state(self._bodies[b], index, np.stack([s for _, s in rows]))
+        ks = torch.tensor([k for k, _ in jobs], device=self.device)
+        iis = torch.tensor([i for _, i in jobs], device=self.device)
         self._obs[ks, iis] = torch.as_tensor(obs, device=self.device)
         self._rho[ks, iis] = torch.as_tensor(rho, device=self.device)
         self._ctrl[ks, iis] = 0.0
         for name in ("_steps", "_ep_return", "_ep_rho_max", "_ep_terms"):
             getattr(self, name)[ks, iis] = 0
+
+    def _reset_share(self, thread: int, share: list[tuple[int, int]]
+                     ) -> list[tuple[np.ndarray, np.ndarray, float]]:
+        """Reset one thread's worlds: (integration state, observation, rho) of each."""
+        out = []
+        zero = np.zeros(self.nu)
+        for k, i in share:
+            body = self._bodies[self._where[k][0]]
+            data, reader = body.spare(thread)
+            cfg = self.configs[k]
+            reset_world(body.model, data, cfg, self._rngs[k][i])
+            sign = -1.0 if cfg.start == "supine" else 1.0
+            rho = roll_progress(sign, float(data.body(C.PELVIS_BODY).xmat[6]),
+                                float(data.body(C.TORSO_BODY).xmat[6]))[0]
+            state = np.concatenate([data.qpos, data.qvel, data.act, data.qacc_warmstart,
+                                    [data.time]])
+            out.append((state, reader.fill(zero).copy(), rho))
+        return out
 
     def _write_state(self, body: _Body, index: torch.Tensor, state: np.ndarray) -> None:
         """Copy integration states ``[qpos, qvel, act, qacc_warmstart, time]`` into worlds."""
