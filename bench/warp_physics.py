@@ -110,7 +110,9 @@ def main() -> None:
     try:
         import warp as wp
 
-        wp.config.quiet = True
+        from infantroll.env.warp import _quiet
+
+        _quiet(wp)
         wp.init()
         device = device or ("cuda" if wp.is_cuda_available() else "cpu")
     except ImportError:

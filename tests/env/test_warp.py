@@ -178,3 +178,13 @@ def test_finished_episodes_auto_reset_as_rollenv() -> None:
             np.testing.assert_array_equal(obs[k, 0].numpy(), env.reset()[0])
             returns[k] = 0.0
     assert ends == 2 * len(AGES)
+
+
+def test_a_missing_cuda_device_fails_in_one_line() -> None:
+    import warp as wp
+
+    if wp.is_cuda_available():
+        pytest.skip("this machine has a CUDA device")
+    with pytest.raises(RuntimeError, match=r"warp_device='cuda'.*use ppo.warp_device=cpu") as err:
+        WarpWorlds([RollConfig()], 1, device="cuda")
+    assert "\n" not in str(err.value)

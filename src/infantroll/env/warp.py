@@ -126,6 +126,13 @@ def _host(tensor: torch.Tensor) -> np.ndarray:
     return tensor.detach().cpu().numpy().copy()
 
 
+def _quiet(wp: Any) -> None:
+    """No start-up banner and no line per kernel module loaded (Warp's info logging)."""
+    wp.config.quiet = True
+    if hasattr(wp, "LOG_WARNING"):
+        wp.config.log_level = wp.LOG_WARNING
+
+
 def _warp():  # noqa: ANN202 - the modules are optional
     require_warp()
     import mujoco_warp as mjw
@@ -180,9 +187,13 @@ class WarpWorlds:
             if reason:
                 raise ValueError(f"ppo.backend='warp': {reason}")
         check_warp_device(device)
-        wp.config.quiet = True  # no banner and no line per kernel module loaded
+        _quiet(wp)
         wp.init()
-        self.wp_device = wp.get_device(device)
+        try:
+            self.wp_device = wp.get_device(device)
+        except (RuntimeError, ValueError) as err:
+            raise RuntimeError(f"ppo.warp_device={device!r}: Warp finds no such device here "
+                               f"({err}); use ppo.warp_device=cpu without a GPU") from None
         if device.startswith("cuda") and not self.wp_device.is_cuda:
             raise RuntimeError(f"ppo.warp_device={device!r}: Warp finds no CUDA device here")
         self.device = torch.device(wp.device_to_torch(self.wp_device))
