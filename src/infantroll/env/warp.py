@@ -47,6 +47,7 @@ from __future__ import annotations
 import importlib.util
 import os
 import time
+import warnings
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -380,19 +381,29 @@ class WarpWorlds:
             torch.cuda.synchronize(self.device)  # commands written before Warp reads them
         with wp.ScopedDevice(self.wp_device):
             for body in self._bodies:
-                if body.graph is not None:
+                if body.graph:
                     wp.capture_launch(body.graph)
                 else:
                     for _ in range(body.skip):
                         mjw.step(body.wmodel, body.wdata)
-                    if cuda:  # kernels are compiled now: capture the control step
-                        with wp.ScopedCapture() as capture:
-                            for _ in range(body.skip):
-                                mjw.step(body.wmodel, body.wdata)
-                        body.graph = capture.graph
+                    if cuda and body.graph is None:  # kernels compiled: capture the step
+                        body.graph = self._capture(body, wp, mjw)
                 body.steps_run += 1
             if cuda:
                 wp.synchronize_device(self.wp_device)
+
+    @staticmethod
+    def _capture(body: _Body, wp: Any, mjw: Any) -> Any:
+        """A CUDA graph of one control step, or False (direct launches) if capture fails."""
+        try:
+            with wp.ScopedCapture() as capture:
+                for _ in range(body.skip):
+                    mjw.step(body.wmodel, body.wdata)
+        except Exception as err:  # noqa: BLE001 - any capture failure: run uncaptured
+            warnings.warn(f"MuJoCo Warp: CUDA graph capture failed ({err}); launching the "
+                          "kernels one by one (slower)", stacklevel=3)
+            return False
+        return capture.graph
 
     def _check_overflow(self, overflowed: np.ndarray) -> None:
         """Raise one line if a contact or constraint buffer overflowed in the last step."""
