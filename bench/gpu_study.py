@@ -11,10 +11,16 @@
    on one H100). All models here are 9-month ones; the main study mixes 1, 3, 6 and
    9-month bodies, whose worlds cost about the same physics.
 
+3. With ``--learning`` (after the rest; minutes more): a cohort of 16 ``paper`` seeds
+   (0-15) at 9 months trained to 1e6 timesteps on the GPU into ``--runs``, then
+   ``bench/learning.py`` on them; compare its per-seed first-70 % steps and misses with
+   docs/learning.md's CPU ``paper`` seeds (``--reference-runs`` adds CPU run folders to
+   the same table, for its sign, log-rank and Fisher tests).
+
 Needs the ``gpu`` extra and the cohort trainer (``infantroll train --cohort K``); without
 the latter only part 1 runs, and the table says so.
 
-    python bench/gpu_study.py [--device cuda] [--quick]
+    python bench/gpu_study.py [--device cuda] [--quick] [--learning --runs runs/gpu_paper]
 """
 
 from __future__ import annotations
@@ -79,6 +85,12 @@ def main() -> None:
     parser.add_argument("--device", default="cuda")
     parser.add_argument("--quick", action="store_true",
                         help="K up to 16 and 64..256 worlds only (a smoke test)")
+    parser.add_argument("--learning", action="store_true",
+                        help="also train 16 paper seeds at 9 months to 1e6 (part 3)")
+    parser.add_argument("--runs", type=Path, default=Path("runs/gpu_paper"),
+                        help="cohort folder of part 3")
+    parser.add_argument("--reference-runs", type=Path, nargs="*", default=[],
+                        help="CPU paper run folders for bench/learning.py's tests")
     args = parser.parse_args()
     worlds = [64, 256] if args.quick else [64, 256, 1024, 2048]
     scaling = [k for k in SCALING if not args.quick or k <= 16]
@@ -101,7 +113,25 @@ def main() -> None:
             minutes = STUDY_RUNS * STUDY_TIMESTEPS / rate / 60
             print(f"{preset:>7}: {rate:>10,.0f} timesteps/s -> {minutes:6.1f} min "
                   f"(target < {target} min)", flush=True)
-    print(f"(measured in {time.perf_counter() - start:.0f} s)")
+    print(f"(measured in {time.perf_counter() - start:.0f} s)", flush=True)
+    if args.learning:
+        learning(args.device, args.runs, args.reference_runs)
+
+
+def learning(device: str, runs: Path, reference: list[Path]) -> None:
+    """Part 3: 16 paper seeds at 9 months on the GPU, then bench/learning.py's tables."""
+    cmd = [sys.executable, "-m", "infantroll", "train", "--cohort", "16", "--seed", "0",
+           "--preset", "paper", "--out", str(runs), "--no-progress", "--set",
+           "ppo.backend=warp", "--set", f"ppo.warp_device={device}"]
+    start = time.perf_counter()
+    result = subprocess.run(cmd, cwd=ROOT, check=False)
+    if result.returncode:
+        print(f"learning: {' '.join(cmd)} failed")
+        return
+    print(f"== learning: 16 paper seeds trained in {time.perf_counter() - start:.0f} s ==")
+    folders = sorted(runs.glob("seed*")) + list(reference)
+    subprocess.run([sys.executable, "bench/learning.py", *map(str, folders)], cwd=ROOT,
+                   check=False)
 
 
 if __name__ == "__main__":
