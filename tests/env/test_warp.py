@@ -188,3 +188,40 @@ def test_a_missing_cuda_device_fails_in_one_line() -> None:
     with pytest.raises(RuntimeError, match=r"warp_device='cuda'.*use ppo.warp_device=cpu") as err:
         WarpWorlds([RollConfig()], 1, device="cuda")
     assert "\n" not in str(err.value)
+
+
+def test_one_step_from_cpu_mujocos_state_agrees_even_where_free_runs_part() -> None:
+    """Teacher forcing under control seed 0, whose free run parts at a contact onset.
+
+    Each control step starts Warp from CPU MuJoCo's state (rounded to float32), so the
+    error cannot grow: what is left is one step's float32 and solver difference. Measured
+    max over 60 steps: qpos 1.5e-5 rad, qvel 1.7e-3 rad/s, sensordata 5.8e-3; in the free
+    run the 9-month world 1 jumped from 6e-5 to 9e-3 rad at step 41 and reached 0.65 rad.
+    """
+    configs = [RollConfig(body_age=a) for a in AGES]
+    worlds = WarpWorlds(configs, N_ENVS, device="cpu")
+    envs = [[RollEnv(**c.to_dict()) for _ in range(N_ENVS)] for c in configs]
+    worlds.seed(list(SEEDS))
+    worlds.reset()
+    for k in range(len(AGES)):
+        for i in range(N_ENVS):
+            envs[k][i].reset(seed=SEEDS[k] + i)
+    rng = np.random.default_rng(0)
+    worst = np.zeros(3)
+    for _ in range(60):
+        controls = rng.uniform(-1, 1, (len(AGES), N_ENVS, worlds.nu)).astype(np.float32)
+        for body in worlds._bodies:  # the private state writer: CPU MuJoCo's state in
+            rows = [np.concatenate([d.qpos, d.qvel, d.act, d.qacc_warmstart, [d.time]])
+                    for k in body.members for d in (env.data for env in envs[k])]
+            worlds._write_state(body, torch.arange(len(rows)), np.stack(rows))
+        worlds.step(torch.as_tensor(controls))
+        for k in range(len(AGES)):
+            body = worlds._bodies[worlds._where[k][0]]
+            row = worlds._where[k][1] * N_ENVS
+            for i in range(N_ENVS):
+                envs[k][i].step(controls[k, i])
+                data = envs[k][i].data
+                worst = np.maximum(worst, [
+                    np.abs(body.views[name][row + i].numpy() - getattr(data, name)).max()
+                    for name in ("qpos", "qvel", "sensordata")])
+    assert worst[0] <= 5e-5 and worst[1] <= 5e-3 and worst[2] <= 2e-2, worst
