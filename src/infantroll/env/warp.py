@@ -134,7 +134,8 @@ def _quiet(wp: Any) -> None:
         wp.config.log_level = wp.LOG_WARNING
 
 
-def _warp():  # noqa: ANN202 - the modules are optional
+def _warp() -> tuple[Any, Any]:
+    """The optional modules ``(warp, mujoco_warp)``, or the one-line install error."""
     require_warp()
     import mujoco_warp as mjw
     import warp as wp
@@ -236,7 +237,7 @@ class WarpWorlds:
 
     # -- construction ------------------------------------------------------------------
     def _make_bodies(self) -> list[_Body]:
-        bodies: dict[tuple, _Body] = {}
+        bodies: dict[tuple[Any, ...], _Body] = {}
         for k, cfg in enumerate(self.configs):
             key = (cfg.body_age, cfg.resolved_actuation_age, cfg.ctrl_dt,
                    tuple(sorted(cfg.scene().items())))
@@ -308,7 +309,7 @@ class WarpWorlds:
     def reset(self) -> torch.Tensor:
         """Reset every world (seeded after :meth:`seed`); observations (K, N, obs)."""
         worlds = [(k, i) for k in range(self.num_models) for i in range(self.num_envs)]
-        seeds = [None if self._seeds[k] is None else self._seeds[k] + i for k, i in worlds]
+        seeds = [None if (s := self._seeds[k]) is None else s + i for k, i in worlds]
         self._reset_worlds(worlds, seeds)
         self._seeds = [None] * self.num_models
         return self._obs.clone()
@@ -331,7 +332,7 @@ class WarpWorlds:
         effort = (ctrl64 * ctrl64).sum(-1)
         pelvis_z, torso_z, bad = self._belly_axes()
         diverged = bad | ~torch.isfinite(effort)
-        rho = roll_progress(self._sign, pelvis_z, torso_z)[0]
+        rho: torch.Tensor = roll_progress(self._sign, pelvis_z, torso_z)[0]  # type: ignore[arg-type]
         success, truncated, terms = self._outcome(rho, effort, diverged)
         reward = terms[..., 0] + terms[..., 1] + terms[..., 2]
         self._rho = rho
@@ -522,7 +523,9 @@ class WarpWorlds:
             body = self._bodies[self._where[k][0]]
             data, reader = body.spare(thread)
             cfg = self.configs[k]
-            reset_world(body.model, data, cfg, self._rngs[k][i])
+            rng = self._rngs[k][i]
+            assert rng is not None  # seeded by _reset_worlds
+            reset_world(body.model, data, cfg, rng)
             sign = -1.0 if cfg.start == "supine" else 1.0
             rho = roll_progress(sign, float(data.body(C.PELVIS_BODY).xmat[6]),
                                 float(data.body(C.TORSO_BODY).xmat[6]))[0]
@@ -620,7 +623,7 @@ class WarpWorlds:
             "rng_has_uint32": np.array([0 if r is None else r["has_uint32"] for r in rngs]),
             "rng_uinteger": np.array([0 if r is None else r["uinteger"] for r in rngs],
                                      dtype=np.int64),
-            "pending_seed": -1 if self._seeds[k] is None else int(self._seeds[k]),
+            "pending_seed": -1 if (seed := self._seeds[k]) is None else int(seed),
         }
 
     def set_model_state(self, k: int, state: dict[str, Any]) -> None:
@@ -695,7 +698,7 @@ class ModelWorlds(VecEnv):
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
         """The attribute of this view, once per selected world."""
-        return [getattr(self, attr_name)] * len(self._get_indices(indices))
+        return [getattr(self, attr_name)] * len(list(self._get_indices(indices)))
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
         """Set an attribute of this view."""
@@ -709,4 +712,4 @@ class ModelWorlds(VecEnv):
 
     def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
         """No world is wrapped (episode statistics come from WarpWorlds' infos)."""
-        return [False] * len(self._get_indices(indices))
+        return [False] * len(list(self._get_indices(indices)))
