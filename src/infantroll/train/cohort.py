@@ -427,6 +427,11 @@ class CohortTrainer:
         self.total_timesteps = self.configs[0].total_timesteps
         torch.set_num_threads(self.ppo.torch_threads)
         n = self.ppo.n_envs
+        if worlds is None and self.ppo.backend == "warp":
+            from infantroll.env.warp import WarpWorlds
+
+            worlds = WarpWorlds([c.env for c in self.configs], n, device=self.ppo.warp_device,
+                                reset_threads=threads)
         self.worlds = worlds if worlds is not None else CohortWorlds(
             [c.env for c in self.configs], n, threads=threads)
         self.k = len(self.configs)
@@ -842,11 +847,16 @@ def train_members(configs: Sequence[TrainConfig], run_dirs: Sequence[Path | str]
 
     configs, dirs = list(configs), [Path(d) for d in run_dirs]
     reason = cohort_support(configs)
+    if reason and any(c.ppo.backend == "warp" for c in configs):
+        # No fallback: the one-model trainer has no Warp worlds.
+        raise CohortError(f"ppo.backend='warp' needs cohort training, which cannot train "
+                          f"these configs: {reason}")
     if reason:
         warnings.warn(f"cohort training: {reason}; training each model on its own "
                       "(same results, slower)", stacklevel=2)
         return [run.train(c, d, overwrite=overwrite, progress=progress)
                 for c, d in zip(configs, dirs, strict=True)]
+    groups = _warp_groups(configs, groups)
     with contextlib.ExitStack() as stack:
         for d in dirs:
             stack.enter_context(run_lock(d))
@@ -888,6 +898,16 @@ def cohort_members(out: Path | str) -> list[Path]:
     return sorted(found, key=lambda d: int(d.name.removeprefix("seed")))
 
 
+def _warp_groups(configs: Sequence[TrainConfig], groups: int | None) -> int | None:
+    """``groups`` as asked; a Warp cohort is one group (all its worlds in one device call)."""
+    if not configs or configs[0].ppo.backend != "warp":
+        return groups
+    if groups not in (None, 1):
+        raise CohortError(f"groups={groups!r}: ppo.backend='warp' trains a cohort as one "
+                          "group (all its worlds in one batched device call)")
+    return 1
+
+
 def _run(configs: list[TrainConfig], dirs: list[Path], *, progress: bool, trust: bool,
          groups: int | None) -> list[Path]:
     """Train the cohort as ``groups`` stacked groups, each in its own thread.
@@ -898,6 +918,7 @@ def _run(configs: list[TrainConfig], dirs: list[Path], *, progress: bool, trust:
     resume, whatever the machine. The groups' threads overlap: MuJoCo's ``mj_step`` and
     torch's kernels release the GIL.
     """
+    groups = _warp_groups(configs, groups)
     groups = min(DEFAULT_GROUPS if groups is None else int(groups), len(configs))
     if groups < 1:
         raise CohortError(f"groups={groups!r} is not allowed; expected an integer >= 1")

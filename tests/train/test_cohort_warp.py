@@ -1,0 +1,69 @@
+"""A tiny cohort trained on MuJoCo Warp (Warp's CPU device), end to end: plain run folders."""
+
+import json
+
+import pytest
+
+pytest.importorskip("mujoco_warp", reason='MuJoCo Warp not installed (pip install -e ".[gpu]")')
+
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+import torch  # noqa: E402
+
+from infantroll.train import make_config  # noqa: E402
+from infantroll.train.cohort import cohort_configs, train_cohort  # noqa: E402
+
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
+
+WARP = {"ppo.n_steps": 64, "ppo.batch_size": 32, "ppo.n_epochs": 2, "env.max_steps": 25,
+        "ppo.backend": "warp", "ppo.warp_device": "cpu"}
+
+
+def _cohort() -> list:
+    config = make_config(9, steps=128, checkpoint_every=64, seed=7).with_overrides(WARP)
+    return cohort_configs(config, 2)
+
+
+@pytest.mark.slow
+def test_a_cohort_trains_on_warp_into_plain_run_folders_deterministically(tmp_path):
+    from stable_baselines3 import PPO
+
+    from infantroll.rollouts.evaluate import evaluate
+    from infantroll.train.config import load_config
+    from infantroll.train.run import checkpoints
+
+    configs = _cohort()
+    runs = train_cohort(configs, tmp_path / "a", progress=False)
+    assert [r.name for r in runs] == ["seed7", "seed8"]
+    weights = []
+    for config, run in zip(configs, runs, strict=True):
+        assert load_config(run / "config.toml") == config
+        model = PPO.load(run / "model.zip", device="cpu")  # SB3 on the CPU, unchanged
+        assert model.num_timesteps == 128
+        assert [step for step, _ in checkpoints(run)] == [64]
+        progress = pd.read_csv(run / "progress.csv")
+        # 25-step episodes: rollouts ended episodes, so the reset and info path ran
+        assert list(progress["timesteps"]) == [64, 128] and progress["episodes"].iloc[-1] >= 4
+        weights.append(model.policy.state_dict())
+    assert not torch.equal(weights[0]["action_net.weight"], weights[1]["action_net.weight"])
+    assert (evaluate(runs[0], episodes=1) / "summary.json").is_file()  # CPU MuJoCo eval
+    meta = json.loads((runs[0] / "meta.json").read_text())
+    assert meta["status"] == "finished"
+    # Warp's CPU device is deterministic: the same cohort again gives the same weights.
+    again = train_cohort(configs, tmp_path / "b", progress=False)
+    for first, run in zip(weights, again, strict=True):
+        second = PPO.load(run / "model.zip", device="cpu").policy.state_dict()
+        for name in first:
+            np.testing.assert_array_equal(first[name].numpy(), second[name].numpy())
+
+
+def test_warp_cohort_refuses_what_it_cannot_train(tmp_path):
+    from infantroll.train.cohort import CohortError
+
+    configs = cohort_configs(make_config(9, steps=128, seed=7).with_overrides(
+        {**WARP, "ppo.use_sde": True}), 2)
+    with pytest.raises(CohortError, match=r"ppo.backend='warp' needs cohort training.*gSDE"):
+        train_cohort(configs, tmp_path / "c", progress=False)
+    with pytest.raises(CohortError, match=r"groups=2: ppo.backend='warp' trains a cohort as one"):
+        train_cohort(_cohort(), tmp_path / "d", progress=False, groups=2)
+    assert not (tmp_path / "d").exists()
