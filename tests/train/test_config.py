@@ -38,8 +38,10 @@ _SB3_AS_IS = {
 #: Fields that say where and how fast the same numbers are computed, not which: CPU
 #: ("auto" would take a GPU where one is present), torch threads, the batched env and the
 #: lean passes (bit-identical: tests/env/test_batched.py, tests/train/test_lean.py), and
-#: the RND weight, unused while ``intrinsic`` is "none".
-_NOT_THE_ALGORITHM = {"device", "torch_threads", "vec_env", "lean_passes", "intrinsic_coef"}
+#: the RND weight, unused while ``intrinsic`` is "none"; and the physics backend of the
+#: worlds (CPU MuJoCo by default; MuJoCo Warp is another simulator, not another learner).
+_NOT_THE_ALGORITHM = {"device", "torch_threads", "vec_env", "lean_passes", "intrinsic_coef",
+                      "backend", "warp_device"}
 
 
 def test_paper_preset_is_sb3s_ppo_defaults():
