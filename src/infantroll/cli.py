@@ -235,8 +235,8 @@ def train(
 
 def _resume_request(run_dir: Path, overrides: dict[str, Any], config: Path | None) -> Any:
     """The saved config with the given settings applied (None: none given)."""
+    from infantroll.runfolder import CONFIG_FILE
     from infantroll.train import load_config
-    from infantroll.train.run import CONFIG_FILE
 
     if not (overrides or config) or not (run_dir / CONFIG_FILE).is_file():
         return None
@@ -292,7 +292,8 @@ def analyze(
     """Classify rolls (support/movement patterns, velocities) and compare to real infants."""
     import json
 
-    from infantroll.analysis.pipeline import SUMMARY_FILE, analyze_run
+    from infantroll.analysis.pipeline import analyze_run
+    from infantroll.runfolder import SUMMARY_FILE
 
     out = analyze_run(run_dir, embodiment, real_infant_assignment=assignment)
     summary = json.loads((out / SUMMARY_FILE).read_text())

@@ -2,13 +2,13 @@ import pandas as pd
 import pytest
 
 from infantroll.analysis.sensitivity import (
-    SENSITIVITY_FILE,
     VARIANTS,
     analysis_variants,
     write_sensitivity,
 )
 from infantroll.analysis.synthetic import synthetic_evaluation
 from infantroll.rollouts.records import save_evaluation
+from infantroll.runfolder import SENSITIVITY_FILE
 
 
 @pytest.fixture()

@@ -7,7 +7,8 @@ import pytest
 from PIL import Image
 
 from infantroll.env import RollEnv
-from infantroll.render import META_FILE, STRIP_FILE, VIDEO_FILE, render_episode
+from infantroll.render import render_episode
+from infantroll.runfolder import RENDER_META_FILE, STRIP_FILE, VIDEO_FILE
 
 from .conftest import SIZE, assert_shows_infant, zero_policy
 
@@ -54,7 +55,7 @@ def test_a_roll_reaches_every_key_frame_at_its_first_sample(forced_render):
 
 
 def test_meta_records_what_was_rendered(forced_render):
-    meta = json.loads((forced_render.folder / META_FILE).read_text())
+    meta = json.loads((forced_render.folder / RENDER_META_FILE).read_text())
     assert meta["camera"] == "top" and meta["seed"] == 1000 and meta["frames"] > 0
     assert meta["key_frames"]["side_lying"]["file"] == "key_side_lying.png"
     assert meta["key_frames"]["side_lying"]["time_s"] == pytest.approx(

@@ -1,6 +1,7 @@
 import pytest
 
-from infantroll.rollouts.records import TRAJECTORIES_FILE, load_evaluation
+from infantroll.rollouts.records import load_evaluation
+from infantroll.runfolder import TRAJECTORIES_FILE
 
 
 @pytest.mark.parametrize("payload", [b"\x00\x01 not an archive", b"PK\x03\x04 truncated"])

@@ -5,8 +5,9 @@ import pandas as pd
 import pytest
 
 from infantroll.env import RollEnv
+from infantroll.runfolder import TRAIN_EPISODES_FILE
 from infantroll.train import GrowthConfig, load_config, make_config, resume, save_config, train
-from infantroll.train.run import EPISODES_FILE, prepare_run
+from infantroll.train.run import prepare_run
 
 TINY = {"ppo.n_steps": 256, "ppo.batch_size": 64, "env.max_steps": 40}
 
@@ -67,7 +68,7 @@ def test_growth_run_logs_every_episode_age_and_resumes_at_the_right_age(tmp_path
     cfg = make_config(9, steps=1536, checkpoint_every=768,
                       growth=growth).with_overrides({**TINY, "ppo.vec_env": vec_env})
     run = train(cfg, tmp_path / "grow", progress=False)
-    episodes = pd.read_csv(run / EPISODES_FILE)
+    episodes = pd.read_csv(run / TRAIN_EPISODES_FILE)
     assert episodes["body_age"].iloc[0] == 3.0 and episodes["body_age"].iloc[-1] == 9.0
     assert episodes["body_age"].is_monotonic_increasing
     assert set(episodes["body_age"]) <= {3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0}
@@ -76,13 +77,13 @@ def test_growth_run_logs_every_episode_age_and_resumes_at_the_right_age(tmp_path
     # A run interrupted after its checkpoint at 768 steps resumes at that step's ages:
     # copied with its exact-resume state, it logs the very same later episodes.
     again = prepare_run(cfg, tmp_path / "again")
-    from infantroll.train.run import CHECKPOINT_DIR
+    from infantroll.runfolder import CHECKPOINT_DIR
 
     (again / CHECKPOINT_DIR).mkdir()
     for path in (run / CHECKPOINT_DIR).glob("step_000000768*"):
         (again / CHECKPOINT_DIR / path.name).write_bytes(path.read_bytes())
     resume(again, progress=False, trust=True)
-    resumed = pd.read_csv(again / EPISODES_FILE)
+    resumed = pd.read_csv(again / TRAIN_EPISODES_FILE)
     later = episodes[episodes["timesteps"] > 768].reset_index(drop=True)
     pd.testing.assert_frame_equal(resumed[["timesteps", "env", "body_age", "actuation_age"]],
                                   later[["timesteps", "env", "body_age", "actuation_age"]])

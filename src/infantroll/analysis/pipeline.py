@@ -97,13 +97,15 @@ from infantroll.rollouts.records import (
     load_evaluation,
     parse_embodiment,
 )
+from infantroll.runfolder import (
+    ANALYSIS_DIR,
+    EPISODES_FILE,
+    EVAL_DIR,
+    JSD_FILE,
+    SUMMARY_FILE,
+    WEIGHT_FILE,
+)
 
-ANALYSIS_DIR = "analysis"
-EPISODES_FILE = "episodes.parquet"
-SUMMARY_FILE = "summary.json"
-JSD_FILE = "jsd.csv"
-#: Per-episode floor-contact table, written for evaluations recorded with touch.
-WEIGHT_FILE = "weight_bearing.parquet"
 CROPS: tuple[str, ...] = ("side_lying", "full")
 _UNIT_TOL = 1e-3
 
@@ -385,7 +387,7 @@ def find_evaluations(run_dir: Path, embodiment: str | None = None) -> dict[str, 
     ValueError
         If ``embodiment`` matches no folder and is not of the form ``body<B>_act<A>``.
     """
-    eval_root = Path(run_dir) / "eval"
+    eval_root = Path(run_dir) / EVAL_DIR
     hint = f"run `infantroll evaluate {run_dir}` first"
     folders = sorted(d for d in eval_root.iterdir() if d.is_dir()) if eval_root.is_dir() else []
     if not folders:

@@ -26,7 +26,6 @@ import pandas as pd
 from infantroll.analysis._checks import one_of
 from infantroll.analysis.patterns import MOVEMENT_PATTERNS
 from infantroll.analysis.pipeline import (
-    ANALYSIS_DIR,
     AnalysisOptions,
     episode_table,
     find_evaluations,
@@ -40,8 +39,8 @@ from infantroll.analysis.summaries import (
 )
 from infantroll.atomic import atomic_write_text
 from infantroll.rollouts.records import actions_of, load_evaluation
+from infantroll.runfolder import ANALYSIS_DIR, SENSITIVITY_FILE
 
-SENSITIVITY_FILE = "sensitivity.csv"
 DEFAULT_VARIANT = "default"
 #: (parameter, values other than the default): every variant changes one setting.
 VARIANTS: tuple[tuple[str, tuple[Any, ...]], ...] = (

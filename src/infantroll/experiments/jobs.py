@@ -5,13 +5,7 @@
 every stage: a finished run is not retrained, an interrupted one continues from its
 newest checkpoint, an evaluation that already holds its episodes is not repeated.
 
-Experiment folder layout::
-
-    experiment.toml          the resolved spec
-    runs/<job_id>/           a normal run folder (infantroll.train), with eval/ and analysis/
-    jobs/<job_id>.json       job state, written atomically (status, attempt, error, timings)
-    tables/                  aggregated tables (infantroll.experiments.tables)
-    status.json              the last runner's summary (done, failed, errors)
+The experiment folder's files are named in :mod:`infantroll.runfolder`.
 """
 
 from __future__ import annotations
@@ -30,11 +24,16 @@ from typing import Any, TypedDict
 from infantroll.atomic import atomic_write_text
 from infantroll.experiments.spec import Condition, EvaluationPlan, ExperimentSpec
 from infantroll.rollouts.records import embodiment_name
+from infantroll.runfolder import (
+    ANALYSIS_DIR,
+    CONFIG_FILE,
+    EVAL_DIR,
+    JOBS_DIR,
+    RUNS_DIR,
+    SUMMARY_FILE,
+)
 from infantroll.train.config import TrainConfig
 
-RUNS_DIR = "runs"
-JOBS_DIR = "jobs"
-SPEC_FILE = "experiment.toml"
 STATUSES: tuple[str, ...] = ("pending", "running", "done", "failed")
 
 
@@ -238,7 +237,6 @@ def is_done(job: Job) -> bool:
 # -- stages ----------------------------------------------------------------------------
 def _train_stage(job: Job) -> tuple[str, int]:
     from infantroll.train import RunError, load_config, resume, run_status, train
-    from infantroll.train.run import CONFIG_FILE
 
     if job.cohort:
         from infantroll.experiments.cohorts import train_cohort_stage
@@ -260,13 +258,13 @@ def _train_stage(job: Job) -> tuple[str, int]:
 
 def _evaluated(folder: Path, episodes: int) -> bool:
     try:
-        return json.loads((folder / "summary.json").read_text())["episodes"] == episodes
+        return json.loads((folder / SUMMARY_FILE).read_text())["episodes"] == episodes
     except (OSError, KeyError, json.JSONDecodeError):
         return False
 
 
 def _eval_stage(job: Job) -> tuple[list[str], int]:
-    from infantroll.rollouts.evaluate import EVAL_DIR, evaluate
+    from infantroll.rollouts.evaluate import evaluate
 
     done, episodes = [], 0
     for ev in job.evaluations:
@@ -281,7 +279,7 @@ def _eval_stage(job: Job) -> tuple[list[str], int]:
 
 def _analysis_current(job: Job) -> bool:
     try:
-        summary = json.loads((job.run_dir / "analysis" / "summary.json").read_text())
+        summary = json.loads((job.run_dir / ANALYSIS_DIR / SUMMARY_FILE).read_text())
     except (OSError, json.JSONDecodeError):
         return False
     return set(summary.get("embodiments", [])) >= {e.embodiment for e in job.evaluations}

@@ -32,7 +32,6 @@ from infantroll.experiments.backends import (
     plan_resources,
 )
 from infantroll.experiments.jobs import (
-    SPEC_FILE,
     Job,
     JobResult,
     expand_jobs,
@@ -54,10 +53,9 @@ from infantroll.experiments.results import (
 )
 from infantroll.experiments.spec import ExperimentSpec, read_spec_file, save_spec
 from infantroll.experiments.tables import aggregate
+from infantroll.runfolder import JOBS_DIR, RUNNER_LOCK_FILE, SPEC_FILE, STATUS_FILE
 from infantroll.train.run import RunError
 
-STATUS_FILE = "status.json"
-LOCK_FILE = ".runner.lock"
 _POLL_S = 1.0
 
 
@@ -77,7 +75,7 @@ class ExperimentFailed(RunError):
         self.failures = dict(failures)
         listing = "; ".join(f"{k}: {v}" for k, v in sorted(failures.items()))
         super().__init__(f"{len(failures)} job(s) of {exp_dir} failed ({listing}); details "
-                         f"in {exp_dir / STATUS_FILE} and {exp_dir / 'jobs'}/. Re-run the "
+                         f"in {exp_dir / STATUS_FILE} and {exp_dir / JOBS_DIR}/. Re-run the "
                          "same command to retry them")
 
 
@@ -143,7 +141,7 @@ def _pid_alive(pid: int) -> bool:
 @contextmanager
 def runner_lock(exp_dir: Path) -> Iterator[None]:
     """Keep two runners out of one folder; a lock left by a killed runner is taken over."""
-    path = exp_dir / LOCK_FILE
+    path = exp_dir / RUNNER_LOCK_FILE
     host = socket.gethostname()
     if path.is_file():
         try:

@@ -62,8 +62,8 @@ from infantroll.atomic import atomic_write_bytes
 from infantroll.experiments.jobs import Job, expand_jobs, is_done, read_state
 from infantroll.experiments.spec import DEFAULT_ALPHA, ExperimentSpec
 from infantroll.rollouts.records import embodiment_name
+from infantroll.runfolder import ANALYSIS_DIR, EPISODES_FILE, EVAL_DIR, PROGRESS_FILE, TABLES_DIR
 
-TABLES_DIR = "tables"
 TABLES: tuple[str, ...] = ("runs", "episodes", "conditions", "grid", "patterns", "jsd",
                            "sweep", "learning_curves", "actuation", "jobs",
                            "reference_patterns", "reference_durations")
@@ -171,8 +171,6 @@ def combine_episodes(spec: ExperimentSpec, frames: Sequence[pd.DataFrame]) -> pd
 def episode_frame(spec: ExperimentSpec, jobs: Sequence[Job],
                   info: pd.DataFrame) -> pd.DataFrame:
     """Analysed episodes of every finished run, with condition columns and set flags."""
-    from infantroll.analysis.pipeline import ANALYSIS_DIR, EPISODES_FILE
-
     meta = info.set_index("run")
     frames = []
     for job in jobs:
@@ -411,8 +409,6 @@ def empty_curves() -> pd.DataFrame:
 
 def learning_curves(jobs: Sequence[Job], info: pd.DataFrame) -> pd.DataFrame:
     """Training progress of every finished run."""
-    from infantroll.train.run import PROGRESS_FILE
-
     meta = info.set_index("run")
     frames = []
     for job in jobs:
@@ -429,7 +425,6 @@ def learning_curves(jobs: Sequence[Job], info: pd.DataFrame) -> pd.DataFrame:
 def actuation_table(spec: ExperimentSpec, jobs: Sequence[Job], ep: pd.DataFrame) -> pd.DataFrame:
     """Fig. 6b traces: the first episode of each movement pattern of the single model."""
     from infantroll.analysis.patterns import MOVEMENT_PATTERNS
-    from infantroll.rollouts.evaluate import EVAL_DIR
     from infantroll.rollouts.records import load_evaluation
 
     columns = ["run", "episode", "movement", "support", "direction", "part", "t_s",

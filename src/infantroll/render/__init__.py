@@ -7,9 +7,6 @@ OSMesa) as long as ``mujoco`` has not been imported; see :mod:`infantroll.render
 
 from infantroll.render.body import render_body_png
 from infantroll.render.episode import (
-    META_FILE,
-    STRIP_FILE,
-    VIDEO_FILE,
     KeyFrame,
     RenderResult,
     key_frames,
@@ -19,9 +16,6 @@ from infantroll.render.gl import RenderError, check_gl, gl_error_message
 from infantroll.render.run import render_run
 
 __all__ = [
-    "META_FILE",
-    "STRIP_FILE",
-    "VIDEO_FILE",
     "KeyFrame",
     "RenderError",
     "RenderResult",

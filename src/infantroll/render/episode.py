@@ -22,15 +22,13 @@ from infantroll.atomic import atomic_write_text
 from infantroll.render.gl import check_gl
 from infantroll.render.images import compose_row, overlay_text, write_png
 from infantroll.render.video import check_fps, frame_indices, write_mp4
+from infantroll.runfolder import RENDER_META_FILE, STRIP_FILE, VIDEO_FILE
 
 if TYPE_CHECKING:
     from infantroll.env import RollConfig, RollEnv
     from infantroll.render.scene import FrameRenderer
     from infantroll.rollouts.episode import EpisodeTrace, Policy
 
-VIDEO_FILE = "roll.mp4"
-STRIP_FILE = "strip.png"
-META_FILE = "render.json"
 #: Roll progress of the second key frame: rho = (1 - cos 60 deg) / 2.
 RHO_60_DEG = 0.25
 
@@ -219,4 +217,4 @@ def _write_meta(result: RenderResult, keys: tuple[KeyFrame, ...], **settings: An
         "rho_max": float(np.max(trace.rho)),
         "key_frames": {k.name: _key_meta(result, k) for k in keys},
     }
-    atomic_write_text(result.folder / META_FILE, json.dumps(meta, indent=2) + "\n")
+    atomic_write_text(result.folder / RENDER_META_FILE, json.dumps(meta, indent=2) + "\n")

@@ -5,8 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from infantroll.render.gl import check_gl
-
-RENDER_DIR = "render"
+from infantroll.runfolder import EVAL_DIR, RENDER_DIR, SUMMARY_FILE
 
 
 def default_out(run_dir: Path, embodiment: str, episode: int, camera: str) -> Path:
@@ -32,9 +31,7 @@ def _check_evaluated(run_dir: Path, embodiment: str, episode: int) -> None:
     """
     import json
 
-    from infantroll.rollouts.evaluate import EVAL_DIR
-
-    summary = Path(run_dir) / EVAL_DIR / embodiment / "summary.json"
+    summary = Path(run_dir) / EVAL_DIR / embodiment / SUMMARY_FILE
     if not summary.is_file():
         return
     try:

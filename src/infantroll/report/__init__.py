@@ -9,9 +9,9 @@ evaluations and sensitivity figure into ``RUN_DIR/report/``; :func:`write_folder
 
 from pathlib import Path
 
-from infantroll.experiments.jobs import SPEC_FILE
 from infantroll.report.run import RUN_MARKERS, is_run_folder, write_run_report
 from infantroll.report.study import build_report, write_report
+from infantroll.runfolder import SPEC_FILE
 
 __all__ = ["build_report", "write_folder_report", "write_report", "write_run_report"]
 

@@ -17,9 +17,18 @@ from typing import Any
 from infantroll.atomic import atomic_write_text
 from infantroll.rollouts.evaluate import evaluate
 from infantroll.rollouts.records import load_evaluation, load_summary
+from infantroll.runfolder import (
+    CONFIG_FILE,
+    EPISODES_FILE,
+    JSD_FILE,
+    META_FILE,
+    MODEL_FILE,
+    PROGRESS_FILE,
+    SUMMARY_FILE,
+)
 
 PRETRAINED = "body9_act9_seed0"
-_SHIPPED_FILES = ("config.toml", "model.zip", "meta.json", "progress.csv")
+_SHIPPED_FILES = (CONFIG_FILE, MODEL_FILE, META_FILE, PROGRESS_FILE)
 
 
 @dataclass(frozen=True)
@@ -72,7 +81,7 @@ def _pattern_lines(folder: Path) -> list[str]:
 
     from infantroll.analysis import laterality_index
 
-    episodes = pd.read_parquet(folder / "episodes.parquet")
+    episodes = pd.read_parquet(folder / EPISODES_FILE)
     rolls = episodes[episodes["included"]]
     lines = ["## Coordination patterns (Kobayashi et al. 2016 method)", "",
              f"{len(rolls)} of {len(episodes)} episodes classified; laterality index "
@@ -84,7 +93,7 @@ def _pattern_lines(folder: Path) -> list[str]:
         left = (support.index[i], support.iloc[i]) if i < len(support) else ("", "")
         right = (movement.index[i], movement.iloc[i]) if i < len(movement) else ("", "")
         lines.append(f"| {left[0]} | {left[1]} | | {right[0]} | {right[1]} |")
-    jsd = pd.read_csv(folder / "jsd.csv").dropna(subset=["jsd"])
+    jsd = pd.read_csv(folder / JSD_FILE).dropna(subset=["jsd"])
     if not jsd.empty:
         lines += ["", "Jensen-Shannon divergence against real infants (base 2, 0 = same, "
                   "1 = disjoint), with 95 % bootstrap intervals; movement JSDs compare "
@@ -159,5 +168,5 @@ def run_demo(out: Path | str = "demo", *, episodes: int = 10, video: bool = True
     clip = _try_video(run_dir, out / "video", notes) if video else None
     report = out / "report.md"
     atomic_write_text(report, _markdown(summary, analysis, clip, out))
-    atomic_write_text(out / "summary.json", json.dumps(summary, indent=2, sort_keys=True))
+    atomic_write_text(out / SUMMARY_FILE, json.dumps(summary, indent=2, sort_keys=True))
     return DemoResult(report, summary, notes)

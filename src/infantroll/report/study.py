@@ -17,7 +17,6 @@ import pandas as pd
 
 from infantroll.atomic import atomic_write_text
 from infantroll.experiments.costs import ANCHOR_COSTS, estimate_wall_time, measured_costs
-from infantroll.experiments.jobs import SPEC_FILE
 from infantroll.experiments.presets import preset
 from infantroll.experiments.progress import format_seconds
 from infantroll.experiments.results import (
@@ -42,9 +41,12 @@ from infantroll.figures.style import save_figure
 from infantroll.report.claims import PAPER_TR_VELOCITY, findings, matched_jsd, pct
 from infantroll.report.document import Bullets, Document, Heading, Image, Links, Paragraph
 from infantroll.report.sensitivity import sensitivity_table_section
+from infantroll.runfolder import (
+    FIGURES_DIR,
+    REPORT_DIR,
+    SPEC_FILE,
+)
 
-REPORT_DIR = "report"
-FIGURES_DIR = "figures"
 #: Node counts for the wall-time estimate (19 = the authors' lab hosts).
 ESTIMATE_NODES: tuple[int, ...] = (1, 4, 19, 64)
 #: Measured runs shorter than this are not extrapolated to the paper's 1e6 timesteps.

@@ -90,8 +90,9 @@ def load_policy(run_dir: Path, model_path: Path | None = None,
     ``PPO.load(...).predict(obs, deterministic=True)``; ``"sampled"`` a
     :class:`SampledPolicy` (reseeded per episode by :func:`run_episode`).
     """
+    from infantroll.runfolder import CONFIG_FILE, MODEL_FILE
     from infantroll.train.config import load_config
-    from infantroll.train.run import CONFIG_FILE, MODEL_FILE, load_policy_weights
+    from infantroll.train.run import load_policy_weights
 
     if actions not in ACTION_MODES:
         raise ValueError(f"actions={actions!r} is not allowed; expected one of "

@@ -30,12 +30,11 @@ from infantroll.rollouts.records import (
     embodiment_name,
     save_evaluation,
 )
+from infantroll.runfolder import CONFIG_FILE, EVAL_DIR
 from infantroll.train.config import load_config
-from infantroll.train.run import CONFIG_FILE
 
 #: Share of rolled episodes for a model to count as successful (paper: 30 of 40).
 MODEL_SUCCESS_SHARE = 0.75
-EVAL_DIR = "eval"
 
 
 def _stack(traces: list[EpisodeTrace], actions: str) -> EvaluationRecord:

@@ -37,11 +37,9 @@ import pandas as pd
 
 from infantroll.atomic import atomic_write_bytes, atomic_write_text
 from infantroll.constants import ANALYSIS_SITE_KEYS
+from infantroll.runfolder import EPISODES_FILE, SUMMARY_FILE, TRAJECTORIES_FILE
 
 SITE_KEYS = ANALYSIS_SITE_KEYS
-EPISODES_FILE = "episodes.parquet"
-TRAJECTORIES_FILE = "trajectories.npz"
-SUMMARY_FILE = "summary.json"
 EPISODE_COLUMNS = (
     "episode",
     "seed",

@@ -24,11 +24,7 @@ from pathlib import Path
 from filelock import FileLock, Timeout
 
 from infantroll.atomic import atomic_write_text
-
-LOCK_FILE = ".lock"
-HOLDER_FILE = ".lock.json"
-#: Files of the lock itself: never deleted while the folder is in use (``--overwrite``).
-LOCK_FILES: tuple[str, ...] = (LOCK_FILE, HOLDER_FILE)
+from infantroll.runfolder import HOLDER_FILE, LOCK_FILE
 
 # Locks this process holds, by lock path: a job that trains and then evaluates takes the
 # lock once; the nested `with run_lock(...)` of train/resume reuses it (a second flock

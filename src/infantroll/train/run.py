@@ -1,17 +1,7 @@
 """Train one PPO policy into a self-describing, resumable run folder.
 
-Run folder layout::
-
-    config.toml        every setting, resolved
-    meta.json          versions, git commit, host, times, seed, status
-    body.xml           MJCF of the trained body (provenance; the env builds from MjSpec)
-    progress.csv       one row per rollout (timesteps, fps, success rate, rho, reward terms)
-    episodes.csv       growth runs: one row per episode (timesteps, body/actuation age)
-    tb/                TensorBoard logs
-    checkpoints/       step_<timesteps>.zip every ``checkpoint_every`` timesteps, each with
-                       step_<timesteps>.state.npz/.json (envs, RNGs, counters: exact resume)
-    model.zip          the final policy
-    .lock, .lock.json  the writer lock and its holder (infantroll.train.lock)
+The run folder's files are named in :mod:`infantroll.runfolder` (its docstring shows
+the layout).
 
 Checkpoints, ``progress.csv``, ``meta.json`` and ``model.zip`` are written atomically, so a
 kill -9 leaves the newest complete checkpoint to resume from. A checkpoint's ``.zip``
@@ -44,19 +34,23 @@ from typing import TYPE_CHECKING, Any
 
 from infantroll.atomic import atomic_write_bytes, atomic_write_text
 from infantroll.body import build_spec
+from infantroll.runfolder import (
+    BODY_FILE,
+    CHECKPOINT_DIR,
+    CONFIG_FILE,
+    LOCK_FILES,
+    META_FILE,
+    MODEL_FILE,
+    PROGRESS_FILE,
+    TB_DIR,
+    TRAIN_EPISODES_FILE,
+)
 from infantroll.train.config import PPOConfig, TrainConfig, load_config, save_config
-from infantroll.train.lock import LOCK_FILES, run_lock
+from infantroll.train.lock import run_lock
 
 if TYPE_CHECKING:  # SB3 loads slowly: the functions import it when they run
     from stable_baselines3 import PPO
 
-CONFIG_FILE = "config.toml"
-META_FILE = "meta.json"
-MODEL_FILE = "model.zip"
-PROGRESS_FILE = "progress.csv"
-#: One row per training episode with its ages (growth runs only).
-EPISODES_FILE = "episodes.csv"
-CHECKPOINT_DIR = "checkpoints"
 KEEP_CHECKPOINTS = 3
 
 
@@ -411,7 +405,7 @@ def prepare_run(config: TrainConfig, out: Path, *, overwrite: bool = False) -> P
         save_config(out / CONFIG_FILE, config)
         spec = build_spec(config.env.body_age, config.env.resolved_actuation_age,
                           **config.env.scene())
-        atomic_write_text(out / "body.xml", spec.to_xml())
+        atomic_write_text(out / BODY_FILE, spec.to_xml())
         _write_meta(out, {"status": "created", "seed": config.seed, "created": _now(),
                           "host": socket.gethostname(), "versions": _versions(),
                           "git_commit": _git_commit(), "timesteps": 0,
@@ -505,15 +499,15 @@ def _train_into(run_dir: Path, config: TrainConfig, *, progress: bool, trust: bo
     loaded = _load_latest(run_dir, vec_env, meta, config, trust=trust)
     if loaded:
         model, checkpoint = loaded
-        model.tensorboard_log = str(run_dir / "tb")
+        model.tensorboard_log = str(run_dir / TB_DIR)
         start = int(model.num_timesteps)
     else:
-        model, checkpoint, start = make_agent(config, vec_env, run_dir / "tb"), None, 0
+        model, checkpoint, start = make_agent(config, vec_env, run_dir / TB_DIR), None, 0
     if config.ppo.lean_passes:  # SB3's numbers with less Python per call (see lean.py)
         lean.install(model.policy)
     log = ProgressLog.load(run_dir / PROGRESS_FILE, up_to=start)
     growing = config.growth.enabled
-    episode_log = ProgressLog.load(run_dir / EPISODES_FILE, up_to=start) if growing else None
+    episode_log = ProgressLog.load(run_dir / TRAIN_EPISODES_FILE, up_to=start) if growing else None
     remaining = config.total_timesteps - start
     bar = TrainingProgressBar(config.total_timesteps, start, enabled=progress)
     metrics = EpisodeMetricsCallback(log, bar, n_envs=config.ppo.n_envs,
