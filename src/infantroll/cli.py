@@ -47,8 +47,8 @@ def _expected_errors() -> tuple[type[BaseException], ...]:
     # Imported only once something failed: importing the training or rendering modules
     # up front would import mujoco before rendering can choose its OpenGL backend.
     from infantroll.render.gl import RenderError
+    from infantroll.runfolder import RunError
     from infantroll.train.lock import RunLocked
-    from infantroll.train.run import RunError
 
     return (ValueError, FileNotFoundError, FileExistsError, KeyError, RunError, RenderError,
             RunLocked)

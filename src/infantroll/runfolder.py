@@ -78,6 +78,10 @@ REPORT_DIR = "report"
 FIGURES_DIR = "figures"
 
 
+class RunError(RuntimeError):
+    """A run folder cannot be used as asked (missing, finished, corrupt, untrusted)."""
+
+
 @dataclass(frozen=True)
 class RunFolder:
     """Paths inside one run folder, e.g. ``RunFolder(path).meta``."""

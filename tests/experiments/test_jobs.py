@@ -8,7 +8,7 @@ from infantroll.analysis.synthetic import synthetic_evaluation
 from infantroll.experiments.jobs import _analysis_stage, expand_jobs, is_done, read_state, run_job
 from infantroll.experiments.spec import spec_from_dict
 from infantroll.rollouts.records import save_evaluation
-from infantroll.train.run import checkpoints, read_meta
+from infantroll.train.provenance import checkpoints, read_meta
 
 from .helpers import TINY_EVALUATION, tiny_values
 

@@ -14,7 +14,8 @@ from infantroll.experiments.jobs import expand_jobs, read_state, write_state
 from infantroll.experiments.runner import check_no_orphans, claim_folder, runner_lock
 from infantroll.experiments.spec import spec_from_dict
 from infantroll.report import write_report
-from infantroll.train.run import RunError, read_meta
+from infantroll.runfolder import RunError
+from infantroll.train.provenance import read_meta
 
 from .helpers import TINY_EVALUATION, shrunk_quick, tiny_values, write_spec
 

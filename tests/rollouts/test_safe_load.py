@@ -15,7 +15,7 @@ from infantroll.env import RollEnv
 from infantroll.report.demo import install_shipped_run
 from infantroll.rollouts.episode import load_policy, run_episode
 from infantroll.train.config import load_config
-from infantroll.train.run import load_policy_weights
+from infantroll.train.policy import load_policy_weights
 
 
 class _Touch:
@@ -90,3 +90,14 @@ def test_weights_of_another_network_are_refused(shipped, tmp_path):
     (run / "config.toml").write_text(text)
     with pytest.raises(ValueError, match="does not hold the network config.toml describes"):
         load_policy(run)
+
+
+def test_loading_a_policy_does_not_import_the_training_loop():
+    import subprocess
+    import sys
+
+    code = ("import sys, infantroll.rollouts.evaluate, infantroll.rollouts.episode; "
+            "print('infantroll.train.run' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.strip() == "False"

@@ -4,7 +4,8 @@ import numpy as np
 from stable_baselines3 import PPO
 
 from infantroll.train import load_config, make_agent, make_config, make_vec_env, train
-from infantroll.train.run import load_policy_weights, policy_kwargs
+from infantroll.train.agent import policy_kwargs
+from infantroll.train.policy import load_policy_weights
 
 TINY = {"ppo.n_steps": 128, "ppo.batch_size": 64, "env.max_steps": 60}
 

@@ -16,7 +16,7 @@ import pytest
 import torch
 
 from infantroll.train import RunError, make_config, resume, train
-from infantroll.train.run import check_trusted, checkpoints
+from infantroll.train.provenance import check_trusted, checkpoints
 
 TINY = {"ppo.n_steps": 256, "ppo.batch_size": 128, "ppo.n_epochs": 2, "env.max_steps": 60}
 CONFIG = make_config(9, steps=1536, checkpoint_every=512, seed=3).with_overrides(TINY)

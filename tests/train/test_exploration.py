@@ -208,7 +208,7 @@ def test_a_coloured_noise_run_with_rnd_resumes_bit_for_bit(tmp_path):
     import shutil
 
     from infantroll.train import resume
-    from infantroll.train.run import checkpoints
+    from infantroll.train.provenance import checkpoints
 
     config = make_config(9, steps=768, checkpoint_every=256).with_overrides(
         {**TINY, "ppo.noise_beta": 1.0, "ppo.intrinsic": "rnd"})
@@ -232,7 +232,7 @@ def test_a_coloured_noise_run_with_rnd_resumes_bit_for_bit(tmp_path):
 
 @pytest.mark.parametrize("option", [{"ppo.noise_beta": 1.0}, {"ppo.use_sde": True}])
 def test_the_safe_loader_rebuilds_exploration_policies_from_config(tmp_path, option):
-    from infantroll.train.run import load_policy_weights
+    from infantroll.train.policy import load_policy_weights
 
     config = _config(steps=256, **option)
     run = train(config, tmp_path / "run", progress=False)

@@ -12,7 +12,7 @@ import pytest
 from infantroll.rollouts.evaluate import evaluate
 from infantroll.rollouts.records import load_evaluation, load_summary
 from infantroll.train import RunError, load_config, make_config, resume, run_status, train
-from infantroll.train.run import checkpoints
+from infantroll.train.provenance import checkpoints
 
 TINY = {"ppo.n_steps": 256, "ppo.batch_size": 64, "env.max_steps": 100}
 
@@ -126,3 +126,27 @@ def test_cli_errors_are_one_line_without_traceback(tmp_path):
                              str(tmp_path / "missing")], capture_output=True, text=True)
     assert result.returncode != 0 and "Traceback" not in result.stderr
     assert "not a run folder" in result.stderr
+
+
+def test_the_env_is_closed_when_training_raises(tmp_path, monkeypatch):
+    import infantroll.train.run as run
+    from infantroll.train.callbacks import EpisodeMetricsCallback
+
+    closed = []
+    make = run.make_vec_env
+
+    def spying_env(config):
+        env = make(config)
+        close = env.close
+        env.close = lambda: (closed.append(True), close())
+        return env
+
+    def broken(self):
+        raise RuntimeError("callback broke")
+
+    monkeypatch.setattr(run, "make_vec_env", spying_env)
+    monkeypatch.setattr(EpisodeMetricsCallback, "_on_step", broken)
+    with pytest.raises(RuntimeError, match="callback broke"):
+        train(_tiny(steps=256, every=256), tmp_path / "r", progress=False)
+    assert closed == [True]
+    assert json.loads((tmp_path / "r" / "meta.json").read_text())["status"] == "running"

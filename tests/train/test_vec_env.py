@@ -6,7 +6,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from infantroll.env.batched import BatchedRollEnv
 from infantroll.train import load_config, make_config, make_vec_env, train
-from infantroll.train.run import load_policy_weights
+from infantroll.train.policy import load_policy_weights
 
 TINY = {"ppo.n_steps": 128, "ppo.batch_size": 64, "env.max_steps": 60}
 

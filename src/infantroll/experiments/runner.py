@@ -53,8 +53,7 @@ from infantroll.experiments.results import (
 )
 from infantroll.experiments.spec import ExperimentSpec, read_spec_file, save_spec
 from infantroll.experiments.tables import aggregate
-from infantroll.runfolder import JOBS_DIR, RUNNER_LOCK_FILE, SPEC_FILE, STATUS_FILE
-from infantroll.train.run import RunError
+from infantroll.runfolder import JOBS_DIR, RUNNER_LOCK_FILE, SPEC_FILE, STATUS_FILE, RunError
 
 _POLL_S = 1.0
 

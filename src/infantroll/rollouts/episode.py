@@ -85,14 +85,14 @@ def load_policy(run_dir: Path, model_path: Path | None = None,
 
     Safe on folders from elsewhere: the network is built from ``run_dir/config.toml``
     and only the weights are read from ``model_path`` (default ``run_dir/model.zip``),
-    without unpickling (:func:`infantroll.train.run.load_policy_weights`).
+    without unpickling (:func:`infantroll.train.policy.load_policy_weights`).
     ``actions="deterministic"`` returns the mean action, equal to SB3's
     ``PPO.load(...).predict(obs, deterministic=True)``; ``"sampled"`` a
     :class:`SampledPolicy` (reseeded per episode by :func:`run_episode`).
     """
     from infantroll.runfolder import CONFIG_FILE, MODEL_FILE
     from infantroll.train.config import load_config
-    from infantroll.train.run import load_policy_weights
+    from infantroll.train.policy import load_policy_weights
 
     if actions not in ACTION_MODES:
         raise ValueError(f"actions={actions!r} is not allowed; expected one of "
