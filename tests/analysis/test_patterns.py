@@ -6,6 +6,7 @@ import pytest
 from infantroll.analysis.patterns import (
     MOVEMENT_PATTERNS,
     SUPPORT_PATTERNS,
+    ClassifyOptions,
     classify_roll,
     ipsi_contra,
     movement_pattern,
@@ -63,7 +64,7 @@ def test_noise_torso_is_excluded(seed):
 def test_normalised_velocity_is_one_over_four_tau(tau):
     shape = RollShape(tau=tau, limb_mm=400.0)  # fast enough not to count as stationary
     t, lateral = synthetic_roll("F", duration_s=1.0, shape=shape)
-    exact = classify_roll(t, lateral, cutoff_hz=None)
+    exact = classify_roll(t, lateral, ClassifyOptions(cutoff_hz=None))
     for limb in ("TR", "IA", "CA", "IL", "CL"):
         assert exact.normalized_velocity[limb] == pytest.approx(1 / (4 * tau), rel=1e-5)
     # The 6 Hz marker smoothing flattens fast transitions a little, slow ones hardly.
@@ -93,7 +94,7 @@ def test_code_convention_swaps_leading_and_following():
     # B has CL following; under the authors' code labels that CL is "leading".
     t, lateral = synthetic_roll("B")
     paper = classify_roll(t, lateral)
-    code = classify_roll(t, lateral, timing_convention="code")
+    code = classify_roll(t, lateral, ClassifyOptions(timing_convention="code"))
     assert paper.timing["CL"] == "following" and code.timing["CL"] == "leading"
     assert (paper.movement, code.movement) == ("B", "other")
     assert paper.movement_by_convention == code.movement_by_convention == {
@@ -102,7 +103,7 @@ def test_code_convention_swaps_leading_and_following():
     t, lateral = synthetic_roll(("stationary", "stationary", "synchronous", "leading"))
     assert classify_roll(t, lateral).movement_by_convention == {"paper": "other", "code": "B"}
     with pytest.raises(ValueError, match="timing_convention"):
-        classify_roll(t, lateral, timing_convention="both")
+        classify_roll(t, lateral, ClassifyOptions(timing_convention="both"))
 
 
 def test_f_needs_all_four_synchronous():
@@ -117,7 +118,7 @@ def test_window_half_width_sets_synchrony():
     t, lateral = synthetic_roll(("stationary", "stationary", "synchronous", "following"),
                                 shape=lagged)
     assert classify_roll(t, lateral).timing["CL"] == "following"
-    assert classify_roll(t, lateral, window_s=0.25).timing["CL"] == "synchronous"
+    assert classify_roll(t, lateral, ClassifyOptions(window_s=0.25)).timing["CL"] == "synchronous"
 
 
 def test_threshold_decides_stationary():
@@ -126,14 +127,16 @@ def test_threshold_decides_stationary():
     lateral = {**lateral, "left_wrist": ramp}
     assert classify_roll(t, lateral).timing["IA"] == "stationary"
     assert classify_roll(t, lateral).mean_speed["IA"] == pytest.approx(200.0, rel=0.01)
-    assert classify_roll(t, lateral, threshold_mm_s=150.0).timing["IA"] != "stationary"
+    loose = ClassifyOptions(threshold_mm_s=150.0)
+    assert classify_roll(t, lateral, loose).timing["IA"] != "stationary"
 
 
 def test_r2_min_controls_exclusion():
     t, lateral = synthetic_roll("A", noise_mm=8.0, seed=1)
     result = classify_roll(t, lateral)
     assert not result.excluded
-    assert classify_roll(t, lateral, r2_min=min(1.0, result.r2 + 1e-3)).excluded
+    strict = ClassifyOptions(r2_min=min(1.0, result.r2 + 1e-3))
+    assert classify_roll(t, lateral, strict).excluded
 
 
 def test_direction_can_be_given():
@@ -204,7 +207,7 @@ def test_bad_inputs_raise(mutate, match):
 )
 def test_bad_settings_raise(kwargs, match):
     with pytest.raises(ValueError, match=match):
-        classify_roll(*_good(), **kwargs)
+        classify_roll(*_good(), ClassifyOptions(**kwargs))
 
 
 def test_every_pattern_spec_is_known():
@@ -327,12 +330,12 @@ def test_undetermined_torso_fit_excludes_the_roll():
 def test_loose_f_takes_every_no_stationary_roll():
     t, lateral = synthetic_roll(("synchronous", "synchronous", "synchronous", "following"))
     assert classify_roll(t, lateral).movement == "other"
-    assert classify_roll(t, lateral, f_rule="loose").movement == "F"
+    assert classify_roll(t, lateral, ClassifyOptions(f_rule="loose")).movement == "F"
     with pytest.raises(ValueError, match="f_rule"):
-        classify_roll(t, lateral, f_rule="lax")
+        classify_roll(t, lateral, ClassifyOptions(f_rule="lax"))
 
 
 def test_logit_fit_classifies_clean_patterns():
     for pattern in MOVEMENT_PATTERNS:
         t, lateral = synthetic_roll(pattern)
-        assert classify_roll(t, lateral, fit_method="logit").movement == pattern
+        assert classify_roll(t, lateral, ClassifyOptions(fit_method="logit")).movement == pattern

@@ -94,6 +94,57 @@ LIMB_SITES: Mapping[str, Mapping[str, str]] = MappingProxyType({
 
 
 @dataclass(frozen=True)
+class ClassifyOptions:
+    """Settings of :func:`classify_roll`; the defaults are the paper's rescaled values.
+
+    :class:`~infantroll.analysis.pipeline.AnalysisOptions` extends it, so an analysis's
+    options can be passed as they are.
+
+    Attributes
+    ----------
+    window_s : float, default 0.083
+        Half-width (s) of the window around T_TR used for the stationary test and for
+        synchronous timing.
+    threshold_mm_s : float, default 300.0
+        A limb is stationary if its mean speed in the window is below this (mm/s).
+    r2_min : float, default 0.6
+        Rolls whose torso fit has a lower R² are marked excluded.
+    cutoff_hz : float or None, default 6.0
+        Zero-phase 2nd-order Butterworth low-pass applied to every displacement before
+        fitting and differentiating (K16's marker smoothing); None disables it.
+    timing_convention : {"paper", "code"}, default "paper"
+        ``"paper"``: peaking before the window is leading, after it following (the
+        paper's text). ``"code"``: the reverse, which is how the authors' code labelled
+        the rolls behind the paper's figures; use it only to reproduce those.
+    fit_method : {"least_squares", "logit"}, default "least_squares"
+        Our bounded sigmoid fit (:func:`~infantroll.analysis.sigmoid.fit_sigmoid`) or
+        the authors' logit regression
+        (:func:`~infantroll.analysis.sigmoid.fit_logit_sigmoid`), for sensitivity runs.
+    f_rule : {"strict", "loose"}, default "strict"
+        F needs four synchronous limbs (paper), or is every no-stationary roll (the
+        authors' newest code).
+    """
+
+    window_s: float = 0.083
+    threshold_mm_s: float = 300.0
+    r2_min: float = 0.6
+    cutoff_hz: float | None = 6.0
+    timing_convention: str = "paper"
+    fit_method: str = "least_squares"
+    f_rule: str = "strict"
+
+    def __post_init__(self) -> None:
+        """Reject settings that cannot work (one line naming the field)."""
+        one_of(self.timing_convention, "timing_convention", TIMING_CONVENTIONS)
+        one_of(self.fit_method, "fit_method", FIT_METHODS)
+        one_of(self.f_rule, "f_rule", F_RULES)
+        positive(self.window_s, "window_s")
+        positive(self.threshold_mm_s, "threshold_mm_s")
+        if not float(self.r2_min) <= 1.0:
+            raise ValueError(f"r2_min must be a number <= 1, got {self.r2_min!r}")
+
+
+@dataclass(frozen=True)
 class RollPatterns:
     """Classification of one roll; see :func:`classify_roll`.
 
@@ -464,15 +515,9 @@ def _forward(fit: SigmoidFit, x: np.ndarray) -> bool:
 def classify_roll(
     t: np.ndarray,
     lateral_mm: Mapping[str, np.ndarray],
+    options: ClassifyOptions | None = None,
     *,
-    window_s: float = 0.083,
-    threshold_mm_s: float = 300.0,
-    r2_min: float = 0.6,
-    cutoff_hz: float | None = 6.0,
     direction: str | None = None,
-    timing_convention: str = "paper",
-    fit_method: str = "least_squares",
-    f_rule: str = "strict",
 ) -> RollPatterns:
     """Classify one roll into support and movement patterns.
 
@@ -484,30 +529,13 @@ def classify_roll(
         Keys ``torso``, ``left_wrist``, ``right_wrist``, ``left_ankle``, ``right_ankle``:
         world-lateral displacement of each analysis site from its position at episode
         start, in mm, positive towards the infant's left; each shape (n,).
-    window_s : float, default 0.083
-        Half-width (s) of the window around T_TR used for the stationary test and for
-        synchronous timing.
-    threshold_mm_s : float, default 300.0
-        A limb is stationary if its mean speed in the window is below this (mm/s).
-    r2_min : float, default 0.6
-        Rolls whose torso fit has a lower R² are marked excluded.
-    cutoff_hz : float or None, default 6.0
-        Zero-phase 2nd-order Butterworth low-pass applied to every displacement before
-        fitting and differentiating (K16's marker smoothing); None disables it.
+    options : ClassifyOptions or None
+        The settings (window, threshold, R² limit, low-pass, timing convention, fit
+        method, F rule); an :class:`~infantroll.analysis.pipeline.AnalysisOptions`
+        works as is. None: the defaults.
     direction : {"left", "right"} or None, default None
         Side rolled onto if known from elsewhere; None derives it with
         :func:`roll_direction` from the (filtered) torso displacement.
-    timing_convention : {"paper", "code"}, default "paper"
-        ``"paper"``: peaking before the window is leading, after it following (the
-        paper's text). ``"code"``: the reverse, which is how the authors' code labelled
-        the rolls behind the paper's figures; use it only to reproduce those.
-    fit_method : {"least_squares", "logit"}, default "least_squares"
-        Our bounded sigmoid fit (:func:`~infantroll.analysis.sigmoid.fit_sigmoid`) or
-        the authors' logit regression
-        (:func:`~infantroll.analysis.sigmoid.fit_logit_sigmoid`), for sensitivity runs.
-    f_rule : {"strict", "loose"}, default "strict"
-        F needs four synchronous limbs (paper), or is every no-stationary roll (the
-        authors' newest code).
 
     Returns
     -------
@@ -561,66 +589,85 @@ def classify_roll(
     resampling to 60 Hz; F requires four synchronous limbs (the newest code puts every
     no-stationary roll in F).
     """
-    one_of(timing_convention, "timing_convention", TIMING_CONVENTIONS)
-    one_of(fit_method, "fit_method", FIT_METHODS)
-    one_of(f_rule, "f_rule", F_RULES)
-    window_s = positive(window_s, "window_s")
-    threshold_mm_s = positive(threshold_mm_s, "threshold_mm_s")
-    if not float(r2_min) <= 1.0:
-        raise ValueError(f"r2_min must be a number <= 1, got {r2_min!r}")
+    opts = options or ClassifyOptions()
+    t, series = _checked(t, lateral_mm, opts.cutoff_hz)
+    direction, limbs, recorded = oriented_limbs(t, series, cutoff_hz=opts.cutoff_hz,
+                                                direction=direction)
+    fits = _fit_limbs(t, limbs, recorded, opts.fit_method)
+    vpeak = {limb: velocity_peak(t, x, main_excursion(x) or 1) for limb, x in limbs.items()}
+    t_torso = fits["TR"].t_mid
+    if not np.isfinite(t_torso):
+        raise ValueError("the torso marker does not move; no roll to classify")
+    window_s = float(opts.window_s)
+    reasons = _exclusion_reasons(fits["TR"], t, window_s, opts.r2_min)
+    t_ref = _window_centre(t, t_torso, window_s)
+    speed = {k: window_mean_speed(t, limbs[k], t_ref, window_s) for k in SUPPORT_LIMBS}
+    stationary = {k: speed.get(k, np.inf) < float(opts.threshold_mm_s) for k in LIMBS}
+    paper_timing, source, paper_mf, used = _timings(fits, vpeak, stationary, t_ref, window_s)
+    by_convention = {"paper": paper_timing, "code": swap_leading_following(paper_timing)}
+    paper = opts.timing_convention == "paper"
+    timing = by_convention[opts.timing_convention]
+    forward = {limb: _forward(f, limbs[limb]) for limb, f in fits.items()}
+    return RollPatterns(
+        direction=direction,
+        support=support_pattern(stationary["IA"], stationary["IL"],
+                                ia_forward=forward["IA"], il_forward=forward["IL"]),
+        movement=movement_pattern(timing, f_rule=opts.f_rule),
+        movement_by_convention={k: movement_pattern(v, f_rule=opts.f_rule)
+                                for k, v in by_convention.items()},
+        excluded=bool(reasons),
+        exclusion_reason="; ".join(reasons) or None,
+        r2=fits["TR"].r2,
+        t_torso=t_torso,
+        normalized_velocity=_normalized_velocities(fits, stationary),
+        timing=timing,
+        peak_time={"TR": t_torso, **used},
+        mean_speed=speed,
+        forward=forward,
+        fits=fits,
+        timing_source=source,
+        model_free_timing=paper_mf if paper else swap_leading_following(paper_mf),
+        velocity_peak_time=vpeak,
+    )
+
+
+def _checked(t: np.ndarray, lateral_mm: Mapping[str, np.ndarray], cutoff_hz: float | None
+             ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """``t`` and the recorded series, checked: keys, shapes, finite, length, uniform ``t``."""
     t = as_float_array(t, "t", ndim=1)
     series = _validated(t, lateral_mm)
     needed = MIN_FIT_SAMPLES if cutoff_hz is None else max(MIN_FIT_SAMPLES, min_filter_length())
     if t.size < needed:
         raise ValueError(f"a roll needs at least {needed} samples, got {t.size}")
     sample_rate(t)  # rejects a non-uniform t before anything is filtered
-    direction, limbs, recorded = oriented_limbs(t, series, cutoff_hz=cutoff_hz,
-                                                direction=direction)
+    return t, series
+
+
+def _fit_limbs(t: np.ndarray, limbs: Mapping[str, np.ndarray],
+               recorded: Mapping[str, np.ndarray], fit_method: str) -> dict[str, SigmoidFit]:
+    """A sigmoid per limb on the filtered series, R² against the recorded one (step 2)."""
     fit = fit_sigmoid if fit_method == "least_squares" else fit_logit_sigmoid
-    # The torso's R² is judged by r2_min (K16's exclusion) below, not twice.
-    fits = {limb: fit(t, x, r2_against=recorded[limb],
+    # The torso's R² is judged by r2_min (K16's exclusion), not twice.
+    return {limb: fit(t, x, r2_against=recorded[limb],
                       **({"min_r2": -np.inf} if limb == "TR" else {}))
             for limb, x in limbs.items()}
-    vpeak = {limb: velocity_peak(t, x, main_excursion(x) or 1) for limb, x in limbs.items()}
-    t_torso = fits["TR"].t_mid
-    if not np.isfinite(t_torso):
-        raise ValueError("the torso marker does not move; no roll to classify")
 
-    reasons = _exclusion_reasons(fits["TR"], t, window_s, r2_min)
-    # An excluded roll still gets labels (never counted); a peak outside the recording
-    # is tested at the nearest end so that every field stays defined.
-    overlaps = t[0] - window_s < t_torso < t[-1] + window_s
-    t_ref = t_torso if overlaps else float(np.clip(t_torso, t[0], t[-1]))
-    speed = {k: window_mean_speed(t, limbs[k], t_ref, window_s) for k in SUPPORT_LIMBS}
-    stationary = {k: speed.get(k, np.inf) < threshold_mm_s for k in LIMBS}
-    paper_timing, source, paper_mf, used = _timings(fits, vpeak, stationary, t_ref, window_s)
-    by_convention = {"paper": paper_timing, "code": swap_leading_following(paper_timing)}
-    timing = by_convention[timing_convention]
-    model_free = paper_mf if timing_convention == "paper" else swap_leading_following(paper_mf)
-    forward = {limb: _forward(f, limbs[limb]) for limb, f in fits.items()}
+
+def _window_centre(t: np.ndarray, t_torso: float, window_s: float) -> float:
+    """Centre of the window the stationary test and the timings use.
+
+    An excluded roll still gets labels (never counted); a peak outside the recording
+    is tested at the nearest end so that every field stays defined.
+    """
+    if t[0] - window_s < t_torso < t[-1] + window_s:
+        return t_torso
+    return float(np.clip(t_torso, t[0], t[-1]))
+
+
+def _normalized_velocities(fits: Mapping[str, SigmoidFit],
+                           stationary: Mapping[str, bool]) -> dict[str, float]:
+    """Each limb's normalised velocity; NaN where stationary or the fit is undetermined."""
     nan = float("nan")
     # The normalised velocity of an undetermined fit is as untrustworthy as its midpoint.
-    velocity = {k: nan if stationary[k] or not f.determined else f.normalized_velocity
-                for k, f in fits.items()}
-    peak = {"TR": t_torso, **used}
-    return RollPatterns(
-        direction=direction,
-        support=support_pattern(stationary["IA"], stationary["IL"],
-                                ia_forward=forward["IA"], il_forward=forward["IL"]),
-        movement=movement_pattern(timing, f_rule=f_rule),
-        movement_by_convention={k: movement_pattern(v, f_rule=f_rule)
-                                for k, v in by_convention.items()},
-        excluded=bool(reasons),
-        exclusion_reason="; ".join(reasons) or None,
-        r2=fits["TR"].r2,
-        t_torso=t_torso,
-        normalized_velocity=velocity,
-        timing=timing,
-        peak_time=peak,
-        mean_speed=speed,
-        forward=forward,
-        fits=fits,
-        timing_source=source,
-        model_free_timing=model_free,
-        velocity_peak_time=vpeak,
-    )
+    return {k: nan if stationary[k] or not f.determined else f.normalized_velocity
+            for k, f in fits.items()}

@@ -61,12 +61,12 @@ import pandas as pd
 from infantroll.analysis._checks import as_float_array, one_of
 from infantroll.analysis.divergence import JSD_BASE
 from infantroll.analysis.patterns import (
-    F_RULES,
     LIMBS,
     MOVEMENT_PATTERNS,
     SUPPORT_LIMBS,
     TIMED_LIMBS,
     TIMING_CONVENTIONS,
+    ClassifyOptions,
     classify_roll,
 )
 from infantroll.analysis.patterns import roll_direction as _roll_direction
@@ -77,7 +77,6 @@ from infantroll.analysis.reference import (
     assignment_note,
     real_infant_durations,
 )
-from infantroll.analysis.sigmoid import FIT_METHODS
 from infantroll.analysis.summaries import (
     SUCCESS_LINE,
     jsd_table,
@@ -111,13 +110,14 @@ _UNIT_TOL = 1e-3
 
 
 @dataclass(frozen=True)
-class AnalysisOptions:
+class AnalysisOptions(ClassifyOptions):
     """Settings of :func:`analyze_run`; the defaults are the paper's.
 
     Attributes
     ----------
     window_s, threshold_mm_s, r2_min, cutoff_hz, timing_convention, fit_method, f_rule
-        Passed to :func:`~infantroll.analysis.patterns.classify_roll`.
+        Those of :class:`~infantroll.analysis.patterns.ClassifyOptions`, passed to
+        :func:`~infantroll.analysis.patterns.classify_roll`.
     resample_hz : float or None
         None analyses the native 100 Hz samples; a rate (the authors: 60, K16's
         camera) first resamples every cropped series linearly onto ``k / resample_hz``.
@@ -133,13 +133,6 @@ class AnalysisOptions:
         Log base of all JSDs.
     """
 
-    window_s: float = 0.083
-    threshold_mm_s: float = 300.0
-    r2_min: float = 0.6
-    cutoff_hz: float | None = 6.0
-    timing_convention: str = "paper"
-    fit_method: str = "least_squares"
-    f_rule: str = "strict"
     resample_hz: float | None = None
     crop: str = "side_lying"
     side_lying_rho: float = 0.5
@@ -149,10 +142,8 @@ class AnalysisOptions:
 
     def __post_init__(self) -> None:
         """Reject settings that cannot work."""
+        super().__post_init__()
         one_of(self.crop, "crop", CROPS)
-        one_of(self.timing_convention, "timing_convention", TIMING_CONVENTIONS)
-        one_of(self.fit_method, "fit_method", FIT_METHODS)
-        one_of(self.f_rule, "f_rule", F_RULES)
         if self.resample_hz is not None and not float(self.resample_hz) > 0:
             raise ValueError(f"resample_hz must be None or a rate > 0 Hz, got "
                              f"{self.resample_hz!r}")
@@ -261,7 +252,7 @@ def analyze_episode(
             row["reason"] = too_short
             return row
         t, lateral = analysed_series(record, index, options=opts)
-        result = classify_roll(t, lateral, **classify_options(opts))
+        result = classify_roll(t, lateral, opts)
     except (ValueError, ArithmeticError, np.linalg.LinAlgError) as err:
         row["reason"] = f"classification failed: {err}"
         return row
@@ -289,14 +280,6 @@ def analysed_series(record: EvaluationRecord, index: int, *,
     if opts.resample_hz is not None:
         t, lateral = resample(t, lateral, opts.resample_hz)
     return t, lateral
-
-
-def classify_options(options: AnalysisOptions) -> dict[str, Any]:
-    """Keyword arguments of :func:`~infantroll.analysis.patterns.classify_roll` for ``options``."""
-    return {"window_s": options.window_s, "threshold_mm_s": options.threshold_mm_s,
-            "r2_min": options.r2_min, "cutoff_hz": options.cutoff_hz,
-            "timing_convention": options.timing_convention,
-            "fit_method": options.fit_method, "f_rule": options.f_rule}
 
 
 def options_from_summary(summary: Mapping[str, Any]) -> AnalysisOptions:

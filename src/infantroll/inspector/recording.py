@@ -42,26 +42,23 @@ from infantroll.analysis.patterns import (
     oriented_limbs,
 )
 from infantroll.analysis.pipeline import (
-    ANALYSIS_DIR,
     AnalysisOptions,
     analysed_series,
     analyze_episode,
-    classify_options,
     episode_table,
     find_evaluations,
     lateral_displacements,
     options_from_summary,
 )
 from infantroll.rollouts.records import (
-    EPISODES_FILE,
     SITE_KEYS,
-    TRAJECTORIES_FILE,
     EvaluationRecord,
     actions_of,
     embodiment_name,
     load_evaluation,
     parse_embodiment,
 )
+from infantroll.runfolder import ANALYSIS_DIR, EPISODES_FILE, SUMMARY_FILE, TRAJECTORIES_FILE
 
 #: Labels ``--label`` accepts: support patterns, movement patterns, and two outcomes.
 OUTCOME_LABELS: tuple[str, ...] = ("rolled", "failed")
@@ -162,8 +159,8 @@ def _analysis_labels(run_dir: Path, embodiment: str, episodes: pd.DataFrame,
 
     folder = run_dir / ANALYSIS_DIR
     try:
-        table = pd.read_parquet(folder / "episodes.parquet")
-        summary = json.loads((folder / "summary.json").read_text())
+        table = pd.read_parquet(folder / EPISODES_FILE)
+        summary = json.loads((folder / SUMMARY_FILE).read_text())
     except (OSError, ValueError):
         return None
     rows = table[table["embodiment"] == embodiment].reset_index(drop=True)
@@ -206,7 +203,7 @@ class Recording:
             self.run_dir, self.embodiment, episodes)
         if saved is not None:
             self.table, self.options = saved
-            self.labels_from = f"{ANALYSIS_DIR}/episodes.parquet"
+            self.labels_from = f"{ANALYSIS_DIR}/{EPISODES_FILE}"
             self.n_episodes = len(self.table)
             self.dt = self._dt()
         else:
@@ -399,7 +396,7 @@ class Recording:
         """Curves and marks of a classified roll, straight from the analysis' functions."""
         opts = self.options
         t, lateral = analysed_series(self.record, k, options=opts)
-        result = classify_roll(t, lateral, **classify_options(opts))
+        result = classify_roll(t, lateral, opts)
         _, filtered, recorded = oriented_limbs(t, lateral, cutoff_hz=opts.cutoff_hz,
                                                direction=result.direction)
         limbs = {}

@@ -227,7 +227,7 @@ def condition_views(exp_dir: Path | str, runs: Any, out_dir: Path | str,
     written to ``out_dir/<condition>.html``. Returns ``(condition, file or None, note)``;
     a condition whose view cannot be made gets None and the reason, never an error.
     """
-    from infantroll.experiments.jobs import RUNS_DIR
+    from infantroll.runfolder import RUNS_DIR
 
     exp_dir, out_dir = Path(exp_dir), Path(out_dir)
     done = runs[(runs["role"] == "main") & (runs["status"] == "done")].sort_values("seed")
