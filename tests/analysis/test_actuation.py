@@ -83,3 +83,25 @@ def test_bad_shapes_raise(ctrl, match):
 def test_bad_part_raises():
     with pytest.raises(ValueError, match="part"):
         chain_actuators("hip")
+
+
+def test_pattern_traces_take_the_first_episode_of_each_pattern():
+    import pandas as pd
+
+    from infantroll.analysis.actuation import TRACE_COLUMNS, pattern_trace_rows
+    from infantroll.analysis.synthetic import synthetic_evaluation
+
+    record = synthetic_evaluation(["A", "C", "A"], directions=["left", "right", "left"])
+    episodes = pd.DataFrame({"episode": [2, 0, 1], "movement": ["A", "A", "C"],
+                             "support": ["TS", "TS", "IA"],
+                             "direction": ["left", "left", "right"],
+                             "t_side_lying": [0.4, 0.45, 0.5]})
+    rows = pd.DataFrame(pattern_trace_rows(record, episodes), columns=TRACE_COLUMNS)
+    assert list(rows.drop_duplicates("episode")["movement"]) == ["A", "C"]
+    assert set(rows["episode"]) == {0, 1}
+    assert set(rows["part"]) == {"TR", "IA", "CA", "IL", "CL"}
+    right = rows[rows["episode"] == 1]
+    ctrl = record.ctrl[1, record.episode_slice(1)]
+    expected = ipsi_contra_profiles(actuation_profiles(ctrl, fs=1 / record.dt), "right")
+    np.testing.assert_array_equal(right[right["part"] == "IA"]["actuation"], expected["IA"])
+    assert pattern_trace_rows(record, episodes[episodes["movement"] == "F"]) == []

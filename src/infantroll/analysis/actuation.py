@@ -3,15 +3,24 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import pandas as pd
 
 from infantroll.analysis._checks import as_float_array, one_of
 from infantroll.analysis.filtering import lowpass
+from infantroll.analysis.patterns import MOVEMENT_PATTERNS
 from infantroll.constants import ACTUATION_CHAINS, ACTUATOR_NAMES, ACTUATOR_PREFIX, SIDES
+
+if TYPE_CHECKING:
+    from infantroll.rollouts.records import EvaluationRecord
 
 #: Body parts of :func:`actuation_profiles`, in figure order.
 BODY_PARTS: tuple[str, ...] = ("torso", "left_arm", "right_arm", "left_leg", "right_leg")
+#: Columns of :func:`pattern_trace_rows` (one row per sample of one part's profile).
+TRACE_COLUMNS: tuple[str, ...] = ("episode", "movement", "support", "direction", "part",
+                                  "t_s", "actuation", "t_side_lying")
 
 
 def chain_actuators(part: str) -> tuple[str, ...]:
@@ -128,3 +137,48 @@ def ipsi_contra_profiles(
         "IL": profiles[f"{direction}_leg"],
         "CL": profiles[f"{other}_leg"],
     }
+
+
+def pattern_trace_rows(record: EvaluationRecord, episodes: pd.DataFrame) -> list[dict[str, Any]]:
+    """Fig. 6b traces: per movement pattern, the profiles of its first episode.
+
+    Parameters
+    ----------
+    record : EvaluationRecord
+        The evaluation the episodes come from (its ``ctrl`` holds the commands).
+    episodes : pandas.DataFrame
+        Analysed episodes of that evaluation (``episode``, ``movement``, ``support``,
+        ``direction``, ``t_side_lying``), already filtered to those to show.
+
+    Returns
+    -------
+    list of dict
+        Rows with :data:`TRACE_COLUMNS`, patterns in :data:`MOVEMENT_PATTERNS` order,
+        parts TR/IA/CA/IL/CL; a pattern without an episode, or whose episode is too
+        short to filter, has none.
+    """
+    rows: list[dict[str, Any]] = []
+    for pattern in MOVEMENT_PATTERNS:
+        hits = episodes[episodes["movement"] == pattern].sort_values("episode")
+        if not hits.empty:
+            rows += episode_trace_rows(record, hits.iloc[0])
+    return rows
+
+
+def episode_trace_rows(record: EvaluationRecord, row: pd.Series) -> list[dict[str, Any]]:
+    """Ipsi/contra actuation profiles of the episode ``row`` describes, one row a sample."""
+    i = int(row["episode"])
+    ctrl = record.ctrl[i, record.episode_slice(i)]
+    try:
+        parts = ipsi_contra_profiles(actuation_profiles(ctrl, fs=1.0 / record.dt),
+                                     row["direction"])
+    except ValueError:  # too short for the zero-phase filter
+        return []
+    out = []
+    for part, values in parts.items():
+        for k, value in enumerate(values):
+            out.append({"episode": i, "movement": row["movement"],
+                        "support": row["support"], "direction": row["direction"],
+                        "part": part, "t_s": k * record.dt, "actuation": float(value),
+                        "t_side_lying": float(row["t_side_lying"])})
+    return out

@@ -423,12 +423,14 @@ def learning_curves(jobs: Sequence[Job], info: pd.DataFrame) -> pd.DataFrame:
 
 
 def actuation_table(spec: ExperimentSpec, jobs: Sequence[Job], ep: pd.DataFrame) -> pd.DataFrame:
-    """Fig. 6b traces: the first episode of each movement pattern of the single model."""
-    from infantroll.analysis.patterns import MOVEMENT_PATTERNS
+    """Fig. 6b traces: the first episode of each movement pattern of the single model.
+
+    The traces are :func:`infantroll.analysis.actuation.pattern_trace_rows` of the single
+    model's evaluation, with the run's id in front.
+    """
+    from infantroll.analysis.actuation import TRACE_COLUMNS, pattern_trace_rows
     from infantroll.rollouts.records import load_evaluation
 
-    columns = ["run", "episode", "movement", "support", "direction", "part", "t_s",
-               "actuation", "t_side_lying"]
     chosen = ep[ep["single_model"] & ep["included"].astype(bool)]
     rows: list[dict[str, Any]] = []
     if not chosen.empty:
@@ -437,31 +439,8 @@ def actuation_table(spec: ExperimentSpec, jobs: Sequence[Job], ep: pd.DataFrame)
         c = spec.condition(job.condition)
         record = load_evaluation(job.run_dir / EVAL_DIR
                                  / embodiment_name(c.body_age, c.actuation_age))
-        for pattern in MOVEMENT_PATTERNS:
-            hits = chosen[chosen["movement"] == pattern].sort_values("episode")
-            if not hits.empty:
-                rows += _trace_rows(record, hits.iloc[0], run)
-    return pd.DataFrame(rows, columns=columns)
-
-
-def _trace_rows(record: Any, row: pd.Series, run: str) -> list[dict[str, Any]]:
-    from infantroll.analysis.actuation import actuation_profiles, ipsi_contra_profiles
-
-    i = int(row["episode"])
-    ctrl = record.ctrl[i, record.episode_slice(i)]
-    try:
-        parts = ipsi_contra_profiles(actuation_profiles(ctrl, fs=1.0 / record.dt),
-                                     row["direction"])
-    except ValueError:  # too short for the zero-phase filter
-        return []
-    out = []
-    for part, values in parts.items():
-        for k, value in enumerate(values):
-            out.append({"run": run, "episode": i, "movement": row["movement"],
-                        "support": row["support"], "direction": row["direction"],
-                        "part": part, "t_s": k * record.dt, "actuation": float(value),
-                        "t_side_lying": float(row["t_side_lying"])})
-    return out
+        rows = [{"run": run, **row} for row in pattern_trace_rows(record, chosen)]
+    return pd.DataFrame(rows, columns=["run", *TRACE_COLUMNS])
 
 
 # -- all together ----------------------------------------------------------------------
