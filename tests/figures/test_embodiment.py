@@ -1,4 +1,5 @@
-from infantroll.figures import cross_embodiment, grid_shares
+from infantroll.analysis.conditions import grid_shares
+from infantroll.figures import cross_embodiment
 
 from .helpers import assert_image
 

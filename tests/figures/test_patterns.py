@@ -1,5 +1,5 @@
+from infantroll.analysis.conditions import infant_groups
 from infantroll.figures import (
-    infant_groups,
     pattern_comparison,
     single_model_patterns,
     unique_patterns,

@@ -1,7 +1,8 @@
 import pandas as pd
 import pytest
 
-from infantroll.figures import main_conditions, normalised_velocities, roll_durations, success_rates
+from infantroll.analysis.conditions import main_conditions
+from infantroll.figures import normalised_velocities, roll_durations, success_rates
 
 from .helpers import assert_image
 

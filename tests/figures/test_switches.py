@@ -1,7 +1,7 @@
 import numpy as np
 import pandas as pd
 
-from infantroll.figures.statistics import main_conditions
+from infantroll.analysis.conditions import main_conditions
 from infantroll.figures.switches import start_conditions, start_panel
 
 

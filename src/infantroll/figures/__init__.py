@@ -2,15 +2,16 @@
 
 Each function takes tables of :mod:`infantroll.experiments.tables` and returns a
 :class:`matplotlib.figure.Figure`; :func:`save_figure` writes PNG and PDF, and
-:func:`save_paper_figures` writes all of them (2a-c, 3, 4, 5, 6a-b, 7).
+:func:`save_paper_figures` writes all of them (2a-c, 3, 4, 5, 6a-b, 7). Which conditions a
+figure compares (the paper's task, its main conditions, the infant groups) is decided in
+:mod:`infantroll.analysis.conditions`, which the report's claims use too.
 """
 
 from infantroll.figures.actuation import actuation_traces
-from infantroll.figures.embodiment import cross_embodiment, grid_shares
-from infantroll.figures.paper import PaperFigure, infant_groups, paper_figures, save_paper_figures
+from infantroll.figures.embodiment import cross_embodiment
+from infantroll.figures.paper import PaperFigure, paper_figures, save_paper_figures
 from infantroll.figures.patterns import pattern_comparison, single_model_patterns, unique_patterns
 from infantroll.figures.statistics import (
-                                      main_conditions,
                                       normalised_velocities,
                                       roll_durations,
                                       success_rates,
@@ -23,10 +24,7 @@ __all__ = [
     "actuation_traces",
     "age_color",
     "cross_embodiment",
-    "grid_shares",
     "hyperparameter_sweep",
-    "infant_groups",
-    "main_conditions",
     "normalised_velocities",
     "paper_figures",
     "pattern_comparison",

@@ -5,7 +5,8 @@ from __future__ import annotations
 import pandas as pd
 from matplotlib.figure import Figure
 
-from infantroll.figures.style import OTHER_PART, PART_COLORS, new_figure, no_data, require
+from infantroll.analysis.conditions import require
+from infantroll.figures.style import OTHER_PART, PART_COLORS, new_figure, no_data
 
 PATTERNS: tuple[str, ...] = ("A", "B", "C", "D", "E", "F")
 PARTS: tuple[str, ...] = ("TR", "IA", "CA", "IL", "CL")

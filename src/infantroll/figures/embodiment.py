@@ -6,38 +6,8 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from infantroll.figures.statistics import paper_task
-from infantroll.figures.style import AGE_CMAP, age_label, new_figure, no_data, require
-
-
-def grid_shares(grid: pd.DataFrame) -> pd.DataFrame:
-    """Share of successful models per (training condition, body age, actuation age).
-
-    Parameters
-    ----------
-    grid : pandas.DataFrame
-        The ``grid`` table (one row per run and evaluated embodiment).
-
-    Returns
-    -------
-    pandas.DataFrame
-        ``condition``, ``train_body_age``, ``body_age``, ``actuation_age``, ``n_models``,
-        ``n_successful_models``, ``share_successful_models``, ``mean_success_rate``; only
-        main conditions trained with matching ages.
-    """
-    require(grid, ["condition", "train_body_age", "train_actuation_age", "body_age",
-                   "actuation_age", "successful_model", "success_rate"], "grid")
-    rows = paper_task(grid[grid["train_body_age"] == grid["train_actuation_age"]])
-    keys = ["condition", "train_body_age", "body_age", "actuation_age"]
-    if rows.empty:
-        return pd.DataFrame(columns=[*keys, "n_models", "n_successful_models",
-                                     "share_successful_models", "mean_success_rate"])
-    successful = rows["successful_model"].astype(bool)
-    out = rows.assign(successful=successful).groupby(keys, as_index=False).agg(
-        n_models=("successful", "size"), n_successful_models=("successful", "sum"),
-        share_successful_models=("successful", "mean"),
-        mean_success_rate=("success_rate", "mean"))
-    return out
+from infantroll.analysis.conditions import grid_shares
+from infantroll.figures.style import AGE_CMAP, age_label, new_figure, no_data
 
 
 def cross_embodiment(grid: pd.DataFrame, value: str = "share_successful_models") -> Figure:

@@ -13,7 +13,8 @@ import pandas as pd
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from infantroll.figures.style import age_color, age_label, new_figure, no_data, require
+from infantroll.analysis.conditions import require
+from infantroll.figures.style import age_color, age_label, new_figure, no_data
 
 #: Display order of the study's methods; others follow alphabetically.
 METHOD_ORDER: tuple[str, ...] = ("white", "beta0.5", "pink", "infant", "gsde", "rnd")

@@ -9,11 +9,11 @@ from pathlib import Path
 import pandas as pd
 from matplotlib.figure import Figure
 
+from infantroll.analysis.conditions import infant_groups
 from infantroll.figures.actuation import actuation_traces
 from infantroll.figures.embodiment import cross_embodiment
 from infantroll.figures.patterns import pattern_comparison, single_model_patterns, unique_patterns
 from infantroll.figures.statistics import (
-    main_conditions,
     normalised_velocities,
     roll_durations,
     success_rates,
@@ -32,23 +32,6 @@ class PaperFigure:
     title: str
     caption: str
     build: Callable[[Tables], Figure]
-
-
-def infant_groups(conditions: pd.DataFrame) -> dict[str, str]:
-    """Condition compared with each real-infant group: 6 mo -> younger, 9 mo -> older.
-
-    Takes the main matched condition whose age is closest to 6 (within 5-7 months)
-    and to 9 (within 8-10 months), the paper's group ranges.
-    """
-    rows = main_conditions(conditions)
-    out = {}
-    for group, (target, lo, hi) in {"younger": (6.0, 5.0, 7.0),
-                                    "older": (9.0, 8.0, 10.0)}.items():
-        inside = rows[(rows["train_body_age"] >= lo) & (rows["train_body_age"] <= hi)]
-        if not inside.empty:
-            best = (inside["train_body_age"] - target).abs().idxmin()
-            out[group] = str(inside.loc[best, "condition"])
-    return out
 
 
 def _fig4(tables: Tables, assignment: str) -> Figure:

@@ -9,7 +9,7 @@ import pandas as pd
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from infantroll.figures.statistics import paper_task
+from infantroll.analysis.conditions import paper_task, require
 from infantroll.figures.style import (
     AGE_ORANGE,
     STUDY_COLORS,
@@ -17,7 +17,6 @@ from infantroll.figures.style import (
     age_label,
     new_figure,
     no_data,
-    require,
 )
 
 SUPPORT_ORDER: tuple[str, ...] = ("TS", "IA", "IAb", "IL", "ILb", "NS")

@@ -6,7 +6,8 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from infantroll.figures.style import AGE_ORANGE, new_figure, no_data, require
+from infantroll.analysis.conditions import require
+from infantroll.figures.style import AGE_ORANGE, new_figure, no_data
 
 KINDS: tuple[str, ...] = ("support", "movement")
 

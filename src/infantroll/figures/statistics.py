@@ -12,32 +12,8 @@ from matplotlib.collections import PolyCollection
 from matplotlib.figure import Figure
 from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
 
-from infantroll.figures.style import age_color, age_label, new_figure, no_data, require
-
-
-def paper_task(rows: pd.DataFrame) -> pd.DataFrame:
-    """Rows of main conditions of the paper's task: no sweep, no task switch.
-
-    Conditions with a switch (prone start, delays, touch, incline, growth; column
-    ``switches``, "" for none) answer other questions and get their own report panel.
-    """
-    if "role" in rows:
-        rows = rows[rows["role"] == "main"]
-    if "switches" in rows:
-        rows = rows[rows["switches"].fillna("") == ""]
-    return rows
-
-
-def main_conditions(conditions: pd.DataFrame) -> pd.DataFrame:
-    """Main conditions of the paper's task trained with matching ages, youngest first.
-
-    Conditions with a task switch (prone start, delays, touch, incline, growth; column
-    ``switches``) are left out: the paper's figures are about its own task.
-    """
-    require(conditions, ["condition", "train_body_age", "train_actuation_age"], "conditions")
-    rows = paper_task(conditions[conditions["train_body_age"]
-                                 == conditions["train_actuation_age"]])
-    return rows.sort_values("train_body_age").drop_duplicates("train_body_age")
+from infantroll.analysis.conditions import main_conditions, paper_task, require
+from infantroll.figures.style import age_color, age_label, new_figure, no_data
 
 
 def success_rates(conditions: pd.DataFrame) -> Figure:

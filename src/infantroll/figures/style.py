@@ -1,4 +1,4 @@
-"""Shared look of the paper figures, input checks and the PNG + PDF save helper.
+"""Shared look of the paper figures and the PNG + PDF save helper.
 
 Figures are built on :class:`matplotlib.figure.Figure` directly (no pyplot), so making
 many of them keeps no global state and needs no display.
@@ -10,7 +10,6 @@ from collections.abc import Iterable
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 from matplotlib.axes import Axes
 from matplotlib.colors import LinearSegmentedColormap, to_hex, to_rgb
 from matplotlib.figure import Figure
@@ -38,13 +37,6 @@ def age_color(age: float, lo: float = 1.0, hi: float = 9.0) -> str:
 def new_figure(width: float, height: float) -> Figure:
     """A figure with constrained layout, sized in inches."""
     return Figure(figsize=(width, height), layout="constrained")
-
-
-def require(frame: pd.DataFrame, columns: Iterable[str], what: str) -> None:
-    """Raise ValueError naming the missing columns of ``frame``."""
-    missing = [c for c in columns if c not in frame.columns]
-    if missing:
-        raise ValueError(f"{what} needs columns {missing}; it has {list(frame.columns)}")
 
 
 def no_data(ax: Axes, text: str = "no data") -> None:

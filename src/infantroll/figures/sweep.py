@@ -7,7 +7,8 @@ import pandas as pd
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from infantroll.figures.style import SELECTED, new_figure, no_data, require
+from infantroll.analysis.conditions import require
+from infantroll.figures.style import SELECTED, new_figure, no_data
 
 #: (column value, axis label, legend title) of each swept parameter.
 PARAMETERS: tuple[tuple[str, str, str], ...] = (("alpha", "penalisation factor α", "α"),

@@ -6,7 +6,8 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from infantroll.figures.style import new_figure, no_data, require
+from infantroll.analysis.conditions import require
+from infantroll.figures.style import new_figure, no_data
 
 #: Line style per start posture.
 _START_STYLE = {"supine": ("tab:blue", "o"), "prone": ("tab:red", "s")}

@@ -19,9 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from infantroll.figures.embodiment import grid_shares
-from infantroll.figures.paper import infant_groups
-from infantroll.figures.statistics import main_conditions, paper_task
+from infantroll.analysis.conditions import grid_shares, infant_groups, main_conditions, paper_task
 
 Tables = Mapping[str, pd.DataFrame]
 NO_DATA = "no data"

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from infantroll.analysis.conditions import grid_shares, infant_groups, main_conditions
 from infantroll.atomic import atomic_write_text
 from infantroll.experiments.costs import ANCHOR_COSTS, estimate_wall_time, measured_costs
 from infantroll.experiments.presets import preset
@@ -27,16 +28,14 @@ from infantroll.experiments.results import (
     sync_results,
 )
 from infantroll.experiments.spec import ExperimentSpec, read_spec_file
-from infantroll.figures.embodiment import grid_shares
 from infantroll.figures.exploration import (
     LEARNED_SUCCESS,
     exploration_comparison,
     exploration_summary,
     methods,
 )
-from infantroll.figures.paper import infant_groups, paper_figures
+from infantroll.figures.paper import paper_figures
 from infantroll.figures.patterns import jsd_intervals
-from infantroll.figures.statistics import main_conditions
 from infantroll.figures.style import save_figure
 from infantroll.report.claims import PAPER_TR_VELOCITY, findings, matched_jsd, pct
 from infantroll.report.document import Bullets, Document, Heading, Image, Links, Paragraph
