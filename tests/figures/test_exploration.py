@@ -2,11 +2,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from infantroll.figures.exploration import (
-    exploration_comparison,
-    exploration_summary,
-    steps_to_success,
-)
+from infantroll.analysis.exploration import exploration_summary, steps_to_success
+from infantroll.figures.exploration import exploration_comparison
 
 from .helpers import assert_image
 

@@ -1,8 +1,8 @@
 import numpy as np
 import pandas as pd
 
-from infantroll.analysis.conditions import main_conditions
-from infantroll.figures.switches import start_conditions, start_panel
+from infantroll.analysis.conditions import main_conditions, start_conditions
+from infantroll.figures.switches import start_panel
 
 
 def _conditions():

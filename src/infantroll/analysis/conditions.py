@@ -91,3 +91,14 @@ def grid_shares(grid: pd.DataFrame) -> pd.DataFrame:
         share_successful_models=("successful", "mean"),
         mean_success_rate=("success_rate", "mean"))
     return out
+
+
+def start_conditions(conditions: pd.DataFrame) -> pd.DataFrame:
+    """Main matched conditions whose only possible switch is the start posture."""
+    require(conditions, ["condition", "train_body_age", "train_actuation_age", "start",
+                         "switches"], "conditions")
+    rows = conditions[conditions["train_body_age"] == conditions["train_actuation_age"]]
+    if "role" in rows:
+        rows = rows[rows["role"] == "main"]
+    only_start = rows["switches"].fillna("").isin(["", "prone start", "supine start"])
+    return rows[only_start].sort_values(["start", "train_body_age"])

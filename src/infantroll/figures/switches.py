@@ -6,22 +6,11 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from infantroll.analysis.conditions import require
+from infantroll.analysis.conditions import start_conditions
 from infantroll.figures.style import new_figure, no_data
 
 #: Line style per start posture.
 _START_STYLE = {"supine": ("tab:blue", "o"), "prone": ("tab:red", "s")}
-
-
-def start_conditions(conditions: pd.DataFrame) -> pd.DataFrame:
-    """Main matched conditions whose only possible switch is the start posture."""
-    require(conditions, ["condition", "train_body_age", "train_actuation_age", "start",
-                         "switches"], "conditions")
-    rows = conditions[conditions["train_body_age"] == conditions["train_actuation_age"]]
-    if "role" in rows:
-        rows = rows[rows["role"] == "main"]
-    only_start = rows["switches"].fillna("").isin(["", "prone start", "supine start"])
-    return rows[only_start].sort_values(["start", "train_body_age"])
 
 
 def start_panel(conditions: pd.DataFrame) -> Figure:

@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 
 from infantroll.analysis.conditions import grid_shares, infant_groups, main_conditions
+from infantroll.analysis.exploration import LEARNED_SUCCESS, exploration_summary, methods
 from infantroll.atomic import atomic_write_text
 from infantroll.experiments.costs import ANCHOR_COSTS, estimate_wall_time, measured_costs
 from infantroll.experiments.presets import preset
@@ -28,12 +29,7 @@ from infantroll.experiments.results import (
     sync_results,
 )
 from infantroll.experiments.spec import ExperimentSpec, read_spec_file
-from infantroll.figures.exploration import (
-    LEARNED_SUCCESS,
-    exploration_comparison,
-    exploration_summary,
-    methods,
-)
+from infantroll.figures.exploration import exploration_comparison
 from infantroll.figures.paper import paper_figures
 from infantroll.figures.patterns import jsd_intervals
 from infantroll.figures.style import save_figure
@@ -295,7 +291,8 @@ def _sensitivity(doc: Document, tables: Tables, out: Path) -> list[Path]:
 
 def _switch_panels(doc: Document, tables: Tables, out: Path) -> list[Path]:
     """Conditions with task switches (issue 11), and the start-posture panel."""
-    from infantroll.figures.switches import start_conditions, start_panel
+    from infantroll.analysis.conditions import start_conditions
+    from infantroll.figures.switches import start_panel
 
     conditions = tables["conditions"]
     if "switches" not in conditions:
