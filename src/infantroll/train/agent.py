@@ -9,9 +9,12 @@ from __future__ import annotations
 
 import warnings
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from infantroll.train.config import PPOConfig, TrainConfig
+
+if TYPE_CHECKING:  # SB3 loads slowly: the functions import it when they run
+    from stable_baselines3 import PPO
 
 __all__ = ["POLICY", "agent_class", "check_backend", "learning_rate", "make_agent",
            "make_vec_env", "policy_class", "policy_kwargs"]
@@ -99,7 +102,7 @@ def make_agent(config: TrainConfig, vec_env: Any, tb_dir: Path | None = None) ->
                           intrinsic_coef=p.intrinsic_coef, rnd_seed=rnd_seed, **kwargs)
 
 
-def agent_class(config: TrainConfig) -> type:
+def agent_class(config: TrainConfig) -> type[PPO]:
     """The SB3 algorithm class :func:`make_agent` builds for ``config`` (for ``load``)."""
     from stable_baselines3 import PPO
 
