@@ -45,6 +45,10 @@ PROGRESS_FILE = "progress.csv"
 TRAIN_EPISODES_FILE = "episodes.csv"
 TB_DIR = "tb"
 CHECKPOINT_DIR = "checkpoints"
+#: A checkpoint is ``checkpoints/step_<timesteps, 9 digits>.zip``.
+CHECKPOINT_PREFIX = "step_"
+#: Its exact-resume state files: ``<checkpoint stem>.state.npz`` and ``.state.json``.
+STATE_SUFFIXES: tuple[str, str] = (".state.npz", ".state.json")
 LOCK_FILE = ".lock"
 HOLDER_FILE = ".lock.json"
 #: Files of the lock itself: never deleted while the folder is in use (``--overwrite``).
@@ -76,6 +80,9 @@ STATUS_FILE = "status.json"
 RUNNER_LOCK_FILE = ".runner.lock"
 REPORT_DIR = "report"
 FIGURES_DIR = "figures"
+#: The report, as Markdown and as HTML (in ``report/``, also in a demo folder).
+REPORT_MD_FILE = "report.md"
+REPORT_HTML_FILE = "report.html"
 
 
 class RunError(RuntimeError):
@@ -133,7 +140,7 @@ class RunFolder:
 
     def checkpoint(self, timesteps: int) -> Path:
         """``checkpoints/step_<timesteps, 9 digits>.zip``."""
-        return self.checkpoints / f"step_{timesteps:09d}.zip"
+        return self.checkpoints / f"{CHECKPOINT_PREFIX}{timesteps:09d}.zip"
 
     @property
     def eval(self) -> Path:
@@ -191,6 +198,10 @@ class ExperimentFolder:
     def tables(self) -> Path:
         """``tables/``."""
         return self.path / TABLES_DIR
+
+    def table(self, name: str) -> Path:
+        """``tables/<name>.parquet``."""
+        return self.tables / f"{name}.parquet"
 
     @property
     def status(self) -> Path:

@@ -28,9 +28,8 @@ from infantroll.runfolder import (
     ANALYSIS_DIR,
     CONFIG_FILE,
     EVAL_DIR,
-    JOBS_DIR,
-    RUNS_DIR,
     SUMMARY_FILE,
+    ExperimentFolder,
 )
 from infantroll.train.config import TrainConfig
 
@@ -198,8 +197,8 @@ def expand_jobs(spec: ExperimentSpec, exp_dir: Path) -> list[Job]:
             evaluations = _evaluations(spec, condition, role, seed)
             jobs.append(Job(
                 job_id=name, condition=condition.name, role=role, seed=seed,
-                run_dir=exp_dir / RUNS_DIR / name,
-                state_path=exp_dir / JOBS_DIR / f"{name}.json",
+                run_dir=ExperimentFolder(exp_dir).run(name).path,
+                state_path=ExperimentFolder(exp_dir).job_state(name),
                 config=spec.train_config(condition, seed),
                 evaluations=evaluations,
                 sensitivity_of=_sensitivity_of(plan, role, evaluations),

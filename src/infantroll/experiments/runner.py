@@ -252,7 +252,7 @@ def write_status(exp_dir: Path, spec: ExperimentSpec, jobs: Sequence[Job],
     status = {
         "name": spec.name, "jobs": len(jobs), "done": len(done), "failed": len(failures),
         "not_done": sorted({j.job_id for j in jobs} - set(done) - set(failures)),
-        "failures": [{"job": k, "error": v, "state": f"jobs/{k}.json"}
+        "failures": [{"job": k, "error": v, "state": f"{JOBS_DIR}/{k}.json"}
                      for k, v in sorted(failures.items())],
         "tables": "tables/",
         "results": str(results) if results is not None else None,

@@ -62,7 +62,13 @@ from infantroll.atomic import atomic_write_bytes
 from infantroll.experiments.jobs import Job, expand_jobs, is_done, read_state
 from infantroll.experiments.spec import DEFAULT_ALPHA, ExperimentSpec
 from infantroll.rollouts.records import embodiment_name
-from infantroll.runfolder import ANALYSIS_DIR, EPISODES_FILE, EVAL_DIR, PROGRESS_FILE, TABLES_DIR
+from infantroll.runfolder import (
+    ANALYSIS_DIR,
+    EPISODES_FILE,
+    EVAL_DIR,
+    PROGRESS_FILE,
+    ExperimentFolder,
+)
 
 TABLES: tuple[str, ...] = ("runs", "episodes", "conditions", "grid", "patterns", "jsd",
                            "sweep", "learning_curves", "actuation", "jobs",
@@ -518,10 +524,10 @@ def aggregate(spec: ExperimentSpec, exp_dir: Path | str,
     """
     exp_dir = Path(exp_dir)
     jobs = list(jobs) if jobs is not None else expand_jobs(spec, exp_dir)
-    out = exp_dir / TABLES_DIR
+    folder = ExperimentFolder(exp_dir)
     for name, frame in build_tables(spec, jobs).items():
-        _write_parquet(out / f"{name}.parquet", frame)
-    return out
+        _write_parquet(folder.table(name), frame)
+    return folder.tables
 
 
 def load_tables(exp_dir: Path | str) -> dict[str, pd.DataFrame]:
@@ -532,9 +538,9 @@ def load_tables(exp_dir: Path | str) -> dict[str, pd.DataFrame]:
     FileNotFoundError
         If the folder has no tables yet (the message names the command that makes them).
     """
-    folder = Path(exp_dir) / TABLES_DIR
-    missing = [n for n in TABLES if not (folder / f"{n}.parquet").is_file()]
+    folder = ExperimentFolder(exp_dir)
+    missing = [n for n in TABLES if not folder.table(n).is_file()]
     if missing:
-        raise FileNotFoundError(f"{folder} lacks {missing}: run `infantroll experiment run "
-                                f"SPEC --out {exp_dir}` first")
-    return {n: pd.read_parquet(folder / f"{n}.parquet") for n in TABLES}
+        raise FileNotFoundError(f"{folder.tables} lacks {missing}: run `infantroll experiment "
+                                f"run SPEC --out {exp_dir}` first")
+    return {n: pd.read_parquet(folder.table(n)) for n in TABLES}

@@ -24,6 +24,7 @@ from infantroll.runfolder import (
     META_FILE,
     MODEL_FILE,
     PROGRESS_FILE,
+    REPORT_MD_FILE,
     SUMMARY_FILE,
 )
 
@@ -166,7 +167,7 @@ def run_demo(out: Path | str = "demo", *, episodes: int = 10, video: bool = True
     _rho_figure(eval_dir, out / "rho.png")
     analysis = _try_analysis(run_dir, notes)
     clip = _try_video(run_dir, out / "video", notes) if video else None
-    report = out / "report.md"
+    report = out / REPORT_MD_FILE
     atomic_write_text(report, _markdown(summary, analysis, clip, out))
     atomic_write_text(out / SUMMARY_FILE, json.dumps(summary, indent=2, sort_keys=True))
     return DemoResult(report, summary, notes)

@@ -39,6 +39,8 @@ from infantroll.report.sensitivity import sensitivity_table_section
 from infantroll.runfolder import (
     FIGURES_DIR,
     REPORT_DIR,
+    REPORT_HTML_FILE,
+    REPORT_MD_FILE,
     SPEC_FILE,
 )
 
@@ -533,6 +535,6 @@ def write_report(path: Path | str, *, assignment: str = "corrected",
     out = Path(out).resolve() if out is not None else path / REPORT_DIR
     doc = build_report(results, tables, spec, assignment=assignment, out=out,
                        experiment=None if path == results else path)
-    atomic_write_text(out / "report.md", doc.markdown())
-    atomic_write_text(out / "report.html", doc.html())
+    atomic_write_text(out / REPORT_MD_FILE, doc.markdown())
+    atomic_write_text(out / REPORT_HTML_FILE, doc.html())
     return out

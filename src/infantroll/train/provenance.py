@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from infantroll.atomic import atomic_write_bytes, atomic_write_text
-from infantroll.runfolder import CHECKPOINT_DIR, META_FILE, MODEL_FILE, RunError
+from infantroll.runfolder import CHECKPOINT_DIR, CHECKPOINT_PREFIX, META_FILE, MODEL_FILE, RunError
 
 __all__ = ["RunStatus", "check_trusted", "checkpoints", "git_commit", "model_bytes",
            "new_meta", "now", "read_meta", "readable", "record_hash", "run_status",
@@ -93,9 +93,9 @@ def checkpoints(run_dir: Path) -> list[tuple[int, Path]]:
     """(timesteps, path) of every checkpoint, oldest first."""
     folder = run_dir / CHECKPOINT_DIR
     found = []
-    for path in folder.glob("step_*.zip") if folder.is_dir() else []:
+    for path in folder.glob(f"{CHECKPOINT_PREFIX}*.zip") if folder.is_dir() else []:
         try:
-            found.append((int(path.stem.removeprefix("step_")), path))
+            found.append((int(path.stem.removeprefix(CHECKPOINT_PREFIX)), path))
         except ValueError:
             continue
     return sorted(found)

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from infantroll.atomic import atomic_write_bytes, atomic_write_text
+from infantroll.runfolder import STATE_SUFFIXES
 
 STATE_FORMAT = 1
 _ARRAY = "__array__"
@@ -57,7 +58,8 @@ def _join(value: Any, arrays: Any) -> Any:
 
 def state_paths(stem: Path) -> tuple[Path, Path]:
     """The ``.npz`` and ``.json`` files of the state saved under ``stem``."""
-    return stem.with_name(stem.name + ".state.npz"), stem.with_name(stem.name + ".state.json")
+    arrays, rest = STATE_SUFFIXES
+    return stem.with_name(stem.name + arrays), stem.with_name(stem.name + rest)
 
 
 def save_state(stem: Path, state: dict[str, Any]) -> None:
