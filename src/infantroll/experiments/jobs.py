@@ -28,6 +28,7 @@ from infantroll.runfolder import (
     ANALYSIS_DIR,
     CONFIG_FILE,
     EVAL_DIR,
+    SENSITIVITY_FILE,
     SUMMARY_FILE,
     ExperimentFolder,
 )
@@ -287,8 +288,8 @@ def _analysis_current(job: Job) -> bool:
 def _analysis_stage(job: Job, fresh_evaluations: bool) -> bool:
     # The analysis package is imported here only, so the runner works without it
     # until a job actually reaches this stage.
-    from infantroll.analysis.pipeline import ANALYSIS_DIR, analyze_run
-    from infantroll.analysis.sensitivity import SENSITIVITY_FILE, write_sensitivity
+    from infantroll.analysis.pipeline import analyze_run
+    from infantroll.analysis.sensitivity import write_sensitivity
 
     analysed = fresh_evaluations or not _analysis_current(job)
     if analysed:

@@ -538,7 +538,7 @@ def load_tables(exp_dir: Path | str) -> dict[str, pd.DataFrame]:
     FileNotFoundError
         If the folder has no tables yet (the message names the command that makes them).
     """
-    folder = ExperimentFolder(exp_dir)
+    folder = ExperimentFolder(Path(exp_dir))
     missing = [n for n in TABLES if not folder.table(n).is_file()]
     if missing:
         raise FileNotFoundError(f"{folder.tables} lacks {missing}: run `infantroll experiment "

@@ -13,18 +13,24 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from infantroll.analysis.pipeline import ANALYSIS_DIR
-from infantroll.analysis.sensitivity import SENSITIVITY_FILE
 from infantroll.atomic import atomic_write_text
 from infantroll.report.claims import pct
 from infantroll.report.document import Document, Heading, Paragraph
 from infantroll.report.sensitivity import sensitivity_section
-from infantroll.rollouts.evaluate import EVAL_DIR
-from infantroll.rollouts.records import SUMMARY_FILE, actions_of
+from infantroll.rollouts.records import actions_of
+from infantroll.runfolder import (
+    ANALYSIS_DIR,
+    CONFIG_FILE,
+    EVAL_DIR,
+    REPORT_DIR,
+    REPORT_HTML_FILE,
+    REPORT_MD_FILE,
+    SENSITIVITY_FILE,
+    SUMMARY_FILE,
+)
 from infantroll.train.config import load_config
-from infantroll.train.run import CONFIG_FILE, run_status
+from infantroll.train.provenance import run_status
 
-REPORT_DIR = "report"
 #: What makes a folder a run folder: any of these (an analysed evaluation suffices).
 RUN_MARKERS: tuple[str, ...] = (CONFIG_FILE, EVAL_DIR, ANALYSIS_DIR)
 
@@ -97,6 +103,6 @@ def write_run_report(run_dir: Path | str) -> Path:
                                 "`infantroll train --out DIR`")
     doc = build_run_report(run_dir)
     out = run_dir / REPORT_DIR
-    atomic_write_text(out / "report.md", doc.markdown())
-    atomic_write_text(out / "report.html", doc.html())
+    atomic_write_text(out / REPORT_MD_FILE, doc.markdown())
+    atomic_write_text(out / REPORT_HTML_FILE, doc.html())
     return out

@@ -11,8 +11,8 @@ from infantroll.figures.sensitivity import sensitivity_figure
 from infantroll.figures.style import save_figure
 from infantroll.report.claims import pct
 from infantroll.report.document import Document, Heading, Image, Paragraph
+from infantroll.runfolder import FIGURES_DIR
 
-FIGURES_DIR = "figures"
 FIGURE_KEY = "sensitivity"
 
 
