@@ -180,7 +180,7 @@ def test_cohort_run_folders_load_and_evaluate_as_plain_runs(full):
 
     from infantroll.rollouts.evaluate import evaluate
     from infantroll.train.config import load_config
-    from infantroll.train.run import load_policy_weights
+    from infantroll.train.policy import load_policy_weights
 
     run = full[1]
     assert load_config(run / "config.toml") == COHORT[1]

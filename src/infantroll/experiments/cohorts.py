@@ -52,8 +52,9 @@ def plan_cohorts(jobs: Sequence[Job], size: int) -> CohortPlan:
     its run folder already holds a finished run or a run without a shared checkpoint
     state (it then resumes on its own, as without ``--cohort``).
     """
+    from infantroll.runfolder import CONFIG_FILE
     from infantroll.train.cohort import cohort_support
-    from infantroll.train.run import CONFIG_FILE, run_status
+    from infantroll.train.provenance import run_status
 
     if int(size) != size or size < 1:
         raise ValueError(f"--cohort {size!r} is not allowed; expected an integer >= 1")
@@ -84,8 +85,8 @@ def plan_cohorts(jobs: Sequence[Job], size: int) -> CohortPlan:
 
 def train_cohort_stage(job: Job) -> tuple[str, int]:
     """The training stage of a cohort's leader: train (or resume) every member together."""
+    from infantroll.runfolder import CONFIG_FILE
     from infantroll.train.cohort import resume_cohort, train_members
-    from infantroll.train.run import CONFIG_FILE
 
     members = (job, *job.cohort)
     dirs = [m.run_dir for m in members]

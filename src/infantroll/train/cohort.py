@@ -18,7 +18,7 @@ checkpoints, ``meta.json``, ``model.zip``). What is batched:
 
 Per model, the random streams are the ones a plain run draws from, each in its own
 generator: the policy is initialised by the model's own SB3 ``PPO`` object (built by
-:func:`infantroll.train.run.make_agent`, which seeds everything with the model's seed),
+:func:`infantroll.train.make_agent`, which seeds everything with the model's seed),
 actions are sampled from a ``torch.Generator`` that continues torch's global stream from
 there, minibatch permutations come from a ``numpy.random.RandomState`` seeded as SB3
 seeds numpy's global one, and world ``i`` is reset with ``seed + i``. So with ``K = 1`` the
@@ -52,6 +52,8 @@ import numpy as np
 import torch
 
 from infantroll.atomic import atomic_write_bytes
+from infantroll.runfolder import CONFIG_FILE, MODEL_FILE, PROGRESS_FILE, RunFolder
+from infantroll.train.agent import agent_class, make_agent
 from infantroll.train.config import TrainConfig, load_config
 
 #: Run folders of a cohort: ``DIR/seed<N>``.
@@ -457,7 +459,7 @@ class CohortTrainer:
 
     # -- members ---------------------------------------------------------------------------
     def _build_members(self, run_dirs: list[Path], *, trust: bool) -> int:
-        from infantroll.train import run
+        from infantroll.train import provenance
         from infantroll.train import state as exact
         from infantroll.train.callbacks import EpisodeMetricsCallback
         from infantroll.train.progress import ProgressLog, TrainingProgressBar
@@ -466,26 +468,26 @@ class CohortTrainer:
         common = _common_checkpoint(run_dirs)
         for k, (config, run_dir) in enumerate(zip(self.configs, run_dirs, strict=True)):
             env = self.worlds.envs[k]
-            meta = run.read_meta(run_dir)
+            meta = provenance.read_meta(run_dir)
             checkpoint = None
             if common is not None:
-                checkpoint = run_dir / run.CHECKPOINT_DIR / f"step_{common:09d}.zip"
+                checkpoint = RunFolder(run_dir).checkpoint(common)
                 if not trust:
-                    run.check_trusted(run_dir, checkpoint, meta)
-                agent = run.agent_class(config).load(checkpoint, env=env, device="cpu")
+                    provenance.check_trusted(run_dir, checkpoint, meta)
+                agent = agent_class(config).load(checkpoint, env=env, device="cpu")
                 if not exact.has_state(checkpoint.with_suffix("")):
                     raise CohortError(f"{checkpoint} has no resume state; continue it with "
                                       f"`infantroll train --resume {run_dir}`")
                 saved = exact.load_state(checkpoint.with_suffix(""))
                 gen, rs = _generators_from(saved["rng"]["torch"], saved["rng"]["numpy"])
             else:
-                agent = run.make_agent(config, env)
+                agent = make_agent(config, env)
                 # make_agent seeded torch's and numpy's global generators with the seed
                 # and drew the initial weights: the model's streams continue from here.
                 gen, rs = _generators_from(torch.get_rng_state().numpy(),
                                            np.random.get_state())
             start = int(agent.num_timesteps)
-            log = ProgressLog.load(run_dir / run.PROGRESS_FILE, up_to=start)
+            log = ProgressLog.load(run_dir / PROGRESS_FILE, up_to=start)
             bar = TrainingProgressBar(config.total_timesteps, start, enabled=False)
             metrics = EpisodeMetricsCallback(log, bar, n_envs=config.ppo.n_envs)
             from stable_baselines3.common.logger import Logger
@@ -499,15 +501,15 @@ class CohortTrainer:
                 metrics.set_state(saved["metrics"])
                 member.last_obs = np.asarray(saved["last_obs"], dtype=np.float32).copy()
                 member.last_starts = np.asarray(saved["last_episode_starts"]).copy()
-            meta.update(status="running", started=meta.get("started", run._now()))
+            meta.update(status="running", started=meta.get("started", provenance.now()))
             meta.setdefault("resumed_at", [])
             if start:
-                meta["resumed_at"].append({"timesteps": start, "time": run._now(),
+                meta["resumed_at"].append({"timesteps": start, "time": provenance.now(),
                                            "exact": True,
                                            "checkpoint": getattr(checkpoint, "name", None)})
             meta["cohort"] = {**self._cohort, "size": len(self._cohort["seeds"]),
                               "group_size": self.k, "index_in_group": k}
-            run._write_meta(run_dir, meta)
+            provenance.write_meta(run_dir, meta)
             self.members.append(member)
             starts.append(start)
         if len(set(starts)) != 1:
@@ -516,7 +518,7 @@ class CohortTrainer:
 
     def _check_rollout_pass(self) -> None:
         """Warn if the stacked rollout pass differs from SB3's own in this torch version."""
-        from infantroll.train.run import policy_kwargs
+        from infantroll.train.agent import policy_kwargs
 
         rng = torch.get_rng_state()
         try:
@@ -710,39 +712,39 @@ class CohortTrainer:
         return agent
 
     def _checkpoint(self, steps: int) -> None:
-        from infantroll.train import run
+        from infantroll.train import provenance
         from infantroll.train import state as exact
 
         for k, m in enumerate(self.members):
             agent = self._sync_agent(k)
-            path = m.run_dir / run.CHECKPOINT_DIR / f"step_{steps:09d}.zip"
+            path = RunFolder(m.run_dir).checkpoint(steps)
             state = {"num_timesteps": int(m.num_timesteps),
                      "last_obs": m.last_obs.copy(),
                      "last_episode_starts": m.last_starts.copy(),
                      "rng": _rng_of(m), "vec_env": exact.vec_env_state(self.worlds.envs[k]),
                      "metrics": m.metrics.get_state(), "exploration": {}}
             exact.save_state(path.with_suffix(""), state)
-            payload = run.model_bytes(agent)
+            payload = provenance.model_bytes(agent)
             m.log.save()
-            run._record_hash(m.run_dir, m.meta, path, payload)
+            provenance.record_hash(m.run_dir, m.meta, path, payload)
             atomic_write_bytes(path, payload)
-            run._prune_checkpoints(m.run_dir)
+            provenance.prune_checkpoints(m.run_dir)
             m.meta["timesteps"] = steps
-            run._write_meta(m.run_dir, m.meta)
+            provenance.write_meta(m.run_dir, m.meta)
 
     def _finish(self, wall: float, cpu: float) -> None:
-        from infantroll.train import run
+        from infantroll.train import provenance
 
         for k, m in enumerate(self.members):
-            payload = run.model_bytes(self._sync_agent(k))
-            run._record_hash(m.run_dir, m.meta, m.run_dir / run.MODEL_FILE, payload)
-            atomic_write_bytes(m.run_dir / run.MODEL_FILE, payload)
+            payload = provenance.model_bytes(self._sync_agent(k))
+            provenance.record_hash(m.run_dir, m.meta, m.run_dir / MODEL_FILE, payload)
+            atomic_write_bytes(m.run_dir / MODEL_FILE, payload)
             m.log.save()
-            m.meta.update(status="finished", finished=run._now(),
+            m.meta.update(status="finished", finished=provenance.now(),
                           timesteps=int(m.num_timesteps),
                           wall_s_last_session=round(time.perf_counter() - wall, 3),
                           cpu_s_last_session=round(time.process_time() - cpu, 3))
-            run._write_meta(m.run_dir, m.meta)
+            provenance.write_meta(m.run_dir, m.meta)
 
     # -- the loop ---------------------------------------------------------------------------
     def learn(self) -> list[Path]:
@@ -790,13 +792,13 @@ class CohortTrainer:
 # -- entry points --------------------------------------------------------------------------
 def _common_checkpoint(run_dirs: Sequence[Path]) -> int | None:
     """The newest step at which every member has a complete checkpoint (None: fresh)."""
-    from infantroll.train import run
+    from infantroll.train import provenance
     from infantroll.train import state as exact
 
     sets = []
     for d in run_dirs:
-        sets.append({s for s, path in run.checkpoints(d)
-                     if run._readable(path) and exact.has_state(path.with_suffix(""))})
+        sets.append({s for s, path in provenance.checkpoints(d)
+                     if provenance.readable(path) and exact.has_state(path.with_suffix(""))})
     if not any(sets):
         return None
     common = set.intersection(*sets)
@@ -868,23 +870,23 @@ def train_members(configs: Sequence[TrainConfig], run_dirs: Sequence[Path | str]
 def resume_cohort(run_dirs: Sequence[Path | str], *, progress: bool = True,
                   trust: bool = False) -> list[Path]:
     """Continue an interrupted cohort from the newest checkpoint all members share, exactly."""
-    from infantroll.train import run
+    from infantroll.train import provenance
     from infantroll.train.lock import run_lock
 
     dirs = [Path(d) for d in run_dirs]
     for d in dirs:
-        if not (d / run.CONFIG_FILE).is_file():
-            raise CohortError(f"{d} is not a run folder (no {run.CONFIG_FILE})")
+        if not (d / CONFIG_FILE).is_file():
+            raise CohortError(f"{d} is not a run folder (no {CONFIG_FILE})")
     with contextlib.ExitStack() as stack:
         for d in dirs:
             stack.enter_context(run_lock(d))
-        configs = [load_config(d / run.CONFIG_FILE) for d in dirs]
-        if all(run.run_status(d).finished for d in dirs):
+        configs = [load_config(d / CONFIG_FILE) for d in dirs]
+        if all(provenance.run_status(d).finished for d in dirs):
             raise CohortError(f"every member of {dirs[0].parent} is already finished")
         reason = cohort_support(configs)
         if reason:
             raise CohortError(f"{reason}; resume each with `infantroll train --resume DIR`")
-        saved = run.read_meta(dirs[0]).get("cohort", {})
+        saved = provenance.read_meta(dirs[0]).get("cohort", {})
         return _run(configs, dirs, progress=progress, trust=trust,
                     groups=int(saved.get("groups", DEFAULT_GROUPS)))
 

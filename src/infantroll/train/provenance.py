@@ -24,10 +24,13 @@ from typing import Any
 from infantroll.atomic import atomic_write_bytes, atomic_write_text
 from infantroll.runfolder import CHECKPOINT_DIR, CHECKPOINT_PREFIX, META_FILE, MODEL_FILE, RunError
 
-__all__ = ["RunStatus", "check_trusted", "checkpoints", "git_commit", "model_bytes",
-           "new_meta", "now", "read_meta", "readable", "record_hash", "run_status",
-           "save_model_atomic", "sha256_file", "versions", "write_meta"]
+__all__ = ["KEEP_CHECKPOINTS", "RunStatus", "check_trusted", "checkpoints", "git_commit",
+           "model_bytes", "new_meta", "now", "prune_checkpoints", "read_meta", "readable",
+           "record_hash", "run_status", "save_model_atomic", "sha256_file", "versions",
+           "write_meta"]
 
+#: Checkpoints kept in ``checkpoints/`` (older ones are pruned after each save).
+KEEP_CHECKPOINTS = 3
 #: Packages whose versions every run records.
 RECORDED_PACKAGES: tuple[str, ...] = ("infantroll", "mujoco", "gymnasium", "stable-baselines3",
                                       "torch", "numpy")
@@ -108,6 +111,16 @@ def readable(path: Path) -> bool:
             return archive.testzip() is None and "policy.pth" in archive.namelist()
     except (zipfile.BadZipFile, OSError):
         return False
+
+
+def prune_checkpoints(run_dir: Path) -> None:
+    """Delete all but the newest :data:`KEEP_CHECKPOINTS` checkpoints with their state."""
+    from infantroll.train.state import state_paths
+
+    for _, old in checkpoints(run_dir)[:-KEEP_CHECKPOINTS]:
+        old.unlink(missing_ok=True)  # the zip first: it is what makes a checkpoint visible
+        for extra in state_paths(old.with_suffix("")):
+            extra.unlink(missing_ok=True)
 
 
 def run_status(run_dir: Path) -> RunStatus:

@@ -45,6 +45,7 @@ from infantroll.train.provenance import (
     model_bytes,
     new_meta,
     now,
+    prune_checkpoints,
     read_meta,
     readable,
     record_hash,
@@ -56,9 +57,7 @@ if TYPE_CHECKING:
     from infantroll.train.callbacks import EpisodeMetricsCallback
     from infantroll.train.progress import ProgressLog
 
-__all__ = ["KEEP_CHECKPOINTS", "prepare_run", "resume", "train"]
-
-KEEP_CHECKPOINTS = 3
+__all__ = ["prepare_run", "resume", "train"]
 
 
 def _load_latest(run_dir: Path, vec_env: Any, meta: dict[str, Any], config: TrainConfig, *,
@@ -163,15 +162,6 @@ def resume(run_dir: Path | str, *, progress: bool = True, trust: bool = False,
         if run_status(run_dir).finished:
             raise RunError(f"{run_dir} is already finished ({MODEL_FILE} exists)")
         return _train_into(run_dir, config, progress=progress, trust=trust)
-
-
-def _prune_checkpoints(run_dir: Path) -> None:
-    from infantroll.train.state import state_paths
-
-    for _, old in checkpoints(run_dir)[:-KEEP_CHECKPOINTS]:
-        old.unlink(missing_ok=True)  # the zip first: it is what makes a checkpoint visible
-        for extra in state_paths(old.with_suffix("")):
-            extra.unlink(missing_ok=True)
 
 
 # -- one training session, step by step ------------------------------------------------
@@ -302,7 +292,7 @@ def _checkpoint_writer(run_dir: Path, meta: dict[str, Any], vec_env: Any,
         _save_logs(logs)
         record_hash(run_dir, meta, path, payload)
         atomic_write_bytes(path, payload)
-        _prune_checkpoints(run_dir)
+        prune_checkpoints(run_dir)
         meta["timesteps"] = steps
         write_meta(run_dir, meta)
 
