@@ -28,6 +28,14 @@ Experiment folder (``infantroll experiment run``, then ``report``)::
     status.json            the last runner's summary
     .runner.lock           the runner's lock
     report/                report.md, report.html, figures/<key>.png
+    results/               the compact results folder (below)
+    results_dir.txt        or: the path of a results folder elsewhere
+
+Results folder (infantroll.experiments.results; docs/results.md)::
+
+    experiment.toml, versions.json, runs.csv, grid.csv, conditions.csv, .gitignore
+    runs/<run>/            config.toml, run.json, episodes.parquet, outcomes.parquet,
+                           curve.csv, actuation.parquet, sensitivity.csv
 """
 
 from __future__ import annotations
@@ -83,6 +91,17 @@ FIGURES_DIR = "figures"
 #: The report, as Markdown and as HTML (in ``report/``, also in a demo folder).
 REPORT_MD_FILE = "report.md"
 REPORT_HTML_FILE = "report.html"
+
+# -- results folder (RUNS_DIR, SPEC_FILE, CONFIG_FILE, EPISODES_FILE, SENSITIVITY_FILE too) --
+#: Default results folder inside an experiment folder.
+RESULTS_DIR = "results"
+#: File in an experiment folder naming a results folder elsewhere (one absolute path).
+RESULTS_LINK = "results_dir.txt"
+VERSIONS_FILE = "versions.json"
+RUN_FILE = "run.json"
+OUTCOMES_FILE = "outcomes.parquet"
+CURVE_FILE = "curve.csv"
+ACTUATION_FILE = "actuation.parquet"
 
 
 class RunError(RuntimeError):

@@ -45,22 +45,23 @@ import pandas as pd
 
 from infantroll.atomic import atomic_write_bytes, atomic_write_text
 from infantroll.experiments import tables as agg
-from infantroll.experiments.jobs import SPEC_FILE, Job, expand_jobs, read_state
+from infantroll.experiments.jobs import Job, expand_jobs, read_state
 from infantroll.experiments.spec import ExperimentSpec, read_spec_file, spec_from_dict
+from infantroll.runfolder import (
+    ACTUATION_FILE,
+    CONFIG_FILE,
+    CURVE_FILE,
+    EPISODES_FILE,
+    OUTCOMES_FILE,
+    RESULTS_DIR,
+    RESULTS_LINK,
+    RUN_FILE,
+    RUNS_DIR,
+    SENSITIVITY_FILE,
+    SPEC_FILE,
+    VERSIONS_FILE,
+)
 
-#: Default results folder inside an experiment folder.
-RESULTS_DIR = "results"
-#: File in an experiment folder naming a results folder elsewhere (one absolute path).
-RESULTS_LINK = "results_dir.txt"
-RUNS_DIR = "runs"
-VERSIONS_FILE = "versions.json"
-RUN_FILE = "run.json"
-CONFIG_FILE = "config.toml"
-EPISODES_FILE = "episodes.parquet"
-OUTCOMES_FILE = "outcomes.parquet"
-CURVE_FILE = "curve.csv"
-ACTUATION_FILE = "actuation.parquet"
-SENSITIVITY_FILE = "sensitivity.csv"
 #: The columns ``runs.csv`` starts with (the rest: every ``runs`` table column).
 RUNS_CSV_COLUMNS: tuple[str, ...] = (
     "run", "condition", "role", "body_age", "actuation_age", "seed", "preset", "timesteps",
