@@ -303,6 +303,9 @@ class StackedAdam:
             bc2_sqrt.append((1 - beta2**step) ** 0.5)  # as torch: ** 0.5, not sqrt
         uniform = len(set(step_size)) == 1 and len(set(bc2_sqrt)) == 1
         every = bool(active.all())
+        if every and uniform:
+            self._step_all(step_size[0], bc2_sqrt[0])
+            return
         rows = torch.as_tensor(idx)
         for p, m, v in zip(self.params, self.exp_avg, self.exp_avg_sq, strict=True):
             grad = _grad(p)
@@ -326,6 +329,23 @@ class StackedAdam:
                 p[rows] = pp
                 m[rows] = mm
                 v[rows] = vv
+
+    def _step_all(self, step_size: float, bc2_sqrt: float) -> None:
+        """The step when every model is active at the same step count and learning rate.
+
+        The same per-tensor kernels as the loop in :meth:`step`, issued as ``torch._foreach``
+        calls: on CPU these run each tensor's ordinary kernel (same numbers, bit for bit)
+        with one Python call per operation instead of one per operation and parameter.
+        """
+        beta1, beta2 = self.betas
+        grads = [_grad(p) for p in self.params]
+        torch._foreach_lerp_(self.exp_avg, grads, 1 - beta1)
+        torch._foreach_mul_(self.exp_avg_sq, beta2)
+        torch._foreach_addcmul_(self.exp_avg_sq, grads, grads, value=1 - beta2)
+        denom = torch._foreach_sqrt(self.exp_avg_sq)
+        torch._foreach_div_(denom, bc2_sqrt)
+        torch._foreach_add_(denom, self.eps)
+        torch._foreach_addcdiv_(self.params, self.exp_avg, denom, value=-step_size)
 
     def load_from(self, k: int, optimizer: torch.optim.Optimizer,
                   params: Sequence[torch.nn.Parameter]) -> None:
