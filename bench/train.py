@@ -215,6 +215,23 @@ def _child(code: str, *args: object) -> tuple[float, float]:
     return float(out["fps"]), float(out["cpu"])
 
 
+def _cohorts_side_by_side(preset: str, k: int, steps: int, cores: list[int]) -> float:
+    """Summed timesteps/s of one cohort of ``k / len(cores)`` models per core, started
+    together (each pinned to its core, so each steps its physics in one thread)."""
+    share = k // len(cores)
+    procs = [subprocess.Popen(["taskset", "-c", str(c), sys.executable, "-c", _COHORT_CHILD,
+                               preset, str(share), str(steps), "1"], env=_env(),
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for c in cores]
+    total = 0.0
+    for proc in procs:
+        out, err = proc.communicate()
+        if proc.returncode:
+            raise SystemExit(f"bench child failed:\n{err[-2000:]}")
+        total += float(json.loads(out.strip().splitlines()[-1])["fps"])
+    return total
+
+
 def cohorts(sizes: list[str], steps: int, repeats: int, groups: list[int]) -> None:
     """Print each cohort's timesteps/s against two plain runs and the physics limit.
 
@@ -227,10 +244,11 @@ def cohorts(sizes: list[str], steps: int, repeats: int, groups: list[int]) -> No
         preset, _, k_text = item.partition("=")
         k, n = int(k_text), ppo_preset(preset).n_envs
         rates: dict[str, list[float]] = {f"cohort{g}": [] for g in groups}
-        rates.update(two=[], physics=[])
+        rates.update(split=[], two=[], physics=[])
         for _ in range(repeats):  # alternated, so load changes hit every set-up alike
             for g in groups:
                 rates[f"cohort{g}"].append(_child(_COHORT_CHILD, preset, k, steps, g)[0])
+            rates["split"].append(_cohorts_side_by_side(preset, k, steps, [0, 1]))
             rates["two"].append(side_by_side(preset, steps, [0, 1])[0])
             rates["physics"].append(_child(_PHYSICS_CHILD, k, n, max(steps // 8, 64))[0])
         med = {name: statistics.median(v) for name, v in rates.items()}
@@ -240,7 +258,8 @@ def cohorts(sizes: list[str], steps: int, repeats: int, groups: list[int]) -> No
               "  all runs")
         names = {f"cohort{g}": f"cohort of {k} {preset}, {g} group{'s' * (g > 1)}"
                  for g in groups}
-        names.update(two=f"two {preset} side by side", physics="physics limit (both cores)")
+        names.update(split=f"two cohorts of {k // 2}, one per core",
+                     two=f"two {preset} side by side", physics="physics limit (both cores)")
         for name, values in rates.items():
             runs = " ".join(f"{v:.0f}" for v in values)
             print(f"{names[name]:32s} {med[name]:12.0f} {med[name] / med['two']:10.2f}x "
