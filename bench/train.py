@@ -30,10 +30,12 @@ throughput ratio to the same preset without it, all in one run (see ``exploratio
 
 measures cohort training (``infantroll train --cohort K``, all cores, docs/cohort.md):
 per preset, the timesteps/s of all K models together against two plain runs of the
-preset side by side (one per core, summed), and the machine's physics limit measured in
-the same run (both cores stepping the same K x N worlds through ``CohortWorlds`` with
-recorded controls of an untrained policy, no learning), each figure also as a share
-of that limit. Every figure is the median over ``--repeats``, alternated.
+preset side by side (one per core, summed), two cohorts of K/2 side by side (one pinned
+process per core, as ``experiment run SPEC --cohort K/2`` runs them), and the machine's
+physics limit measured in the same run (each core stepping half of the same K x N worlds
+through ``CohortWorlds`` in a pinned process of its own, with recorded controls of an
+untrained policy, no learning), each figure also as a share of that limit. Every figure
+is the median over ``--repeats``, alternated.
 
 Needs ``taskset`` (util-linux); the machine should be otherwise idle, and timings on a
 shared machine are noisy: compare only numbers from the same run.
@@ -215,12 +217,11 @@ def _child(code: str, *args: object) -> tuple[float, float]:
     return float(out["fps"]), float(out["cpu"])
 
 
-def _cohorts_side_by_side(preset: str, k: int, steps: int, cores: list[int]) -> float:
-    """Summed timesteps/s of one cohort of ``k / len(cores)`` models per core, started
-    together (each pinned to its core, so each steps its physics in one thread)."""
-    share = k // len(cores)
-    procs = [subprocess.Popen(["taskset", "-c", str(c), sys.executable, "-c", _COHORT_CHILD,
-                               preset, str(share), str(steps), "1"], env=_env(),
+def _pinned_children(code: str, cores: list[int], *args: object) -> float:
+    """Summed timesteps/s of one child per core, started together, each pinned to its
+    core with ``taskset`` (so a cohort's physics pool has one thread)."""
+    procs = [subprocess.Popen(["taskset", "-c", str(c), sys.executable, "-c", code,
+                               *map(str, args)], env=_env(),
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
              for c in cores]
     total = 0.0
@@ -248,9 +249,14 @@ def cohorts(sizes: list[str], steps: int, repeats: int, groups: list[int]) -> No
         for _ in range(repeats):  # alternated, so load changes hit every set-up alike
             for g in groups:
                 rates[f"cohort{g}"].append(_child(_COHORT_CHILD, preset, k, steps, g)[0])
-            rates["split"].append(_cohorts_side_by_side(preset, k, steps, [0, 1]))
+            rates["split"].append(_pinned_children(_COHORT_CHILD, [0, 1], preset, k // 2,
+                                                   steps, 1))
             rates["two"].append(side_by_side(preset, steps, [0, 1])[0])
-            rates["physics"].append(_child(_PHYSICS_CHILD, k, n, max(steps // 8, 64))[0])
+            # The limit: each core steps half the worlds in a process of its own, so no
+            # Python of one half waits for the other's (one process with a thread pool
+            # runs its per-step Python on one core and is no limit).
+            rates["physics"].append(_pinned_children(_PHYSICS_CHILD, [0, 1], k // 2, n,
+                                                     max(steps // 8, 64)))
         med = {name: statistics.median(v) for name, v in rates.items()}
         print(f"cohort of {k} {preset} ({k} x {n} worlds), {steps} timesteps per model, "
               f"{repeats} repeats; medians, timesteps/s of all models together")
@@ -259,7 +265,7 @@ def cohorts(sizes: list[str], steps: int, repeats: int, groups: list[int]) -> No
         names = {f"cohort{g}": f"cohort of {k} {preset}, {g} group{'s' * (g > 1)}"
                  for g in groups}
         names.update(split=f"two cohorts of {k // 2}, one per core",
-                     two=f"two {preset} side by side", physics="physics limit (both cores)")
+                     two=f"two {preset} side by side", physics="physics limit (2 pinned)")
         for name, values in rates.items():
             runs = " ".join(f"{v:.0f}" for v in values)
             print(f"{names[name]:32s} {med[name]:12.0f} {med[name] / med['two']:10.2f}x "
