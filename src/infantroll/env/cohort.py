@@ -24,7 +24,6 @@ included) and costs the same native ``mj_step`` calls.
 from __future__ import annotations
 
 import copy
-import os
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
@@ -36,18 +35,11 @@ import numpy as np
 from infantroll.env.batched import BatchedRollEnv, batched_support
 from infantroll.env.config import RollConfig
 from infantroll.env.task import roll_progress, simulate, step_outcome
+from infantroll.machine import usable_cores
 
 #: The per-world arrays of a BatchedRollEnv that a shared task step updates in place.
 _SHARED = ("_ctrl", "_obs", "_rho", "_steps", "_ep_return", "_ep_rho_max", "_ep_terms",
            "divergences")
-
-
-def default_threads() -> int:
-    """Cores this process may run on (the physics thread pool's default size)."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        return os.cpu_count() or 1
 
 
 def cohort_env_support(configs: Sequence[RollConfig]) -> str | None:
@@ -115,7 +107,7 @@ class CohortWorlds:
         self.num_envs = int(n_envs)
         self.observation_space: gym.spaces.Box = first.observation_space  # type: ignore[assignment]
         self.action_space: gym.spaces.Box = first.action_space  # type: ignore[assignment]
-        threads = default_threads() if threads is None else int(threads)
+        threads = usable_cores() if threads is None else int(threads)
         if threads < 1:
             raise ValueError(f"threads={threads!r} is not allowed; expected an integer >= 1")
         self.threads = min(threads, self.num_models * self.num_envs)

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 from infantroll.experiments.jobs import Job, JobResult, run_job
+from infantroll.machine import usable_cores
 
 BACKENDS: tuple[str, ...] = ("local", "ray", "inline")
 
@@ -74,14 +75,6 @@ class ResourcePlan:
                 f"{self.blas_threads} BLAS/OpenMP thread(s) and torch threads from "
                 "ppo.torch_threads (1 by default: a 64x64 policy trains no faster on more, "
                 "and the thread count can change floating-point results)")
-
-
-def usable_cores() -> int:
-    """Cores this process may run on (its CPU affinity, e.g. under taskset)."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        return os.cpu_count() or 1
 
 
 def plan_resources(n_jobs: int, workers: int | None = None,
