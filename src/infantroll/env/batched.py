@@ -62,7 +62,35 @@ def batched_support(config: RollConfig) -> str | None:
     return None
 
 
-class BatchedRollEnv(VecEnv):
+class SharedVecEnv(VecEnv):
+    """A ``VecEnv`` whose worlds are one Python object.
+
+    An attribute or method of "world i" is this object's own, and no world is wrapped
+    (episode statistics come from the object itself). The base of
+    :class:`BatchedRollEnv` and of the Warp cohort's per-model views.
+    """
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        """The attribute of this env, once per selected world."""
+        return [getattr(self, attr_name)] * len(list(self._get_indices(indices)))
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        """Set an attribute of this env (shared by every world)."""
+        setattr(self, attr_name, value)
+
+    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None,
+                   **method_kwargs: Any) -> list[Any]:
+        """Call a method of this env once per selected world."""
+        return [getattr(self, method_name)(*method_args, **method_kwargs)
+                for _ in self._get_indices(indices)]
+
+    def env_is_wrapped(self, wrapper_class: type[gym.Wrapper],
+                       indices: VecEnvIndices = None) -> list[bool]:
+        """No world is wrapped."""
+        return [False] * len(list(self._get_indices(indices)))
+
+
+class BatchedRollEnv(SharedVecEnv):
     """``n_envs`` rolling worlds sharing one MjModel (see the module docstring)."""
 
     def __init__(self, n_envs: int, config: RollConfig | None = None) -> None:
@@ -247,25 +275,6 @@ class BatchedRollEnv(VecEnv):
 
     def close(self) -> None:
         """Nothing to release (no renderer, no subprocesses)."""
-
-    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        """The attribute of this env, once per selected world."""
-        return [getattr(self, attr_name)] * len(list(self._get_indices(indices)))
-
-    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-        """Set an attribute of this env (shared by every world)."""
-        setattr(self, attr_name, value)
-
-    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None,
-                   **method_kwargs: Any) -> list[Any]:
-        """Call a method of this env once per selected world."""
-        return [getattr(self, method_name)(*method_args, **method_kwargs)
-                for _ in self._get_indices(indices)]
-
-    def env_is_wrapped(self, wrapper_class: type[gym.Wrapper],
-                       indices: VecEnvIndices = None) -> list[bool]:
-        """No world is wrapped (episode statistics come from this class itself)."""
-        return [False] * len(list(self._get_indices(indices)))
 
     def get_images(self) -> Sequence[np.ndarray | None]:
         """No rendering here: render a policy with ``RollEnv`` (``infantroll render``)."""

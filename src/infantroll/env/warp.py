@@ -58,11 +58,10 @@ import mujoco
 import numpy as np
 import torch
 from gymnasium.utils import seeding
-from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
 from infantroll import constants as C
 from infantroll.body import build_model
-from infantroll.env.batched import batched_support
+from infantroll.env.batched import SharedVecEnv, batched_support
 from infantroll.env.config import RollConfig
 from infantroll.env.observation import ObservationReader
 from infantroll.env.task import REWARD_TERMS, frame_skip, reset_world, roll_progress
@@ -662,7 +661,7 @@ class WarpWorlds:
         self._seeds[k] = None if seed < 0 else seed
 
 
-class ModelWorlds(VecEnv):
+class ModelWorlds(SharedVecEnv):
     """Model ``k``'s worlds of a :class:`WarpWorlds` as an SB3 ``VecEnv``.
 
     What its PPO object is built on and saved with (spaces, ``num_envs``, and
@@ -696,20 +695,3 @@ class ModelWorlds(VecEnv):
     def close(self) -> None:
         """Nothing of its own to release."""
 
-    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        """The attribute of this view, once per selected world."""
-        return [getattr(self, attr_name)] * len(list(self._get_indices(indices)))
-
-    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-        """Set an attribute of this view."""
-        setattr(self, attr_name, value)
-
-    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None,
-                   **method_kwargs: Any) -> list[Any]:
-        """Call a method of this view once per selected world."""
-        return [getattr(self, method_name)(*method_args, **method_kwargs)
-                for _ in self._get_indices(indices)]
-
-    def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
-        """No world is wrapped (episode statistics come from WarpWorlds' infos)."""
-        return [False] * len(list(self._get_indices(indices)))
