@@ -2,10 +2,6 @@
 
 import io
 import json
-import os
-import signal
-import subprocess
-import sys
 import textwrap
 import zipfile
 
@@ -149,19 +145,12 @@ def full(tmp_path_factory):
                         groups=2)
 
 
-def test_a_killed_cohort_resumes_to_the_same_weights(full, tmp_path):
+def test_a_killed_cohort_resumes_to_the_same_weights(full, tmp_path, kill_after_checkpoint):
     from infantroll.train import save_config
 
     save_config(tmp_path / "config.toml", COHORT[0])
     out = tmp_path / "killed"
-    proc = subprocess.Popen([sys.executable, "-c", KILLED, str(tmp_path / "config.toml"),
-                             str(out)], stdout=subprocess.PIPE,
-                            env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
-    try:
-        assert proc.stdout.readline().strip() == b"checkpoint", "no checkpoint was written"
-    finally:
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait()
+    kill_after_checkpoint(KILLED, tmp_path / "config.toml", out)
     dirs = member_dirs(out, COHORT)
     assert all([s for s, _ in checkpoints(d)] == [512] for d in dirs)
     assert not any((d / "model.zip").exists() for d in dirs)

@@ -3,11 +3,7 @@ never interrupted; a checkpoint appears only complete; resume checks what it unp
 
 import io
 import json
-import os
 import shutil
-import signal
-import subprocess
-import sys
 import textwrap
 import zipfile
 
@@ -48,21 +44,14 @@ def _weights(run):
 
 
 @pytest.fixture(scope="module")
-def killed(tmp_path_factory):
+def killed(tmp_path_factory, kill_after_checkpoint):
     """A run folder whose trainer was killed with SIGKILL right after its first checkpoint."""
     from infantroll.train import save_config
 
     folder = tmp_path_factory.mktemp("exact")
     save_config(folder / "config.toml", CONFIG)
     run = folder / "killed"
-    proc = subprocess.Popen([sys.executable, "-c", KILLED_RUN, str(folder / "config.toml"),
-                             str(run)], stdout=subprocess.PIPE,
-                            env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
-    try:
-        assert proc.stdout.readline().strip() == b"checkpoint", "no checkpoint was written"
-    finally:
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait()
+    kill_after_checkpoint(KILLED_RUN, folder / "config.toml", run)
     return run
 
 
