@@ -1,3 +1,4 @@
+import io
 import json
 import os
 import signal
@@ -10,8 +11,10 @@ import pytest
 from rich.console import Console
 
 from infantroll.experiments import RESULT_TABLES, ExperimentFailed, load_tables, run_experiment
-from infantroll.experiments.jobs import expand_jobs, read_state, write_state
-from infantroll.experiments.runner import check_no_orphans, claim_folder, runner_lock
+from infantroll.experiments.cohorts import plan_cohorts
+from infantroll.experiments.jobs import Job, JobResult, expand_jobs, read_state, write_state
+from infantroll.experiments.progress import ProgressView
+from infantroll.experiments.runner import check_no_orphans, claim_folder, runner_lock, schedule
 from infantroll.experiments.spec import spec_from_dict
 from infantroll.report import write_report
 from infantroll.runfolder import RunError
@@ -243,3 +246,49 @@ def test_a_job_still_run_by_an_orphaned_worker_is_not_started_twice(tmp_path):
         sleeper.kill()
         sleeper.wait()
     check_no_orphans([job])  # that process is gone: the job may run again
+
+
+class _TwoSlots:
+    """A fake two-slot backend: records the order jobs start in; each ends on the next wait."""
+
+    def __init__(self) -> None:
+        self.started: list[str] = []
+        self._flight: list[tuple[int, Job, int]] = []
+
+    def slots(self) -> int:
+        return 2
+
+    def submit(self, job: Job, attempt: int) -> int:
+        self.started.append(job.job_id)
+        self._flight.append((len(self.started), job, attempt))
+        return len(self.started)
+
+    def wait(self, timeout: float) -> list[tuple[int, JobResult]]:
+        handle, job, attempt = self._flight.pop(0)  # the oldest ends first
+        return [(handle, JobResult(job.job_id, ok=True, attempt=attempt))]
+
+    def running(self) -> int:
+        return len(self._flight)
+
+    def close(self) -> None:
+        pass
+
+
+def test_a_cohorts_members_are_queued_as_soon_as_their_leader_ends(tmp_path, monkeypatch):
+    # Members finish (evaluate, land in the results folder) before the next cohort
+    # trains, so a study stopped between sittings has whole conditions, not leaders only.
+    spec = spec_from_dict(tiny_values(ages=(1, 3, 9), seeds=[0, 1, 2]))
+    jobs = expand_jobs(spec, tmp_path / "exp")
+    plan = plan_cohorts(jobs, 3)
+    assert [len(c) for c in plan.cohorts] == [3, 3, 3]
+    monkeypatch.setattr("infantroll.experiments.runner.write_state", lambda *a, **k: {})
+    backend = _TwoSlots()
+    with ProgressView(len(jobs), console=Console(file=io.StringIO()), live=False) as view:
+        schedule(plan.first, backend, retries=0, view=view)
+    first, second, third = plan.cohorts
+    assert sorted(backend.started) == sorted(j.job_id for j in jobs)
+    at = {job: i for i, job in enumerate(backend.started)}
+    # the first two leaders start at once (two slots); every member of theirs starts
+    # before the third cohort trains
+    assert at[first[0]] == 0 and at[second[0]] == 1
+    assert max(at[m] for m in first[1:] + second[1:]) < at[third[0]]

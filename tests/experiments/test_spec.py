@@ -300,8 +300,9 @@ def test_reproduction_preset_is_the_issues_study_and_extends_to_the_papers_seeds
     from infantroll.experiments.runner import claim_folder
 
     spec = preset("reproduction")
+    # oldest first: the 9-month condition (the cohort trainer's learning check) runs first
     assert [(c.body_age, len(c.seeds)) for c in spec.conditions] == [
-        (1.0, 8), (3.0, 8), (6.0, 8), (9.0, 16)]
+        (9.0, 16), (6.0, 8), (3.0, 8), (1.0, 8)]
     assert spec.timesteps == 1_000_000 and {c.preset for c in spec.conditions} == {"paper"}
     assert spec.sweep is None and spec.single_model_run() == ("age9", 0)
     jobs = {j.job_id: j for j in expand_jobs(spec, tmp_path)}

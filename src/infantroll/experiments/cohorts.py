@@ -6,8 +6,9 @@ implements are grouped, in spec order, into cohorts of at most ``K``. A cohort i
 scheduled as one job, its *leader* (the first member), whose training stage trains every
 member's run folder together (:func:`infantroll.train.cohort.train_members`, or
 :func:`~infantroll.train.cohort.resume_cohort` for interrupted ones) and which then
-evaluates and analyses its own run; the other members run afterwards as ordinary jobs,
-whose training stage finds their runs finished. On every backend a cohort takes one
+evaluates and analyses its own run; the other members are queued as soon as the leader
+has ended (ahead of the next cohort), as ordinary jobs whose training stage finds their
+runs finished. On every backend a cohort takes one
 worker (on Ray, one task).
 """
 

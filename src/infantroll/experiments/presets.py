@@ -130,8 +130,10 @@ def exploration_quick_values() -> dict[str, Any]:
 
 
 #: Seeds per age: ``reproduction`` (issue 24's minimum), paper (docs/reference.md#paper-protocol).
-REPRODUCTION_SEEDS: Mapping[float, int] = MappingProxyType({1: 8, 3: 8, 6: 8, 9: 16})
-PAPER_SEEDS: Mapping[float, int] = MappingProxyType({1: 18, 3: 18, 6: 18, 9: 36})
+#: Oldest first: jobs (and cohorts) run in spec order, and the 9-month condition is also
+#: the cohort trainer's learning check against docs/learning.md (docs/cohort.md#learning).
+REPRODUCTION_SEEDS: Mapping[float, int] = MappingProxyType({9: 16, 6: 8, 3: 8, 1: 8})
+PAPER_SEEDS: Mapping[float, int] = MappingProxyType({9: 36, 6: 18, 3: 18, 1: 18})
 
 
 def reproduction_values(seeds: Mapping[float, int] = REPRODUCTION_SEEDS) -> dict[str, Any]:

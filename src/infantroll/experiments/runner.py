@@ -192,7 +192,10 @@ def schedule(jobs: Sequence[Job], backend: Backend, *, retries: int,
              view: ProgressView, on_done: Callable[[Job], None] | None = None) -> Outcome:
     """Run ``jobs`` on ``backend``; a failed job runs again up to ``retries`` times.
 
-    ``on_done`` is called in this process with every job that finished.
+    ``on_done`` is called in this process with every job that finished. The members of
+    a cohort (``job.cohort``) are queued first once their leader has ended, so that a
+    cohort's evaluations finish, and its compact results land, before the next cohort
+    trains (a leader that gave up leaves its members to train alone).
 
     Returns
     -------
@@ -220,10 +223,12 @@ def schedule(jobs: Sequence[Job], backend: Backend, *, retries: int,
             elif n <= retries:
                 view.retrying(job, result, n)
                 queue.append(job)
+                continue
             else:
                 results[job.job_id] = result
                 _record_failure(job, result, n)
                 view.gave_up(job, result)
+            queue.extendleft(reversed(job.cohort))
         view.refresh(backend.running(), backend.slots())
     return Outcome(results, attempts)
 
@@ -358,21 +363,18 @@ def run_experiment(spec: str | Path | ExperimentSpec, out: str | Path, *,
                 workers = plan.workers
             runner = make_backend(backend, address=address, workers=workers,
                                   blas_threads=plan.blas_threads)
-            rounds = [todo]
             if cohort:
                 from infantroll.experiments.cohorts import plan_cohorts
 
                 grouped = plan_cohorts(todo, cohort)
                 console.print(grouped.describe(), highlight=False, markup=False,
                               soft_wrap=True)
-                rounds = [grouped.first, grouped.later]
+                todo = grouped.first  # members are queued when their leader ends
             try:
                 with ProgressView(len(jobs), len(jobs) - len(todo), console=console,
                                   live=live) as view:
                     hook = _results_hook(spec, results_dir, console)
-                    for jobs_now in rounds:  # cohort members after their leaders
-                        schedule(jobs_now, runner, retries=spec.retries, view=view,
-                                 on_done=hook)
+                    schedule(todo, runner, retries=spec.retries, view=view, on_done=hook)
             finally:
                 runner.close()
         aggregate(spec, exp_dir, jobs)
