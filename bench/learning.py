@@ -27,6 +27,14 @@ test (``scipy.stats.fisher_exact``, two-sided) of whether the two settings' miss
 over all their runs, differ by more than chance (it counts every run not yet there as a
 miss, so read it once the runs have ended).
 
+A run trained by the cohort trainer (``meta.json`` has a ``cohort`` record) is its own
+setting, ``<setting> (cohort)``, so a cohort can be compared with plain runs of its
+preset. ``--reference-csv FILE`` adds runs whose folders are gone from a table of
+``seed,first_70_timestep[,last_timestep]`` (``#`` lines are comments; an empty first
+step is a miss; ``last_timestep`` defaults to the first step, or 1e6 for a miss) as the
+setting ``--reference``: ``bench/learning_paper_reference.csv`` holds docs/learning.md's
+34 plain ``paper`` seeds (docs/cohort.md#learning-the-9-month-paper-cohort-against-plain-paper).
+
 ``--plot`` also draws every run's training-success curve (one line per run, the
 threshold dashed), one colour per setting of the second table.
 """
@@ -83,21 +91,42 @@ class Run(NamedTuple):
     path: Path
     progress: pd.DataFrame
     config: TrainConfig
+    cohort: bool = False
+
+
+#: (seed, first step at the threshold or None, last logged step) of one run.
+Row = tuple[int, int | None, int]
 
 
 def read_run(path: Path) -> Run:
-    """A run folder's ``progress.csv`` and ``config.toml``."""
+    """A run folder's ``progress.csv``, ``config.toml`` and whether a cohort trained it."""
     if not (path / "progress.csv").is_file():
         raise SystemExit(f"{path}: no progress.csv (not a run folder, or nothing logged yet)")
-    return Run(path, pd.read_csv(path / "progress.csv"), load_config(path / "config.toml"))
+    meta = path / "meta.json"
+    cohort = meta.is_file() and "cohort" in json.loads(meta.read_text())
+    return Run(path, pd.read_csv(path / "progress.csv"), load_config(path / "config.toml"),
+               cohort)
 
 
-def setting(config: TrainConfig) -> str:
-    """The run's preset, plus every PPO field its config sets away from that preset."""
+def setting(config: TrainConfig, cohort: bool = False) -> str:
+    """The run's preset, plus every PPO field its config sets away from that preset,
+    plus `` (cohort)`` for a run the cohort trainer trained."""
     base = ppo_preset(config.preset)
     changed = [f"{f.name}={getattr(config.ppo, f.name)}" for f in fields(base)
                if getattr(config.ppo, f.name) != getattr(base, f.name)]
-    return " ".join([config.preset, *changed])
+    return " ".join([config.preset, *changed]) + (" (cohort)" if cohort else "")
+
+
+def read_reference(path: Path, budget: int = 1_000_000) -> list[Row]:
+    """Runs from a ``seed,first_70_timestep[,last_timestep]`` table (see the module)."""
+    table = pd.read_csv(path, comment="#", dtype=float)
+    rows: list[Row] = []
+    for rec in table.to_dict("records"):
+        first = None if math.isnan(rec["first_70_timestep"]) else int(rec["first_70_timestep"])
+        last = rec.get("last_timestep", math.nan)
+        last = (first if first is not None else budget) if math.isnan(last) else int(last)
+        rows.append((int(rec["seed"]), first, int(last)))
+    return rows
 
 
 def median_first(firsts: list[int | None]) -> float:
@@ -105,14 +134,18 @@ def median_first(firsts: list[int | None]) -> float:
     return float(np.median([math.inf if f is None else f for f in firsts]))
 
 
-def summary(runs: list[Run], threshold: float, reference: str = "paper") -> None:
+def summary(runs: list[Run], threshold: float, reference: str = "paper",
+            reference_rows: list[Row] | None = None) -> None:
     """One row per setting: first-reaching step of each seed, their median, and misses;
-    then, per setting, the seeds on which it got there later than ``reference``."""
-    by_setting: dict[str, list[tuple[int, int | None, int]]] = {}
+    then, per setting, the seeds on which it got there later than ``reference``
+    (``reference_rows``: more runs of that setting, from :func:`read_reference`)."""
+    by_setting: dict[str, list[Row]] = {}
     for run in runs:
-        by_setting.setdefault(setting(run.config), []).append(
+        by_setting.setdefault(setting(run.config, run.cohort), []).append(
             (run.config.seed, first_reaching(run.progress, threshold),
              int(run.progress["timesteps"].iloc[-1])))
+    if reference_rows:
+        by_setting.setdefault(reference, []).extend(reference_rows)
     print(f"\n| setting | first >= {threshold:.0%} by seed | median | not reached (95 % CI "
           "of the rate) |")
     print("|---|---|---|---|")
@@ -211,7 +244,7 @@ def plot(runs: list[Run], threshold: float, path: Path) -> None:
     fig, ax = plt.subplots(figsize=(6.4, 4.2), layout="constrained")
     colours: dict[str, str] = {}
     for run in runs:
-        name = setting(run.config)
+        name = setting(run.config, run.cohort)
         first = name not in colours  # one legend entry per setting
         colour = colours.setdefault(name, f"C{len(colours)}")
         ax.plot(run.progress["timesteps"] / 1e3, run.progress["recent_success"], color=colour,
@@ -229,6 +262,8 @@ def main() -> None:
     parser.add_argument("--threshold", type=float, default=0.7)
     parser.add_argument("--reference", default="paper",
                         help="setting the others are compared with seed by seed")
+    parser.add_argument("--reference-csv", type=Path,
+                        help="more --reference runs from a seed,first_70_timestep table")
     parser.add_argument("--plot", type=Path, help="also draw the curves into this image")
     args = parser.parse_args()
     runs = [read_run(path) for path in args.runs]
@@ -237,17 +272,18 @@ def main() -> None:
     print("| run | " + " | ".join(f"{m // 1000}k" for m in MARKS)
           + f" | first >= {args.threshold:.0%} | eval | timesteps | wall s | timesteps/s |")
     print("|---" * (len(MARKS) + 6) + "|")
-    for path, progress, config in runs:
+    for path, progress, config, cohort in runs:
         meta = json.loads((path / "meta.json").read_text())
         first = first_reaching(progress, args.threshold)
         wall = total_wall(progress)
         steps = int(meta.get("timesteps", progress["timesteps"].iloc[-1]))
         rate = f"{steps / wall:.0f}" if wall else "-"
-        label = f"{setting(config)} seed {config.seed} ({path.name})"
+        label = f"{setting(config, cohort)} seed {config.seed} ({path.name})"
         print(f"| {label} | " + " | ".join(_at(progress, m) for m in MARKS)
               + f" | {first if first is not None else 'not yet'} | {_eval(path)} | {steps} |"
               f" {wall:.0f} | {rate} |")
-    summary(runs, args.threshold, args.reference)
+    reference_rows = read_reference(args.reference_csv) if args.reference_csv else None
+    summary(runs, args.threshold, args.reference, reference_rows)
 
 
 if __name__ == "__main__":

@@ -56,3 +56,30 @@ def test_fisher_against_a_hand_computed_table():
     # C(15,2)/C(30,2) = 105/435 for either setting, so the two-sided p is 210/435.
     assert math.isclose(learning.fisher_p(2, 15, 0, 15), 210 / 435)
     assert learning.fisher_p(0, 10, 0, 10) == 1.0
+
+
+def test_reference_table_rows_and_the_shipped_paper_reference(tmp_path):
+    table = tmp_path / "ref.csv"
+    table.write_text("# a comment\nseed,first_70_timestep,last_timestep\n"
+                     "0,339000,\n1,,800000\n2,,\n")
+    assert learning.read_reference(table) == [(0, 339000, 339000), (1, None, 800000),
+                                              (2, None, 1_000_000)]
+    rows = learning.read_reference(_PATH.parent / "learning_paper_reference.csv")
+    # docs/learning.md: 34 plain `paper` seeds, all reached 70 %, median 397k
+    assert [seed for seed, _, _ in rows] == list(range(34))
+    assert all(first is not None for _, first, _ in rows)
+    assert learning.median_first([first for _, first, _ in rows]) == 397_000
+
+
+def test_a_cohort_run_is_its_own_setting(capsys):
+    from infantroll.train import TrainConfig
+
+    config = TrainConfig()
+    assert learning.setting(config) == "paper"
+    assert learning.setting(config, cohort=True) == "paper (cohort)"
+    progress = pd.DataFrame({"timesteps": [100_000, 200_000], "recent_success": [0.2, 0.8]})
+    run = learning.Run(Path("x"), progress, config, cohort=True)
+    learning.summary([run], 0.7, "paper", [(0, 150_000, 150_000)])
+    out = capsys.readouterr().out
+    assert "| paper (cohort) | 0: 200k |" in out and "| paper | 0: 150k |" in out
+    assert "paper (cohort): no later than paper on 0 of 1 shared seeds; later on seeds [0]" in out
