@@ -1,7 +1,7 @@
 """One-go GPU measurement for a session with a GPU (about 10 minutes): prints one table.
 
 1. Physics alone: worlds x physics steps/s, CPU MuJoCo against MuJoCo Warp on the GPU,
-   for 64 .. 2048 worlds (``bench/warp_physics.py``).
+   for 64 .. 2048 worlds (``bench/warp.py``).
 2. Cohort training on the GPU (``ppo.backend = "warp"``): timesteps/s of cohorts of
    K = 1, 2, 4, .. 256 ``fast`` models (the scaling curve) and of K = 90 with ``paper``
    and with ``fast`` (the 90-run main study's size), each from two budgets (1 and 3
@@ -51,7 +51,7 @@ def has_cohort() -> bool:
 
 
 def physics(device: str, worlds: list[int]) -> str:
-    out = _run([sys.executable, "bench/warp_physics.py", "--device", device, "--steps", "200",
+    out = _run([sys.executable, "bench/warp.py", "--device", device, "--steps", "200",
                 "--worlds", *map(str, worlds)], 300)
     return out.stdout if out.returncode == 0 else f"physics bench failed:\n{out.stderr[-2000:]}"
 

@@ -7,14 +7,16 @@ pool (one thread per usable core); MuJoCo Warp runs ``mjw.step`` on all worlds a
 its device (a captured CUDA graph on a GPU). The first Warp run compiles kernels (minutes
 on a small CPU; cached in ~/.cache/warp), which the timing excludes.
 
-    python bench/warp_physics.py [--worlds 2 8] [--steps 50] [--device cpu|cuda]
+    python bench/warp.py [--worlds 2 8] [--steps 50] [--device cpu|cuda]
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -23,6 +25,12 @@ from mujoco import rollout
 from infantroll.body import build_model
 from infantroll.env.config import RollConfig
 from infantroll.env.task import reset_world
+
+# Run as a script, this file's folder is sys.path[0], where ``import warp`` would find
+# this file instead of the warp package: drop the folder before anything imports warp
+# (only the functions below do).
+_HERE = Path(__file__).resolve().parent
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
 
 
 def _starts(model: mujoco.MjModel, n: int) -> list[mujoco.MjData]:
