@@ -23,12 +23,17 @@ Task
     is :class:`~infantroll.env.observation.ObservationReader`'s layout, built from the
     same index slices.
 Reset
-    A finished world is reset by :func:`infantroll.env.task.reset_world` on CPU MuJoCo (the
-    jitter from the world's own RNG, seeded as ``BatchedRollEnv`` seeds it, then the settling
-    steps), and its integration state is copied to the device: the starts are bit for bit
-    those of :class:`RollEnv` under the same seed. This is the one host-side part of the
-    step (a few worlds per step, each ``settle_steps`` CPU physics steps, spread over a
-    pool of threads: one per usable core by default).
+    On the device, from a pool of prepared starts: every body has a second ``mjw.Data``
+    (the pool) holding, for each of its worlds, the settled start of that world's next
+    episode with its observation and rho. A world that ends takes its start by
+    device-to-device copies and its pool row goes stale. A refill draws the stale rows'
+    jitter from each world's own RNG and places the lying pose on the host
+    (:func:`infantroll.env.task.reset_world`'s draws and :func:`place_lying`, in the same
+    order), writes every row's pre-settle state into the pool and runs the settling
+    steps once for the whole pool: fresh rows recompute their own start. A refill runs
+    when :data:`REFILL_FRACTION` of a body's rows are stale, and at once when a world
+    ends whose row is still stale. The starts are :class:`RollEnv`'s under the same seed
+    up to float32 physics (docs/gpu.md).
 Divergence
     Warp does not reset a world that blew up; a world whose ``qacc`` went bad (Warp's
     ``BADQACC`` flag) or whose command was not finite is truncated with zero reward terms,
@@ -45,11 +50,10 @@ motor delays, no touch.
 from __future__ import annotations
 
 import importlib.util
-import os
+import math
 import time
 import warnings
 from collections.abc import Sequence
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -61,10 +65,11 @@ from gymnasium.utils import seeding
 
 from infantroll import constants as C
 from infantroll.body import build_model
+from infantroll.body.pose import place_lying
 from infantroll.env.batched import SharedVecEnv, batched_support
 from infantroll.env.config import RollConfig
 from infantroll.env.observation import ObservationReader
-from infantroll.env.task import REWARD_TERMS, frame_skip, reset_world, roll_progress
+from infantroll.env.task import REWARD_TERMS, frame_skip, roll_progress
 
 #: How to get the optional extra; every "not installed" error names it.
 INSTALL_HINT = 'pip install -e ".[gpu]"'
@@ -76,6 +81,14 @@ CONTACTS_PER_GEOM = 4
 #: NEFC, NJMAX_NNZ, BROADPHASE, NARROWPHASE, CCD and NVMAX. Solver iteration limits
 #: (ITERATIONS, LS_ITERATIONS) are not errors, as in CPU MuJoCo.
 _FATAL = (1 << 0) | (1 << 1) | (1 << 2) | (1 << 3) | (1 << 4) | (1 << 7)
+#: A body's pool is refilled when this fraction of its rows is stale. A refill settles the
+#: whole pool (``settle_steps`` batched steps), so it costs ``settle_steps / (fraction x
+#: mean episode length)`` batched steps per control step; a world whose episode is shorter
+#: than about ``fraction`` x the mean ends before its next start is ready and forces a
+#: refill at once. A quarter keeps both small (docs/gpu.md).
+REFILL_FRACTION = 0.25
+#: A world's integration state, in this order: what a reset writes and a checkpoint keeps.
+_STATE = ("qpos", "qvel", "act", "qacc_warmstart")
 
 
 def check_warp_device(device: str) -> str:
@@ -144,7 +157,14 @@ def _warp() -> tuple[Any, Any]:
 
 @dataclass
 class _Body:
-    """One Warp model and its worlds: the ``n_envs`` worlds of each model in ``members``."""
+    """One Warp model and its worlds: the ``n_envs`` worlds of each model in ``members``.
+
+    ``views`` holds the worlds' arrays and the body's constants; ``pool_views`` the arrays
+    of the pool of prepared starts (row r is world r's next start), whose observations and
+    rho are ``pool_obs`` and ``pool_rho``. ``presettle`` keeps every row's state before the
+    settling steps (so a refill can settle all rows again) and ``fresh`` which rows are
+    still to be taken.
+    """
 
     config: RollConfig
     members: list[int]
@@ -152,21 +172,26 @@ class _Body:
     scratch: mujoco.MjData
     reader: ObservationReader
     skip: int
+    settle_steps: int
     wmodel: Any = None
     wdata: Any = None
-    spares: dict[int, tuple[mujoco.MjData, ObservationReader]] = field(default_factory=dict)
     views: dict[str, torch.Tensor] = field(default_factory=dict)
     graph: Any = None
     steps_run: int = 0
-
-    def spare(self, thread: int) -> tuple[mujoco.MjData, ObservationReader]:
-        """Reset thread ``thread``'s own scratch data of this body, and its reader."""
-        if thread == 0:
-            return self.scratch, self.reader
-        if thread not in self.spares:
-            data = mujoco.MjData(self.model)
-            self.spares[thread] = (data, ObservationReader(self.model, data))
-        return self.spares[thread]
+    pool: Any = None
+    pool_views: dict[str, torch.Tensor] = field(default_factory=dict)
+    pool_graph: Any = None
+    pool_obs: torch.Tensor | None = None
+    pool_rho: torch.Tensor | None = None
+    presettle: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    fresh: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    #: Stale rows that trigger a refill (:data:`REFILL_FRACTION` of the rows).
+    refill_at: int = 1
+    #: True after a restore: ``presettle`` is set, the pool not yet settled from it.
+    unsettled: bool = False
+    #: Refills run, and of those the ones a world waited for (its row was stale).
+    refills: int = 0
+    sync_refills: int = 0
 
 
 class WarpWorlds:
@@ -174,6 +199,8 @@ class WarpWorlds:
 
     ``configs`` holds one :class:`RollConfig` per model; world ``i`` of model ``k`` is
     seeded ``seeds[k] + i`` at the first :meth:`reset` after :meth:`seed`.
+    ``reset_threads`` is accepted (and checked) for callers written when resets ran on a
+    pool of host threads; resets now run on the device and use no host threads.
     """
 
     def __init__(self, configs: Sequence[RollConfig], n_envs: int, device: str = "cuda", *,
@@ -204,12 +231,8 @@ class WarpWorlds:
         #: Model k's (body index, slot among that body's models).
         self._where = {k: (b, body.members.index(k)) for b, body in enumerate(self._bodies)
                        for k in body.members}
-        threads = len(os.sched_getaffinity(0)) if reset_threads is None else int(reset_threads)
-        if threads < 1:
+        if reset_threads is not None and int(reset_threads) < 1:
             raise ValueError(f"reset_threads={reset_threads!r} is not allowed; expected >= 1")
-        #: Threads that run the CPU resets (default: the usable cores).
-        self.reset_threads = threads
-        self._pool: ThreadPoolExecutor | None = None
         first = self._bodies[0]
         self.nu = first.model.nu
         self.obs_dim = first.reader.size
@@ -238,13 +261,15 @@ class WarpWorlds:
     def _make_bodies(self) -> list[_Body]:
         bodies: dict[tuple[Any, ...], _Body] = {}
         for k, cfg in enumerate(self.configs):
-            key = (cfg.body_age, cfg.resolved_actuation_age, cfg.ctrl_dt,
+            # settle_steps too: a body's pool is settled in one batch of that many steps
+            key = (cfg.body_age, cfg.resolved_actuation_age, cfg.ctrl_dt, cfg.settle_steps,
                    tuple(sorted(cfg.scene().items())))
             if key not in bodies:
                 model = build_model(cfg.body_age, cfg.resolved_actuation_age, **cfg.scene())
                 scratch = mujoco.MjData(model)
                 bodies[key] = _Body(cfg, [], model, scratch, ObservationReader(model, scratch),
-                                    frame_skip(cfg.ctrl_dt, model.opt.timestep))
+                                    frame_skip(cfg.ctrl_dt, model.opt.timestep),
+                                    cfg.settle_steps)
             bodies[key].members.append(k)
         return list(bodies.values())
 
@@ -252,11 +277,16 @@ class WarpWorlds:
         nconmax, njmax = buffer_sizes(body.model)
         body.wmodel = mjw.put_model(body.model)
         nworld = len(body.members) * self.num_envs
-        body.wdata = mjw.put_data(body.model, body.scratch, nworld=nworld, nconmax=nconmax,
-                                  njmax=njmax)
-        names = ("qpos", "qvel", "act", "qacc_warmstart", "ctrl", "time", "sensordata",
-                 "xquat", "overflow", "qfrc_applied")
+        names = (*_STATE, "ctrl", "time", "sensordata", "xquat", "overflow", "qfrc_applied")
+        body.wdata, body.pool = (
+            mjw.put_data(body.model, body.scratch, nworld=nworld, nconmax=nconmax, njmax=njmax)
+            for _ in range(2))
         body.views = {n: wp.to_torch(getattr(body.wdata, n)) for n in names}
+        body.pool_views = {n: wp.to_torch(getattr(body.pool, n)) for n in names}
+        m = body.model
+        body.presettle = np.zeros((nworld, m.nq + 2 * m.nv + m.na + 1))
+        body.fresh = np.zeros(nworld, dtype=bool)
+        body.refill_at = max(1, math.ceil(REFILL_FRACTION * nworld))
         body.views["nconmax"] = torch.tensor(nconmax)
         body.views["njmax"] = torch.tensor(njmax)
 
@@ -292,6 +322,8 @@ class WarpWorlds:
             body.views["hi"] = torch.as_tensor(reader._hi, device=dev)
             body.views["pelvis"] = torch.tensor(body.model.body(C.PELVIS_BODY).id)
             body.views["torso"] = torch.tensor(body.model.body(C.TORSO_BODY).id)
+            # each row's rho sign (supine or prone), for the pool's start rho
+            body.views["sign"] = self._sign[body.views["members"]].expand(-1, n).reshape(-1)
 
     # -- public API ----------------------------------------------------------------------
     def seed(self, seeds: Sequence[int | None]) -> None:
@@ -306,10 +338,22 @@ class WarpWorlds:
                                   "(a body that changes age during training)")
 
     def reset(self) -> torch.Tensor:
-        """Reset every world (seeded after :meth:`seed`); observations (K, N, obs)."""
-        worlds = [(k, i) for k in range(self.num_models) for i in range(self.num_envs)]
-        seeds = [None if (s := self._seeds[k]) is None else s + i for k, i in worlds]
-        self._reset_worlds(worlds, seeds)
+        """Reset every world (seeded after :meth:`seed`); observations (K, N, obs).
+
+        Draws and settles every world's first start, which the worlds take, then fills the
+        pool with their second.
+        """
+        for k in range(self.num_models):
+            seed = self._seeds[k]
+            for i in range(self.num_envs):
+                if seed is not None or self._rngs[k][i] is None:
+                    self._rngs[k][i] = seeding.np_random(None if seed is None else seed + i)[0]
+        for body in self._bodies:
+            body.fresh[:] = False
+            self._refill(body)
+        self._take([(k, i) for k in range(self.num_models) for i in range(self.num_envs)])
+        for body in self._bodies:
+            self._refill(body)
         self._seeds = [None] * self.num_models
         return self._obs.clone()
 
@@ -358,14 +402,11 @@ class WarpWorlds:
             for (k, i), stat in zip(ended, stats, strict=True):
                 infos[k][i] = self._episode_info(k, i, stat, bool(success_h[k, i]),
                                                  bool(diverged_h[k, i]))
-            self._reset_worlds(ended, [None] * len(ended))
+            self._reset_worlds(ended)
         return self._obs.clone(), reward.float(), dones, infos
 
     def close(self) -> None:
-        """Stop the reset threads and release the device arrays."""
-        if self._pool is not None:
-            self._pool.shutdown()
-            self._pool = None
+        """Release the device arrays."""
         self._bodies = []
 
     # -- physics ---------------------------------------------------------------------------
@@ -387,31 +428,32 @@ class WarpWorlds:
                     for _ in range(body.skip):
                         mjw.step(body.wmodel, body.wdata)
                     if cuda and body.graph is None:  # kernels compiled: capture the step
-                        body.graph = self._capture(body, wp, mjw)
+                        body.graph = self._capture(body.wmodel, body.wdata, body.skip, wp, mjw)
                 body.steps_run += 1
             if cuda:
                 wp.synchronize_device(self.wp_device)
 
     @staticmethod
-    def _capture(body: _Body, wp: Any, mjw: Any) -> Any:
-        """A CUDA graph of one control step, or False (direct launches) if capture fails."""
+    def _capture(wmodel: Any, wdata: Any, steps: int, wp: Any, mjw: Any) -> Any:
+        """A CUDA graph of ``steps`` physics steps, or False (direct launches) if it fails."""
         try:
             with wp.ScopedCapture() as capture:
-                for _ in range(body.skip):
-                    mjw.step(body.wmodel, body.wdata)
+                for _ in range(steps):
+                    mjw.step(wmodel, wdata)
         except Exception as err:  # noqa: BLE001 - any capture failure: run uncaptured
             warnings.warn(f"MuJoCo Warp: CUDA graph capture failed ({err}); launching the "
                           "kernels one by one (slower)", stacklevel=3)
             return False
         return capture.graph
 
-    def _check_overflow(self, overflowed: np.ndarray) -> None:
-        """Raise one line if a contact or constraint buffer overflowed in the last step."""
+    def _check_overflow(self, overflowed: np.ndarray, pool: bool = False) -> None:
+        """Raise one line if a buffer overflowed in the last step (``pool``: the settle)."""
         from mujoco_warp import OverflowType
 
         for body, hit in zip(self._bodies, overflowed, strict=True):
             if hit:
-                bits = int(np.bitwise_or.reduce(body.views["overflow"].cpu().numpy()))
+                views = body.pool_views if pool else body.views
+                bits = int(np.bitwise_or.reduce(views["overflow"].cpu().numpy()))
                 raise RuntimeError(
                     f"MuJoCo Warp buffer overflow ({OverflowType(bits & _FATAL)!r}) at body "
                     f"age {body.config.body_age}: nconmax={int(body.views['nconmax'])}, "
@@ -420,23 +462,27 @@ class WarpWorlds:
 
     def _belly_axes(self) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """World z of the pelvis and torso local x axes (K, N) float64, and BADQACC flags."""
-        from mujoco_warp import OverflowType
-
         k, n = self.num_models, self.num_envs
         pelvis = torch.empty((k, n), dtype=torch.float64, device=self.device)
         torso = torch.empty_like(pelvis)
         bad = torch.empty((k, n), dtype=torch.bool, device=self.device)
         for body in self._bodies:
-            v, idx = body.views, body.views["members"]
-            quats = v["xquat"][:, [int(v["pelvis"]), int(v["torso"])]].double()
-            w, x, y, z = quats.unbind(-1)
-            axis_z = 2.0 * (x * z - w * y)  # R[2, 0] of mju_quat2Mat
-            pelvis[idx] = axis_z[:, 0].reshape(len(body.members), n)
-            torso[idx] = axis_z[:, 1].reshape(len(body.members), n)
-            flag = (v["overflow"] & int(OverflowType.BADQACC)) != 0
-            finite = torch.isfinite(v["qpos"]).all(-1)
-            bad[idx] = (flag | ~finite).reshape(len(body.members), n)
+            idx, shape = body.views["members"], (len(body.members), n)
+            rows = self._body_axes(body, body.views)
+            pelvis[idx], torso[idx], bad[idx] = (r.reshape(shape) for r in rows)
         return pelvis, torso, bad
+
+    @staticmethod
+    def _body_axes(body: _Body, views: dict[str, torch.Tensor]
+                   ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """:meth:`_belly_axes` per row of one body's arrays ``views`` (worlds or pool)."""
+        from mujoco_warp import OverflowType
+
+        quats = views["xquat"][:, [int(body.views["pelvis"]), int(body.views["torso"])]]
+        w, x, y, z = quats.double().unbind(-1)
+        axis_z = 2.0 * (x * z - w * y)  # R[2, 0] of mju_quat2Mat
+        flag = (views["overflow"] & int(OverflowType.BADQACC)) != 0
+        return axis_z[:, 0], axis_z[:, 1], flag | ~torch.isfinite(views["qpos"]).all(-1)
 
     def _outcome(self, rho: torch.Tensor, effort: torch.Tensor, diverged: torch.Tensor
                  ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
@@ -452,94 +498,148 @@ class WarpWorlds:
 
     def _observe(self) -> None:
         """Write every world's observation (ObservationReader's layout) into ``_obs``."""
-        lay = self.obs_layout
         for body in self._bodies:
-            v, idx = body.views, body.views["members"]
-            reader = body.reader
-            ctrl = v["ctrl"].double()
-            q = v["qpos"][:, reader._qpos].double()
-            limits = torch.clamp(torch.minimum(q - v["lo"], v["hi"] - q)
-                                 * (-1.0 / 0.035), min=0.0)
-            obs = torch.cat([ctrl, v["gear"] * ctrl, limits, q,
-                             v["qvel"][:, reader._qvel].double(),
-                             v["sensordata"][:, reader._sensors].double()], -1)
-            self._obs[idx] = obs.float().reshape(len(body.members), self.num_envs, -1)
-        assert lay["vestibular"].stop == self.obs_dim  # no touch block (refused above)
+            obs = self._body_obs(body, body.views)
+            self._obs[body.views["members"]] = obs.reshape(len(body.members), self.num_envs, -1)
+        assert self.obs_layout["vestibular"].stop == self.obs_dim  # no touch (refused above)
+
+    @staticmethod
+    def _body_obs(body: _Body, views: dict[str, torch.Tensor]) -> torch.Tensor:
+        """Observations (rows, obs) float32 of one body's arrays ``views`` (worlds or pool)."""
+        c, reader = body.views, body.reader
+        ctrl = views["ctrl"].double()
+        q = views["qpos"][:, reader._qpos].double()
+        limits = torch.clamp(torch.minimum(q - c["lo"], c["hi"] - q) * (-1.0 / 0.035), min=0.0)
+        return torch.cat([ctrl, c["gear"] * ctrl, limits, q,
+                          views["qvel"][:, reader._qvel].double(),
+                          views["sensordata"][:, reader._sensors].double()], -1).float()
 
     # -- resets ------------------------------------------------------------------------------
     def _body_of(self, k: int) -> tuple[_Body, int]:
         b, slot = self._where[k]
         return self._bodies[b], slot
 
-    def _reset_worlds(self, worlds: list[tuple[int, int]], seeds: list[int | None]) -> None:
-        """Reset these (model, world) pairs on CPU MuJoCo and copy their state to the device.
-
-        The resets are spread over :attr:`reset_threads` threads (``mj_step`` releases the
-        GIL), thread ``t`` using its own scratch ``MjData`` of each body; every world draws
-        from its own RNG, so the result does not depend on the thread count.
-        """
-        jobs = []
-        for (k, i), seed in zip(worlds, seeds, strict=True):
-            if seed is not None or self._rngs[k][i] is None:
-                self._rngs[k][i] = seeding.np_random(seed)[0]
-            jobs.append((k, i))
-        threads = min(self.reset_threads, len(jobs))
-        shares = [jobs[t::threads] for t in range(threads)]
-        if threads > 1:
-            if self._pool is None:
-                self._pool = ThreadPoolExecutor(self.reset_threads)
-            done = list(self._pool.map(self._reset_share, range(threads), shares))
-        else:
-            done = [self._reset_share(0, shares[0])]
-        results = {world: out for share, outs in zip(shares, done, strict=True)
-                   for world, out in zip(share, outs, strict=True)}
-        now = time.time()
-        by_body: dict[int, list[tuple[int, np.ndarray]]] = {}
-        obs = np.empty((len(jobs), self.obs_dim), dtype=np.float32)
-        rho = np.empty(len(jobs))
-        for j, (k, i) in enumerate(jobs):
-            state, obs[j], rho[j] = results[(k, i)]
+    def _rows(self, worlds: list[tuple[int, int]]) -> dict[int, list[int]]:
+        """These (model, world) pairs as rows of their bodies: {body index: rows}."""
+        rows: dict[int, list[int]] = {}
+        for k, i in worlds:
             b, slot = self._where[k]
-            by_body.setdefault(b, []).append((slot * self.num_envs + i, state))
-            self._ep_start[k, i] = now
-        for b, rows in by_body.items():
-            index = torch.tensor([r for r, _ in rows], device=self.device)
-            self._write_state(self._bodies[b], index, np.stack([s for _, s in rows]))
-        ks = torch.tensor([k for k, _ in jobs], device=self.device)
-        iis = torch.tensor([i for _, i in jobs], device=self.device)
-        self._obs[ks, iis] = torch.as_tensor(obs, device=self.device)
-        self._rho[ks, iis] = torch.as_tensor(rho, device=self.device)
+            rows.setdefault(b, []).append(slot * self.num_envs + i)
+        return rows
+
+    def _reset_worlds(self, worlds: list[tuple[int, int]]) -> None:
+        """Start these (model, world) pairs' next episodes from their bodies' pools.
+
+        A body whose pool row of one of them is still stale is refilled first (the world
+        waits for its start); after the takes, a body with :attr:`_Body.refill_at` stale
+        rows is refilled.
+        """
+        rows = self._rows(worlds)
+        for b, r in rows.items():
+            body = self._bodies[b]
+            if not body.fresh[r].all():
+                body.sync_refills += 1
+                self._refill(body)
+            elif body.unsettled:
+                self._settle(body)
+        self._take(worlds)
+        for b in rows:
+            body = self._bodies[b]
+            if np.count_nonzero(~body.fresh) >= body.refill_at:
+                self._refill(body)
+
+    def _take(self, worlds: list[tuple[int, int]]) -> None:
+        """These worlds take their pool rows' starts (device copies); the rows go stale."""
+        dev, n, now = self.device, self.num_envs, time.time()
+        for b, r in self._rows(worlds).items():
+            body = self._bodies[b]
+            v, pool = body.views, body.pool_views
+            assert body.pool_obs is not None and body.pool_rho is not None  # settled
+            index = torch.tensor(r, device=dev)
+            for name in (*_STATE, "time"):
+                v[name][index] = pool[name][index]
+            v["ctrl"][index] = 0.0
+            v["qfrc_applied"][index] = 0.0
+            ks = torch.tensor([body.members[row // n] for row in r], device=dev)
+            iis = torch.tensor([row % n for row in r], device=dev)
+            self._obs[ks, iis] = body.pool_obs[index]
+            self._rho[ks, iis] = body.pool_rho[index]
+            body.fresh[r] = False
+        ks = torch.tensor([k for k, _ in worlds], device=dev)
+        iis = torch.tensor([i for _, i in worlds], device=dev)
         self._ctrl[ks, iis] = 0.0
         for name in ("_steps", "_ep_return", "_ep_rho_max", "_ep_terms"):
             getattr(self, name)[ks, iis] = 0
+        for k, i in worlds:
+            self._ep_start[k, i] = now
 
-    def _reset_share(self, thread: int, share: list[tuple[int, int]]
-                     ) -> list[tuple[np.ndarray, np.ndarray, float]]:
-        """Reset one thread's worlds: (integration state, observation, rho) of each."""
-        out = []
-        zero = np.zeros(self.nu)
-        for k, i in share:
-            body = self._bodies[self._where[k][0]]
-            data, reader = body.spare(thread)
-            cfg = self.configs[k]
-            rng = self._rngs[k][i]
-            assert rng is not None  # seeded by _reset_worlds
-            reset_world(body.model, data, cfg, rng)
-            sign = -1.0 if cfg.start == "supine" else 1.0
-            rho = roll_progress(sign, float(data.body(C.PELVIS_BODY).xmat[6]),
-                                float(data.body(C.TORSO_BODY).xmat[6]))[0]
-            state = np.concatenate([data.qpos, data.qvel, data.act, data.qacc_warmstart,
-                                    [data.time]])
-            out.append((state, reader.fill(zero).copy(), rho))
-        return out
+    def _refill(self, body: _Body) -> None:
+        """Draw every stale row's next start and settle the whole pool; all rows fresh."""
+        n = self.num_envs
+        for r in np.flatnonzero(~body.fresh):
+            body.presettle[r] = self._draw_start(body, body.members[r // n], int(r % n))
+        self._settle(body)
+        body.fresh[:] = True
+        body.refills += 1
 
-    def _write_state(self, body: _Body, index: torch.Tensor, state: np.ndarray) -> None:
-        """Copy integration states ``[qpos, qvel, act, qacc_warmstart, time]`` into worlds."""
-        m, v = body.model, body.views
+    def _draw_start(self, body: _Body, k: int, i: int) -> np.ndarray:
+        """World (k, i)'s next pre-settle state, drawn from its RNG as ``reset_world`` does.
+
+        :func:`infantroll.env.task.reset_world` up to its settling steps:
+        ``place_lying`` resets the data (zero velocities, activations, warm start and time)
+        and places the jittered pose; ``reset_world`` then zeroes the controls (the pool's
+        are zero) and steps.
+        """
+        cfg, rng, data = self.configs[k], self._rngs[k][i], body.scratch
+        assert rng is not None  # seeded by reset()
+        noise = rng.uniform(-cfg.hinge_noise, cfg.hinge_noise, body.model.njnt - 1)
+        place_lying(body.model, data, cfg.start, noise)
+        return np.concatenate([data.qpos, data.qvel, data.act, data.qacc_warmstart,
+                               [data.time]])
+
+    def _settle(self, body: _Body) -> None:
+        """Settle every pool row from its pre-settle state; observe the starts.
+
+        ``settle_steps`` batched steps with zero controls, then each row's observation and
+        rho by the same code as the worlds'.
+        """
+        wp, mjw = _warp()
+        pool, cuda = body.pool_views, self.wp_device.is_cuda
+        self._write_state(body, slice(None), body.presettle, pool)
+        pool["overflow"].zero_()
+        if cuda:
+            torch.cuda.synchronize(self.device)  # states written before Warp reads them
+        with wp.ScopedDevice(self.wp_device):
+            if not body.settle_steps:  # reset_world's start is place_lying's mj_forward
+                mjw.forward(body.wmodel, body.pool)
+            elif body.pool_graph:
+                wp.capture_launch(body.pool_graph)
+            else:
+                for _ in range(body.settle_steps):
+                    mjw.step(body.wmodel, body.pool)
+                if cuda and body.pool_graph is None:
+                    body.pool_graph = self._capture(body.wmodel, body.pool, body.settle_steps,
+                                                    wp, mjw)
+            if cuda:
+                wp.synchronize_device(self.wp_device)
+        hit = bool(((pool["overflow"] & _FATAL) != 0).any())
+        self._check_overflow(np.array([hit and b is body for b in self._bodies]), pool=True)
+        body.pool_obs = self._body_obs(body, pool)
+        pelvis, torso, _ = self._body_axes(body, pool)
+        body.pool_rho = roll_progress(body.views["sign"], pelvis, torso)[0]  # type: ignore[arg-type]
+        body.unsettled = False
+
+    def _write_state(self, body: _Body, index: torch.Tensor | slice, state: np.ndarray,
+                     views: dict[str, torch.Tensor] | None = None) -> None:
+        """Copy integration states ``[qpos, qvel, act, qacc_warmstart, time]`` into rows.
+
+        Rows ``index`` of the worlds (or of ``views``, the pool's arrays); their controls
+        and applied forces are zeroed.
+        """
+        m, v = body.model, body.views if views is None else views
         values = torch.as_tensor(state, dtype=torch.float32, device=self.device)
         start = 0
-        for name, size in (("qpos", m.nq), ("qvel", m.nv), ("act", m.na),
-                           ("qacc_warmstart", m.nv)):
+        for name, size in zip(_STATE, (m.nq, m.nv, m.na, m.nv), strict=True):
             if size:
                 v[name][index] = values[:, start:start + size]
             start += size
@@ -600,7 +700,9 @@ class WarpWorlds:
 
         ``physics`` is each world's ``[qpos, qvel, act, qacc_warmstart, time]`` as float32
         (Warp's precision), then the held commands, observations, counters, episode sums,
-        each world's RNG (PCG64 state as decimal strings) and the pending reset seed.
+        each world's RNG (PCG64 state as decimal strings), the pending reset seed, and
+        the pool: each world's next start before settling (``pool_start``, float64, the
+        same layout) and whether it is still to be taken (``pool_fresh``).
         """
         body, slot = self._body_of(k)
         n = self.num_envs
@@ -623,10 +725,17 @@ class WarpWorlds:
             "rng_uinteger": np.array([0 if r is None else r["uinteger"] for r in rngs],
                                      dtype=np.int64),
             "pending_seed": -1 if (seed := self._seeds[k]) is None else int(seed),
+            "pool_start": body.presettle[rows].copy(), "pool_fresh": body.fresh[rows].copy(),
         }
 
     def set_model_state(self, k: int, state: dict[str, Any]) -> None:
-        """Restore :meth:`get_model_state` into model ``k``'s worlds."""
+        """Restore :meth:`get_model_state` into model ``k``'s worlds.
+
+        The pool is settled again from the restored pre-settle states before a world next
+        takes a start (fresh rows recompute their starts). A state saved before the pool
+        existed has none: its rows are stale, so each world's next start is drawn from
+        its restored RNG when it ends, as then.
+        """
         n = self.num_envs
         if int(state["n_envs"]) != n or float(state["body_age"]) != self.configs[k].body_age:
             raise ValueError(f"state of {int(state['n_envs'])} worlds at "
@@ -659,6 +768,13 @@ class WarpWorlds:
             self._rngs[k][i] = rng
         seed = int(state["pending_seed"])
         self._seeds[k] = None if seed < 0 else seed
+        rows = slice(slot * n, (slot + 1) * n)
+        if "pool_start" in state:
+            body.presettle[rows] = np.asarray(state["pool_start"], dtype=np.float64)
+            body.fresh[rows] = np.asarray(state["pool_fresh"], dtype=bool)
+        else:
+            body.fresh[rows] = False
+        body.unsettled = True
 
 
 class ModelWorlds(SharedVecEnv):
