@@ -45,6 +45,23 @@ OBS_TOL = {"ctrl": 0.0, "motor_torque": 1e-6, "limits": 5e-3, "qpos": 5e-4, "qve
 QPOS_TOL, QVEL_TOL, SENSOR_TOL = 5e-4, 5e-3, 5e-3
 #: Per-step reward (measured 1.5e-5; rewards are ~0.1-0.5 a step here).
 REWARD_TOL = 1e-4
+#: An episode's start (settled on Warp in float32) against RollEnv's reset with the same
+#: seed, over 12 starts (episodes 1-3 of these four worlds; measured: qpos 8.9e-6 rad,
+#: qvel 2.2e-4 rad/s, observation 4.2e-4 (the accelerometer), rho 6.6e-8).
+START_QPOS_TOL, START_QVEL_TOL, START_OBS_TOL, START_RHO_TOL = 5e-5, 1e-3, 2e-3, 5e-7
+
+
+def start_error(worlds: WarpWorlds, k: int, i: int, obs: np.ndarray, env: RollEnv,
+                ref_obs: np.ndarray) -> np.ndarray:
+    """|Warp - RollEnv| of world (k, i)'s start just taken: max over qpos, qvel, obs, rho."""
+    physics = worlds.get_model_state(k)["physics"][i]
+    nq, nv = env.model.nq, env.model.nv
+    return np.array([np.abs(physics[:nq] - env.data.qpos).max(),
+                     np.abs(physics[nq:nq + nv] - env.data.qvel).max(),
+                     np.abs(obs - ref_obs).max(), abs(float(worlds._rho[k, i]) - env._rho)])
+
+
+START_TOL = np.array([START_QPOS_TOL, START_QVEL_TOL, START_OBS_TOL, START_RHO_TOL])
 
 
 @pytest.fixture(scope="module")
@@ -56,7 +73,9 @@ def run() -> dict:
     obs = worlds.reset().numpy()
     ref = np.stack([np.stack([envs[k][i].reset(seed=SEEDS[k] + i)[0] for i in range(N_ENVS)])
                     for k in range(len(AGES))])
-    out = {"reset_obs": np.abs(obs - ref).max(), "obs": dict.fromkeys(OBS_TOL, 0.0),
+    out = {"start": np.max([start_error(worlds, k, i, obs[k, i], envs[k][i], ref[k, i])
+                            for k in range(len(AGES)) for i in range(N_ENVS)], axis=0),
+           "obs": dict.fromkeys(OBS_TOL, 0.0),
            "reward": 0.0, "done_mismatch": 0, "obs_shape": obs.shape}
     controls = np.random.default_rng(CONTROL_SEED).uniform(
         -1, 1, (STEPS, len(AGES), N_ENVS, worlds.nu)).astype(np.float32)
@@ -90,13 +109,14 @@ def run() -> dict:
                 out["final"][name] = max(out["final"][name], float(np.abs(diff).max()))
     out["end_state"], out["end_obs"] = state, o
     out["worlds"], out["controls"] = worlds, controls
-    print("Warp vs CPU MuJoCo, max |diff|:", out["final"], out["obs"], "reward", out["reward"])
+    print("Warp vs CPU MuJoCo, max |diff|:", out["final"], out["obs"], "reward", out["reward"],
+          "start (qpos, qvel, obs, rho)", out["start"])
     return out
 
 
-def test_reset_is_rolls_reset(run: dict) -> None:
+def test_reset_is_rolls_reset_to_float32(run: dict) -> None:
     assert run["obs_shape"] == (len(AGES), N_ENVS, 311)
-    assert run["reset_obs"] == 0.0  # resets run on CPU MuJoCo: the same starts bit for bit
+    assert (run["start"] <= START_TOL).all(), run["start"]
 
 
 def test_state_after_100_steps_matches_cpu_mujoco(run: dict) -> None:
@@ -135,10 +155,12 @@ def test_buffer_overflow_fails_in_one_line(monkeypatch: pytest.MonkeyPatch) -> N
     # A lying infant has 3-9 contacts and 75-90 constraint rows.
     monkeypatch.setattr(warp_env, "buffer_sizes", lambda model: (2, 40))
     worlds = WarpWorlds([RollConfig(body_age=9.0)], 1, device="cpu")
-    worlds.reset()
+    # the first starts are settled on the device, so the first reset already overflows
     with pytest.raises(RuntimeError, match=r"buffer overflow .* nconmax=2, njmax=40") as err:
-        worlds.step(np.zeros((1, 1, worlds.nu), dtype=np.float32))
+        worlds.reset()
     assert "\n" not in str(err.value)
+    with pytest.raises(RuntimeError, match=r"buffer overflow .* nconmax=2, njmax=40"):
+        worlds.step(np.zeros((1, 1, worlds.nu), dtype=np.float32))
 
 
 def test_unsupported_setting_fails_in_one_line() -> None:
@@ -149,7 +171,7 @@ def test_unsupported_setting_fails_in_one_line() -> None:
 def test_finished_episodes_auto_reset_as_rollenv() -> None:
     """SB3 auto-reset: terminal observation and episode stats in infos, new start in obs."""
     configs = [RollConfig(body_age=a, max_steps=5) for a in AGES]
-    worlds = WarpWorlds(configs, 1, device="cpu", reset_threads=2)
+    worlds = WarpWorlds(configs, 1, device="cpu", reset_threads=2)  # accepted, no threads
     envs = [RollEnv(**c.to_dict()) for c in configs]
     worlds.seed([3, 4])
     worlds.reset()
@@ -174,10 +196,84 @@ def test_finished_episodes_auto_reset_as_rollenv() -> None:
             terminal = info["terminal_observation"]
             assert np.abs(terminal[worlds.obs_layout["qpos"]]
                           - ref_obs[worlds.obs_layout["qpos"]]).max() <= OBS_TOL["qpos"]
-            # the next episode starts where RollEnv's does (its RNG continued), bit for bit
-            np.testing.assert_array_equal(obs[k, 0].numpy(), env.reset()[0])
+            # episodes 2 and 3 start where RollEnv's do (its RNG continued), to float32
+            error = start_error(worlds, k, 0, obs[k, 0].numpy(), env, env.reset()[0])
+            assert (error <= START_TOL).all(), (t, k, error)
             returns[k] = 0.0
     assert ends == 2 * len(AGES)
+    # one world per body: every take leaves a quarter of the pool stale, so each end
+    # refilled at once after its take (two refills in reset, one per end), none waited
+    assert [(b.refills, b.sync_refills) for b in worlds._bodies] == [(4, 0), (4, 0)]
+
+
+def _pool_row(worlds: WarpWorlds, row: int) -> list[np.ndarray]:
+    """Everything a pool row holds: pre-settle state, settled state, observation, rho."""
+    body = worlds._bodies[0]
+    return [body.presettle[row].copy(), body.pool_obs[row].numpy().copy(),
+            body.pool_rho[row:row + 1].numpy().copy(),
+            *(body.pool_views[name][row].numpy().copy()
+              for name in ("qpos", "qvel", "act", "qacc_warmstart", "time", "sensordata"))]
+
+
+def _pool_worlds() -> WarpWorlds:
+    """Three models of one 9-month body (one world each) ending after 2, 3 and 1000 steps,
+    refilled when 2 of the 3 pool rows are stale."""
+    configs = [RollConfig(body_age=9.0, max_steps=m) for m in (2, 3, 1000)]
+    worlds = WarpWorlds(configs, 1, device="cpu")
+    assert len(worlds._bodies) == 1 and worlds._bodies[0].refill_at == 1  # ceil(3 / 4)
+    worlds._bodies[0].refill_at = 2
+    return worlds
+
+
+def test_pool_refills_keep_fresh_rows_and_wait_for_stale_ones_and_resume_exactly() -> None:
+    """The pool's two refill paths, RollEnv's RNG order, and exact resume across both.
+
+    Model 0 ends at steps 2, 4, 6, model 1 at 3 and 6, model 2 never. Step 2: model 0
+    takes its start (1 row stale, no refill). Step 3: model 1 takes (2 stale): a refill
+    by threshold, while model 2's row is fresh. Step 6: model 0's row is stale (taken at
+    4), so the refill runs before its take (synchronous), and after both takes another
+    by threshold.
+    """
+    seeds = [41, 52, 63]
+    worlds = _pool_worlds()
+    envs = [RollEnv(**c.to_dict()) for c in worlds.configs]
+    worlds.seed(seeds)
+    worlds.reset()
+    for k, env in enumerate(envs):
+        env.reset(seed=seeds[k])
+    body = worlds._bodies[0]
+    assert (body.refills, body.sync_refills) == (2, 0)
+    untouched = _pool_row(worlds, 2)
+    controls = np.random.default_rng(5).uniform(-1, 1, (6, 3, 1, worlds.nu)).astype(np.float32)
+    ends = {2: [0], 3: [1], 4: [0], 6: [0, 1]}
+    refills = {1: (2, 0), 2: (2, 0), 3: (3, 0), 4: (3, 0), 5: (3, 0), 6: (5, 1)}
+    observed, worst = [], np.zeros(4)
+    for t in range(1, 7):
+        if t == 3:
+            mid = worlds.get_state()
+        obs, _, dones, infos = worlds.step(controls[t - 1])
+        observed.append(obs.numpy())
+        assert [k for k in range(3) if dones[k, 0]] == ends.get(t, []), t
+        assert (body.refills, body.sync_refills) == refills[t], t
+        for k in ends.get(t, []):
+            # model k's next start is RollEnv's next reset (same seed, same draws)
+            error = start_error(worlds, k, 0, obs[k, 0].numpy(), envs[k], envs[k].reset()[0])
+            worst = np.maximum(worst, error)
+        for a, b in zip(_pool_row(worlds, 2), untouched, strict=True):
+            np.testing.assert_array_equal(a, b)  # a fresh row is recomputed bit for bit
+    assert (worst <= START_TOL).all(), worst
+    end = worlds.get_state()
+    # resume from step 2's state in new worlds: the pool is settled again from the saved
+    # pre-settle states (model 0's row saved stale), and both refill paths run the same
+    again = _pool_worlds()
+    again.set_state(mid)
+    for t in range(3, 7):
+        obs = again.step(controls[t - 1])[0].numpy()
+        np.testing.assert_array_equal(obs, observed[t - 1])
+    assert (again._bodies[0].refills, again._bodies[0].sync_refills) == (3, 1)
+    for saved, resumed in zip(end["models"], again.get_state()["models"], strict=True):
+        for key, value in saved.items():
+            np.testing.assert_array_equal(resumed[key], value, err_msg=key)
 
 
 def test_a_missing_cuda_device_fails_in_one_line() -> None:
