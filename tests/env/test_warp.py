@@ -36,8 +36,9 @@ STEPS = 100
 CONTROL_SEED = 3
 #: Largest allowed |Warp - CPU MuJoCo| per observation block over all steps (measured
 #: with these controls from the device-settled starts: motor_torque 2.4e-7, limits 6.6e-4,
-#: qpos 8.3e-5, qvel 5.0e-3, torques 8.7e-3, accelerometer 3.2e-3, gyro 1.9e-4). The limit signal is the hinge
-#: angle scaled by 1/0.035; joint torques and the accelerometer see contact forces.
+#: qpos 8.3e-5, qvel 5.0e-3, torques 8.7e-3, accelerometer 3.2e-3, gyro 1.9e-4). The limit
+#: signal is the hinge angle scaled by 1/0.035; joint torques and the accelerometer see
+#: contact forces.
 OBS_TOL = {"ctrl": 0.0, "motor_torque": 1e-6, "limits": 5e-3, "qpos": 5e-4, "qvel": 2e-2,
            "torques": 3e-2, "accelerometer": 2e-2, "gyro": 2e-3}
 #: Final state after STEPS control steps (measured: qpos 8.0e-5 rad, qvel 5.3e-4 rad/s,
