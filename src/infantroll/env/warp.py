@@ -591,7 +591,8 @@ class WarpWorlds:
         are zero) and steps.
         """
         cfg, rng, data = self.configs[k], self._rngs[k][i], body.scratch
-        assert rng is not None  # seeded by reset()
+        if rng is None:  # restored from worlds never reset: an unseeded RNG, as reset() gives
+            rng = self._rngs[k][i] = seeding.np_random(None)[0]
         noise = rng.uniform(-cfg.hinge_noise, cfg.hinge_noise, body.model.njnt - 1)
         place_lying(body.model, data, cfg.start, noise)
         return np.concatenate([data.qpos, data.qvel, data.act, data.qacc_warmstart,
