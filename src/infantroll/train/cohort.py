@@ -84,9 +84,14 @@ def cohort_support(configs: Sequence[TrainConfig]) -> str | None:
             ("growth", c.growth.enabled), ("coloured noise", p.coloured_noise),
             ("gSDE (ppo.use_sde)", p.use_sde), ("ppo.intrinsic", p.intrinsic != "none"),
             ("ppo.vec_env='dummy'", p.vec_env != "batched"),
-            ("ppo.device other than cpu", p.device != "cpu")) if on]
+            # CPU MuJoCo worlds hand over numpy arrays: that cohort trains on the CPU.
+            ("ppo.device other than cpu", p.device != "cpu" and p.backend != "warp")) if on]
         if unsupported:
             return f"model {k} (seed {c.seed}) uses {', '.join(unsupported)}"
+        if p.backend == "warp" and p.device not in ("cpu", p.warp_device):
+            return (f"model {k} (seed {c.seed}) has ppo.device={p.device!r}, but a Warp "
+                    f"cohort trains on its Warp device ppo.warp_device={p.warp_device!r}; "
+                    f"set ppo.device to 'cpu' (the default) or {p.warp_device!r}")
         if p != first.ppo or c.preset != first.preset:
             return f"model {k} (seed {c.seed}) has other PPO settings than model 0"
         if (c.total_timesteps, c.checkpoint_every) != (first.total_timesteps,
@@ -95,12 +100,42 @@ def cohort_support(configs: Sequence[TrainConfig]) -> str | None:
     return cohort_env_support([c.env for c in configs])
 
 
+def trainer_device(worlds: Any) -> torch.device:
+    """The device a cohort trainer keeps its tensors on: ``worlds.device`` or the CPU.
+
+    Worlds whose ``device`` is a ``torch.device`` (:class:`~infantroll.env.warp.WarpWorlds`)
+    hand over torch tensors there; any other worlds (CPU MuJoCo's
+    :class:`~infantroll.env.cohort.CohortWorlds`) hand over numpy arrays, used on the CPU.
+    """
+    device = getattr(worlds, "device", None)
+    return device if isinstance(device, torch.device) else torch.device("cpu")
+
+
+def _on_cpu(config: TrainConfig) -> TrainConfig:
+    """``config`` with ``ppo.device = "cpu"``: the SB3 objects of a cohort live on the CPU."""
+    if config.ppo.device == "cpu":
+        return config
+    return replace(config, ppo=replace(config.ppo, device="cpu"))
+
+
 # -- the K networks as stacked tensors --------------------------------------------------
-def _numpy(x: Any) -> np.ndarray:
-    """A worlds' output as a numpy array (a GPU backend may hand back torch tensors)."""
+def _host(x: torch.Tensor) -> np.ndarray:
+    """A numpy copy of a trainer tensor, for what lives on the host (state files, SB3).
+
+    A fresh array on every device (on the CPU ``.numpy()`` alone would share memory).
+    """
+    return x.detach().cpu().numpy().copy()
+
+
+def _host_flags(x: Any) -> np.ndarray:
+    """The worlds' done flags ``(K, N)`` on the host: episode bookkeeping needs them there.
+
+    This is the one host transfer of a control step on the device path: the metrics
+    callback and the timeout bootstrap loop over the worlds whose episodes ended.
+    """
     if isinstance(x, torch.Tensor):
-        return x.detach().cpu().numpy()
-    return np.asarray(x)
+        return x.detach().cpu().numpy().astype(bool)
+    return np.asarray(x).astype(bool)
 
 
 def _grad(p: torch.Tensor) -> torch.Tensor:
@@ -124,14 +159,14 @@ _ENTROPY_CONST = 0.5 + 0.5 * math.log(2 * math.pi)
 
 
 class StackedPolicy:
-    """The weights of ``K`` SB3 ``MlpPolicy`` networks as ``(K, ...)`` tensors.
+    """The weights of ``K`` SB3 ``MlpPolicy`` networks as ``(K, ...)`` tensors on ``device``.
 
     ``params`` follows ``policy.named_parameters()`` (``names``), which is also the order
     of SB3's gradient clipping. Every pass computes, per model, the torch kernels SB3's
     (lean) passes compute, batched over the model axis.
     """
 
-    def __init__(self, policies: Sequence[Any]) -> None:
+    def __init__(self, policies: Sequence[Any], device: torch.device | str = "cpu") -> None:
         from infantroll.train.lean import _tanh_mlp, unsupported
 
         for k, policy in enumerate(policies):
@@ -140,8 +175,9 @@ class StackedPolicy:
                 raise CohortError(f"model {k}'s policy is {why}; the cohort trains SB3's "
                                   "plain MlpPolicy only")
         self.names = [name for name, _ in policies[0].named_parameters()]
+        # On ``device`` (stack makes a new tensor: no memory shared with SB3's policies).
         self.params = [torch.stack([dict(p.named_parameters())[name].detach()
-                                    for p in policies]).clone().requires_grad_(True)
+                                    for p in policies]).to(device).requires_grad_(True)
                        for name in self.names]
         index = {name: i for i, name in enumerate(self.names)}
         first = policies[0]
@@ -190,13 +226,16 @@ class StackedPolicy:
         """Sampled actions ``(K, N, nu)``, values ``(K, N)``, log-probabilities ``(K, N)``.
 
         Model ``k``'s standard-normal draw comes from ``generators[k]``, as SB3's rollout
-        draws it from torch's global generator.
+        draws it from torch's global generator. The generators are CPU ones (they continue
+        a plain run's CPU stream, and their states are what checkpoints save), so on
+        another device the ``(K, N, nu)`` draw is made on the CPU and copied over: the same
+        numbers on every device, at the cost of one small copy per control step.
         """
         latent_pi, latent_vf = self._latents(obs)
         values = self._values_exact(latent_vf)
         mean, scale = self._gaussian(latent_pi)
         eps = torch.stack([torch.empty(mean.shape[1:], dtype=mean.dtype).normal_(generator=g)
-                           for g in generators])
+                           for g in generators]).to(mean.device)
         actions = mean + eps * scale
         return actions, values, self._log_prob(actions, mean, scale)
 
@@ -306,7 +345,7 @@ class StackedAdam:
         if every and uniform:
             self._step_all(step_size[0], bc2_sqrt[0])
             return
-        rows = torch.as_tensor(idx)
+        rows = torch.as_tensor(idx, device=self.params[0].device)
         for p, m, v in zip(self.params, self.exp_avg, self.exp_avg_sq, strict=True):
             grad = _grad(p)
             if every:
@@ -320,11 +359,11 @@ class StackedAdam:
                 denom = (vv.sqrt() / bc2_sqrt[0]).add_(self.eps)
                 pp.addcdiv_(mm, denom, value=-step_size[0])
             else:
-                denom = (vv.sqrt() / torch.tensor(bc2_sqrt, dtype=p.dtype).view(shape)
-                         ).add_(self.eps)
+                denom = (vv.sqrt() / torch.tensor(bc2_sqrt, dtype=p.dtype, device=p.device
+                                                  ).view(shape)).add_(self.eps)
                 # addcdiv_'s order of operations: param + (value * t1) / t2
-                pp.add_(torch.tensor([-s for s in step_size], dtype=p.dtype).view(shape)
-                        * mm / denom)
+                pp.add_(torch.tensor([-s for s in step_size], dtype=p.dtype, device=p.device
+                                     ).view(shape) * mm / denom)
             if not every:
                 p[rows] = pp
                 m[rows] = mm
@@ -366,15 +405,18 @@ class StackedAdam:
 
     def store_into(self, k: int, optimizer: torch.optim.Optimizer,
                    params: Sequence[torch.nn.Parameter]) -> None:
-        """Put model ``k``'s state into a torch Adam over ``params`` (for saving)."""
+        """Put model ``k``'s state into a torch Adam over ``params`` (for saving).
+
+        The moments are copied to the device of ``params`` (the CPU, for SB3's objects).
+        """
         if self.steps[k] == 0:
             return
         for j, p in enumerate(params):
             step_dtype = torch.float32
             optimizer.state[p] = {
                 "step": torch.tensor(float(self.steps[k]), dtype=step_dtype),
-                "exp_avg": self.exp_avg[j][k].detach().clone(),
-                "exp_avg_sq": self.exp_avg_sq[j][k].detach().clone()}
+                "exp_avg": self.exp_avg[j][k].detach().to(p.device, copy=True),
+                "exp_avg_sq": self.exp_avg_sq[j][k].detach().to(p.device, copy=True)}
 
 
 # -- one member of the cohort ---------------------------------------------------------------
@@ -393,8 +435,8 @@ class Member:
     meta: dict[str, Any]
     num_timesteps: int = 0
     n_updates: int = 0
-    last_obs: Any = None  # (N, obs_dim): where the next rollout starts
-    last_starts: Any = None  # (N,) bool: whether each world's episode starts there
+    last_obs: Any = None  # (N, obs_dim) tensor on the trainer's device: next rollout's start
+    last_starts: Any = None  # (N,) bool tensor: whether each world's episode starts there
 
 
 def _numpy_state(rs: np.random.RandomState) -> dict[str, Any]:
@@ -434,6 +476,17 @@ class CohortTrainer:
     writes their run folders. ``worlds`` may be any object with
     :class:`~infantroll.env.cohort.CohortWorlds`' interface whose ``envs[k]`` is an SB3
     ``VecEnv`` for model ``k``'s PPO object.
+
+    The trainer's tensors (stacked weights, Adam moments, rollout buffer, GAE, minibatches)
+    live on :attr:`device` (:func:`trainer_device`): the Warp device for
+    ``ppo.backend = "warp"``, whose worlds hand over observations, rewards and dones as
+    torch tensors there, which the policies read without a host copy; the CPU otherwise.
+    ``ppo.device`` does not move a Warp cohort (it may be ``"cpu"`` or ``ppo.warp_device``;
+    :func:`cohort_support`). What stays on the host: the per-model RNGs (CPU generators),
+    the episode infos and metrics (with the ``(K, N)`` done flags each step, the one
+    per-step device-to-host copy), the truncated episodes' terminal observations (the
+    infos carry them; their values are computed on the device), and every SB3 object,
+    checkpoint and saved model (weights and moments are copied to the CPU when saved).
     """
 
     def __init__(self, configs: Sequence[TrainConfig], run_dirs: Sequence[Path], *,
@@ -456,6 +509,9 @@ class CohortTrainer:
                                 reset_threads=threads)
         self.worlds = worlds if worlds is not None else CohortWorlds(
             [c.env for c in self.configs], n, threads=threads)
+        self.device = trainer_device(self.worlds)
+        # Torch worlds take the commands as device tensors; numpy worlds as arrays.
+        self._torch_worlds = isinstance(getattr(self.worlds, "device", None), torch.device)
         self.k = len(self.configs)
         self.progress = progress
         self.members: list[Member] = []
@@ -463,7 +519,7 @@ class CohortTrainer:
                                   "group": 0}
         self.start = self._build_members([Path(d) for d in run_dirs], trust=trust)
         policies = [m.agent.policy for m in self.members]
-        self.policy = StackedPolicy(policies)
+        self.policy = StackedPolicy(policies, self.device)
         optimizer = policies[0].optimizer
         group = optimizer.param_groups[0]
         if group.get("weight_decay", 0) or group.get("amsgrad", False):
@@ -474,7 +530,8 @@ class CohortTrainer:
             named = dict(m.named_parameters())
             self.adam.load_from(k, m.optimizer, [named[name] for name in self.policy.names])
         space = self.worlds.action_space
-        self._low, self._high = space.low, space.high
+        self._low = torch.as_tensor(space.low, device=self.device)
+        self._high = torch.as_tensor(space.high, device=self.device)
         self._check_rollout_pass()
 
     # -- members ---------------------------------------------------------------------------
@@ -501,7 +558,7 @@ class CohortTrainer:
                 saved = exact.load_state(checkpoint.with_suffix(""))
                 gen, rs = _generators_from(saved["rng"]["torch"], saved["rng"]["numpy"])
             else:
-                agent = make_agent(config, env)
+                agent = make_agent(_on_cpu(config), env)
                 # make_agent seeded torch's and numpy's global generators with the seed
                 # and drew the initial weights: the model's streams continue from here.
                 gen, rs = _generators_from(torch.get_rng_state().numpy(),
@@ -519,8 +576,10 @@ class CohortTrainer:
             if checkpoint is not None:
                 exact.set_vec_env_state(env, saved["vec_env"])
                 metrics.set_state(saved["metrics"])
-                member.last_obs = np.asarray(saved["last_obs"], dtype=np.float32).copy()
-                member.last_starts = np.asarray(saved["last_episode_starts"]).copy()
+                member.last_obs = torch.tensor(np.asarray(saved["last_obs"], dtype=np.float32),
+                                               device=self.device)
+                member.last_starts = torch.tensor(np.asarray(saved["last_episode_starts"],
+                                                             dtype=bool), device=self.device)
             meta.update(status="running", started=meta.get("started", provenance.now()))
             meta.setdefault("resumed_at", [])
             if start:
@@ -537,9 +596,15 @@ class CohortTrainer:
         return starts[0]
 
     def _check_rollout_pass(self) -> None:
-        """Warn if the stacked rollout pass differs from SB3's own in this torch version."""
+        """Warn if the stacked rollout pass differs from SB3's own in this torch version.
+
+        Only on the CPU: SB3's pass is the CPU's kernels, which another device's kernels
+        need not match in the last bits.
+        """
         from infantroll.train.agent import policy_kwargs
 
+        if self.device.type != "cpu":
+            return
         rng = torch.get_rng_state()
         try:
             obs = torch.randn((self.k, self.ppo.n_envs, *self.worlds.observation_space.shape),
@@ -565,42 +630,53 @@ class CohortTrainer:
                           "rounding", stacklevel=3)
 
     # -- rollouts --------------------------------------------------------------------------
-    def _collect(self, obs: np.ndarray, starts: np.ndarray) -> tuple[dict[str, np.ndarray],
-                                                                     np.ndarray, np.ndarray]:
-        p, k, n = self.ppo, self.k, self.ppo.n_envs
+    def _tensor(self, x: Any, dtype: torch.dtype | None) -> torch.Tensor:
+        """A worlds' output as a tensor on :attr:`device` (no copy where it is one already)."""
+        return torch.as_tensor(x, dtype=dtype, device=self.device)
+
+    def _collect(self, obs: torch.Tensor, starts: torch.Tensor
+                 ) -> tuple[dict[str, torch.Tensor], torch.Tensor, torch.Tensor]:
+        """One rollout of every model from ``obs (K, N, obs)`` and ``starts (K, N)`` bool.
+
+        Returns the buffer (``(n_steps, K, N, ...)`` tensors on :attr:`device`, with the
+        advantages and returns) and where the next rollout starts.
+        """
+        p, k, n, dev = self.ppo, self.k, self.ppo.n_envs, self.device
         dim = obs.shape[-1]
         nu = self._low.shape[0]
-        buf = {"obs": np.zeros((p.n_steps, k, n, dim), np.float32),
-               "actions": np.zeros((p.n_steps, k, n, nu), np.float32),
-               "rewards": np.zeros((p.n_steps, k, n), np.float32),
-               "starts": np.zeros((p.n_steps, k, n), np.float32),
-               "values": np.zeros((p.n_steps, k, n), np.float32),
-               "log_probs": np.zeros((p.n_steps, k, n), np.float32)}
+
+        def zeros(*shape: int) -> torch.Tensor:
+            return torch.zeros((p.n_steps, k, n, *shape), dtype=torch.float32, device=dev)
+
+        buf = {"obs": zeros(dim), "actions": zeros(nu), "rewards": zeros(), "starts": zeros(),
+               "values": zeros(), "log_probs": zeros()}
         gens = [m.torch_rng for m in self.members]
+        dones = starts
         for step in range(p.n_steps):
-            sampled, values, log_probs = self.policy.act(torch.as_tensor(obs), gens)
-            actions = sampled.numpy()
-            clipped = np.clip(actions, self._low, self._high)
-            new_obs, rewards, dones, infos = self.worlds.step(clipped)
-            new_obs, rewards = _numpy(new_obs), _numpy(rewards).astype(np.float32)
-            dones = _numpy(dones).astype(bool)
+            actions, values, log_probs = self.policy.act(obs, gens)
+            clipped = torch.clamp(actions, self._low, self._high)
+            out_obs, rewards, out_dones, infos = self.worlds.step(
+                clipped if self._torch_worlds else clipped.numpy())
+            new_obs = self._tensor(out_obs, torch.float32)
+            dones_host = _host_flags(out_dones)
+            dones = self._tensor(out_dones, torch.bool)
             for j, m in enumerate(self.members):
                 m.num_timesteps += n
                 m.agent.num_timesteps = m.num_timesteps
-                m.metrics.update_locals({"infos": infos[j], "dones": dones[j]})
+                m.metrics.update_locals({"infos": infos[j], "dones": dones_host[j]})
                 m.metrics.on_step()
-            self._bootstrap_timeouts(rewards, dones, infos)
+            buf["rewards"][step] = self._tensor(rewards, torch.float32)
+            self._bootstrap_timeouts(buf["rewards"][step], dones_host, infos)
             buf["obs"][step] = obs
             buf["actions"][step] = actions
-            buf["rewards"][step] = rewards
             buf["starts"][step] = starts
-            buf["values"][step] = values.numpy()
-            buf["log_probs"][step] = log_probs.numpy()
+            buf["values"][step] = values
+            buf["log_probs"][step] = log_probs
             obs, starts = new_obs, dones
             if self._bar is not None:
                 self._bar.update(sum(m.num_timesteps for m in self.members),
                                  float("nan"))
-        last_values = self.policy.values(torch.as_tensor(obs)).numpy()
+        last_values = self.policy.values(obs)
         advantages = self._gae(buf, last_values, dones)
         buf["advantages"] = advantages
         buf["returns"] = advantages + buf["values"]
@@ -608,28 +684,45 @@ class CohortTrainer:
             m.metrics.on_rollout_end()
         return buf, obs, starts
 
-    def _bootstrap_timeouts(self, rewards: np.ndarray, dones: np.ndarray,
+    def _bootstrap_timeouts(self, rewards: torch.Tensor, dones: np.ndarray,
                             infos: list[list[dict[str, Any]]]) -> None:
-        # SB3: a truncated episode's reward gets gamma * V(terminal observation).
+        """SB3: a truncated episode's reward gets ``gamma * V(terminal observation)``.
+
+        ``rewards (K, N)`` is changed in place. The terminal observations come from the
+        infos (host arrays, or tensors): they are moved to :attr:`device` in one copy and
+        valued there, each alone through ``F.linear`` as SB3 values each.
+        """
+        ended = []
         for k, i in zip(*np.nonzero(dones), strict=True):
             info = infos[k][i]
             if info.get("terminal_observation") is None or \
                     not info.get("TimeLimit.truncated", False):
                 continue
-            terminal = torch.as_tensor(np.asarray(info["terminal_observation"])).reshape(1, -1)
-            value = self.policy.value_of(int(k), terminal)[0]
-            rewards[k, i] += self.ppo.gamma * value
+            ended.append((int(k), int(i), info["terminal_observation"]))
+        if not ended:
+            return
+        terminal = [t for _, _, t in ended]
+        if all(isinstance(t, torch.Tensor) for t in terminal):
+            batch = torch.stack([t.reshape(-1) for t in terminal]).to(self.device)
+        else:
+            batch = self._tensor(np.stack([np.asarray(t).reshape(-1) for t in terminal]), None)
+        values = torch.cat([self.policy.value_of(k, batch[j: j + 1])[0]
+                            for j, (k, _, _) in enumerate(ended)])
+        ks = torch.tensor([k for k, _, _ in ended], device=self.device)
+        iis = torch.tensor([i for _, i, _ in ended], device=self.device)
+        rewards[ks, iis] += self.ppo.gamma * values
 
-    def _gae(self, buf: dict[str, np.ndarray], last_values: np.ndarray,
-             dones: np.ndarray) -> np.ndarray:
-        # SB3's RolloutBuffer.compute_returns_and_advantage, on (K, N) arrays per step.
+    def _gae(self, buf: dict[str, torch.Tensor], last_values: torch.Tensor,
+             dones: torch.Tensor) -> torch.Tensor:
+        # SB3's RolloutBuffer.compute_returns_and_advantage, on (K, N) tensors per step
+        # (the same float32 operations in the same order as its numpy code).
         gamma, lam = self.ppo.gamma, self.ppo.gae_lambda
-        advantages = np.zeros_like(buf["rewards"])
-        last = 0
+        advantages = torch.zeros_like(buf["rewards"])
+        last: torch.Tensor | int = 0
         steps = buf["rewards"].shape[0]
         for step in reversed(range(steps)):
             if step == steps - 1:
-                non_terminal = 1.0 - dones.astype(np.float32)
+                non_terminal = 1.0 - dones.float()
                 next_values = last_values
             else:
                 non_terminal = 1.0 - buf["starts"][step + 1]
@@ -655,21 +748,27 @@ class CohortTrainer:
                 group["lr"] = lr
         return lrs, clip.pop()
 
-    def _update(self, buf: dict[str, np.ndarray]) -> None:
+    def _update(self, buf: dict[str, torch.Tensor]) -> None:
+        """PPO's epochs of minibatch updates of every model, on :attr:`device`.
+
+        Host-side: the permutations (each model's numpy RandomState, copied to the device
+        once per epoch) and, with ``ppo.target_kl``, each minibatch's ``(K,)`` KL values,
+        which decide SB3's early stop.
+        """
         p, k = self.ppo, self.k
         lrs, clip_range = self._schedules()
 
         def flat(name: str) -> torch.Tensor:
             # SB3's swap_and_flatten, per model: (steps, K, N, ...) -> (K, N * steps, ...)
-            arr = buf[name]
-            arr = np.moveaxis(arr, 0, 2)
-            return torch.as_tensor(arr.reshape(k, -1, *arr.shape[3:]).copy())
+            arr = buf[name].movedim(0, 2)
+            return arr.reshape(k, -1, *arr.shape[3:]).contiguous()
 
         data = {name: flat(name) for name in ("obs", "actions", "log_probs",
                                               "advantages", "returns")}
         size = data["obs"].shape[1]
-        rows = torch.arange(k).unsqueeze(1)
+        rows = torch.arange(k, device=self.device).unsqueeze(1)
         stopped = np.zeros(k, dtype=bool)
+        mask = torch.ones(k, dtype=torch.float32, device=self.device)
         target = p.target_kl or None
         for _ in range(p.n_epochs):
             perms = np.zeros((k, size), dtype=np.int64)
@@ -677,17 +776,20 @@ class CohortTrainer:
                 if not stopped[j]:
                     perms[j] = m.numpy_rng.permutation(size)
                     m.n_updates += 1
-            perms_t = torch.as_tensor(perms)
+            perms_t = torch.as_tensor(perms, device=self.device)
             for start in range(0, size, p.batch_size):
                 idx = perms_t[:, start: start + p.batch_size]
                 loss, kl = self._losses(data, rows, idx, clip_range)
                 if target is not None:  # SB3: the minibatch that crosses it is not applied
-                    stopped |= ~stopped & (kl > 1.5 * target)
+                    now = ~stopped & (_host(kl) > 1.5 * target)
+                    if now.any():
+                        stopped |= now
+                        mask = torch.as_tensor(~stopped, dtype=loss.dtype, device=self.device)
                 active = ~stopped
                 if not active.any():
                     break
                 self.adam.zero_grad()
-                total = (loss * torch.as_tensor(active, dtype=loss.dtype)).sum()
+                total = (loss * mask).sum()
                 total.backward()  # type: ignore[no-untyped-call]
                 self.policy.clip_grad_norm_(p.max_grad_norm)
                 self.adam.step(lrs, active)
@@ -697,7 +799,7 @@ class CohortTrainer:
             m.agent._n_updates = m.n_updates
 
     def _losses(self, data: dict[str, torch.Tensor], rows: torch.Tensor, idx: torch.Tensor,
-                clip_range: float) -> tuple[torch.Tensor, np.ndarray]:
+                clip_range: float) -> tuple[torch.Tensor, torch.Tensor]:
         """Each model's PPO loss ``(K,)`` on its minibatch ``idx`` and its approximate KL."""
         p = self.ppo
         values, log_prob, entropy = self.policy.evaluate(data["obs"][rows, idx],
@@ -715,7 +817,7 @@ class CohortTrainer:
         loss = policy_loss + p.ent_coef * entropy_loss + p.vf_coef * value_loss
         with torch.no_grad():
             log_ratio = log_prob - old_log_prob
-            kl = torch.mean((torch.exp(log_ratio) - 1) - log_ratio, dim=1).numpy()
+            kl = torch.mean((torch.exp(log_ratio) - 1) - log_ratio, dim=1)
         return loss, kl
 
     # -- saving -----------------------------------------------------------------------------
@@ -727,8 +829,8 @@ class CohortTrainer:
         self.adam.store_into(k, agent.policy.optimizer, [named[n] for n in self.policy.names])
         agent.num_timesteps = m.num_timesteps
         agent._n_updates = m.n_updates
-        agent._last_obs = m.last_obs.copy()
-        agent._last_episode_starts = m.last_starts.copy()
+        agent._last_obs = _host(m.last_obs)
+        agent._last_episode_starts = _host(m.last_starts)
         return agent
 
     def _checkpoint(self, steps: int) -> None:
@@ -739,8 +841,8 @@ class CohortTrainer:
             agent = self._sync_agent(k)
             path = RunFolder(m.run_dir).checkpoint(steps)
             state = {"num_timesteps": int(m.num_timesteps),
-                     "last_obs": m.last_obs.copy(),
-                     "last_episode_starts": m.last_starts.copy(),
+                     "last_obs": _host(m.last_obs),
+                     "last_episode_starts": _host(m.last_starts),
                      "rng": _rng_of(m), "vec_env": exact.vec_env_state(self.worlds.envs[k]),
                      "metrics": m.metrics.get_state(), "exploration": {}}
             exact.save_state(path.with_suffix(""), state)
@@ -773,13 +875,13 @@ class CohortTrainer:
 
         wall, cpu = time.perf_counter(), time.process_time()
         if self.start == 0:
-            obs = _numpy(self.worlds.reset()).astype(np.float32)
-            starts = np.ones((self.k, self.ppo.n_envs), dtype=bool)
+            obs = self._tensor(self.worlds.reset(), torch.float32)
+            starts = torch.ones((self.k, self.ppo.n_envs), dtype=torch.bool, device=self.device)
             for j, m in enumerate(self.members):
-                m.last_obs, m.last_starts = obs[j].copy(), starts[j].copy()
+                m.last_obs, m.last_starts = obs[j].clone(), starts[j].clone()
         else:
-            obs = np.stack([m.last_obs for m in self.members])
-            starts = np.stack([m.last_starts for m in self.members])
+            obs = torch.stack([m.last_obs for m in self.members])
+            starts = torch.stack([m.last_starts for m in self.members])
         every = self.configs[0].checkpoint_every
         next_checkpoint = None
         bar = TrainingProgressBar(self.k * self.total_timesteps, self.k * self.start,
@@ -797,7 +899,7 @@ class CohortTrainer:
                     next_checkpoint = (steps // every + 1) * every
                 buf, obs, starts = self._collect(obs, starts)
                 for j, m in enumerate(self.members):
-                    m.last_obs, m.last_starts = obs[j].copy(), starts[j].copy()
+                    m.last_obs, m.last_starts = obs[j].clone(), starts[j].clone()
                 self._update(buf)
         self._finish(wall, cpu)
         return [m.run_dir for m in self.members]
