@@ -34,3 +34,81 @@ def _kill_after_checkpoint(script: str, config: Path, out: Path) -> None:
     finally:
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait()
+
+
+#: What turns a tensor into host data (or syncs with its device) when Python asks for it.
+_HOST_METHODS = ("numpy", "cpu", "item", "tolist", "__array__", "__bool__", "__float__",
+                 "__int__", "__index__")
+
+
+class HostCopyGuard:
+    """Makes a cohort trainer's rollouts and updates fail on any tensor-to-host conversion.
+
+    ``watch(trainer)``: while the trainer's ``_collect`` or ``_update`` runs, every
+    ``torch.Tensor`` method of :data:`_HOST_METHODS` raises, except inside the worlds'
+    ``step``/``reset`` (the worlds' own business) and the trainer's two sanctioned host
+    transfers, ``cohort._host_flags`` (the done flags) and ``cohort._host`` (checkpoints,
+    and the KL early stop's values), whose arguments are recorded in ``calls``.
+    """
+
+    def __init__(self, monkeypatch: pytest.MonkeyPatch) -> None:
+        from infantroll.train import cohort
+
+        self.monkeypatch = monkeypatch
+        self.watching = False
+        self.allowed = 0
+        self.calls: list[tuple[str, str, type, tuple[int, ...]]] = []  # (phase, fn, type, shape)
+        self.phase = ""
+        for name in _HOST_METHODS:
+            method = getattr(torch.Tensor, name)
+            monkeypatch.setattr(torch.Tensor, name, self._guarded(name, method))
+        for name in ("_host", "_host_flags"):
+            monkeypatch.setattr(cohort, name, self._sanctioned(name, getattr(cohort, name)))
+
+    def _guarded(self, name, method):
+        guard = self
+
+        def guarded(self, *args, **kwargs):
+            if guard.watching and not guard.allowed:
+                raise AssertionError(f"Tensor.{name} during the trainer's {guard.phase}")
+            return method(self, *args, **kwargs)
+        return guarded
+
+    def _sanctioned(self, name, fn):
+        def sanctioned(x):
+            if self.watching:
+                self.calls.append((self.phase, name, type(x), tuple(x.shape)))
+            return self._allowing(fn, x)
+        return sanctioned
+
+    def _allowing(self, fn, *args, **kwargs):
+        self.allowed += 1
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            self.allowed -= 1
+
+    def _phase(self, name, fn):
+        def watched(*args, **kwargs):
+            self.watching, self.phase = True, name
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                self.watching = False
+        return watched
+
+    def watch(self, trainer) -> None:
+        """Guard ``trainer``'s rollouts and updates (its worlds' calls stay unguarded)."""
+        worlds = trainer.worlds
+        for name in ("step", "reset"):
+            method = getattr(worlds, name)
+            self.monkeypatch.setattr(worlds, name,
+                                     lambda *a, _m=method, **kw: self._allowing(_m, *a, **kw))
+        for name in ("_collect", "_update"):
+            self.monkeypatch.setattr(trainer, name, self._phase(name, getattr(trainer, name)))
+
+
+@pytest.fixture
+def host_copy_guard(monkeypatch):
+    """A :class:`HostCopyGuard` (undone after the test)."""
+    return HostCopyGuard(monkeypatch)

@@ -215,3 +215,129 @@ def test_cli_cohort_trains_seed_folders(tmp_path):
     assert result.exit_code == 0, result.output
     assert sorted(p.name for p in (tmp_path / "c").iterdir()) == ["seed3", "seed4"]
     assert all((tmp_path / "c" / s / "model.zip").is_file() for s in ("seed3", "seed4"))
+
+
+_TENSOR_NUMPY = torch.Tensor.numpy  # before any test patches it
+
+
+class TorchWorlds:
+    """CohortWorlds handing over torch tensors on ``device``, as the Warp worlds do."""
+
+    def __init__(self, inner):
+        self.inner, self.device = inner, torch.device("cpu")
+        self.step_actions = []
+
+    def __getattr__(self, name):
+        return getattr(self.inner, name)
+
+    def reset(self):
+        return torch.from_numpy(self.inner.reset())
+
+    def step(self, actions):
+        self.step_actions.append(type(actions))
+        obs, rewards, dones, infos = self.inner.step(_TENSOR_NUMPY(actions))
+        return torch.from_numpy(obs), torch.from_numpy(rewards), torch.from_numpy(dones), infos
+
+
+DEVICE_PATH = make_config(9, preset="fast", steps=512, checkpoint_every=10**9, seed=4) \
+    .with_overrides({"ppo.n_steps": 32, "ppo.batch_size": 64, "ppo.n_epochs": 2,
+                     "env.max_steps": 20})
+
+
+def _trainer(tmp_path, name, wrap):
+    from infantroll.env.cohort import CohortWorlds
+
+    configs = cohort_configs(DEVICE_PATH, 2)
+    dirs = member_dirs(tmp_path / name, configs)
+    for c, d in zip(configs, dirs, strict=True):
+        prepare_run(c, d)
+    worlds = CohortWorlds([c.env for c in configs], DEVICE_PATH.ppo.n_envs)
+    return CohortTrainer(configs, dirs, worlds=wrap(worlds)), dirs
+
+
+def test_the_device_path_keeps_every_tensor_on_the_worlds_device_without_host_copies(
+        tmp_path, host_copy_guard):
+    """Worlds that hand over torch tensors (the Warp path, here on the CPU): observations,
+    rewards and dones go into the policies and buffers as tensors, the only host
+    transfers are the done flags per step and the KL stop's (K,) values per minibatch,
+    and the run is the numpy path's bit for bit."""
+    from infantroll.train import cohort
+
+    plain, plain_dirs = _trainer(tmp_path, "numpy", lambda w: w)
+    assert plain.device == torch.device("cpu") and not plain._torch_worlds
+    plain.learn()
+
+    trainer, dirs = _trainer(tmp_path, "torch", TorchWorlds)
+    device = trainer.worlds.device
+    assert cohort.trainer_device(trainer.worlds) == trainer.device == device
+    host_copy_guard.watch(trainer)
+    buffers = []
+    collect = trainer._collect
+
+    def keep(*args):
+        out = collect(*args)
+        buffers.append(out)
+        return out
+
+    trainer._collect = keep
+    trainer.learn()
+
+    k, n = trainer.k, trainer.ppo.n_envs
+    rollouts = 512 // (n * 32)
+    assert len(buffers) == rollouts and set(trainer.worlds.step_actions) == {torch.Tensor}
+    for buf, obs, starts in buffers:
+        assert set(buf) == {"obs", "actions", "rewards", "starts", "values", "log_probs",
+                            "advantages", "returns"}
+        assert all(isinstance(t, torch.Tensor) and t.device == device
+                   for t in (*buf.values(), obs, starts))
+    state = [*trainer.policy.params, *trainer.adam.exp_avg, *trainer.adam.exp_avg_sq,
+             *(m.last_obs for m in trainer.members), *(m.last_starts for m in trainer.members)]
+    assert all(t.device == device for t in state)
+    flags = [c for c in host_copy_guard.calls if c[1] == "_host_flags"]
+    assert len(flags) == rollouts * 32 and all(c[0] == "_collect" and c[2] is torch.Tensor
+                                               and c[3] == (k, n) for c in flags)
+    kl = [c for c in host_copy_guard.calls if c[1] == "_host"]  # fast: ppo.target_kl = 0.4
+    assert kl and all(c[0] == "_update" and c[3] == (k,) for c in kl)
+    assert len(host_copy_guard.calls) == len(flags) + len(kl)
+
+    for ours, theirs in zip(dirs, plain_dirs, strict=True):
+        a, b = _weights(ours), _weights(theirs)
+        assert all(torch.equal(a[key], b[key]) for key in a)
+        pd.testing.assert_frame_equal(_progress(ours), _progress(theirs))
+    assert _progress(dirs[0])["episodes"].iloc[-1] >= 2 * n  # 20-step episodes: truncations
+
+
+def test_host_copy_guard_catches_a_numpy_conversion_in_the_rollout(tmp_path, host_copy_guard):
+    from infantroll.train import cohort
+
+    trainer, _ = _trainer(tmp_path, "guarded", TorchWorlds)
+    host_copy_guard.watch(trainer)
+    original = cohort.StackedPolicy.act
+
+    def act_then_numpy(self, obs, gens):
+        out = original(self, obs, gens)
+        np.asarray(out[0])  # what a stray np.* call on a tensor does
+        return out
+
+    cohort.StackedPolicy.act = act_then_numpy
+    try:
+        with pytest.raises(AssertionError, match="during the trainer's _collect"):
+            trainer.learn()
+    finally:
+        cohort.StackedPolicy.act = original
+
+
+def test_ppo_device_of_a_cohort():
+    from infantroll.train import cohort
+
+    base = COHORT[0]
+    assert "ppo.device other than cpu" in cohort_support(
+        [base.with_overrides({"ppo.device": "cuda"})])
+    warp = {"ppo.backend": "warp", "ppo.warp_device": "cuda"}
+    for device in ("cpu", "cuda"):  # the Warp device trains either way
+        assert cohort_support([base.with_overrides({**warp, "ppo.device": device})]) is None
+    reason = cohort_support([base.with_overrides({**warp, "ppo.device": "cuda:1"})])
+    assert "ppo.device='cuda:1'" in reason and "ppo.warp_device='cuda'" in reason
+    on_warp = base.with_overrides({**warp, "ppo.device": "cuda"})
+    # the SB3 objects (initial weights, saving) are built on the CPU
+    assert cohort._on_cpu(on_warp) == on_warp.with_overrides({"ppo.device": "cpu"})

@@ -1,4 +1,5 @@
-"""A tiny cohort trained on MuJoCo Warp (Warp's CPU device), end to end: plain run folders."""
+"""A tiny cohort trained on MuJoCo Warp (Warp's CPU device), end to end: plain run folders,
+the trainer's tensors on the Warp device."""
 
 import json
 
@@ -24,8 +25,38 @@ def _cohort() -> list:
     return cohort_configs(config, 2)
 
 
+def _guarded_run(configs, out, guard) -> list:
+    """``configs`` trained as one cohort by a trainer whose rollouts and updates
+    :class:`HostCopyGuard` watches; checks that its tensors live on the Warp device."""
+    from infantroll.train.cohort import CohortTrainer, member_dirs
+    from infantroll.train.run import prepare_run
+
+    dirs = member_dirs(out, configs)
+    for c, d in zip(configs, dirs, strict=True):
+        prepare_run(c, d)
+    trainer = CohortTrainer(configs, dirs, progress=False)
+    try:
+        device = trainer.worlds.device
+        assert trainer.device == device == torch.device("cpu")  # ppo.warp_device=cpu
+        guard.watch(trainer)
+        runs = trainer.learn()
+        tensors = [*trainer.policy.params, *trainer.adam.exp_avg, *trainer.adam.exp_avg_sq,
+                   *(m.last_obs for m in trainer.members)]
+        assert all(t.device == device for t in tensors)
+    finally:
+        trainer.close()
+    k, n = len(configs), configs[0].ppo.n_envs
+    steps = configs[0].total_timesteps // n
+    flags = [c for c in guard.calls if c[1] == "_host_flags"]
+    # One host transfer per control step, the Warp worlds' own done flags as a tensor.
+    assert len(flags) == steps and all(c[2] is torch.Tensor and c[3] == (k, n) for c in flags)
+    assert all(c[0] == "_update" and c[3] == (k,) for c in guard.calls if c[1] == "_host")
+    return runs
+
+
 @pytest.mark.slow
-def test_a_cohort_trains_on_warp_into_plain_run_folders_deterministically(tmp_path):
+def test_a_cohort_trains_on_warp_into_plain_run_folders_deterministically(
+        tmp_path, host_copy_guard):
     from stable_baselines3 import PPO
 
     from infantroll.rollouts.evaluate import evaluate
@@ -33,7 +64,8 @@ def test_a_cohort_trains_on_warp_into_plain_run_folders_deterministically(tmp_pa
     from infantroll.train.run import checkpoints
 
     configs = _cohort()
-    runs = train_cohort(configs, tmp_path / "a", progress=False)
+    # On the device path: observations, rewards and dones stay tensors on the Warp device
+    runs = _guarded_run(configs, tmp_path / "a", host_copy_guard)
     assert [r.name for r in runs] == ["seed7", "seed8"]
     weights = []
     for config, run in zip(configs, runs, strict=True):
@@ -49,7 +81,8 @@ def test_a_cohort_trains_on_warp_into_plain_run_folders_deterministically(tmp_pa
     assert (evaluate(runs[0], episodes=1) / "summary.json").is_file()  # CPU MuJoCo eval
     meta = json.loads((runs[0] / "meta.json").read_text())
     assert meta["status"] == "finished"
-    # Warp's CPU device is deterministic: the same cohort again gives the same weights.
+    # Warp's CPU device is deterministic: the same cohort again (through train_cohort)
+    # gives the same weights.
     again = train_cohort(configs, tmp_path / "b", progress=False)
     for first, run in zip(weights, again, strict=True):
         second = PPO.load(run / "model.zip", device="cpu").policy.state_dict()

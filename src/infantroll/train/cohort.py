@@ -26,6 +26,13 @@ rollout (actions, observations, rewards) is a plain run's bit for bit, and the w
 after an update equal its weights up to float rounding in the batched matmuls' backward
 and the gradient norm (``tests/train/test_cohort.py``; ``docs/cohort.md``).
 
+The trainer's tensors (stacked weights, Adam moments, rollout buffer, GAE, minibatches)
+live on one device, the worlds' (:func:`trainer_device`): the Warp device with
+``ppo.backend = "warp"``, whose worlds hand over observations, rewards and dones as
+torch tensors there; the CPU with CPU MuJoCo's numpy worlds, where the same code gives
+the numbers of the earlier numpy trainer bit for bit. The RNGs, the episode bookkeeping
+and every SB3 object stay on the host (:class:`CohortTrainer`).
+
 Checkpoints are plain ones: each model's ``step_<t>.zip`` is its SB3 ``PPO`` object with
 the model's weights and Adam state put back, and its state files hold its worlds, its
 generators (in the fields where a plain run keeps torch's and numpy's global states)
