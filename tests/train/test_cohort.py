@@ -223,20 +223,24 @@ _TENSOR_NUMPY = torch.Tensor.numpy  # before any test patches it
 class TorchWorlds:
     """CohortWorlds handing over torch tensors on ``device``, as the Warp worlds do."""
 
-    def __init__(self, inner):
-        self.inner, self.device = inner, torch.device("cpu")
+    def __init__(self, inner, device="cpu"):
+        self.inner, self.device = inner, torch.device(device)
         self.step_actions = []
 
     def __getattr__(self, name):
         return getattr(self.inner, name)
 
+    def _out(self, array):
+        return torch.from_numpy(array).to(self.device)
+
     def reset(self):
-        return torch.from_numpy(self.inner.reset())
+        return self._out(self.inner.reset())
 
     def step(self, actions):
+        assert actions.device == self.device
         self.step_actions.append(type(actions))
-        obs, rewards, dones, infos = self.inner.step(_TENSOR_NUMPY(actions))
-        return torch.from_numpy(obs), torch.from_numpy(rewards), torch.from_numpy(dones), infos
+        obs, rewards, dones, infos = self.inner.step(_TENSOR_NUMPY(actions.cpu()))
+        return self._out(obs), self._out(rewards), self._out(dones), infos
 
 
 DEVICE_PATH = make_config(9, preset="fast", steps=512, checkpoint_every=10**9, seed=4) \
@@ -341,3 +345,22 @@ def test_ppo_device_of_a_cohort():
     on_warp = base.with_overrides({**warp, "ppo.device": "cuda"})
     # the SB3 objects (initial weights, saving) are built on the CPU
     assert cohort._on_cpu(on_warp) == on_warp.with_overrides({"ppo.device": "cpu"})
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
+def test_the_device_path_on_cuda(tmp_path, host_copy_guard):
+    """On a GPU: CPU MuJoCo's worlds handing over CUDA tensors; the trainer runs there,
+    with no other host copies, into run folders SB3 loads on the CPU."""
+    from stable_baselines3 import PPO
+
+    trainer, dirs = _trainer(tmp_path, "cuda", lambda w: TorchWorlds(w, "cuda"))
+    assert trainer.device.type == "cuda"
+    host_copy_guard.watch(trainer)
+    trainer.learn()
+    assert all(t.device == trainer.device for t in (*trainer.policy.params,
+                                                     *trainer.adam.exp_avg_sq))
+    assert {c[1] for c in host_copy_guard.calls} == {"_host_flags", "_host"}
+    for d in dirs:
+        model = PPO.load(d / "model.zip", device="cpu")
+        assert model.num_timesteps == 512
+        assert all(torch.isfinite(v).all() for v in model.policy.state_dict().values())

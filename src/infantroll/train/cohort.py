@@ -221,8 +221,11 @@ class StackedPolicy:
 
     def _values_exact(self, latent_vf: torch.Tensor) -> torch.Tensor:
         # Per model, as F.linear computes it for any batch size (bmm matches it only for
-        # batches of 8 and more).
+        # batches of 8 and more). That matters only on the CPU, whose kernels SB3's
+        # numbers are; elsewhere one batched product instead of K kernel launches.
         w, b = self._value
+        if self.params[w].device.type != "cpu":
+            return _linear(latent_vf, self.params[w], self.params[b])[..., 0]
         return torch.stack([torch.nn.functional.linear(latent_vf[k], self.params[w][k],
                                                        self.params[b][k])[:, 0]
                             for k in range(self.num_models)])
