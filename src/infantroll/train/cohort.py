@@ -127,7 +127,7 @@ def _on_cpu(config: TrainConfig) -> TrainConfig:
 
 # -- the K networks as stacked tensors --------------------------------------------------
 def _host(x: torch.Tensor) -> np.ndarray:
-    """A numpy copy of a trainer tensor, for what lives on the host (state files, SB3).
+    """A numpy copy of a trainer tensor for the host (state files, SB3, the KL stop).
 
     A fresh array on every device (on the CPU ``.numpy()`` alone would share memory).
     """
@@ -137,7 +137,7 @@ def _host(x: torch.Tensor) -> np.ndarray:
 def _host_flags(x: Any) -> np.ndarray:
     """The worlds' done flags ``(K, N)`` on the host: episode bookkeeping needs them there.
 
-    This is the one host transfer of a control step on the device path: the metrics
+    This is the one device-to-host copy of a control step on the device path: the metrics
     callback and the timeout bootstrap loop over the worlds whose episodes ended.
     """
     if isinstance(x, torch.Tensor):
