@@ -172,7 +172,7 @@ def test_unsupported_setting_fails_in_one_line() -> None:
 def test_finished_episodes_auto_reset_as_rollenv() -> None:
     """SB3 auto-reset: terminal observation and episode stats in infos, new start in obs."""
     configs = [RollConfig(body_age=a, max_steps=5) for a in AGES]
-    worlds = WarpWorlds(configs, 1, device="cpu", reset_threads=2)  # accepted, no threads
+    worlds = WarpWorlds(configs, 1, device="cpu")
     envs = [RollEnv(**c.to_dict()) for c in configs]
     worlds.seed([3, 4])
     worlds.reset()

@@ -199,12 +199,10 @@ class WarpWorlds:
 
     ``configs`` holds one :class:`RollConfig` per model; world ``i`` of model ``k`` is
     seeded ``seeds[k] + i`` at the first :meth:`reset` after :meth:`seed`.
-    ``reset_threads`` is accepted (and checked) for callers written when resets ran on a
-    pool of host threads; resets now run on the device and use no host threads.
     """
 
-    def __init__(self, configs: Sequence[RollConfig], n_envs: int, device: str = "cuda", *,
-                 reset_threads: int | None = None) -> None:
+    def __init__(self, configs: Sequence[RollConfig], n_envs: int, device: str = "cuda"
+                 ) -> None:
         wp, mjw = _warp()
         if not configs:
             raise ValueError("WarpWorlds needs at least one model's RollConfig")
@@ -231,8 +229,6 @@ class WarpWorlds:
         #: Model k's (body index, slot among that body's models).
         self._where = {k: (b, body.members.index(k)) for b, body in enumerate(self._bodies)
                        for k in body.members}
-        if reset_threads is not None and int(reset_threads) < 1:
-            raise ValueError(f"reset_threads={reset_threads!r} is not allowed; expected >= 1")
         first = self._bodies[0]
         self.nu = first.model.nu
         self.obs_dim = first.reader.size

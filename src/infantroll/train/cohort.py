@@ -515,8 +515,7 @@ class CohortTrainer:
         if worlds is None and self.ppo.backend == "warp":
             from infantroll.env.warp import WarpWorlds
 
-            worlds = WarpWorlds([c.env for c in self.configs], n, device=self.ppo.warp_device,
-                                reset_threads=threads)
+            worlds = WarpWorlds([c.env for c in self.configs], n, device=self.ppo.warp_device)
         self.worlds = worlds if worlds is not None else CohortWorlds(
             [c.env for c in self.configs], n, threads=threads)
         self.device = trainer_device(self.worlds)
