@@ -13,9 +13,9 @@
 
 3. With ``--learning`` (after the rest; minutes more): a cohort of 16 ``paper`` seeds
    (0-15) at 9 months trained to 1e6 timesteps on the GPU into ``--runs``, then
-   ``bench/learning.py`` on them; compare its per-seed first-70 % steps and misses with
-   docs/learning.md's CPU ``paper`` seeds (``--reference-runs`` adds CPU run folders to
-   the same table, for its sign, log-rank and Fisher tests).
+   ``bench/learning.py`` on them, with docs/learning.md's 34 CPU ``paper`` seeds as the
+   reference (``bench/learning_paper_reference.csv``) for its sign, log-rank and Fisher
+   tests (``--reference-runs`` adds CPU run folders to the same table).
 
 Needs the ``gpu`` extra and the cohort trainer (``infantroll train --cohort K``); without
 the latter only part 1 runs, and the table says so.
@@ -130,7 +130,8 @@ def learning(device: str, runs: Path, reference: list[Path]) -> None:
         return
     print(f"== learning: 16 paper seeds trained in {time.perf_counter() - start:.0f} s ==")
     folders = sorted(runs.glob("seed*")) + list(reference)
-    subprocess.run([sys.executable, "bench/learning.py", *map(str, folders)], cwd=ROOT,
+    subprocess.run([sys.executable, "bench/learning.py", *map(str, folders),
+                    "--reference-csv", "bench/learning_paper_reference.csv"], cwd=ROOT,
                    check=False)
 
 
