@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -61,6 +62,7 @@ class SampledPolicy:
         self._generator = torch.Generator(device="cpu")
         space = policy.action_space  # type: ignore[attr-defined]
         self._low, self._high, self._shape = space.low, space.high, space.shape
+        self._mean = mean_action(policy)
 
     def reseed(self, seed: int) -> None:
         """Restart the action noise from ``seed``."""
@@ -72,11 +74,42 @@ class SampledPolicy:
 
         policy = self._policy
         with torch.no_grad():
-            tensor, _ = policy.obs_to_tensor(obs)  # type: ignore[attr-defined]
-            dist = policy.get_distribution(tensor).distribution  # type: ignore[attr-defined]
-            noise = torch.randn(dist.mean.shape, generator=self._generator)
-            action = (dist.mean + dist.stddev * noise).cpu().numpy().reshape(self._shape)
+            if self._mean is not None:
+                mean = self._mean(obs)
+                # DiagGaussianDistribution's scale: ones_like(mean) * exp(log_std)
+                std = torch.ones_like(mean) * policy.log_std.exp()  # type: ignore[attr-defined]
+            else:
+                tensor, _ = policy.obs_to_tensor(obs)  # type: ignore[attr-defined]
+                dist = policy.get_distribution(tensor).distribution  # type: ignore[attr-defined]
+                mean, std = dist.mean, dist.stddev
+            noise = torch.randn(mean.shape, generator=self._generator)
+            action = (mean + std * noise).cpu().numpy().reshape(self._shape)
         return np.clip(action, self._low, self._high)
+
+
+def mean_action(policy: Any) -> Callable[[np.ndarray], Any] | None:
+    """``obs -> mean action`` (a (1, nu) tensor) by the modules SB3's ``predict`` runs.
+
+    The same layers on the same (1, obs) float32 tensor, so the same bits as
+    ``predict(obs, deterministic=True)`` before its clipping, without its per-call
+    checks, value head and distribution object (about a third of the time per step).
+    None for a policy whose mean is not the plain Gaussian's (gSDE, squashed output):
+    those go through SB3's own calls.
+    """
+    import torch
+    from stable_baselines3.common.distributions import DiagGaussianDistribution
+
+    if not isinstance(getattr(policy, "action_dist", None), DiagGaussianDistribution) \
+            or getattr(policy, "squash_output", True):
+        return None
+    size = int(np.prod(policy.observation_space.shape))
+
+    def mean(obs: np.ndarray) -> Any:
+        x = torch.as_tensor(obs, dtype=torch.float32).reshape(1, size)
+        features = policy.extract_features(x, policy.pi_features_extractor)
+        return policy.action_net(policy.mlp_extractor.forward_actor(features))
+
+    return mean
 
 
 def load_policy(run_dir: Path, model_path: Path | None = None,
@@ -105,10 +138,21 @@ def load_policy(run_dir: Path, model_path: Path | None = None,
                                  Path(model_path) if model_path else run_dir / MODEL_FILE)
     if actions == "sampled":
         return SampledPolicy(policy)
+    mean = mean_action(policy)
+    if mean is None:
+        def predict(obs: np.ndarray) -> np.ndarray:
+            action, _ = policy.predict(obs, deterministic=True)
+            return action
+
+        return predict
+    import torch
+
+    space = policy.action_space
 
     def act(obs: np.ndarray) -> np.ndarray:
-        action, _ = policy.predict(obs, deterministic=True)
-        return action
+        with torch.no_grad():
+            action = mean(obs).numpy().reshape(space.shape)
+        return np.clip(action, space.low, space.high)  # as predict clips a Box action
 
     return act
 
