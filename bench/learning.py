@@ -3,8 +3,9 @@
 For each run folder: training success (mean over the last 100 episodes, ``progress.csv``
 ``recent_success``) and episode rho_max at every 100k timesteps, the first timestep at
 which training success reaches ``--threshold`` (0.7), timesteps (``meta.json``), wall
-time and timesteps/s, and the deterministic success of ``infantroll evaluate RUN`` (40
-episodes, seeds 1000-1039) where it has been run. Wall time is the sum over the run's
+time and timesteps/s, and the deterministic success of ``infantroll evaluate RUN`` at the
+trained embodiment (40 episodes, seeds 1000-1039, or as many as were run there) where it
+has been run. Wall time is the sum over the run's
 sessions (``progress.csv``'s ``wall_s`` restarts at each resume, and ends at the last
 saved row), so a resumed run counts whole.
 
@@ -52,6 +53,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from infantroll.rollouts.records import embodiment_name
 from infantroll.train import TrainConfig, load_config
 from infantroll.train.config import ppo_preset
 from infantroll.train.progress import first_reaching
@@ -74,11 +76,13 @@ def total_wall(progress: pd.DataFrame) -> float:
     return float(session_ends.sum())
 
 
-def _eval(run: Path) -> str:
-    summaries = sorted(run.glob("eval/*/summary.json"))
-    if not summaries:
+def _eval(run: Path, config: TrainConfig) -> str:
+    """Deterministic evaluation at the trained embodiment (not another one of a grid)."""
+    name = embodiment_name(config.env.body_age, config.env.resolved_actuation_age)
+    path = run / "eval" / name / "summary.json"
+    if not path.is_file():
         return "-"
-    summary = json.loads(summaries[0].read_text())
+    summary = json.loads(path.read_text())
     rolled = summary.get("rolled", summary.get("successes"))
     if rolled is None and "success_rate" in summary:
         rolled = round(summary["success_rate"] * summary["episodes"])
@@ -279,9 +283,9 @@ def main() -> None:
         steps = int(meta.get("timesteps", progress["timesteps"].iloc[-1]))
         rate = f"{steps / wall:.0f}" if wall else "-"
         label = f"{setting(config, cohort)} seed {config.seed} ({path.name})"
+        reached = first if first is not None else "not yet"
         print(f"| {label} | " + " | ".join(_at(progress, m) for m in MARKS)
-              + f" | {first if first is not None else 'not yet'} | {_eval(path)} | {steps} |"
-              f" {wall:.0f} | {rate} |")
+              + f" | {reached} | {_eval(path, config)} | {steps} | {wall:.0f} | {rate} |")
     reference_rows = read_reference(args.reference_csv) if args.reference_csv else None
     summary(runs, args.threshold, args.reference, reference_rows)
 

@@ -83,3 +83,16 @@ def test_a_cohort_run_is_its_own_setting(capsys):
     out = capsys.readouterr().out
     assert "| paper (cohort) | 0: 200k |" in out and "| paper | 0: 150k |" in out
     assert "paper (cohort): no later than paper on 0 of 1 shared seeds; later on seeds [0]" in out
+
+
+def test_eval_is_read_at_the_trained_embodiment_not_the_first_of_a_grid(tmp_path):
+    import json
+
+    from infantroll.train import TrainConfig
+
+    for name, rolled in (("body1_act1", 0), ("body9_act9", 38)):
+        (tmp_path / "eval" / name).mkdir(parents=True)
+        (tmp_path / "eval" / name / "summary.json").write_text(
+            json.dumps({"rolled": rolled, "episodes": 40}))
+    assert learning._eval(tmp_path, TrainConfig()) == "38/40"
+    assert learning._eval(tmp_path / "none", TrainConfig()) == "-"

@@ -24,6 +24,8 @@ def test_jobs_are_grouped_into_cohorts_and_finish(tmp_path):
     out = io.StringIO()
     run_experiment(spec, exp, backend="inline", console=Console(file=out, width=200), cohort=4)
     assert "2 jobs in 1 cohorts (sizes [2]), 0 trained alone" in out.getvalue()
+    # the progress count covers the members too (the leader is job 1 of 2)
+    assert "[1/2] done" in out.getvalue() and "[2/2] done" in out.getvalue()
     tables = load_tables(exp)
     assert set(tables["runs"]["status"]) == {"done"} and len(tables["runs"]) == 2
     for run in tables["runs"]["run"]:

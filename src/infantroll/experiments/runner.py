@@ -363,18 +363,19 @@ def run_experiment(spec: str | Path | ExperimentSpec, out: str | Path, *,
                 workers = plan.workers
             runner = make_backend(backend, address=address, workers=workers,
                                   blas_threads=plan.blas_threads)
+            queue = todo
             if cohort:
                 from infantroll.experiments.cohorts import plan_cohorts
 
                 grouped = plan_cohorts(todo, cohort)
                 console.print(grouped.describe(), highlight=False, markup=False,
                               soft_wrap=True)
-                todo = grouped.first  # members are queued when their leader ends
+                queue = grouped.first  # members are queued when their leader ends
             try:
                 with ProgressView(len(jobs), len(jobs) - len(todo), console=console,
                                   live=live) as view:
                     hook = _results_hook(spec, results_dir, console)
-                    schedule(todo, runner, retries=spec.retries, view=view, on_done=hook)
+                    schedule(queue, runner, retries=spec.retries, view=view, on_done=hook)
             finally:
                 runner.close()
         aggregate(spec, exp_dir, jobs)
