@@ -56,3 +56,14 @@ def test_study_cost_projects_measured_jobs_onto_cores():
     assert "3 of 4 planned runs" in cost.describe()
     with pytest.raises(ValueError, match="cores=0"):
         cost.projected_wall_s(0)
+
+
+def test_a_cohorts_shared_training_session_is_counted_once():
+    # Both members of a cohort of 2 record the cohort's 1000 s session; a plain run its own.
+    jobs = pd.DataFrame({"run": ["a", "b", "c"], "condition": ["x", "x", "y"],
+                         "status": ["done"] * 3, "total_s": [1100.0, 60.0, 500.0],
+                         "wall_s": [1000.0, 1000.0, 400.0], "cpu_s": [900.0, 900.0, 380.0],
+                         "trainer": ["cohort of 2", "cohort of 2", "plain"]})
+    cost = study_cost(jobs)
+    assert cost.train_wall_s == 1400.0 and cost.train_cpu_s == 1280.0
+    assert cost.job_s == 1660.0  # job time is each job's own

@@ -80,6 +80,21 @@ def test_model_bootstrap_resamples_models():
     assert bootstrap_models(1, lambda idx: 2.0) == (2.0, 2.0)
 
 
+def test_model_bootstrap_leaves_out_resamples_without_data():
+    # Only models 0 and 1 have data (values 1 and 3): a resample of the other six alone
+    # has none. The interval is then the one of the resamples with data, inside [1, 3].
+    data = [np.array([1.0]), np.array([3.0])] + [np.array([])] * 6
+
+    def pooled_mean(idx):
+        chosen = [data[i] for i in idx if len(data[i])]
+        return float(np.concatenate(chosen).mean()) if chosen else float("nan")
+
+    low, high = bootstrap_models(len(data), pooled_mean)
+    assert 1.0 <= low < 2.0 < high <= 3.0
+    # A statistic with no data in most resamples: no interval.
+    assert all(np.isnan(bootstrap_models(30, lambda idx: 1.0 if idx[0] == 0 else np.nan)))
+
+
 def test_the_document_regenerates_from_a_results_folder(synthetic_exp, tmp_path):
     out = tmp_path / "reproduction.md"
     md = write_reproduction(synthetic_exp, out).read_text()

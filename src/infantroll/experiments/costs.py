@@ -11,6 +11,7 @@ from __future__ import annotations
 import heapq
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 
@@ -182,7 +183,9 @@ class StudyCost:
         finished runs: core-seconds, since each job runs on one core.
     train_wall_s, train_cpu_s : float
         Summed wall and CPU time of the finished runs' last training session
-        (``meta.json``: ``wall_s_last_session``, ``cpu_s_last_session``).
+        (``meta.json``: ``wall_s_last_session``, ``cpu_s_last_session``); a cohort's
+        session is shared by its members, so each counts its share (``trainer``
+        ``cohort of K``: a K-th).
     job_seconds : tuple of float
         Job wall time of every planned run: measured where finished, else the mean of
         the finished runs of its condition (or of all finished runs).
@@ -212,7 +215,8 @@ class StudyCost:
                 f"{self.job_s / 3600:.1f} core-hours of job time (training, evaluation and "
                 f"analysis, every attempt); their last training sessions took "
                 f"{self.train_wall_s / 3600:.1f} h wall and {self.train_cpu_s / 3600:.1f} h "
-                f"CPU time ({util:.2f} CPU per wall second). All {self.planned} planned "
+                f"CPU time ({util:.2f} CPU per wall second; a cohort's time divided among "
+                "its members). All {self.planned} planned "
                 f"runs need about {sum(self.job_seconds) / 3600:.1f} core-hours (runs not "
                 "yet finished at the mean of their condition); projected wall times below "
                 "pack them longest first, one job per core (a Ray cluster of N machines "
@@ -235,9 +239,14 @@ def study_cost(jobs: pd.DataFrame) -> StudyCost:
                     else float(by_condition.get(r.condition, mean_all))
                     for r in jobs.itertuples())
 
-    def total(col: str) -> float:
-        return float(done[col].fillna(0).sum()) if col in done else 0.0
+    # Every member of a cohort records the cohort's session: each counts a K-th of it.
+    trainer = done["trainer"] if "trainer" in done else pd.Series("", index=done.index)
+    size = trainer.fillna("").astype(str).str.extract(r"cohort of (\d+)")[0]
+    share = 1.0 / size.astype(float).fillna(1.0)
+
+    def total(col: str, weight: Any = 1.0) -> float:
+        return float((done[col].fillna(0) * weight).sum()) if col in done else 0.0
 
     return StudyCost(runs=len(done), planned=len(jobs), job_s=total("total_s"),
-                     train_wall_s=total("wall_s"), train_cpu_s=total("cpu_s"),
+                     train_wall_s=total("wall_s", share), train_cpu_s=total("cpu_s", share),
                      job_seconds=seconds)

@@ -15,6 +15,7 @@ the answer would move with other seeds). The qualitative claims of
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -89,7 +90,10 @@ def bootstrap_models(n_models: int, statistic: Callable[[np.ndarray], float], *,
 
     ``statistic`` gets an integer array of model indices (with repeats) and pools those
     models' data. Fewer than two models, or a statistic that does not vary: the
-    interval is that value (or NaN).
+    interval is that value (or NaN). A resample whose models have no data at all (the
+    statistic is NaN, e.g. a pattern that only some models ever show) is left out:
+    the interval is then conditional on a resample having data, and NaN when fewer
+    than half of the resamples have any.
     """
     if n_models < 2:
         value = statistic(np.arange(n_models)) if n_models else np.nan
@@ -98,10 +102,18 @@ def bootstrap_models(n_models: int, statistic: Callable[[np.ndarray], float], *,
     def stat(idx: np.ndarray) -> float:
         return float(statistic(np.asarray(idx, dtype=int)))
 
-    res = stats.bootstrap((np.arange(n_models),), stat, vectorized=False, paired=False,
-                          n_resamples=n_resamples, confidence_level=confidence,
-                          method="percentile", rng=np.random.default_rng(seed))
-    return (float(res.confidence_interval.low), float(res.confidence_interval.high))
+    with warnings.catch_warnings():  # a constant or partly-NaN distribution is handled below
+        warnings.simplefilter("ignore")
+        res = stats.bootstrap((np.arange(n_models),), stat, vectorized=False, paired=False,
+                              n_resamples=n_resamples, confidence_level=confidence,
+                              method="percentile", rng=np.random.default_rng(seed))
+    values = np.asarray(res.bootstrap_distribution, dtype=float)
+    finite = values[np.isfinite(values)]
+    if finite.size < values.size / 2:
+        return (np.nan, np.nan)
+    tail = 50.0 * (1.0 - confidence)
+    low, high = np.percentile(finite, [tail, 100.0 - tail])
+    return (float(low), float(high))
 
 
 def pooled_statistic(values: Sequence[np.ndarray],
@@ -345,7 +357,8 @@ def jsd_rows(tables: Tables, assignment: str = "corrected") -> list[Row]:
                     f"{value:.3f} nats = {value / np.log(2):.3f} bits ({len(models)} models, "
                     f"{n_rolls} rolls)",
                     f"{low:.3f}-{high:.3f} nats = {low / np.log(2):.3f}-"
-                    f"{high / np.log(2):.3f} bits", verdict))
+                    f"{high / np.log(2):.3f} bits" if np.isfinite(low) else
+                    "not computable (too few models with such rolls)", verdict))
     return out
 
 
@@ -519,7 +532,8 @@ def reproduction_document(spec: ExperimentSpec, tables: Tables, *,
     _overview(doc, spec, tables, source, command)
     doc.add(Heading("Findings with 95 % intervals"),
             Paragraph("Intervals: Wilson for shares of models; percentile bootstrap over "
-                      f"models ({N_RESAMPLES} resamples) for medians, means, JSDs and the "
+                      f"models ({N_RESAMPLES} resamples; one whose models have no data for "
+                      "the statistic is left out) for medians, means, JSDs and the "
                       "grid statistic. JSDs are in nats (the authors' natural log, so the "
                       f"paper's {PAPER_JSD_LIMIT_NATS} applies) and bits; K16 movement rows "
                       "in the corrected assignment. Durations: successful episodes of the "
