@@ -258,3 +258,28 @@ def test_an_experiment_folder_without_results_gets_them_from_its_run_folders(tin
     assert results_of(copy) == (copy / "results").resolve()
     assert ((copy / "results" / "runs.csv").read_text()
             == (exp / "results" / "runs.csv").read_text())
+
+
+@pytest.mark.slow  # trains and evaluates two tiny runs (the fixture)
+def test_a_new_experiment_folder_does_not_rerun_what_its_results_folder_holds(tiny_study,
+                                                                             tmp_path):
+    # Another machine, or a sitting whose run folders are gone: only the results remain.
+    import io
+    import json
+
+    exp, _ = tiny_study
+    results = tmp_path / "results"
+    shutil.copytree(exp / "results", results)
+    shutil.rmtree(results / "runs" / "age9_seed0")  # this one is to run again
+    spec = spec_from_dict(tiny_values(evaluation={**TINY_EVALUATION, "actions": "both",
+                                                  "pattern_ages": [9]}))
+    out = io.StringIO()
+    new = run_experiment(spec, tmp_path / "exp", backend="inline", results=results,
+                         console=Console(file=out, width=300))
+    assert "2 jobs, 1 already done (1 of them only in" in out.getvalue()
+    assert "1 to run" in out.getvalue()
+    assert not (new / "runs" / "age3_seed0").exists() and (new / "runs" / "age9_seed0").is_dir()
+    status = json.loads((new / "status.json").read_text())
+    assert status["in_results_only"] == ["age3_seed0"] and status["not_done"] == []
+    runs = pd.read_csv(results / "runs.csv")
+    assert set(runs["status"]) == {"done"} and len(runs) == 2

@@ -290,6 +290,17 @@ def is_exported(job: Job, results: Path) -> bool:
             and meta.get("finished") == read_state(job).get("finished"))
 
 
+def in_results(job: Job, results: Path) -> bool:
+    """True if ``results`` holds a finished run of ``job``'s definition (same fingerprint).
+
+    Such a job need not run again in this experiment folder, even if its run folder is
+    gone (another machine, an earlier sitting): its compact results are what a study
+    keeps (``run.json`` is written last, so a run folder with it is whole).
+    """
+    meta = _read_json(results / RUNS_DIR / job.job_id / RUN_FILE)
+    return bool(meta) and meta.get("fingerprint") == job.fingerprint()
+
+
 def split_episodes(episodes: pd.DataFrame, body_age: float,
                    actuation_age: float) -> tuple[pd.DataFrame, pd.DataFrame]:
     """A run's episodes as (trained embodiment, every column; others, outcome columns).

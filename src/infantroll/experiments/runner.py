@@ -45,6 +45,7 @@ from infantroll.experiments.results import (
     ResultsMismatch,
     claim_results,
     export_run,
+    in_results,
     link_results,
     spec_differences,
     sync_results,
@@ -250,13 +251,17 @@ def _failures(jobs: Sequence[Job]) -> dict[str, str]:
 
 
 def write_status(exp_dir: Path, spec: ExperimentSpec, jobs: Sequence[Job],
-                 results: Path | None = None) -> dict[str, Any]:
-    """Write ``status.json``: counts and every failure with its error."""
+                 results: Path | None = None, kept: Sequence[str] = ()) -> dict[str, Any]:
+    """Write ``status.json``: counts and every failure with its error.
+
+    ``kept`` are jobs done only in the results folder (their run folders are elsewhere).
+    """
     done = [j.job_id for j in jobs if is_done(j)]
     failures = _failures(jobs)
     status = {
         "name": spec.name, "jobs": len(jobs), "done": len(done), "failed": len(failures),
-        "not_done": sorted({j.job_id for j in jobs} - set(done) - set(failures)),
+        "in_results_only": sorted(kept),
+        "not_done": sorted({j.job_id for j in jobs} - set(done) - set(failures) - set(kept)),
         "failures": [{"job": k, "error": v, "state": f"{JOBS_DIR}/{k}.json"}
                      for k, v in sorted(failures.items())],
         "tables": "tables/",
@@ -350,10 +355,13 @@ def run_experiment(spec: str | Path | ExperimentSpec, out: str | Path, *,
     claim_results(results_dir, spec)
     jobs = expand_jobs(spec, exp_dir)
     with runner_lock(exp_dir):
-        todo = [j for j in jobs if not is_done(j)]
+        # A job is done here, or in the results folder (from another machine or sitting).
+        kept = {j.job_id for j in jobs if not is_done(j) and in_results(j, results_dir)}
+        todo = [j for j in jobs if not is_done(j) and j.job_id not in kept]
         check_no_orphans(todo)
         console.print(f"experiment {spec.name!r}: {len(jobs)} jobs, {len(jobs) - len(todo)} "
-                      f"already done, {len(todo)} to run ({backend} backend) -> {exp_dir}",
+                      f"already done ({len(kept)} of them only in {results_dir}), "
+                      f"{len(todo)} to run ({backend} backend) -> {exp_dir}",
                       highlight=False, markup=False, soft_wrap=True)
         if todo:
             plan = plan_resources(len(todo), workers)
@@ -380,7 +388,7 @@ def run_experiment(spec: str | Path | ExperimentSpec, out: str | Path, *,
                 runner.close()
         aggregate(spec, exp_dir, jobs)
         sync_results(spec, jobs, results_dir, [j.job_id for j in jobs if is_done(j)])
-        status = write_status(exp_dir, spec, jobs, results_dir)
+        status = write_status(exp_dir, spec, jobs, results_dir, sorted(kept))
     failures = {f["job"]: f["error"] for f in status["failures"]}
     if failures:
         _print_failures(console, failures, exp_dir)
