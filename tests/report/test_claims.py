@@ -74,3 +74,18 @@ def test_a_direction_claim_without_contrast_says_so(tables):
         == NO_CONTRAST
     assert found["lr 3e-4 gives the best balance of training speed and end performance"] \
         .verdict == NO_CONTRAST
+
+
+def test_pattern_claims_name_the_action_mode_of_their_episodes(tables):
+    from infantroll.report.claims import pattern_actions
+
+    mode = pattern_actions(tables)
+    assert mode in ("deterministic", "sampled")
+    for f in findings(tables):
+        if f.figure in ("4", "5", "6a") and f.verdict != NO_DATA:
+            assert f.ours.endswith(f"{mode} actions)"), f
+    sampled = dict(tables)
+    ep = tables["episodes"].copy()
+    ep["actions"] = "sampled"
+    sampled["episodes"] = ep
+    assert pattern_actions(sampled) == "sampled"

@@ -199,6 +199,20 @@ def body_size_matters_little(tables: Tables) -> Finding:
                    "successful models", verdict)
 
 
+def pattern_actions(tables: Tables) -> str:
+    """How the pattern episodes chose actions (``sampled``, ``deterministic``; both if mixed).
+
+    The patterns, JSDs and unique-pattern counts are read from these episodes only
+    (``evaluation.actions``; "both" analyses the sampled ones), so every claim on them
+    names the mode.
+    """
+    ep = tables["episodes"]
+    if "actions" not in ep or "pattern_set" not in ep:
+        return "deterministic"
+    modes = sorted(set(ep.loc[ep["pattern_set"].astype(bool), "actions"].dropna()))
+    return " and ".join(modes) or "deterministic"
+
+
 def jsd_below(tables: Tables) -> Finding:
     """Fig. 4: every JSD between MIMo and real infants is below 0.3."""
     rows = matched_jsd(tables)
@@ -216,7 +230,8 @@ def jsd_below(tables: Tables) -> Finding:
         if assignment == "corrected" or verdict == NO_DATA:
             verdict = ("consistent" if worst["jsd_nats"] < PAPER_JSD_LIMIT_NATS
                        else "not reproduced")
-    return Finding("4", claim, paper, "; ".join(parts), verdict)
+    return Finding("4", claim, paper,
+                   "; ".join(parts) + f" ({pattern_actions(tables)} actions)", verdict)
 
 
 def matched_jsd(tables: Tables) -> pd.DataFrame:
@@ -255,7 +270,8 @@ def few_single_pattern(tables: Tables) -> Finding:
     combined = (rows["n_unique_patterns"] == 1).mean()
     return Finding("5", claim, "< 20 %",
                    f"movement {pct(movement)}, support+movement {pct(combined)} of "
-                   f"{len(rows)} models", "consistent" if movement < 0.2 else "not reproduced")
+                   f"{len(rows)} models ({pattern_actions(tables)} actions)",
+                   "consistent" if movement < 0.2 else "not reproduced")
 
 
 def single_model_varies(tables: Tables) -> Finding:
@@ -271,7 +287,7 @@ def single_model_varies(tables: Tables) -> Finding:
     support, movement = int(n.get("support", 0)), int(n.get("movement", 0))
     return Finding("6a", claim, "yes (1000 episodes)",
                    f"{support} support, {movement} movement patterns "
-                   f"({rows['group'].iloc[0]})",
+                   f"({rows['group'].iloc[0]}, {pattern_actions(tables)} actions)",
                    "consistent" if support > 1 and movement > 1 else "not reproduced")
 
 

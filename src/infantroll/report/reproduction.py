@@ -29,7 +29,7 @@ from infantroll.experiments.costs import StudyCost, study_cost
 from infantroll.experiments.spec import ExperimentSpec
 from infantroll.figures.paper import infant_groups
 from infantroll.figures.statistics import paper_task
-from infantroll.report.claims import PAPER_JSD_LIMIT_NATS, findings
+from infantroll.report.claims import PAPER_JSD_LIMIT_NATS, findings, pattern_actions
 from infantroll.report.document import Bullets, Document, Heading, Paragraph
 from infantroll.report.study import preset_caveat
 
@@ -386,7 +386,8 @@ def unique_pattern_rows(tables: Tables) -> list[Row]:
                    "not reproduced" if low >= PAPER_ONE_PATTERN else
                    "consistent (interval reaches 20 %)" if k / n < PAPER_ONE_PATTERN
                    else "undecided")
-        rows.append(Row(f"models with exactly one unique {kind} pattern (6 and 9 mo)",
+        rows.append(Row(f"models with exactly one unique {kind} pattern (6 and 9 mo, "
+                        f"{pattern_actions(tables)} actions)",
                         "fewer than 20 % of models",
                         f"{k}/{n} ({_pct(k / n)}); models by number of patterns: "
                         + ", ".join(f"{i}: {c}" for i, c in counts.items()),
