@@ -67,3 +67,4 @@ def test_a_cohorts_shared_training_session_is_counted_once():
     cost = study_cost(jobs)
     assert cost.train_wall_s == 1400.0 and cost.train_cpu_s == 1280.0
     assert cost.job_s == 1660.0  # job time is each job's own
+    assert "All 3 planned runs need about" in cost.describe()

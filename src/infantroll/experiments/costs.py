@@ -216,7 +216,7 @@ class StudyCost:
                 f"analysis, every attempt); their last training sessions took "
                 f"{self.train_wall_s / 3600:.1f} h wall and {self.train_cpu_s / 3600:.1f} h "
                 f"CPU time ({util:.2f} CPU per wall second; a cohort's time divided among "
-                "its members). All {self.planned} planned "
+                f"its members). All {self.planned} planned "
                 f"runs need about {sum(self.job_seconds) / 3600:.1f} core-hours (runs not "
                 "yet finished at the mean of their condition); projected wall times below "
                 "pack them longest first, one job per core (a Ray cluster of N machines "

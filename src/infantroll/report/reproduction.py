@@ -506,6 +506,9 @@ def _overview(doc: Document, spec: ExperimentSpec, tables: Tables, source: str,
         doc.add(Paragraph("Trainer: " + ", ".join(
             f"{n} model{'s' if n != 1 else ''} as {'plain runs' if t == 'plain' else t}"
             for t, n in made.items()) + " (each run's meta.json records it)."
+            + (" How cohort-trained `paper` models learn against plain runs: "
+               "docs/cohort.md (the learning check)."
+               if any(str(t).startswith("cohort") for t in made.index) else "")
             if not made.empty else "Trainer: no finished runs yet."))
     caveat = preset_caveat({c.preset for c in spec.all_conditions()})
     doc.add(Paragraph(caveat or "Trained with the paper's own PPO settings (preset "
