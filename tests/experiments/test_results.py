@@ -283,3 +283,19 @@ def test_a_new_experiment_folder_does_not_rerun_what_its_results_folder_holds(ti
     assert status["in_results_only"] == ["age3_seed0"] and status["not_done"] == []
     runs = pd.read_csv(results / "runs.csv")
     assert set(runs["status"]) == {"done"} and len(runs) == 2
+
+
+def test_a_results_folder_in_the_repository_is_not_ignored_by_git():
+    # The root .gitignore keeps run folders (runs/) out; a study's results keep theirs.
+    import subprocess
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    if not (root / ".git").exists():
+        pytest.skip("not a git checkout")
+    for path in ("results/reproduction/runs/age9_seed0/run.json",
+                 "results/other/runs.csv"):
+        ignored = subprocess.run(["git", "check-ignore", "-q", path], cwd=root, check=False)
+        assert ignored.returncode == 1, f"{path} is ignored by git"
+    assert subprocess.run(["git", "check-ignore", "-q", "runs/x/model.zip"], cwd=root,
+                          check=False).returncode == 0
