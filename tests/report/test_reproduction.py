@@ -100,7 +100,8 @@ def test_the_document_regenerates_from_a_results_folder(synthetic_exp, tmp_path)
     md = write_reproduction(synthetic_exp, out).read_text()
     assert f"`infantroll report {synthetic_exp} --markdown {out}`" in md.splitlines()[2]
     for text in ("successful models (>= 75 %", "time to side-lying / full roll, 9 mo",
-                 "normalised velocity (1/s), 6 mo", "actuation age vs body age",
+                 "normalised velocity (1/s; ours minus paper in brackets), 6 mo (",
+                 "actuation age vs body age",
                  "JSD support, MIMo 9 mo vs K16 older", "bits", "exactly one unique movement",
                  "absolute laterality index 1", "The paper's qualitative claims", "## Cost"):
         assert text in md, text

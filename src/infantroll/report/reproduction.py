@@ -246,12 +246,13 @@ def velocity_rows(tables: Tables) -> list[Row]:
             if not len(pooled):
                 continue
             low, high = bootstrap_models(len(values), pooled_statistic(values, np.mean))
-            ours.append(f"{limb} {pooled.mean():.2f}")
+            ours.append(f"{limb} {pooled.mean():.2f} ({pooled.mean() - p_mean:+.2f})")
             intervals.append(f"{limb} {low:.2f}-{high:.2f}")
             inside += int(low <= p_mean <= high)
         verdict = (f"{inside}/{len(ours)} paper means inside our interval" if ours
                    else "no data")
-        rows.append(Row(f"normalised velocity (1/s), {age:g} mo",
+        rows.append(Row(f"normalised velocity (1/s; ours minus paper in brackets), "
+                        f"{age:g} mo ({pattern_actions(tables)} actions)",
                         ", ".join(f"{k} {m:.2f} ± {s:.2f}" for k, (m, s) in paper.items()),
                         ", ".join(ours) or "n/a", ", ".join(intervals) or "n/a", verdict))
     return rows
