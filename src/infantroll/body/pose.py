@@ -41,10 +41,11 @@ def lowest_point(model: mujoco.MjModel, data: mujoco.MjData, geoms: np.ndarray) 
     size = model.geom_size[geoms]
     kind = model.geom_type[geoms]
     extent = np.zeros(len(geoms))
-    sphere = kind == mujoco.mjtGeom.mjGEOM_SPHERE
-    capsule = kind == mujoco.mjtGeom.mjGEOM_CAPSULE
-    cylinder = kind == mujoco.mjtGeom.mjGEOM_CYLINDER
-    box = kind == mujoco.mjtGeom.mjGEOM_BOX
+    # int(): comparing an array with a pybind enum member costs ~30 us, with an int ~1 us
+    sphere = kind == int(mujoco.mjtGeom.mjGEOM_SPHERE)
+    capsule = kind == int(mujoco.mjtGeom.mjGEOM_CAPSULE)
+    cylinder = kind == int(mujoco.mjtGeom.mjGEOM_CYLINDER)
+    box = kind == int(mujoco.mjtGeom.mjGEOM_BOX)
     extent[sphere] = size[sphere, 0]
     extent[capsule] = size[capsule, 0] + size[capsule, 1] * np.abs(up[capsule, 2])
     axial = np.abs(up[cylinder, 2])
