@@ -291,7 +291,6 @@ class BatchedRollEnv(SharedVecEnv):
         states = np.empty((self.num_envs, self._nstate))
         for i, data in enumerate(self.worlds):
             mujoco.mj_getState(self.model, data, states[i], STATE_SPEC)
-        rng = [None if g is None else g.bit_generator.state for g in self._rngs]
         pending = self._pending_ages
         return {
             "n_envs": self.num_envs,
@@ -303,13 +302,7 @@ class BatchedRollEnv(SharedVecEnv):
             "episode_rho_max": self._ep_rho_max.copy(),
             "episode_terms": self._ep_terms.copy(),
             "divergences": self.divergences.copy(),
-            "rng_seeded": np.array([r is not None for r in rng]),
-            "rng_state": np.array(["0" if r is None else str(r["state"]["state"])
-                                   for r in rng]),
-            "rng_inc": np.array(["0" if r is None else str(r["state"]["inc"]) for r in rng]),
-            "rng_has_uint32": np.array([0 if r is None else r["has_uint32"] for r in rng]),
-            "rng_uinteger": np.array([0 if r is None else r["uinteger"] for r in rng],
-                                     dtype=np.int64),
+            **rng_arrays(self._rngs),
             "pending_seeds": np.array([-1 if s is None else s for s in self._seeds],
                                       dtype=np.int64),
             "pending_body_age": float("nan") if pending is None else float(pending[0]),
@@ -342,18 +335,43 @@ class BatchedRollEnv(SharedVecEnv):
         self.divergences[:] = state["divergences"]
         now = time.time()
         self._ep_start[:] = now
-        for i in range(self.num_envs):
-            if not bool(state["rng_seeded"][i]):
-                self._rngs[i] = None
-                continue
-            rng = np.random.Generator(np.random.PCG64())
-            rng.bit_generator.state = {
-                "bit_generator": "PCG64",
-                "state": {"state": int(state["rng_state"][i]), "inc": int(state["rng_inc"][i])},
-                "has_uint32": int(state["rng_has_uint32"][i]),
-                "uinteger": int(state["rng_uinteger"][i])}
-            self._rngs[i] = rng
+        self._rngs = rngs_from_arrays(state, self.num_envs)
         self._seeds = [None if int(s) < 0 else int(s) for s in state["pending_seeds"]]
         body = float(state["pending_body_age"])
         act = float(state["pending_actuation_age"])
         self._pending_ages = None if np.isnan(body) else (body, None if np.isnan(act) else act)
+
+
+def rng_arrays(rngs: Sequence[np.random.Generator | None]) -> dict[str, np.ndarray]:
+    """Worlds' PCG64 generators as arrays for a state file (None: not seeded yet).
+
+    The 128-bit state and increment are decimal strings (no integer dtype holds them);
+    :func:`rngs_from_arrays` restores them.
+    """
+    states = [None if g is None else g.bit_generator.state for g in rngs]
+    return {
+        "rng_seeded": np.array([r is not None for r in states]),
+        "rng_state": np.array(["0" if r is None else str(r["state"]["state"])
+                               for r in states]),
+        "rng_inc": np.array(["0" if r is None else str(r["state"]["inc"]) for r in states]),
+        "rng_has_uint32": np.array([0 if r is None else r["has_uint32"] for r in states]),
+        "rng_uinteger": np.array([0 if r is None else r["uinteger"] for r in states],
+                                 dtype=np.int64),
+    }
+
+
+def rngs_from_arrays(state: dict[str, Any], n: int) -> list[np.random.Generator | None]:
+    """The ``n`` generators :func:`rng_arrays` saved into ``state``."""
+    out: list[np.random.Generator | None] = []
+    for i in range(n):
+        if not bool(state["rng_seeded"][i]):
+            out.append(None)
+            continue
+        rng = np.random.Generator(np.random.PCG64())
+        rng.bit_generator.state = {
+            "bit_generator": "PCG64",
+            "state": {"state": int(state["rng_state"][i]), "inc": int(state["rng_inc"][i])},
+            "has_uint32": int(state["rng_has_uint32"][i]),
+            "uinteger": int(state["rng_uinteger"][i])}
+        out.append(rng)
+    return out

@@ -66,7 +66,12 @@ from gymnasium.utils import seeding
 from infantroll import constants as C
 from infantroll.body import build_model
 from infantroll.body.pose import place_lying
-from infantroll.env.batched import SharedVecEnv, batched_support
+from infantroll.env.batched import (
+    SharedVecEnv,
+    batched_support,
+    rng_arrays,
+    rngs_from_arrays,
+)
 from infantroll.env.config import RollConfig
 from infantroll.env.observation import ObservationReader
 from infantroll.env.task import REWARD_TERMS, frame_skip, roll_progress
@@ -704,7 +709,6 @@ class WarpWorlds:
         body, slot = self._body_of(k)
         n = self.num_envs
         rows = slice(slot * n, (slot + 1) * n)
-        rngs = [None if g is None else g.bit_generator.state for g in self._rngs[k]]
         return {
             "n_envs": n, "body_age": float(self.configs[k].body_age),
             "physics": self._read_state(body)[rows],
@@ -714,13 +718,7 @@ class WarpWorlds:
             "episode_rho_max": _host(self._ep_rho_max[k]),
             "episode_terms": _host(self._ep_terms[k]),
             "divergences": self.divergences[k].copy(),
-            "rng_seeded": np.array([r is not None for r in rngs]),
-            "rng_state": np.array(["0" if r is None else str(r["state"]["state"])
-                                   for r in rngs]),
-            "rng_inc": np.array(["0" if r is None else str(r["state"]["inc"]) for r in rngs]),
-            "rng_has_uint32": np.array([0 if r is None else r["has_uint32"] for r in rngs]),
-            "rng_uinteger": np.array([0 if r is None else r["uinteger"] for r in rngs],
-                                     dtype=np.int64),
+            **rng_arrays(self._rngs[k]),
             "pending_seed": -1 if (seed := self._seeds[k]) is None else int(seed),
             "pool_start": body.presettle[rows].copy(), "pool_fresh": body.fresh[rows].copy(),
         }
@@ -752,17 +750,7 @@ class WarpWorlds:
         self._ep_terms[k] = torch.as_tensor(state["episode_terms"], device=dev)
         self.divergences[k] = state["divergences"]
         self._ep_start[k] = time.time()
-        for i in range(n):
-            if not bool(state["rng_seeded"][i]):
-                self._rngs[k][i] = None
-                continue
-            rng = np.random.Generator(np.random.PCG64())
-            rng.bit_generator.state = {
-                "bit_generator": "PCG64",
-                "state": {"state": int(state["rng_state"][i]), "inc": int(state["rng_inc"][i])},
-                "has_uint32": int(state["rng_has_uint32"][i]),
-                "uinteger": int(state["rng_uinteger"][i])}
-            self._rngs[k][i] = rng
+        self._rngs[k] = rngs_from_arrays(state, n)
         seed = int(state["pending_seed"])
         self._seeds[k] = None if seed < 0 else seed
         rows = slice(slot * n, (slot + 1) * n)
