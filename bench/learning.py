@@ -47,7 +47,7 @@ import json
 import math
 from dataclasses import fields
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -95,7 +95,12 @@ class Run(NamedTuple):
     path: Path
     progress: pd.DataFrame
     config: TrainConfig
-    cohort: bool = False
+    meta: dict[str, Any]
+
+    @property
+    def cohort(self) -> bool:
+        """Whether the cohort trainer trained the run (``meta.json`` records it)."""
+        return "cohort" in self.meta
 
 
 #: (seed, first step at the threshold or None, last logged step) of one run.
@@ -103,13 +108,12 @@ Row = tuple[int, int | None, int]
 
 
 def read_run(path: Path) -> Run:
-    """A run folder's ``progress.csv``, ``config.toml`` and whether a cohort trained it."""
+    """A run folder's ``progress.csv``, ``config.toml`` and ``meta.json``."""
     if not (path / "progress.csv").is_file():
         raise SystemExit(f"{path}: no progress.csv (not a run folder, or nothing logged yet)")
     meta = path / "meta.json"
-    cohort = meta.is_file() and "cohort" in json.loads(meta.read_text())
     return Run(path, pd.read_csv(path / "progress.csv"), load_config(path / "config.toml"),
-               cohort)
+               json.loads(meta.read_text()) if meta.is_file() else {})
 
 
 def setting(config: TrainConfig, cohort: bool = False) -> str:
@@ -276,13 +280,13 @@ def main() -> None:
     print("| run | " + " | ".join(f"{m // 1000}k" for m in MARKS)
           + f" | first >= {args.threshold:.0%} | eval | timesteps | wall s | timesteps/s |")
     print("|---" * (len(MARKS) + 6) + "|")
-    for path, progress, config, cohort in runs:
-        meta = json.loads((path / "meta.json").read_text())
+    for run in runs:
+        path, progress, config, meta = run
         first = first_reaching(progress, args.threshold)
         wall = total_wall(progress)
         steps = int(meta.get("timesteps", progress["timesteps"].iloc[-1]))
         rate = f"{steps / wall:.0f}" if wall else "-"
-        label = f"{setting(config, cohort)} seed {config.seed} ({path.name})"
+        label = f"{setting(config, run.cohort)} seed {config.seed} ({path.name})"
         reached = first if first is not None else "not yet"
         print(f"| {label} | " + " | ".join(_at(progress, m) for m in MARKS)
               + f" | {reached} | {_eval(path, config)} | {steps} | {wall:.0f} | {rate} |")

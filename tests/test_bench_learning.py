@@ -78,7 +78,7 @@ def test_a_cohort_run_is_its_own_setting(capsys):
     assert learning.setting(config) == "paper"
     assert learning.setting(config, cohort=True) == "paper (cohort)"
     progress = pd.DataFrame({"timesteps": [100_000, 200_000], "recent_success": [0.2, 0.8]})
-    run = learning.Run(Path("x"), progress, config, cohort=True)
+    run = learning.Run(Path("x"), progress, config, {"cohort": {"size": 2}})
     learning.summary([run], 0.7, "paper", [(0, 150_000, 150_000)])
     out = capsys.readouterr().out
     assert "| paper (cohort) | 0: 200k |" in out and "| paper | 0: 150k |" in out

@@ -356,8 +356,9 @@ def run_experiment(spec: str | Path | ExperimentSpec, out: str | Path, *,
     jobs = expand_jobs(spec, exp_dir)
     with runner_lock(exp_dir):
         # A job is done here, or in the results folder (from another machine or sitting).
-        kept = {j.job_id for j in jobs if not is_done(j) and in_results(j, results_dir)}
-        todo = [j for j in jobs if not is_done(j) and j.job_id not in kept]
+        pending = [j for j in jobs if not is_done(j)]
+        kept = {j.job_id for j in pending if in_results(j, results_dir)}
+        todo = [j for j in pending if j.job_id not in kept]
         check_no_orphans(todo)
         console.print(f"experiment {spec.name!r}: {len(jobs)} jobs, {len(jobs) - len(todo)} "
                       f"already done ({len(kept)} of them only in {results_dir}), "
