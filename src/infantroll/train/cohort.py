@@ -114,8 +114,12 @@ def trainer_device(worlds: Any) -> torch.device:
     hand over torch tensors there; any other worlds (CPU MuJoCo's
     :class:`~infantroll.env.cohort.CohortWorlds`) hand over numpy arrays, used on the CPU.
     """
-    device = getattr(worlds, "device", None)
-    return device if isinstance(device, torch.device) else torch.device("cpu")
+    return worlds.device if hands_tensors(worlds) else torch.device("cpu")
+
+
+def hands_tensors(worlds: Any) -> bool:
+    """Whether ``worlds`` take and return torch tensors (a ``torch.device`` attribute)."""
+    return isinstance(getattr(worlds, "device", None), torch.device)
 
 
 def _on_cpu(config: TrainConfig) -> TrainConfig:
@@ -520,7 +524,7 @@ class CohortTrainer:
             [c.env for c in self.configs], n, threads=threads)
         self.device = trainer_device(self.worlds)
         # Torch worlds take the commands as device tensors; numpy worlds as arrays.
-        self._torch_worlds = isinstance(getattr(self.worlds, "device", None), torch.device)
+        self._torch_worlds = hands_tensors(self.worlds)
         self.k = len(self.configs)
         self.progress = progress
         self.members: list[Member] = []
