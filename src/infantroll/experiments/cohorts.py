@@ -49,39 +49,108 @@ def _key(job: Job) -> str:
 def plan_cohorts(jobs: Sequence[Job], size: int) -> CohortPlan:
     """Group ``jobs`` (the ones still to run) into cohorts of at most ``size`` members.
 
-    A job is left alone if the cohort trainer does not implement its settings, or if
-    its run folder already holds a finished run or a run without a shared checkpoint
-    state (it then resumes on its own, as without ``--cohort``).
+    Fresh jobs are grouped in spec order. An interrupted cohort (its members' folders hold
+    checkpoints and a ``cohort`` record in ``meta.json``) is grouped again as it was, to
+    resume together from its shared checkpoint, whatever ``size`` is now. A job is left
+    alone if the cohort trainer does not implement its settings, if its run is finished,
+    or if it was started without a cohort (or its cohort cannot be formed again): it
+    then resumes on its own, as without ``--cohort``.
     """
-    from infantroll.runfolder import CONFIG_FILE
     from infantroll.train.cohort import cohort_support
-    from infantroll.train.provenance import run_status
 
     if int(size) != size or size < 1:
         raise ValueError(f"--cohort {size!r} is not allowed; expected an integer >= 1")
     groups: dict[str, list[Job]] = {}
+    interrupted: list[Job] = []
     alone: list[Job] = []
     for job in jobs:
-        started = (job.run_dir / CONFIG_FILE).is_file()
-        if cohort_support([job.config]) is not None or (started and (
-                run_status(job.run_dir).finished or run_status(job.run_dir).timesteps)):
+        state = _started(job)
+        if cohort_support([job.config]) is not None or state == "alone":
             alone.append(job)
+        elif state == "cohort":
+            interrupted.append(job)
         else:
             groups.setdefault(_key(job), []).append(job)
-    first, later, cohorts = list(alone), [], []
+    resumed, left = _interrupted_cohorts(interrupted)
+    alone.extend(left)
+    chunks = list(resumed)
     for members in groups.values():
-        for start in range(0, len(members), int(size)):
-            chunk = members[start: start + int(size)]
-            if len(chunk) == 1:
-                first.append(chunk[0])
-                alone.append(chunk[0])
-                continue
-            first.append(replace(chunk[0], cohort=tuple(chunk[1:])))
-            later.extend(chunk[1:])
-            cohorts.append(tuple(j.job_id for j in chunk))
+        chunks.extend(members[start: start + int(size)]
+                      for start in range(0, len(members), int(size)))
+    first, later, cohorts = list(alone), [], []
+    for chunk in chunks:
+        if len(chunk) == 1:
+            first.append(chunk[0])
+            alone.append(chunk[0])
+            continue
+        first.append(replace(chunk[0], cohort=tuple(chunk[1:])))
+        later.extend(chunk[1:])
+        cohorts.append(tuple(j.job_id for j in chunk))
     order = {j.job_id: i for i, j in enumerate(jobs)}
     first.sort(key=lambda j: order[j.job_id])
     return CohortPlan(first, later, cohorts, sorted(j.job_id for j in alone))
+
+
+def _started(job: Job) -> str:
+    """How far ``job``'s run got: ``"fresh"``, ``"cohort"`` or ``"alone"``.
+
+    Fresh: nothing trained yet. Cohort: an interrupted cohort member. Alone: finished,
+    or trained so far without a cohort.
+    """
+    from infantroll.runfolder import CONFIG_FILE
+    from infantroll.train.provenance import read_meta, run_status
+
+    if not (job.run_dir / CONFIG_FILE).is_file():
+        return "fresh"
+    status = run_status(job.run_dir)
+    if status.finished:
+        return "alone"
+    if not status.timesteps:
+        return "fresh"
+    return "cohort" if read_meta(job.run_dir).get("cohort") else "alone"
+
+
+def _interrupted_cohorts(jobs: Sequence[Job]) -> tuple[list[list[Job]], list[Job]]:
+    """The interrupted cohorts among ``jobs``, formed again, and the jobs left over.
+
+    A member's ``meta.json`` names its cohort's run folders (``members``). Cohorts
+    recorded before that field existed are formed again the way :func:`plan_cohorts`
+    formed them, in spec order by their saved size, and kept only where each chunk's
+    seeds are the saved ones.
+    """
+    from infantroll.train.provenance import read_meta
+
+    saved = {j.job_id: read_meta(j.run_dir)["cohort"] for j in jobs}
+    by_name = {(j.run_dir.parent, j.run_dir.name): j for j in jobs}
+    cohorts: list[list[Job]] = []
+    taken: set[str] = set()
+    legacy: dict[str, list[Job]] = {}
+    for job in jobs:
+        record = saved[job.job_id]
+        if job.job_id in taken:
+            continue
+        if "members" not in record:
+            sig = {k: record.get(k) for k in ("seeds", "size", "groups")}
+            legacy.setdefault(_key(job) + json.dumps(sig, sort_keys=True), []).append(job)
+            continue
+        found = [by_name.get((job.run_dir.parent, name)) for name in record["members"]]
+        chunk = [m for m in found if m is not None]
+        if len(chunk) == len(found) and all(
+                saved[m.job_id].get("members") == record["members"] for m in chunk):
+            cohorts.append(chunk)
+            taken.update(m.job_id for m in chunk)
+    for members in legacy.values():
+        n = int(saved[members[0].job_id]["size"])
+        for start in range(0, len(members), n):
+            chunk = members[start: start + n]
+            seeds = [saved[m.job_id]["seeds"] for m in chunk]
+            places = {(saved[m.job_id].get("group"), saved[m.job_id].get("index_in_group"))
+                      for m in chunk}
+            if (len(chunk) == n and len(places) == n and all(s == seeds[0] for s in seeds)
+                    and sorted(m.config.seed for m in chunk) == sorted(seeds[0])):
+                cohorts.append(chunk)
+                taken.update(m.job_id for m in chunk)
+    return cohorts, [j for j in jobs if j.job_id not in taken]
 
 
 def train_cohort_stage(job: Job) -> tuple[str, int]:

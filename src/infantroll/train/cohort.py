@@ -1060,7 +1060,9 @@ def _run(configs: list[TrainConfig], dirs: list[Path], *, progress: bool, trust:
     if groups < 1:
         raise CohortError(f"groups={groups!r} is not allowed; expected an integer >= 1")
     bounds = np.linspace(0, len(configs), groups + 1).round().astype(int)
-    info = {"seeds": [c.seed for c in configs], "groups": groups}
+    # The members' folder names let an interrupted experiment form the cohort again.
+    info = {"seeds": [c.seed for c in configs], "groups": groups,
+            "members": [d.name for d in dirs]}
     validate = torch.distributions.Distribution._validate_args
     torch.distributions.Distribution.set_default_validate_args(False)
     trainers: list[CohortTrainer] = []
