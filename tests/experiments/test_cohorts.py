@@ -81,3 +81,4 @@ def test_jobs_are_grouped_into_cohorts_and_finish(tmp_path):
     for run in tables["runs"]["run"]:
         meta = read_meta(exp / "runs" / run)
         assert meta["cohort"]["size"] == 2 and meta["status"] == "finished"
+        assert meta["cohort"]["members"] == sorted(tables["runs"]["run"])
