@@ -7,8 +7,11 @@ from typing import Any
 
 import tomli_w
 
+from infantroll.experiments.jobs import Job
 from infantroll.experiments.presets import quick_values
 from infantroll.experiments.spec import ExperimentSpec, spec_from_dict
+from infantroll.train.config import save_config
+from infantroll.train.provenance import new_meta, write_meta
 
 #: Budgets that make a job take seconds: 2 PPO updates of 128 steps, 30-step episodes.
 TINY_BUDGET: dict[str, Any] = {
@@ -48,3 +51,21 @@ def write_spec(path: Path, values: dict[str, Any]) -> Path:
     """Write ``values`` as a TOML spec file."""
     path.write_text(tomli_w.dumps(values))
     return path
+
+
+def fake_run_folder(job: Job, timesteps: int = 128, status: str = "running",
+                    **cohort: Any) -> None:
+    """``job``'s run folder as training leaves it, without training.
+
+    Killed at a checkpoint by default, or finished with ``status="finished"`` (and a
+    ``model.zip``); ``cohort`` is the ``meta.json`` cohort record.
+    """
+    job.run_dir.mkdir(parents=True)
+    save_config(job.run_dir / "config.toml", job.config)
+    meta = new_meta(job.config.seed, job.config.total_timesteps)
+    meta.update(status=status, timesteps=timesteps)
+    if cohort:
+        meta["cohort"] = cohort
+    write_meta(job.run_dir, meta)
+    if status == "finished":
+        (job.run_dir / "model.zip").write_bytes(b"")

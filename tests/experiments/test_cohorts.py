@@ -9,22 +9,9 @@ from infantroll.experiments import load_tables, run_experiment
 from infantroll.experiments.cohorts import plan_cohorts
 from infantroll.experiments.jobs import expand_jobs
 from infantroll.experiments.spec import spec_from_dict
-from infantroll.train.config import save_config
-from infantroll.train.provenance import new_meta, write_meta
 from infantroll.train.run import read_meta
 
-from .helpers import tiny_values
-
-
-def _interrupted(job, timesteps=128, status="running", **cohort):
-    """A run folder as training leaves it when killed at a checkpoint."""
-    job.run_dir.mkdir(parents=True)
-    save_config(job.run_dir / "config.toml", job.config)
-    meta = new_meta(job.config.seed, job.config.total_timesteps)
-    meta.update(status=status, timesteps=timesteps)
-    if cohort:
-        meta["cohort"] = cohort
-    write_meta(job.run_dir, meta)
+from .helpers import fake_run_folder, tiny_values
 
 
 def test_an_interrupted_cohort_is_formed_again_from_its_members_record(tmp_path):
@@ -34,7 +21,7 @@ def test_an_interrupted_cohort_is_formed_again_from_its_members_record(tmp_path)
     for pair in (jobs[:2], jobs[2:]):
         names = [j.run_dir.name for j in pair]
         for k, job in enumerate(pair):
-            _interrupted(job, seeds=[0, 1], groups=1, group=0, index_in_group=k, size=2,
+            fake_run_folder(job, seeds=[0, 1], groups=1, group=0, index_in_group=k, size=2,
                          members=names)
     plan = plan_cohorts(jobs, 1)
     assert plan.cohorts == [tuple(j.job_id for j in jobs[:2]), tuple(j.job_id for j in jobs[2:])]
@@ -49,17 +36,16 @@ def test_an_interrupted_cohort_is_formed_again_from_its_members_record(tmp_path)
 def test_a_cohort_recorded_without_members_is_formed_again_in_spec_order(tmp_path):
     jobs = expand_jobs(spec_from_dict(tiny_values(ages=(3, 9), seeds=[0, 1])), tmp_path)
     for k, job in enumerate(jobs):
-        _interrupted(job, seeds=[0, 1], groups=1, group=0, index_in_group=k % 2, size=2)
+        fake_run_folder(job, seeds=[0, 1], groups=1, group=0, index_in_group=k % 2, size=2)
     plan = plan_cohorts(jobs, 4)
     assert plan.cohorts == [tuple(j.job_id for j in jobs[:2]), tuple(j.job_id for j in jobs[2:])]
 
 
 def test_finished_runs_and_runs_started_alone_are_not_grouped(tmp_path):
     jobs = expand_jobs(spec_from_dict(tiny_values(ages=(3, 9), seeds=[0, 1, 2])), tmp_path)
-    _interrupted(jobs[0])  # trained alone so far: resumes alone
-    _interrupted(jobs[1], status="finished", timesteps=256)  # no model file: not finished
-    (jobs[1].run_dir / "model.zip").write_bytes(b"")
-    _interrupted(jobs[2], timesteps=0)  # created, nothing trained: still fresh
+    fake_run_folder(jobs[0])  # trained alone so far: resumes alone
+    fake_run_folder(jobs[1], status="finished", timesteps=256)
+    fake_run_folder(jobs[2], timesteps=0)  # created, nothing trained: still fresh
     plan = plan_cohorts(jobs, 4)
     assert plan.alone == [jobs[0].job_id, jobs[1].job_id]
     assert plan.cohorts == [tuple(j.job_id for j in jobs[2:])]

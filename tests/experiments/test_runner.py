@@ -14,13 +14,19 @@ from infantroll.experiments import RESULT_TABLES, ExperimentFailed, load_tables,
 from infantroll.experiments.cohorts import plan_cohorts
 from infantroll.experiments.jobs import Job, JobResult, expand_jobs, read_state, write_state
 from infantroll.experiments.progress import ProgressView
-from infantroll.experiments.runner import check_no_orphans, claim_folder, runner_lock, schedule
+from infantroll.experiments.runner import (
+    check_no_orphans,
+    claim_folder,
+    runner_lock,
+    schedule,
+    training_first,
+)
 from infantroll.experiments.spec import spec_from_dict
 from infantroll.report import write_report
 from infantroll.runfolder import RunError
 from infantroll.train.provenance import read_meta
 
-from .helpers import TINY_EVALUATION, shrunk_quick, tiny_values, write_spec
+from .helpers import TINY_EVALUATION, fake_run_folder, shrunk_quick, tiny_values, write_spec
 
 QUICK_JOBS = ["age3_seed0", "age9_seed0", "age9_alpha0.04_seed0", "age9_lr0.001_seed0"]
 
@@ -272,6 +278,17 @@ class _TwoSlots:
 
     def close(self) -> None:
         pass
+
+
+def test_jobs_with_training_left_are_queued_before_finished_ones(tmp_path):
+    # Training is the long part: a rerun whose early conditions only need evaluating
+    # starts the training first and evaluates on the other workers meanwhile.
+    jobs = expand_jobs(spec_from_dict(tiny_values(ages=(9, 6, 3), seeds=[0, 1])), tmp_path)
+    for job in jobs[:4]:
+        fake_run_folder(job, status="finished", timesteps=256)
+    fake_run_folder(jobs[4])  # interrupted: training left
+    order = [j.job_id for j in training_first(jobs)]
+    assert order == [j.job_id for j in jobs[4:] + jobs[:4]]
 
 
 def test_a_cohorts_members_are_queued_as_soon_as_their_leader_ends(tmp_path, monkeypatch):

@@ -54,7 +54,14 @@ from infantroll.experiments.results import (
 )
 from infantroll.experiments.spec import ExperimentSpec, read_spec_file, save_spec
 from infantroll.experiments.tables import aggregate
-from infantroll.runfolder import JOBS_DIR, RUNNER_LOCK_FILE, SPEC_FILE, STATUS_FILE, RunError
+from infantroll.runfolder import (
+    CONFIG_FILE,
+    JOBS_DIR,
+    RUNNER_LOCK_FILE,
+    SPEC_FILE,
+    STATUS_FILE,
+    RunError,
+)
 
 _POLL_S = 1.0
 
@@ -234,6 +241,20 @@ def schedule(jobs: Sequence[Job], backend: Backend, *, retries: int,
     return Outcome(results, attempts)
 
 
+def training_first(jobs: Sequence[Job]) -> list[Job]:
+    """``jobs`` with those whose training is finished (evaluation and analysis left) last.
+
+    Training is the long part, so it starts first and the short jobs fill the other
+    workers around it; each part keeps its order (the spec's).
+    """
+    from infantroll.train.provenance import run_status
+
+    def finished(job: Job) -> bool:
+        return (job.run_dir / CONFIG_FILE).is_file() and run_status(job.run_dir).finished
+
+    return sorted(jobs, key=finished)
+
+
 def _record_failure(job: Job, result: JobResult, attempts: int) -> None:
     # A worker that died could not write its own state; the runner does it for it.
     tb = result.traceback or read_state(job).get("traceback")
@@ -372,7 +393,7 @@ def run_experiment(spec: str | Path | ExperimentSpec, out: str | Path, *,
                 workers = plan.workers
             runner = make_backend(backend, address=address, workers=workers,
                                   blas_threads=plan.blas_threads)
-            queue = todo
+            queue = list(todo)
             if cohort:
                 from infantroll.experiments.cohorts import plan_cohorts
 
@@ -380,6 +401,7 @@ def run_experiment(spec: str | Path | ExperimentSpec, out: str | Path, *,
                 console.print(grouped.describe(), highlight=False, markup=False,
                               soft_wrap=True)
                 queue = grouped.first  # members are queued when their leader ends
+            queue = training_first(queue)
             try:
                 with ProgressView(len(jobs), len(jobs) - len(todo), console=console,
                                   live=live) as view:
