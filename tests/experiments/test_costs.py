@@ -44,13 +44,15 @@ def test_measured_costs_separate_fixed_and_per_step_costs():
 
 
 def test_study_cost_projects_measured_jobs_onto_cores():
+    # Plain runs: each its own unit, training (train_s) inside its job.
     jobs = pd.DataFrame({"run": ["a", "b", "c", "d"], "condition": ["x", "x", "y", "y"],
                          "status": ["done", "done", "done", "missing"],
-                         "total_s": [100.0, 300.0, 50.0, 0.0], "wall_s": [90.0, 280.0, 40.0, None],
+                         "total_s": [100.0, 300.0, 50.0, 0.0], "train_s": [90.0, 280.0, 40.0, 0.0],
+                         "wall_s": [90.0, 280.0, 40.0, None],
                          "cpu_s": [85.0, 270.0, 38.0, None]})
     cost = study_cost(jobs)
     assert cost.runs == 3 and cost.planned == 4 and cost.job_s == 450.0
-    assert cost.train_wall_s == 410.0 and cost.train_cpu_s == 393.0
+    assert cost.train_wall_s == 410.0 and cost.train_cpu_s == 393.0 and cost.resumed == 0
     assert cost.job_seconds == (100.0, 300.0, 50.0, 50.0)  # d at its condition's mean
     assert cost.projected_wall_s(1) == 500.0 and cost.projected_wall_s(2) == 300.0
     assert "3 of 4 planned runs" in cost.describe()
@@ -58,13 +60,29 @@ def test_study_cost_projects_measured_jobs_onto_cores():
         cost.projected_wall_s(0)
 
 
-def test_a_cohorts_shared_training_session_is_counted_once():
-    # Both members of a cohort of 2 record the cohort's 1000 s session; a plain run its own.
+def test_a_cohort_is_one_unit_whose_training_is_counted_once():
+    # Both members of a cohort of 2 record the cohort's 1000 s session; the leader's job
+    # trained it. A plain run is its own unit.
     jobs = pd.DataFrame({"run": ["a", "b", "c"], "condition": ["x", "x", "y"],
                          "status": ["done"] * 3, "total_s": [1100.0, 60.0, 500.0],
+                         "train_s": [1000.0, 0.0, 400.0],
                          "wall_s": [1000.0, 1000.0, 400.0], "cpu_s": [900.0, 900.0, 380.0],
                          "trainer": ["cohort of 2", "cohort of 2", "plain"]})
     cost = study_cost(jobs)
     assert cost.train_wall_s == 1400.0 and cost.train_cpu_s == 1280.0
-    assert cost.job_s == 1660.0  # job time is each job's own
+    assert cost.job_s == 1660.0 and sorted(cost.job_seconds) == [500.0, 1160.0]
+    assert cost.projected_wall_s(2) == 1160.0  # the cohort cannot be split over cores
     assert "All 3 planned runs need about" in cost.describe()
+
+
+def test_a_resumed_cohort_counts_every_training_session():
+    # Trained in two sessions (600 s up to the checkpoint it resumed from, then 400 s),
+    # outside the jobs, which only evaluated (60 s each).
+    jobs = pd.DataFrame({"run": ["a", "b"], "condition": ["x", "x"], "status": ["done"] * 2,
+                         "total_s": [60.0, 60.0], "train_s": [0.0, 0.0],
+                         "wall_s": [400.0, 400.0], "cpu_s": [380.0, 380.0],
+                         "train_wall_s": [1000.0, 1000.0], "trainer": ["cohort of 2"] * 2})
+    cost = study_cost(jobs)
+    assert cost.train_wall_s == 1000.0 and cost.train_cpu_s == 950.0
+    assert cost.job_s == 1120.0 and cost.resumed == 2
+    assert "2 of the runs were trained in more than one session" in cost.describe()

@@ -11,7 +11,6 @@ from __future__ import annotations
 import heapq
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import pandas as pd
 
@@ -174,21 +173,26 @@ def _makespan(durations: list[float], slots: int) -> float:
 class StudyCost:
     """What a study's finished runs cost, and what all its planned runs will cost.
 
+    Costs are counted per *training unit*: a plain run, or a cohort (its members share
+    one training session on one core). A unit's core-seconds are its training's wall
+    time (every session, from ``progress.csv``; see
+    :func:`infantroll.train.progress.training_wall_s`) plus its members' evaluation,
+    analysis and job overhead.
+
     Attributes
     ----------
     runs, planned : int
         Finished runs, and runs the spec plans.
     job_s : float
-        Summed job wall time (train + evaluate + analyse, every attempt) of the
-        finished runs: core-seconds, since each job runs on one core.
+        Core-seconds of the finished runs' units.
     train_wall_s, train_cpu_s : float
-        Summed wall and CPU time of the finished runs' last training session
-        (``meta.json``: ``wall_s_last_session``, ``cpu_s_last_session``); a cohort's
-        session is shared by its members, so each counts its share (``trainer``
-        ``cohort of K``: a K-th).
+        Training wall time of the finished runs' units (every session), and CPU time
+        (the last session's CPU per wall second applied to every session).
+    resumed : int
+        Finished runs trained in more than one session.
     job_seconds : tuple of float
-        Job wall time of every planned run: measured where finished, else the mean of
-        the finished runs of its condition (or of all finished runs).
+        Core-seconds of every unit: measured ones, then each run not yet finished as a
+        unit of its own at the mean per-run cost of its condition (or of all runs).
     """
 
     runs: int
@@ -197,12 +201,13 @@ class StudyCost:
     train_wall_s: float
     train_cpu_s: float
     job_seconds: tuple[float, ...]
+    resumed: int = 0
 
     def projected_wall_s(self, cores: int) -> float:
-        """Wall time of every planned run on ``cores`` slots (one job per core).
+        """Wall time of every planned unit on ``cores`` slots (one unit per core).
 
-        The local backend runs one job per core; a Ray cluster of ``nodes`` machines
-        with ``c`` cores each is ``cores = nodes * c``.
+        The local backend runs one job (a cohort's training is one job) per core; a Ray
+        cluster of ``nodes`` machines with ``c`` cores each is ``cores = nodes * c``.
         """
         if cores < 1:
             raise ValueError(f"cores={cores}; must be >= 1")
@@ -211,42 +216,73 @@ class StudyCost:
     def describe(self) -> str:
         """One paragraph in words."""
         util = self.train_cpu_s / self.train_wall_s if self.train_wall_s else float("nan")
+        resumed = (f"; {self.resumed} of the runs were trained in more than one session, "
+                   "counted up to the checkpoint each resume started from"
+                   if self.resumed else "")
         return (f"{self.runs} of {self.planned} planned runs finished, using "
-                f"{self.job_s / 3600:.1f} core-hours of job time (training, evaluation and "
-                f"analysis, every attempt); their last training sessions took "
-                f"{self.train_wall_s / 3600:.1f} h wall and {self.train_cpu_s / 3600:.1f} h "
-                f"CPU time ({util:.2f} CPU per wall second; a cohort's time divided among "
-                f"its members). All {self.planned} planned "
-                f"runs need about {sum(self.job_seconds) / 3600:.1f} core-hours (runs not "
-                "yet finished at the mean of their condition); projected wall times below "
-                "pack them longest first, one job per core (a Ray cluster of N machines "
-                "with C cores each counts N x C).")
+                f"{self.job_s / 3600:.1f} core-hours (training, evaluation and analysis; a "
+                f"cohort's training counted once). Training took {self.train_wall_s / 3600:.1f}"
+                f" h wall and about {self.train_cpu_s / 3600:.1f} h CPU time ({util:.2f} CPU"
+                f" per wall second in the last sessions){resumed}. All {self.planned} "
+                f"planned runs need about {sum(self.job_seconds) / 3600:.1f} core-hours "
+                "(runs not yet finished at the mean of their condition); projected wall "
+                "times below pack the training units (plain runs, cohorts) longest first, "
+                "one per core (a Ray cluster of N machines with C cores each counts N x C).")
+
+
+def _units(done: pd.DataFrame) -> list[pd.DataFrame]:
+    """Finished runs grouped into training units: one per plain run, one per cohort.
+
+    A cohort's members record the same training session (``wall_s``, ``cpu_s`` of the
+    last session), which identifies them.
+    """
+    trainer = done["trainer"].fillna("plain").astype(str) if "trainer" in done \
+        else pd.Series("plain", index=done.index)
+    cohort = trainer.str.startswith("cohort")
+    units = [done.loc[[i]] for i in done.index[~cohort]]
+    if cohort.any():
+        members = done[cohort].assign(_trainer=trainer[cohort])
+        keys = ["_trainer", "wall_s", "cpu_s"]
+        units += [g.drop(columns="_trainer")
+                  for _, g in members.groupby(keys, dropna=False, sort=False)]
+    return units
 
 
 def study_cost(jobs: pd.DataFrame) -> StudyCost:
-    """:class:`StudyCost` from a ``jobs`` table (compact results: with ``wall_s``, ``cpu_s``).
+    """:class:`StudyCost` from a ``jobs`` table (compact results).
 
     Parameters
     ----------
     jobs : pandas.DataFrame
         One row per planned run: ``run``, ``condition``, ``status``, ``total_s`` and,
-        where known, ``wall_s`` and ``cpu_s``.
+        where known, ``train_s`` (training inside the job), ``wall_s`` and ``cpu_s`` (the
+        last training session), ``train_wall_s`` (every session) and ``trainer``.
     """
     done = jobs[jobs["status"] == "done"]
-    mean_all = float(done["total_s"].mean()) if not done.empty else 0.0
-    by_condition = done.groupby("condition")["total_s"].mean().to_dict()
-    seconds = tuple(float(r.total_s) if r.status == "done"
-                    else float(by_condition.get(r.condition, mean_all))
-                    for r in jobs.itertuples())
 
-    # Every member of a cohort records the cohort's session: each counts a K-th of it.
-    trainer = done["trainer"] if "trainer" in done else pd.Series("", index=done.index)
-    size = trainer.fillna("").astype(str).str.extract(r"cohort of (\d+)")[0]
-    share = 1.0 / size.astype(float).fillna(1.0)
+    def col(frame: pd.DataFrame, name: str) -> pd.Series:
+        return frame[name].astype(float) if name in frame else pd.Series(
+            float("nan"), index=frame.index)
 
-    def total(col: str, weight: Any = 1.0) -> float:
-        return float((done[col].fillna(0) * weight).sum()) if col in done else 0.0
-
-    return StudyCost(runs=len(done), planned=len(jobs), job_s=total("total_s"),
-                     train_wall_s=total("wall_s", share), train_cpu_s=total("cpu_s", share),
-                     job_seconds=seconds)
+    units, per_run, walls, cpus, resumed = [], {}, 0.0, 0.0, 0
+    for unit in _units(done):
+        last_wall, last_cpu = col(unit, "wall_s"), col(unit, "cpu_s")
+        every = col(unit, "train_wall_s").fillna(last_wall).fillna(0.0)
+        wall = float(every.max())
+        cpu = wall * float((last_cpu / last_wall).fillna(1.0).max())
+        resumed += int((every > last_wall.fillna(0.0) + 1.0).sum())
+        other = (col(unit, "total_s").fillna(0.0) - col(unit, "train_s").fillna(0.0)).sum()
+        seconds = wall + float(max(other, 0.0))
+        units.append(seconds)
+        walls, cpus = walls + wall, cpus + cpu
+        per_run.update({r: seconds / len(unit) for r in unit["run"]})
+    share = pd.Series(per_run, dtype=float)
+    conditions = done.set_index("run")["condition"] if not done.empty else pd.Series()
+    by_condition = share.groupby(conditions.reindex(share.index)).mean().to_dict() \
+        if len(share) else {}
+    mean_all = float(share.mean()) if len(share) else 0.0
+    pending = [float(by_condition.get(r.condition, mean_all))
+               for r in jobs.itertuples() if r.status != "done"]
+    return StudyCost(runs=len(done), planned=len(jobs), job_s=float(sum(units)),
+                     train_wall_s=walls, train_cpu_s=cpus,
+                     job_seconds=tuple(units + pending), resumed=resumed)

@@ -76,7 +76,8 @@ OUTCOME_COLUMNS: tuple[str, ...] = ("run", "embodiment", "body_age", "actuation_
                                     "t_side_lying", "t_success", "rho_max", "direction")
 _JOB_COLUMNS = ("run", "condition", "seed", "status", "attempts", "error", "host",
                 "timesteps", "planned_episodes", "trained_steps", "evaluated_episodes",
-                "train_s", "eval_s", "analysis_s", "total_s", "wall_s", "cpu_s", "trainer")
+                "train_s", "eval_s", "analysis_s", "total_s", "wall_s", "cpu_s", "train_wall_s",
+                "trainer")
 
 
 class ResultsMismatch(ValueError):
@@ -278,9 +279,19 @@ def _run_meta(job: Job) -> dict[str, Any]:
             "timesteps": int(meta.get("timesteps", job.config.total_timesteps)),
             "wall_s": meta.get("wall_s_last_session"),
             "cpu_s": meta.get("cpu_s_last_session"),
+            # Every session's, where a run was resumed (the last session's is less).
+            "train_wall_s": _training_wall(job.run_dir),
             # Which trainer made it: a plain run, or a member of a cohort of K models.
             "trainer": f"cohort of {int(meta['cohort'].get('size', 0))}"
             if isinstance(meta.get("cohort"), dict) else "plain", **costs}
+
+
+def _training_wall(run_dir: Path) -> float | None:
+    from infantroll.runfolder import PROGRESS_FILE
+    from infantroll.train.progress import training_wall_s
+
+    path = run_dir / PROGRESS_FILE
+    return training_wall_s(pd.read_csv(path)) if path.is_file() else None
 
 
 def is_exported(job: Job, results: Path) -> bool:
@@ -508,7 +519,7 @@ def _job_rows(jobs: Sequence[Job], stored: Mapping[str, StoredRun],
                "error": None, "host": meta.get("host"), "trainer": meta.get("trainer"),
                "timesteps": job.config.total_timesteps, "planned_episodes": job.episodes}
         for key in ("trained_steps", "evaluated_episodes", "train_s", "eval_s",
-                    "analysis_s", "total_s", "wall_s", "cpu_s"):
+                    "analysis_s", "total_s", "wall_s", "cpu_s", "train_wall_s"):
             value = meta.get(key)
             row[key] = float(value) if value is not None else float("nan")
         rows.append(row)

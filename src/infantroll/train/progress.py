@@ -38,6 +38,31 @@ def first_reaching(progress: pd.DataFrame, threshold: float = LEARNED_THRESHOLD)
     return int(hit.iloc[0]) if len(hit) else None
 
 
+def training_wall_s(progress: pd.DataFrame) -> float | None:
+    """Wall seconds of training over every session that ``progress`` logs.
+
+    ``wall_s`` counts from the start of each session (a resume starts it again), so
+    the training's wall time is the sum of each session's last value. A session that
+    was killed counts up to the rollout its resume restarted from: the work after the
+    last checkpoint was lost, and its rows were dropped.
+
+    Parameters
+    ----------
+    progress : pandas.DataFrame
+        ``progress.csv`` rows in order (column ``wall_s``).
+
+    Returns
+    -------
+    float or None
+        None if ``progress`` has no ``wall_s`` values.
+    """
+    if "wall_s" not in progress or progress["wall_s"].isna().all():
+        return None
+    wall = progress["wall_s"].dropna().to_numpy(dtype=float)
+    ends = wall[:-1][wall[1:] < wall[:-1]]  # the last row before each restart
+    return float(ends.sum() + wall[-1])
+
+
 class ProgressLog:
     """Rows of ``progress.csv``, rewritten atomically on each save."""
 
