@@ -70,8 +70,9 @@ def test_a_cohort_is_one_unit_whose_training_is_counted_once():
                          "trainer": ["cohort of 2", "cohort of 2", "plain"]})
     cost = study_cost(jobs)
     assert cost.train_wall_s == 1400.0 and cost.train_cpu_s == 1280.0
-    assert cost.job_s == 1660.0 and sorted(cost.job_seconds) == [500.0, 1160.0]
-    assert cost.projected_wall_s(2) == 1160.0  # the cohort cannot be split over cores
+    # the cohort's training and its leader's evaluation on one core; b's anywhere
+    assert cost.job_s == 1660.0 and sorted(cost.job_seconds) == [60.0, 500.0, 1100.0]
+    assert cost.projected_wall_s(2) == 1100.0 and cost.projected_wall_s(1) == 1660.0
     assert "All 3 planned runs need about" in cost.describe()
 
 
@@ -86,3 +87,16 @@ def test_a_resumed_cohort_counts_every_training_session():
     assert cost.train_wall_s == 1000.0 and cost.train_cpu_s == 950.0
     assert cost.job_s == 1120.0 and cost.resumed == 2
     assert "2 of the runs were trained in more than one session" in cost.describe()
+
+
+def test_cohorts_recorded_before_members_were_named_are_told_apart_by_their_session():
+    # Two cohorts of 2 whose members saved a fraction of a second apart, a minute apart
+    # from the other cohort; and one named cohort.
+    jobs = pd.DataFrame({"run": list("abcdef"), "condition": ["x"] * 6, "status": ["done"] * 6,
+                         "total_s": [10.0] * 6, "train_s": [0.0] * 6,
+                         "wall_s": [100.0, 100.2, 160.0, 160.1, 50.0, 50.0],
+                         "cpu_s": [90.0] * 6, "trainer": ["cohort of 2"] * 6,
+                         "cohort": [None, None, None, None, "e+f", "e+f"]})
+    cost = study_cost(jobs)
+    assert cost.train_wall_s == pytest.approx(100.2 + 160.1 + 50.0)
+    assert sorted(cost.job_seconds) == [10.0, 10.0, 10.0, 60.0, 110.2, 170.1]

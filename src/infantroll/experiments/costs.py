@@ -191,8 +191,9 @@ class StudyCost:
     resumed : int
         Finished runs trained in more than one session.
     job_seconds : tuple of float
-        Core-seconds of every unit: measured ones, then each run not yet finished as a
-        unit of its own at the mean per-run cost of its condition (or of all runs).
+        What the projection packs onto cores: each unit's training with its longest
+        member job (evaluation, analysis), each other member's job, then each run not yet
+        finished at the mean per-run cost of its condition (or of all runs).
     """
 
     runs: int
@@ -204,7 +205,7 @@ class StudyCost:
     resumed: int = 0
 
     def projected_wall_s(self, cores: int) -> float:
-        """Wall time of every planned unit on ``cores`` slots (one unit per core).
+        """Wall time of every planned run on ``cores`` slots (:attr:`job_seconds`).
 
         The local backend runs one job (a cohort's training is one job) per core; a Ray
         cluster of ``nodes`` machines with ``c`` cores each is ``cores = nodes * c``.
@@ -226,25 +227,45 @@ class StudyCost:
                 f" per wall second in the last sessions){resumed}. All {self.planned} "
                 f"planned runs need about {sum(self.job_seconds) / 3600:.1f} core-hours "
                 "(runs not yet finished at the mean of their condition); projected wall "
-                "times below pack the training units (plain runs, cohorts) longest first, "
-                "one per core (a Ray cluster of N machines with C cores each counts N x C).")
+                "times below pack each training (a plain run, or a cohort on one core) "
+                "with its longest evaluation, and the other evaluations, longest first "
+                "onto the cores (a Ray cluster of N machines with C cores each counts "
+                "N x C).")
+
+
+#: Members of one cohort finish their last session within this many seconds of each
+#: other (each saves its model after the others'); separate cohorts rarely do.
+SAME_SESSION_S = 5.0
 
 
 def _units(done: pd.DataFrame) -> list[pd.DataFrame]:
     """Finished runs grouped into training units: one per plain run, one per cohort.
 
-    A cohort's members record the same training session (``wall_s``, ``cpu_s`` of the
-    last session), which identifies them.
+    A cohort is named by its members (``cohort``, recorded since 2026-12-17). Runs of
+    earlier cohorts are grouped by their shared training session instead: sorted by its
+    wall time (``wall_s``), a new unit starts where consecutive runs differ by more than
+    :data:`SAME_SESSION_S` or the unit already has its ``cohort of K`` members.
     """
-    trainer = done["trainer"].fillna("plain").astype(str) if "trainer" in done \
-        else pd.Series("plain", index=done.index)
-    cohort = trainer.str.startswith("cohort")
-    units = [done.loc[[i]] for i in done.index[~cohort]]
-    if cohort.any():
-        members = done[cohort].assign(_trainer=trainer[cohort])
-        keys = ["_trainer", "wall_s", "cpu_s"]
-        units += [g.drop(columns="_trainer")
-                  for _, g in members.groupby(keys, dropna=False, sort=False)]
+    trainer = (done["trainer"].fillna("plain").astype(str) if "trainer" in done
+               else pd.Series("plain", index=done.index))
+    named = done["cohort"].notna() if "cohort" in done else pd.Series(False, index=done.index)
+    in_cohort = trainer.str.startswith("cohort")
+    units = [done.loc[[i]] for i in done.index[~in_cohort]]
+    if named.any():
+        units += [g for _, g in done[in_cohort & named].groupby("cohort", sort=False)]
+    legacy = done[in_cohort & ~named].assign(_size=trainer.str.extract(r"(\d+)")[0])
+    for _, same in legacy.groupby("_size", sort=False):
+        size = int(same["_size"].iloc[0])
+        rows: list[int] = []
+        last = float("nan")
+        for i, wall in same["wall_s"].astype(float).sort_values().items():
+            if rows and (len(rows) >= size or not abs(wall - last) <= SAME_SESSION_S):
+                units.append(done.loc[rows])
+                rows = []
+            rows.append(i)
+            last = wall
+        if rows:
+            units.append(done.loc[rows])
     return units
 
 
@@ -264,16 +285,23 @@ def study_cost(jobs: pd.DataFrame) -> StudyCost:
         return frame[name].astype(float) if name in frame else pd.Series(
             float("nan"), index=frame.index)
 
-    units, per_run, walls, cpus, resumed = [], {}, 0.0, 0.0, 0
+    pieces: list[float] = []  # what the projection packs onto cores
+    per_run: dict[str, float] = {}
+    walls, cpus, resumed = 0.0, 0.0, 0
     for unit in _units(done):
         last_wall, last_cpu = col(unit, "wall_s"), col(unit, "cpu_s")
         every = col(unit, "train_wall_s").fillna(last_wall).fillna(0.0)
         wall = float(every.max())
         cpu = wall * float((last_cpu / last_wall).fillna(1.0).max())
         resumed += int((every > last_wall.fillna(0.0) + 1.0).sum())
-        other = (col(unit, "total_s").fillna(0.0) - col(unit, "train_s").fillna(0.0)).sum()
-        seconds = wall + float(max(other, 0.0))
-        units.append(seconds)
+        # Each member's job besides training: evaluation, analysis, overhead.
+        other = (col(unit, "total_s").fillna(0.0) - col(unit, "train_s").fillna(0.0)
+                 ).clip(lower=0.0).sort_values(ascending=False).tolist()
+        seconds = wall + sum(other)
+        # Packed as the training plus the longest member job (one after the other on
+        # one core), the other members' jobs on any core.
+        pieces.append(wall + other[0])
+        pieces.extend(other[1:])
         walls, cpus = walls + wall, cpus + cpu
         per_run.update({r: seconds / len(unit) for r in unit["run"]})
     share = pd.Series(per_run, dtype=float)
@@ -283,6 +311,6 @@ def study_cost(jobs: pd.DataFrame) -> StudyCost:
     mean_all = float(share.mean()) if len(share) else 0.0
     pending = [float(by_condition.get(r.condition, mean_all))
                for r in jobs.itertuples() if r.status != "done"]
-    return StudyCost(runs=len(done), planned=len(jobs), job_s=float(sum(units)),
+    return StudyCost(runs=len(done), planned=len(jobs), job_s=float(sum(pieces)),
                      train_wall_s=walls, train_cpu_s=cpus,
-                     job_seconds=tuple(units + pending), resumed=resumed)
+                     job_seconds=tuple(pieces + pending), resumed=resumed)

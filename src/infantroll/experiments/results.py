@@ -77,7 +77,7 @@ OUTCOME_COLUMNS: tuple[str, ...] = ("run", "embodiment", "body_age", "actuation_
 _JOB_COLUMNS = ("run", "condition", "seed", "status", "attempts", "error", "host",
                 "timesteps", "planned_episodes", "trained_steps", "evaluated_episodes",
                 "train_s", "eval_s", "analysis_s", "total_s", "wall_s", "cpu_s", "train_wall_s",
-                "trainer")
+                "trainer", "cohort")
 
 
 class ResultsMismatch(ValueError):
@@ -283,7 +283,11 @@ def _run_meta(job: Job) -> dict[str, Any]:
             "train_wall_s": _training_wall(job.run_dir),
             # Which trainer made it: a plain run, or a member of a cohort of K models.
             "trainer": f"cohort of {int(meta['cohort'].get('size', 0))}"
-            if isinstance(meta.get("cohort"), dict) else "plain", **costs}
+            if isinstance(meta.get("cohort"), dict) else "plain",
+            # The cohort's run folders (recorded since 2026-12-17), one name per cohort.
+            "cohort": "+".join(meta["cohort"]["members"])
+            if isinstance(meta.get("cohort"), dict) and meta["cohort"].get("members")
+            else None, **costs}
 
 
 def _training_wall(run_dir: Path) -> float | None:
@@ -517,6 +521,7 @@ def _job_rows(jobs: Sequence[Job], stored: Mapping[str, StoredRun],
         row = {"run": job.job_id, "condition": job.condition, "seed": job.seed,
                "status": states[job.job_id], "attempts": int(meta.get("attempts", 0)),
                "error": None, "host": meta.get("host"), "trainer": meta.get("trainer"),
+               "cohort": meta.get("cohort"),
                "timesteps": job.config.total_timesteps, "planned_episodes": job.episodes}
         for key in ("trained_steps", "evaluated_episodes", "train_s", "eval_s",
                     "analysis_s", "total_s", "wall_s", "cpu_s", "train_wall_s"):
