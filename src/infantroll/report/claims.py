@@ -29,6 +29,11 @@ NO_CONTRAST = "no contrast"
 PAPER_TR_VELOCITY = {1.0: 2.46, 3.0: 3.54, 6.0: 5.76, 9.0: 5.67}
 #: The paper's claim is in the authors' unit (natural log; docs/reference.md#jsd-units).
 PAPER_JSD_LIMIT_NATS = 0.3
+#: Fig. 3's "little impact" of body size: a mean range over body ages of at most this
+#: share of models (a threshold of ours; the paper gives none), among the training
+#: conditions with at least ``SUCCEEDING`` successful models at actuation 6 or 9 months.
+LITTLE_SPREAD = 0.2
+SUCCEEDING = 0.5
 
 
 @dataclass(frozen=True)
@@ -187,16 +192,32 @@ def body_size_matters_little(tables: Tables) -> Finding:
         return Finding("3", claim, "qualitative",
                        f"every cell at {pct(cells['share_successful_models'].iloc[0])} "
                        "successful models", NO_CONTRAST)
-    spread = strong.groupby(["condition", "actuation_age"])["share_successful_models"].agg(
-        lambda s: s.max() - s.min())
-    level = strong["share_successful_models"].mean()
-    # A flat row of failures is no evidence that strength makes body size irrelevant.
-    verdict = ("not reproduced" if spread.mean() > 0.2
-               else "consistent" if level >= 0.5 else "partly")
+    # A row of failures is no evidence that strength makes body size irrelevant: only
+    # the training conditions whose models mostly succeed at strong actuation count.
+    levels = strong.groupby("condition")["share_successful_models"].mean()
+    used = levels.index[levels >= SUCCEEDING]
+    if used.empty:
+        return Finding("3", claim, "qualitative",
+                       f"no training condition reaches {pct(SUCCEEDING)} successful models "
+                       "at actuation 6 or 9 mo", "partly")
+    kept = strong[strong["condition"].isin(used)]
+    spread = _spreads(kept)
+    verdict = (f"not reproduced (mean spread > {100 * LITTLE_SPREAD:.0f} points)"
+               if spread.mean() > LITTLE_SPREAD
+               else f"consistent (mean spread <= {100 * LITTLE_SPREAD:.0f} points)")
     return Finding("3", claim, "qualitative",
                    f"mean spread over body ages {100 * spread.mean():.0f} points "
-                   f"(largest {100 * spread.max():.0f}) at a mean of {pct(level)} "
-                   "successful models", verdict)
+                   f"(largest {100 * spread.max():.0f}) in the {len(used)} training "
+                   f"condition(s) with >= {pct(SUCCEEDING)} successful models there "
+                   f"({', '.join(sorted(used))}; mean {pct(kept['share_successful_models'].mean())}"
+                   f"); all conditions: mean spread {100 * _spreads(strong).mean():.0f} points",
+                   verdict)
+
+
+def _spreads(cells: pd.DataFrame) -> pd.Series:
+    """Per (training condition, actuation age): the range of the share over body ages."""
+    return cells.groupby(["condition", "actuation_age"])["share_successful_models"].agg(
+        lambda s: s.max() - s.min())
 
 
 def pattern_actions(tables: Tables) -> str:

@@ -210,9 +210,14 @@ def duration_rows(tables: Tables) -> list[Row]:
             values = [rolled.loc[rolled["run"] == m, col].dropna().to_numpy() for m in models]
             pooled = np.concatenate(values)
             q1, med, q3 = np.percentile(pooled, [25, 50, 75])
-            low, high = bootstrap_models(len(values), pooled_statistic(values, np.median))
+            rolling = sum(1 for v in values if len(v))
             parts.append(f"{label}: median {_ms(med)} ms (IQR {_ms(q1)}-{_ms(q3)}), "
-                         f"min {_ms(pooled.min())} ms, {len(pooled)} rolls")
+                         f"min {_ms(pooled.min())} ms, {len(pooled)} rolls of {rolling} "
+                         f"model{'s' if rolling != 1 else ''}")
+            if rolling < 2:  # resampling models says nothing about one model's rolls
+                intervals.append(f"median {label}: none over models (one model rolled)")
+                continue
+            low, high = bootstrap_models(len(values), pooled_statistic(values, np.median))
             intervals.append(f"median {label} {_range(low, high, _ms)} ms")
         full_min = float(rolled["t_success"].min()) if "t_success" in rolled else np.nan
         paper_min = PAPER_MIN_MS.get(age, np.nan)
