@@ -1,3 +1,5 @@
+import pandas as pd
+
 from infantroll.report.claims import NO_CONTRAST, NO_DATA, NOT_TESTED, findings
 
 
@@ -89,3 +91,28 @@ def test_pattern_claims_name_the_action_mode_of_their_episodes(tables):
     ep["actions"] = "sampled"
     sampled["episodes"] = ep
     assert pattern_actions(sampled) == "sampled"
+
+
+def _cells_frame(shares):
+    """Grid cells: ``shares[condition][actuation_age]`` = shares over body ages 1, 3, 6, 9."""
+    return pd.DataFrame([{"condition": c, "actuation_age": a, "body_age": b,
+                          "share_successful_models": s}
+                         for c, by_act in shares.items() for a, row in by_act.items()
+                         for b, s in zip((1.0, 3.0, 6.0, 9.0), row, strict=True)])
+
+
+def test_body_size_claim_counts_only_conditions_that_mostly_succeed(monkeypatch):
+    from infantroll.report import claims
+
+    # age1's models fail everywhere (flat at 0): no evidence either way, left out;
+    # age9 varies by 0.5 over body ages at actuation 6.
+    shares = {"age1": {6.0: [0, 0, 0, 0], 9.0: [0, 0, 0, 0]},
+              "age9": {6.0: [0.4, 0.8, 0.9, 0.9], 9.0: [0.9, 1.0, 1.0, 1.0]}}
+    monkeypatch.setattr(claims, "_cells", lambda tables: _cells_frame(shares))
+    found = claims.body_size_matters_little({})
+    assert found.verdict == "not reproduced (mean spread > 20 points)"
+    assert "in the 1 training condition(s)" in found.ours and "all conditions: mean spread 15" \
+        in found.ours
+    shares["age9"][6.0] = [0.8, 0.8, 0.9, 0.9]
+    assert claims.body_size_matters_little({}).verdict == \
+        "consistent (mean spread <= 20 points)"

@@ -8,6 +8,7 @@ from typer.testing import CliRunner
 from infantroll.cli import app
 from infantroll.report.reproduction import (
     bootstrap_models,
+    duration_rows,
     grid_effects,
     grid_row,
     success_rows,
@@ -45,6 +46,25 @@ def test_success_row_states_the_share_and_its_wilson_interval():
     assert row.verdict == "consistent"  # the paper: a fraction of 1-month models roll
     (none,) = success_rows({"runs": _runs(1, 0, 8)})
     assert none.verdict == "not reproduced" and none.interval == "0 %-32 %"
+
+
+def _episodes(rolls_per_model):
+    """Successful matched episodes: side-lying at 0.5 s, full roll at 0.7 s + 10 ms * i."""
+    rows = [{"run": run, "matched": True, "success_set": True, "success": True,
+             "t_side_lying": 0.5, "t_success": 0.7 + 0.01 * i}
+            for run, n in rolls_per_model.items() for i in range(n)]
+    return pd.DataFrame(rows, columns=["run", "matched", "success_set", "success",
+                                       "t_side_lying", "t_success"])
+
+
+def test_durations_of_one_rolling_model_get_no_interval_over_models():
+    runs = _runs(1, 1, 8)
+    (row,) = duration_rows({"runs": runs, "episodes": _episodes({"age1_seed0": 3})})
+    assert "3 rolls of 1 model" in row.ours and "min 700 ms" in row.ours
+    assert row.interval.count("none over models (one model rolled)") == 2
+    (row,) = duration_rows({"runs": runs, "episodes": _episodes({"age1_seed0": 3,
+                                                                 "age1_seed1": 2})})
+    assert "5 rolls of 2 models" in row.ours and "none over models" not in row.interval
 
 
 def _grid(models, success):
