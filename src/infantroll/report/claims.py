@@ -199,7 +199,7 @@ def body_size_matters_little(tables: Tables) -> Finding:
     if used.empty:
         return Finding("3", claim, "qualitative",
                        f"no training condition reaches {pct(SUCCEEDING)} successful models "
-                       "at actuation 6 or 9 mo", "partly")
+                       "at actuation 6 or 9 mo", NO_CONTRAST)
     kept = strong[strong["condition"].isin(used)]
     spread = _spreads(kept)
     verdict = (f"not reproduced (mean spread > {100 * LITTLE_SPREAD:.0f} points)"
