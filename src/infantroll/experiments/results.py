@@ -279,8 +279,6 @@ def _run_meta(job: Job) -> dict[str, Any]:
             "timesteps": int(meta.get("timesteps", job.config.total_timesteps)),
             "wall_s": meta.get("wall_s_last_session"),
             "cpu_s": meta.get("cpu_s_last_session"),
-            # Every session's, where a run was resumed (the last session's is less).
-            "train_wall_s": _training_wall(job.run_dir),
             # Which trainer made it: a plain run, or a member of a cohort of K models.
             "trainer": f"cohort of {int(meta['cohort'].get('size', 0))}"
             if isinstance(meta.get("cohort"), dict) else "plain",
@@ -288,14 +286,6 @@ def _run_meta(job: Job) -> dict[str, Any]:
             "cohort": "+".join(meta["cohort"]["members"])
             if isinstance(meta.get("cohort"), dict) and meta["cohort"].get("members")
             else None, **costs}
-
-
-def _training_wall(run_dir: Path) -> float | None:
-    from infantroll.runfolder import PROGRESS_FILE
-    from infantroll.train.progress import training_wall_s
-
-    path = run_dir / PROGRESS_FILE
-    return training_wall_s(pd.read_csv(path)) if path.is_file() else None
 
 
 def is_exported(job: Job, results: Path) -> bool:
@@ -368,6 +358,7 @@ def export_run(spec: ExperimentSpec, job: Job, results: Path | str) -> Path:
     from infantroll.analysis.pipeline import ANALYSIS_DIR
     from infantroll.analysis.pipeline import EPISODES_FILE as RUN_EPISODES
     from infantroll.analysis.sensitivity import SENSITIVITY_FILE as RUN_SENSITIVITY
+    from infantroll.train.progress import training_wall_s
     from infantroll.train.run import CONFIG_FILE as RUN_CONFIG
     from infantroll.train.run import PROGRESS_FILE
 
@@ -387,9 +378,12 @@ def export_run(spec: ExperimentSpec, job: Job, results: Path | str) -> Path:
                                                                   job.job_id, info)])
         traces = agg.actuation_table(spec, [job], labelled)
     progress = job.run_dir / PROGRESS_FILE
+    curve = pd.read_csv(progress) if progress.is_file() else None
+    # Every session's, where a run was resumed (wall_s is the last session's only).
+    meta["train_wall_s"] = training_wall_s(curve) if curve is not None else None
     sensitivity = job.run_dir / ANALYSIS_DIR / RUN_SENSITIVITY
     return write_run(results, meta, episodes, (job.run_dir / RUN_CONFIG).read_text(),
-                     curve=pd.read_csv(progress) if progress.is_file() else None,
+                     curve=curve,
                      actuation=traces,
                      sensitivity=sensitivity.read_text() if sensitivity.is_file() else None)
 
