@@ -54,14 +54,7 @@ from infantroll.experiments.results import (
 )
 from infantroll.experiments.spec import ExperimentSpec, read_spec_file, save_spec
 from infantroll.experiments.tables import aggregate
-from infantroll.runfolder import (
-    CONFIG_FILE,
-    JOBS_DIR,
-    RUNNER_LOCK_FILE,
-    SPEC_FILE,
-    STATUS_FILE,
-    RunError,
-)
+from infantroll.runfolder import JOBS_DIR, RUNNER_LOCK_FILE, SPEC_FILE, STATUS_FILE, RunError
 
 _POLL_S = 1.0
 
@@ -249,10 +242,7 @@ def training_first(jobs: Sequence[Job]) -> list[Job]:
     """
     from infantroll.train.provenance import run_status
 
-    def finished(job: Job) -> bool:
-        return (job.run_dir / CONFIG_FILE).is_file() and run_status(job.run_dir).finished
-
-    return sorted(jobs, key=finished)
+    return sorted(jobs, key=lambda job: run_status(job.run_dir).finished)
 
 
 def _record_failure(job: Job, result: JobResult, attempts: int) -> None:
