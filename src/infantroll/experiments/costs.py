@@ -305,9 +305,7 @@ def study_cost(jobs: pd.DataFrame) -> StudyCost:
         walls, cpus = walls + wall, cpus + cpu
         per_run.update({r: seconds / len(unit) for r in unit["run"]})
     share = pd.Series(per_run, dtype=float)
-    conditions = done.set_index("run")["condition"] if not done.empty else pd.Series()
-    by_condition = share.groupby(conditions.reindex(share.index)).mean().to_dict() \
-        if len(share) else {}
+    by_condition = share.groupby(done.set_index("run")["condition"]).mean().to_dict()
     mean_all = float(share.mean()) if len(share) else 0.0
     pending = [float(by_condition.get(r.condition, mean_all))
                for r in jobs.itertuples() if r.status != "done"]
