@@ -12,6 +12,7 @@ from infantroll.report.reproduction import (
     grid_effects,
     grid_row,
     success_rows,
+    velocity_rows,
     wilson,
     write_reproduction,
 )
@@ -65,6 +66,23 @@ def test_durations_of_one_rolling_model_get_no_interval_over_models():
     (row,) = duration_rows({"runs": runs, "episodes": _episodes({"age1_seed0": 3,
                                                                  "age1_seed1": 2})})
     assert "5 rolls of 2 models" in row.ours and "none over models" not in row.interval
+
+
+def test_velocities_of_one_rolling_model_get_no_interval_over_models():
+    def pattern(rolls):
+        return pd.DataFrame([{"run": run, "pattern_set": True, "included": True,
+                              "actions": "sampled", "v_TR": v, "v_CA": v, "v_CL": v}
+                             for run, vs in rolls.items() for v in vs])
+
+    runs = _runs(6, 1, 4)
+    (row,) = velocity_rows({"runs": runs, "episodes": pattern({"age6_seed0": [5.0, 6.0]})})
+    assert row.ours.startswith("TR 5.50 (-0.26)")
+    assert row.interval.count("none over models (one model rolled)") == 3
+    assert row.verdict == "no interval (one model rolled)"
+    (row,) = velocity_rows({"runs": runs, "episodes": pattern({"age6_seed0": [5.0, 6.0],
+                                                               "age6_seed1": [5.5]})})
+    assert "none over models" not in row.interval and row.verdict.endswith("/3 paper means "
+                                                                           "inside our interval")
 
 
 def _grid(models, success):

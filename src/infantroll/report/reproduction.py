@@ -129,6 +129,22 @@ def pooled_statistic(values: Sequence[np.ndarray],
     return statistic
 
 
+def pooled_interval(values: Sequence[np.ndarray], reduce: Callable[[np.ndarray], Any]
+                    ) -> tuple[float, float] | None:
+    """:func:`bootstrap_models` of :func:`pooled_statistic`; None if under two models have values.
+
+    Resampling models says nothing when one model holds every value: each resample with
+    data is that model again, and the "interval" would be its own value.
+    """
+    if sum(1 for v in values if len(v)) < 2:
+        return None
+    return bootstrap_models(len(values), pooled_statistic(values, reduce))
+
+
+#: What an interval row says where :func:`pooled_interval` has none.
+ONE_MODEL = "none over models (one model rolled)"
+
+
 def _pct(x: float) -> str:
     return "n/a" if pd.isna(x) else f"{100 * x:.0f} %"
 
@@ -214,11 +230,9 @@ def duration_rows(tables: Tables) -> list[Row]:
             parts.append(f"{label}: median {_ms(med)} ms (IQR {_ms(q1)}-{_ms(q3)}), "
                          f"min {_ms(pooled.min())} ms, {len(pooled)} rolls of {rolling} "
                          f"model{'s' if rolling != 1 else ''}")
-            if rolling < 2:  # resampling models says nothing about one model's rolls
-                intervals.append(f"median {label}: none over models (one model rolled)")
-                continue
-            low, high = bootstrap_models(len(values), pooled_statistic(values, np.median))
-            intervals.append(f"median {label} {_range(low, high, _ms)} ms")
+            interval = pooled_interval(values, np.median)
+            intervals.append(f"median {label}: {ONE_MODEL}" if interval is None
+                             else f"median {label} {_range(*interval, _ms)} ms")
         full_min = float(rolled["t_success"].min()) if "t_success" in rolled else np.nan
         paper_min = PAPER_MIN_MS.get(age, np.nan)
         diff = 1000 * full_min - paper_min
@@ -243,19 +257,24 @@ def velocity_rows(tables: Tables) -> list[Row]:
         paper = PAPER_VELOCITY.get(age)
         if rolls.empty or paper is None:
             continue
-        ours, intervals, inside = [], [], 0
+        ours, intervals, inside, tested = [], [], 0, 0
         for limb, (p_mean, _sd) in paper.items():
             values = [rolls.loc[rolls["run"] == m, f"v_{limb}"].dropna().to_numpy()
                       for m in models]
             pooled = np.concatenate(values)
             if not len(pooled):
                 continue
-            low, high = bootstrap_models(len(values), pooled_statistic(values, np.mean))
             ours.append(f"{limb} {pooled.mean():.2f} ({pooled.mean() - p_mean:+.2f})")
+            interval = pooled_interval(values, np.mean)
+            if interval is None:
+                intervals.append(f"{limb}: {ONE_MODEL}")
+                continue
+            low, high = interval
             intervals.append(f"{limb} {low:.2f}-{high:.2f}")
             inside += int(low <= p_mean <= high)
-        verdict = (f"{inside}/{len(ours)} paper means inside our interval" if ours
-                   else "no data")
+            tested += 1
+        verdict = (f"{inside}/{tested} paper means inside our interval" if tested
+                   else "no interval (one model rolled)" if ours else "no data")
         rows.append(Row(f"normalised velocity (1/s; ours minus paper in brackets), "
                         f"{age:g} mo ({pattern_actions(tables)} actions)",
                         ", ".join(f"{k} {m:.2f} ± {s:.2f}" for k, (m, s) in paper.items()),
