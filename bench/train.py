@@ -37,6 +37,12 @@ through ``CohortWorlds`` in a pinned process of its own, with recorded controls 
 untrained policy, no learning), each figure also as a share of that limit. Every figure
 is the median over ``--repeats``, alternated.
 
+    python bench/train.py --cohort-scaling 1 2 4 8 16 32 [--cohort-preset paper]
+
+prints the scaling curve: one cohort of each K in one process (its physics threaded over
+all cores, one stacked group), timesteps/s of all K models, per CPU second of the
+process, and each as a ratio to K = 1.
+
 Needs ``taskset`` (util-linux); the machine should be otherwise idle, and timings on a
 shared machine are noisy: compare only numbers from the same run.
 """
@@ -272,6 +278,23 @@ def cohorts(sizes: list[str], steps: int, repeats: int, groups: list[int]) -> No
                   f"{med[name] / med['physics']:10.0%}  {runs}")
 
 
+def scaling(preset: str, sizes: list[int], steps: int, repeats: int) -> None:
+    """Print one process's timesteps/s (wall, CPU) for each cohort size in ``sizes``."""
+    rates: dict[int, list[tuple[float, float]]] = {k: [] for k in sizes}
+    for _ in range(repeats):  # alternated, so load changes hit every size alike
+        for k in sizes:
+            rates[k].append(_child(_COHORT_CHILD, preset, k, steps, 1))
+    med = {k: (statistics.median(r[0] for r in v), statistics.median(r[1] for r in v))
+           for k, v in rates.items()}
+    base = med[sizes[0]]
+    print(f"scaling of one {preset} cohort process (all cores, 1 group), {steps} timesteps "
+          f"per model, {repeats} repeats; medians, timesteps/s of all K models together; "
+          f"ratios to K = {sizes[0]}")
+    print(f"{'K':>4s} {'timesteps/s':>12s} {'ratio':>7s} {'per CPU s':>10s} {'ratio':>7s}")
+    for k, (wall, cpu) in med.items():
+        print(f"{k:4d} {wall:12.0f} {wall / base[0]:6.2f}x {cpu:10.0f} {cpu / base[1]:6.2f}x")
+
+
 def _row(name: str, values: list[tuple[float, float]], plain: list[tuple[float, float]],
          width: int) -> str:
     wall = [v[0] for v in values]
@@ -301,9 +324,16 @@ def main() -> None:
                         help="timesteps per model (and per side-by-side run)")
     parser.add_argument("--cohort-groups", type=int, nargs="+", default=[1, 2],
                         help="stacked groups (threads) to split each cohort into")
+    parser.add_argument("--cohort-scaling", type=int, nargs="+", metavar="K",
+                        help="the scaling curve over these cohort sizes (one process each)")
+    parser.add_argument("--cohort-preset", default="paper",
+                        help="preset of the --cohort-scaling cohorts")
     args = parser.parse_args()
     if args.exploration:
         exploration(args.presets, args.steps, args.repeats)
+        return
+    if args.cohort_scaling:
+        scaling(args.cohort_preset, args.cohort_scaling, args.cohort_steps, args.repeats)
         return
     if args.cohort:
         cohorts(args.cohort_sizes, args.cohort_steps, args.repeats, args.cohort_groups)

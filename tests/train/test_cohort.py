@@ -38,17 +38,19 @@ def _progress(run):
     return pd.read_csv(run / "progress.csv").drop(columns=["fps", "wall_s"])
 
 
-def test_stacked_adam_equals_independent_torch_adams_and_masks_models():
+@pytest.mark.parametrize("fused", [False, True])
+@pytest.mark.parametrize("lrs", [(1e-2, 3e-3, 1e-3), (1e-3, 1e-3, 1e-3)])
+def test_stacked_adam_equals_independent_torch_adams_and_masks_models(fused, lrs):
     gen = torch.Generator().manual_seed(0)
-    shapes = [(5, 3), (3,)]
+    shapes = [(5, 3), (3,), (40, 7)]  # 280 elements: the kernels' vector loops and tails
     start = [[torch.randn(s, generator=gen) for s in shapes] for _ in range(3)]
     params = [torch.nn.ParameterList([torch.nn.Parameter(t.clone()) for t in m]) for m in start]
-    adams = [torch.optim.Adam(p, lr=lr, eps=1e-5) for p, lr in zip(params, (1e-2, 3e-3, 1e-3),
-                                                                  strict=True)]
+    adams = [torch.optim.Adam(p, lr=lr, eps=1e-5, fused=fused)
+             for p, lr in zip(params, lrs, strict=True)]
     stacked = [torch.stack([m[j] for m in start]).requires_grad_(True)
                for j in range(len(shapes))]
-    adam = StackedAdam(stacked, eps=1e-5)
-    masks = [[1, 1, 1], [1, 0, 1], [0, 0, 1], [1, 1, 1]]
+    adam = StackedAdam(stacked, eps=1e-5, fused=fused)
+    masks = [[1, 1, 1], [1, 0, 1], [0, 0, 1], [1, 1, 1], [1, 1, 1]]
     for mask in masks:
         grads = [torch.randn((3, *s), generator=gen) for s in shapes]
         for k in range(3):
@@ -58,8 +60,8 @@ def test_stacked_adam_equals_independent_torch_adams_and_masks_models():
                 adams[k].step()
         for p, g in zip(stacked, grads, strict=True):
             p.grad = g.clone()
-        adam.step([1e-2, 3e-3, 1e-3], np.array(mask, dtype=bool))
-    assert list(adam.steps) == [3, 2, 4]
+        adam.step(list(lrs), np.array(mask, dtype=bool))
+    assert list(adam.steps) == [4, 3, 5]
     for k in range(3):
         for j in range(len(shapes)):
             assert torch.equal(stacked[j][k], params[k][j]), (k, j)
@@ -84,6 +86,42 @@ def test_one_member_cohort_is_a_plain_paper_run(tmp_path):
         assert torch.allclose(ours[key], theirs[key], rtol=0, atol=2e-6 * max(scale, 1.0)), key
     start = _initial(config)
     assert all(not torch.equal(ours[key], start[key]) for key in ours)  # the update moved all
+
+
+def test_rollout_pass_samples_sb3s_actions_and_values_them_once_per_rollout(tmp_path):
+    """Per step only the actions are computed (bit for bit SB3's, from each model's own
+    generator); the values and log-probabilities of the whole rollout come from one
+    batched pass, equal to SB3's per-step ``policy(obs)`` up to float rounding."""
+    from infantroll.train.agent import policy_kwargs
+
+    configs = cohort_configs(make_config(9, preset="fast", steps=256, seed=3), 2)
+    dirs = member_dirs(tmp_path, configs)
+    for c, d in zip(configs, dirs, strict=True):
+        prepare_run(c, d)
+    trainer = CohortTrainer(configs, dirs)
+    k, n, dim = 2, configs[0].ppo.n_envs, trainer.worlds.observation_space.shape[0]
+    steps, nu = 5, trainer._low.shape[0]
+    obs = torch.randn((steps, k, n, dim), generator=torch.Generator().manual_seed(1))
+    gens = [torch.Generator().manual_seed(10 + j) for j in range(k)]
+    eps = torch.empty((k, n, nu))
+    sampled = [trainer.policy.sample(obs[t], gens, eps) for t in range(steps)]
+    actions = torch.stack([a for a, _ in sampled])
+    values, log_probs = trainer.policy.rollout_values(obs, actions,
+                                                      torch.stack([m for _, m in sampled]))
+    assert values.shape == log_probs.shape == (steps, k, n)
+    for j, member in enumerate(trainer.members):
+        agent = member.agent
+        policy = type(agent.policy)(agent.observation_space, agent.action_space,
+                                    lambda _: 0.0, **policy_kwargs(member.config))
+        trainer.policy.copy_into(j, policy)
+        torch.manual_seed(10 + j)
+        for t in range(steps):
+            with torch.no_grad():
+                want_a, want_v, want_lp = policy(obs[t, j])
+            assert torch.equal(actions[t, j], want_a)
+            torch.testing.assert_close(values[t, j], want_v[:, 0], rtol=1e-5, atol=1e-6)
+            torch.testing.assert_close(log_probs[t, j], want_lp, rtol=1e-5, atol=1e-4)
+    trainer.close()
 
 
 def _initial(config):
@@ -316,19 +354,19 @@ def test_host_copy_guard_catches_a_numpy_conversion_in_the_rollout(tmp_path, hos
 
     trainer, _ = _trainer(tmp_path, "guarded", TorchWorlds)
     host_copy_guard.watch(trainer)
-    original = cohort.StackedPolicy.act
+    original = cohort.StackedPolicy.sample
 
-    def act_then_numpy(self, obs, gens):
-        out = original(self, obs, gens)
+    def sample_then_numpy(self, obs, gens, eps):
+        out = original(self, obs, gens, eps)
         np.asarray(out[0])  # what a stray np.* call on a tensor does
         return out
 
-    cohort.StackedPolicy.act = act_then_numpy
+    cohort.StackedPolicy.sample = sample_then_numpy
     try:
         with pytest.raises(AssertionError, match="during the trainer's _collect"):
             trainer.learn()
     finally:
-        cohort.StackedPolicy.act = original
+        cohort.StackedPolicy.sample = original
 
 
 def test_ppo_device_of_a_cohort():

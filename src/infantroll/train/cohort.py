@@ -9,12 +9,15 @@ checkpoints, ``meta.json``, ``model.zip``). What is batched:
 * the physics of all ``K x N`` worlds: one :class:`~infantroll.env.cohort.CohortWorlds`
   step per control step (a thread pool of native ``mj_step`` calls);
 * the policy passes: the ``K`` networks are stacked tensors, one batched matmul per
-  layer for all models (:class:`StackedPolicy`), forward and backward;
+  layer for all models (:class:`StackedPolicy`), forward and backward; per control step
+  only the policy network runs (the actions), the values and log-probabilities of a
+  rollout's steps are computed once, after it;
 * the update: per-model minibatches are gathered into ``(K, batch, ...)`` tensors and one
   loss of all models is differentiated; advantage normalisation, the losses, gradient
-  clipping (each model's own norm), Adam (:class:`StackedAdam`, per-model step counts) and
-  SB3's KL early stop act per model. A model whose stop fired is masked (no gradient, no
-  Adam step, no further minibatch permutations) while the others finish the update.
+  clipping (each model's own norm), Adam (:class:`StackedAdam`, torch's fused kernel,
+  per-model step counts) and SB3's KL early stop act per model. A model whose stop
+  fired is masked (no gradient, no Adam step, no further minibatch permutations) while
+  the others finish the update.
 
 Per model, the random streams are the ones a plain run draws from, each in its own
 generator: the policy is initialised by the model's own SB3 ``PPO`` object (built by
@@ -23,8 +26,9 @@ actions are sampled from a ``torch.Generator`` that continues torch's global str
 there, minibatch permutations come from a ``numpy.random.RandomState`` seeded as SB3
 seeds numpy's global one, and world ``i`` is reset with ``seed + i``. So with ``K = 1`` the
 rollout (actions, observations, rewards) is a plain run's bit for bit, and the weights
-after an update equal its weights up to float rounding in the batched matmuls' backward
-and the gradient norm (``tests/train/test_cohort.py``; ``docs/cohort.md``).
+after an update equal its weights up to float rounding in the rollout's batched values,
+the batched matmuls' backward, the gradient norm and the fused Adam
+(``tests/train/test_cohort.py``; ``docs/cohort.md``).
 
 The trainer's tensors (stacked weights, Adam moments, rollout buffer, GAE, minibatches)
 live on one device, the worlds' (:func:`trainer_device`): the Warp device with
@@ -206,16 +210,15 @@ class StackedPolicy:
         self._log_std = index["log_std"]
         self.num_models = len(policies)
 
-    def _latents(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    def _mlp(self, features: torch.Tensor, layers: list[tuple[int, int]]) -> torch.Tensor:
         p = self.params
+        for w, b in layers:
+            features = torch.tanh(_linear(features, p[w], p[b]))
+        return features
+
+    def _latents(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         features = obs.float()
-        latent_pi = features
-        for w, b in self._pi:
-            latent_pi = torch.tanh(_linear(latent_pi, p[w], p[b]))
-        latent_vf = features
-        for w, b in self._vf:
-            latent_vf = torch.tanh(_linear(latent_vf, p[w], p[b]))
-        return latent_pi, latent_vf
+        return self._mlp(features, self._pi), self._mlp(features, self._vf)
 
     def _gaussian(self, latent_pi: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         w, b = self._action
@@ -235,23 +238,45 @@ class StackedPolicy:
                             for k in range(self.num_models)])
 
     @torch.no_grad()
-    def act(self, obs: torch.Tensor, generators: Sequence[torch.Generator]
-            ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """Sampled actions ``(K, N, nu)``, values ``(K, N)``, log-probabilities ``(K, N)``.
+    def sample(self, obs: torch.Tensor, generators: Sequence[torch.Generator],
+               eps: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """The rollout's per-step pass: sampled actions and their means ``(K, N, nu)``.
 
         Model ``k``'s standard-normal draw comes from ``generators[k]``, as SB3's rollout
-        draws it from torch's global generator. The generators are CPU ones (they continue
-        a plain run's CPU stream, and their states are what checkpoints save), so on
-        another device the ``(K, N, nu)`` draw is made on the CPU and copied over: the same
-        numbers on every device, at the cost of one small copy per control step.
+        draws it from torch's global generator, into ``eps[k]`` (``eps``: a ``(K, N, nu)``
+        CPU buffer the caller keeps). The generators are CPU ones (they continue a plain
+        run's CPU stream, and their states are what checkpoints save), so on another
+        device the draw is copied over: the same numbers on every device, at the cost of
+        one small copy per control step. The values and log-probabilities, which no
+        action depends on, are left to :meth:`rollout_values`, once per rollout.
         """
-        latent_pi, latent_vf = self._latents(obs)
-        values = self._values_exact(latent_vf)
-        mean, scale = self._gaussian(latent_pi)
-        eps = torch.stack([torch.empty(mean.shape[1:], dtype=mean.dtype).normal_(generator=g)
-                           for g in generators]).to(mean.device)
-        actions = mean + eps * scale
-        return actions, values, self._log_prob(actions, mean, scale)
+        w, b = self._action
+        mean = _linear(self._mlp(obs.float(), self._pi), self.params[w], self.params[b])
+        for k, g in enumerate(generators):
+            eps[k].normal_(generator=g)
+        # The standard deviations broadcast over the worlds: the products of SB3's
+        # materialised ``ones * std``, which equals ``std`` exactly, element for element.
+        std = self.params[self._log_std].exp().unsqueeze(1)
+        return mean + eps.to(mean.device) * std, mean
+
+    @torch.no_grad()
+    def rollout_values(self, obs: torch.Tensor, actions: torch.Tensor, mean: torch.Tensor
+                       ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Values and log-probabilities ``(T, K, N)`` of a whole rollout in one pass.
+
+        ``obs (T, K, N, obs_dim)``, ``actions`` and ``mean`` ``(T, K, N, nu)`` as
+        :meth:`sample` gave them. SB3's formulas (``predict_values``, ``Normal.log_prob``),
+        batched over the rollout's steps: equal to SB3's per-step numbers up to float
+        rounding (a matmul of ``T x N`` rows is not the per-step one in the last bits).
+        """
+        steps, k, n = obs.shape[:3]
+        rows = obs.movedim(1, 0).reshape(k, steps * n, obs.shape[-1])
+        latent_vf = self._mlp(rows.float(), self._vf)
+        w, b = self._value
+        values = _linear(latent_vf, self.params[w], self.params[b])[..., 0]
+        values = values.reshape(k, steps, n).movedim(0, 1)
+        scale = torch.ones_like(mean) * self.params[self._log_std].exp().view(1, k, 1, -1)
+        return values, self._log_prob(actions, mean, scale)
 
     @torch.no_grad()
     def value_of(self, k: int, obs: torch.Tensor) -> torch.Tensor:
@@ -316,11 +341,16 @@ class StackedAdam:
     each model's own step count and learning rate; a masked model's weights, moments and
     step count stay as they were. torch's fused CPU kernel (``ppo.fused_adam``) is the same
     algorithm with fused multiply-adds, so its roundings differ.
+
+    ``fused=True`` runs that kernel instead (``torch._fused_adam_``, what
+    ``torch.optim.Adam(fused=True)`` calls): per element the numbers of ``K`` fused torch
+    Adams, in one pass over each stacked tensor rather than seven.
     """
 
     params: list[torch.Tensor]
     betas: tuple[float, float] = (0.9, 0.999)
     eps: float = 1e-5
+    fused: bool = False
     steps: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     exp_avg: list[torch.Tensor] = field(default_factory=list)
     exp_avg_sq: list[torch.Tensor] = field(default_factory=list)
@@ -348,6 +378,9 @@ class StackedAdam:
             return
         self.steps[active] += 1
         idx = np.flatnonzero(active)
+        if self.fused:
+            self._step_fused(lrs, idx)
+            return
         beta1, beta2 = self.betas
         step_size, bc2_sqrt = [], []
         for k in idx:
@@ -382,6 +415,31 @@ class StackedAdam:
                 p[rows] = pp
                 m[rows] = mm
                 v[rows] = vv
+
+    def _step_fused(self, lrs: Sequence[float], idx: np.ndarray) -> None:
+        """The fused kernel, in place, on each run of consecutive active models.
+
+        The kernel takes one step count and learning rate per tensor, so a run is models
+        that share both; it works on views of the stacked tensors. Models that differ
+        (after a KL stop masked some) are stepped apart, the masked ones not at all.
+        """
+        beta1, beta2 = self.betas
+        device = self.params[0].device
+        grads = [_grad(p) for p in self.params]
+        runs: list[tuple[int, int, int, float]] = []  # (first, end, step, lr)
+        for k in map(int, idx):
+            key = (int(self.steps[k]), float(lrs[k]))
+            if runs and runs[-1][1] == k and runs[-1][2:] == key:
+                runs[-1] = (runs[-1][0], k + 1, *key)
+            else:
+                runs.append((k, k + 1, *key))
+        for first, end, step, lr in runs:
+            state_step = torch.tensor(float(step), dtype=torch.float32, device=device)
+            params, grad, avg, avg_sq = ([t[first:end] for t in group] for group in
+                                         (self.params, grads, self.exp_avg, self.exp_avg_sq))
+            torch._fused_adam_(params, grad, avg, avg_sq, [], [state_step] * len(params),
+                               lr=lr, beta1=beta1, beta2=beta2, weight_decay=0.0,
+                               eps=self.eps, amsgrad=False, maximize=False)
 
     def _step_all(self, step_size: float, bc2_sqrt: float) -> None:
         """The step when every model is active at the same step count and learning rate.
@@ -537,8 +595,11 @@ class CohortTrainer:
         group = optimizer.param_groups[0]
         if group.get("weight_decay", 0) or group.get("amsgrad", False):
             raise CohortError("the cohort's Adam has no weight decay or amsgrad")
+        # Torch's fused kernel for every preset: for `fast` it is the preset's own Adam;
+        # for `paper` (SB3's single-tensor Adam) the same algorithm up to rounding, in one
+        # pass over each stacked tensor instead of seven (a third of the unfused update).
         self.adam = StackedAdam(self.policy.params, betas=tuple(group["betas"]),
-                                eps=float(group["eps"]))
+                                eps=float(group["eps"]), fused=True)
         for k, m in enumerate(policies):
             named = dict(m.named_parameters())
             self.adam.load_from(k, m.optimizer, [named[name] for name in self.policy.names])
@@ -609,7 +670,7 @@ class CohortTrainer:
         return starts[0]
 
     def _check_rollout_pass(self) -> None:
-        """Warn if the stacked rollout pass differs from SB3's own in this torch version.
+        """Warn if the stacked rollout pass samples other actions than SB3's own.
 
         Only on the CPU: SB3's pass is the CPU's kernels, which another device's kernels
         need not match in the last bits.
@@ -623,7 +684,8 @@ class CohortTrainer:
             obs = torch.randn((self.k, self.ppo.n_envs, *self.worlds.observation_space.shape),
                               generator=torch.Generator().manual_seed(0))
             gens = [torch.Generator().manual_seed(k) for k in range(self.k)]
-            got = self.policy.act(obs, gens)
+            eps = torch.empty((self.k, self.ppo.n_envs, self._low.shape[0]))
+            got, _ = self.policy.sample(obs, gens, eps)
             same = True
             for k, m in enumerate(self.members):
                 policy = type(m.agent.policy)(m.agent.observation_space, m.agent.action_space,
@@ -631,16 +693,15 @@ class CohortTrainer:
                 self.policy.copy_into(k, policy)
                 torch.manual_seed(k)
                 with torch.no_grad():
-                    want = policy(obs[k])
-                same &= all(torch.equal(a[k], b.reshape(a[k].shape))
-                            for a, b in zip(got, want, strict=True))
+                    want, _, _ = policy(obs[k])
+                same &= torch.equal(got[k], want.reshape(got[k].shape))
         finally:
             torch.set_rng_state(rng)
         if not same:
-            warnings.warn("infantroll.train.cohort: the stacked rollout pass differs from "
-                          "SB3's in the last bits with this torch version; every model is "
-                          "still its preset's learner, equal to a plain run only up to "
-                          "rounding", stacklevel=3)
+            warnings.warn("infantroll.train.cohort: the stacked rollout pass samples other "
+                          "actions than SB3's in the last bits with this torch version; "
+                          "every model is still its preset's learner, equal to a plain run "
+                          "only up to rounding", stacklevel=3)
 
     # -- rollouts --------------------------------------------------------------------------
     def _tensor(self, x: Any, dtype: torch.dtype | None) -> torch.Tensor:
@@ -661,12 +722,13 @@ class CohortTrainer:
         def zeros(*shape: int) -> torch.Tensor:
             return torch.zeros((p.n_steps, k, n, *shape), dtype=torch.float32, device=dev)
 
-        buf = {"obs": zeros(dim), "actions": zeros(nu), "rewards": zeros(), "starts": zeros(),
-               "values": zeros(), "log_probs": zeros()}
+        buf = {"obs": zeros(dim), "actions": zeros(nu), "rewards": zeros(), "starts": zeros()}
+        buf["mean"] = zeros(nu)
         gens = [m.torch_rng for m in self.members]
+        eps = torch.empty((k, n, nu), dtype=torch.float32)  # the draws are made on the CPU
         dones = starts
         for step in range(p.n_steps):
-            actions, values, log_probs = self.policy.act(obs, gens)
+            actions, mean = self.policy.sample(obs, gens, eps)
             clipped = torch.clamp(actions, self._low, self._high)
             out_obs, rewards, out_dones, infos = self.worlds.step(
                 clipped if self._torch_worlds else clipped.numpy())
@@ -683,12 +745,13 @@ class CohortTrainer:
             buf["obs"][step] = obs
             buf["actions"][step] = actions
             buf["starts"][step] = starts
-            buf["values"][step] = values
-            buf["log_probs"][step] = log_probs
+            buf["mean"][step] = mean
             obs, starts = new_obs, dones
             if self._bar is not None:
                 self._bar.update(sum(m.num_timesteps for m in self.members),
                                  float("nan"))
+        buf["values"], buf["log_probs"] = self.policy.rollout_values(
+            buf["obs"], buf["actions"], buf.pop("mean"))
         last_values = self.policy.values(obs)
         advantages = self._gae(buf, last_values, dones)
         buf["advantages"] = advantages
