@@ -200,6 +200,7 @@ def test_a_killed_cohort_resumes_to_the_same_weights(full, tmp_path, kill_after_
         meta = json.loads((ours / "meta.json").read_text())
         assert meta["status"] == "finished" and meta["resumed_at"][0]["timesteps"] == 512
         assert meta["cohort"]["groups"] == 2 and meta["cohort"]["seeds"] == [5, 6]
+        assert meta["cohort"]["adam"] == "fused" and meta["cohort"]["values"] == "per rollout"
 
 
 def test_cohort_run_folders_load_and_evaluate_as_plain_runs(full):

@@ -69,6 +69,9 @@ from infantroll.train.config import TrainConfig, load_config
 
 #: Run folders of a cohort: ``DIR/seed<N>``.
 MEMBER_DIR = "seed{seed}"
+#: A cohort steps Adam with torch's fused kernel whatever ``ppo.fused_adam`` says (see
+#: :class:`CohortTrainer`); each member's ``meta.json`` records it as ``cohort.adam``.
+FUSED_ADAM = True
 #: Stacked groups a cohort is split into, each advanced by its own thread (see ``_run``).
 DEFAULT_GROUPS = 1
 
@@ -599,7 +602,7 @@ class CohortTrainer:
         # for `paper` (SB3's single-tensor Adam) the same algorithm up to rounding, in one
         # pass over each stacked tensor instead of seven (a third of the unfused update).
         self.adam = StackedAdam(self.policy.params, betas=tuple(group["betas"]),
-                                eps=float(group["eps"]), fused=True)
+                                eps=float(group["eps"]), fused=FUSED_ADAM)
         for k, m in enumerate(policies):
             named = dict(m.named_parameters())
             self.adam.load_from(k, m.optimizer, [named[name] for name in self.policy.names])
@@ -661,7 +664,9 @@ class CohortTrainer:
                                            "exact": True,
                                            "checkpoint": getattr(checkpoint, "name", None)})
             meta["cohort"] = {**self._cohort, "size": len(self._cohort["seeds"]),
-                              "group_size": self.k, "index_in_group": k}
+                              "group_size": self.k, "index_in_group": k,
+                              "adam": "fused" if FUSED_ADAM else "single-tensor",
+                              "values": "per rollout"}
             provenance.write_meta(run_dir, meta)
             self.members.append(member)
             starts.append(start)
@@ -722,8 +727,9 @@ class CohortTrainer:
         def zeros(*shape: int) -> torch.Tensor:
             return torch.zeros((p.n_steps, k, n, *shape), dtype=torch.float32, device=dev)
 
-        buf = {"obs": zeros(dim), "actions": zeros(nu), "rewards": zeros(), "starts": zeros()}
-        buf["mean"] = zeros(nu)
+        # "mean": the actions' means, which rollout_values turns into log-probabilities.
+        buf = {"obs": zeros(dim), "actions": zeros(nu), "rewards": zeros(), "starts": zeros(),
+               "mean": zeros(nu)}
         gens = [m.torch_rng for m in self.members]
         eps = torch.empty((k, n, nu), dtype=torch.float32)  # the draws are made on the CPU
         dones = starts

@@ -103,7 +103,8 @@ class PPOConfig:
                                    "update instead of ~10 tensor operations per weight "
                                    "tensor; the same algorithm with a different rounding, so "
                                    "weights drift apart from the unfused run's (paper keeps "
-                                   "SB3's optimizer).")
+                                   "SB3's optimizer). A cohort (train --cohort) uses the fused "
+                                   "kernel either way; its members' meta.json say so.")
     log_std_init: float = setting(0.0, ge=-5, le=2,
                                   doc="Initial log standard deviation of the Gaussian policy "
                                       "(SB3's log_std_init; 0 = a standard deviation of 1 on "
