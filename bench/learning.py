@@ -56,7 +56,7 @@ from scipy import stats
 from infantroll.rollouts.records import embodiment_name
 from infantroll.train import TrainConfig, load_config
 from infantroll.train.config import ppo_preset
-from infantroll.train.progress import first_reaching
+from infantroll.train.progress import first_reaching, training_wall_s
 
 MARKS = range(100_000, 1_000_001, 100_000)
 
@@ -67,13 +67,6 @@ def _at(progress: pd.DataFrame, step: int) -> str:
         return "-"
     row = rows.iloc[-1]
     return f"{row['recent_rho_max']:.2f}/{row['recent_success']:.2f}"
-
-
-def total_wall(progress: pd.DataFrame) -> float:
-    """Training wall seconds summed over sessions (``wall_s`` restarts after a resume)."""
-    wall = progress["wall_s"]
-    session_ends = wall[wall.diff().shift(-1, fill_value=-1.0) < 0]
-    return float(session_ends.sum())
 
 
 def _eval(run: Path, config: TrainConfig) -> str:
@@ -283,7 +276,7 @@ def main() -> None:
     for run in runs:
         path, progress, config, meta = run
         first = first_reaching(progress, args.threshold)
-        wall = total_wall(progress)
+        wall = training_wall_s(progress) or 0.0  # every session's
         steps = int(meta.get("timesteps", progress["timesteps"].iloc[-1]))
         rate = f"{steps / wall:.0f}" if wall else "-"
         label = f"{setting(config, run.cohort)} seed {config.seed} ({path.name})"
