@@ -271,6 +271,7 @@ def _run_meta(job: Job) -> dict[str, Any]:
     costs = {k: float(sum(h.get(k, 0) or 0 for h in history))
              for k in ("trained_steps", "evaluated_episodes", "train_s", "eval_s",
                        "analysis_s", "total_s")}
+    cohort = meta.get("cohort") if isinstance(meta.get("cohort"), dict) else None
     return {"run": job.job_id, "condition": job.condition, "seed": job.seed,
             "fingerprint": job.fingerprint(), "finished": state.get("finished"),
             "attempts": int(state.get("attempts", len(history))), "host": state.get("host"),
@@ -280,11 +281,10 @@ def _run_meta(job: Job) -> dict[str, Any]:
             "wall_s": meta.get("wall_s_last_session"),
             "cpu_s": meta.get("cpu_s_last_session"),
             # Which trainer made it: a plain run, or a member of a cohort of K models.
-            "trainer": f"cohort of {int(meta['cohort'].get('size', 0))}"
-            if isinstance(meta.get("cohort"), dict) else "plain",
+            "trainer": f"cohort of {int(cohort.get('size', 0))}" if cohort is not None
+            else "plain",
             # The cohort's run folders (recorded since 2026-12-17), one name per cohort.
-            "cohort": "+".join(meta["cohort"]["members"])
-            if isinstance(meta.get("cohort"), dict) and meta["cohort"].get("members")
+            "cohort": "+".join(cohort["members"]) if cohort is not None and cohort.get("members")
             else None, **costs}
 
 
