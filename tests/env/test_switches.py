@@ -1,5 +1,7 @@
 """Physical effects of the env switches: delays, touch, incline, growth."""
 
+from pathlib import Path
+
 import mujoco
 import numpy as np
 import pytest
@@ -149,29 +151,52 @@ def test_sagittal_incline_puts_the_head_up(start):
     assert rise > 0.03
 
 
-def test_default_env_steps_exactly_as_before_the_switches():
-    """Every switch off: observations and rewards equal, bit for bit, a trajectory made
-    with the env as it was before issue 11 (tests/env/data, same seeds and actions)."""
-    import platform
-    from pathlib import Path
+#: One golden trajectory per MuJoCo version (the physics' rounding is the version's):
+#: ``default_env_mujoco-<version>.npz``. The 4.1.0 file was made with the env as it was
+#: before the switches existed; each later file with code that passed the earlier
+#: version's file, so the chain links every version to that env. Record the installed
+#: version's file with ``python tools/record_golden.py``.
+GOLDEN_DIR = Path(__file__).parent / "data"
+GOLDEN_CASES = {"body9_supine": (9, "supine"), "body3_prone": (3, "prone")}
 
-    golden = np.load(Path(__file__).parent / "data" / "default_env_before_issue11.npz")
-    if (str(golden["mujoco"]) != mujoco.__version__
-            or str(golden["machine"]) != platform.machine()):
-        pytest.skip("golden trajectory made with another MuJoCo version or CPU architecture")
-    for key, (age, start) in {"body9_supine": (9, "supine"), "body3_prone": (3, "prone")}.items():
-        env = RollEnv(body_age=age, start=start)
-        rng = np.random.default_rng(0)
-        obs, _ = env.reset(seed=5)
-        series, rewards = [obs], []
-        for _ in range(30):
-            action = rng.uniform(env.action_space.low, env.action_space.high).astype(np.float32)
-            obs, reward, *_ = env.step(action)
-            series.append(obs)
-            rewards.append(reward)
-        np.testing.assert_array_equal(np.array(series), golden[f"{key}_obs"])
+
+def golden_path(version: str) -> Path:
+    """The golden trajectory file of MuJoCo ``version``."""
+    return GOLDEN_DIR / f"default_env_mujoco-{version}.npz"
+
+
+def golden_series(age: float, start: str) -> tuple[np.ndarray, np.ndarray]:
+    """Observations and rewards of 30 uniform random actions (seeds fixed) in the
+    default env: every switch off."""
+    env = RollEnv(body_age=age, start=start)
+    rng = np.random.default_rng(0)
+    obs, _ = env.reset(seed=5)
+    series, rewards = [obs], []
+    for _ in range(30):
+        action = rng.uniform(env.action_space.low, env.action_space.high).astype(np.float32)
+        obs, reward, *_ = env.step(action)
+        series.append(obs)
+        rewards.append(reward)
+    return np.array(series), np.array(rewards)
+
+
+def test_default_env_steps_exactly_as_before_the_switches():
+    """Every switch off: observations and rewards equal, bit for bit, the golden
+    trajectory of the installed MuJoCo version (same seeds and actions)."""
+    import platform
+
+    path = golden_path(mujoco.__version__)
+    if not path.exists():
+        # A new MuJoCo release must not turn a fresh install's suite red; say what to do.
+        pytest.skip(f"no golden trajectory for mujoco {mujoco.__version__} ({path.name}): "
+                    "pass this test on an earlier version, then python tools/record_golden.py")
+    golden = np.load(path)
+    if str(golden["machine"]) != platform.machine():
+        pytest.skip(f"golden trajectory made on {golden['machine']}, not {platform.machine()}")
+    for key, (age, start) in GOLDEN_CASES.items():
+        series, rewards = golden_series(age, start)
+        np.testing.assert_array_equal(series, golden[f"{key}_obs"])
         # The effort term sums squares with numpy, whose SIMD pairwise summation rounds
         # the last bit differently on CPUs of one architecture (seen: 8e-17 on another
         # x86_64 host); the physics and observations above stay bit for bit.
-        np.testing.assert_allclose(np.array(rewards), golden[f"{key}_reward"],
-                                   rtol=1e-14, atol=0)
+        np.testing.assert_allclose(rewards, golden[f"{key}_reward"], rtol=1e-14, atol=0)

@@ -71,19 +71,29 @@ def test_stacked_adam_equals_independent_torch_adams_and_masks_models(fused, lrs
 
 
 def test_one_member_cohort_is_a_plain_paper_run(tmp_path):
-    """K = 1: the rollout is the plain run's bit for bit; the first update's weights agree
-    to float rounding (the stacked matmuls' backward and the gradient norm's reduction
-    order differ from SB3's per-model kernels)."""
-    config = make_config(9, steps=2048, checkpoint_every=10**9, seed=0)
+    """K = 1: the rollout is the plain run's bit for bit, and one minibatch step of the
+    update agrees with SB3's to float rounding, on every CPU.
+
+    Only what is exact is tested exactly. The stacked matmuls' backward and the gradient
+    norm's reduction order round differently from SB3's per-model kernels, and how they
+    round depends on the CPU's kernels (``ATEN_CPU_CAPABILITY``). One Adam step keeps that
+    at a few float32 ulps (measured: 3.0e-8, 1e-4 of a learning-rate step, under
+    ``default`` and ``avx2``). A whole ``paper`` update (320 Adam steps) amplifies it to
+    up to 9e-3 on an AVX2 CPU, so that is not a property of the code to test; the
+    learning check (docs/cohort.md) is the evidence there.
+    """
+    one_step = {"ppo.n_epochs": 1, "ppo.batch_size": 2048}  # one minibatch of the rollout
+    config = make_config(9, steps=2048, checkpoint_every=10**9, seed=0).with_overrides(one_step)
     plain = train(config, tmp_path / "plain", progress=False)
     [member] = train_cohort([config], tmp_path / "cohort", progress=False)
     assert member == tmp_path / "cohort" / "seed0"
     pd.testing.assert_frame_equal(_progress(member), _progress(plain))
     ours, theirs = _weights(member), _weights(plain)
     assert ours.keys() == theirs.keys()
+    step = config.ppo.learning_rate  # Adam's first step moves each weight by about lr
     for key in ours:
-        scale = float(theirs[key].abs().max())
-        assert torch.allclose(ours[key], theirs[key], rtol=0, atol=2e-6 * max(scale, 1.0)), key
+        torch.testing.assert_close(ours[key], theirs[key], rtol=0, atol=1e-3 * step,
+                                   msg=key)
     start = _initial(config)
     assert all(not torch.equal(ours[key], start[key]) for key in ours)  # the update moved all
 
