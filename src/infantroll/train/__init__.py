@@ -33,5 +33,7 @@ __all__ = ["PPO_PRESETS", "GrowthConfig", "PPOConfig", "RunError", "TrainConfig"
 def __getattr__(name: str) -> Any:
     """``train``, ``resume`` and ``prepare_run`` from :mod:`infantroll.train.run`, lazily."""
     if name in _FROM_RUN:
-        return getattr(import_module("infantroll.train.run"), name)
+        value = getattr(import_module("infantroll.train.run"), name)
+        globals()[name] = value  # cached: later lookups (and pdoc, which reads __dict__) see it
+        return value
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
