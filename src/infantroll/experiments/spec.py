@@ -5,7 +5,7 @@ A spec is a TOML file (or a built-in preset, :mod:`infantroll.experiments.preset
     name = "tiny"
     seeds = [0, 1]              # or a count: seeds = 18 means 0..17
     timesteps = 2048
-    # optional: checkpoint_every, preset ("paper" | "fast"), retries
+    # optional: checkpoint_every, preset ("paper" | "fast"), retries, max_runs
     [[conditions]]
     body_age = 3                # actuation_age defaults to body_age
     [[conditions]]
@@ -29,7 +29,10 @@ and ``preset``. The short keys of earlier specs (``body_age``, ``alpha``, ``lr``
 switches ``start``, ``touch``, ... and the exploration settings ``noise_beta``, ...) are
 read as the dotted path :data:`CONDITION_ALIASES` gives them.
 
-Unknown keys are errors that name the key and the allowed ones. Every default is
+Unknown keys are errors that name the key and the allowed ones. A spec planning more
+than ``max_runs`` training runs (default :data:`MAX_RUNS`) is refused before anything
+is expanded, so that a typo such as ``seeds = 1000000`` cannot start a million jobs;
+a study that is meant to be that large says so with ``max_runs``. Every default is
 resolved on load, so :meth:`ExperimentSpec.to_dict` is the complete description that
 is saved as ``experiment.toml`` next to the runs.
 """
@@ -90,6 +93,10 @@ CONDITION_ALIASES: Mapping[str, str] = MappingProxyType({
     **{key: f"env.{key}" for key in SWITCH_KEYS},
     **{key: f"ppo.{key}" for key in EXPLORATION_KEYS},
 })
+#: Training runs a spec may plan unless its ``max_runs`` allows more: 40 times the
+#: built-in ``paper`` preset's 234 (90 main runs and the sweep), far beyond any study on
+#: one machine, and still small enough to expand and print at once.
+MAX_RUNS: int = 10_000
 #: Condition keys that are the spec's own, not run settings.
 _CONDITION_OWN_KEYS = ("name", "seeds", "preset")
 
@@ -118,9 +125,12 @@ def _str(value: Any, key: str) -> str:
     return value
 
 
-def _seeds(value: Any, key: str) -> tuple[int, ...]:
+def _seeds(value: Any, key: str, limit: int = MAX_RUNS) -> tuple[int, ...]:
     if isinstance(value, int) and not isinstance(value, bool):
-        return tuple(range(_int(value, key, minimum=1)))
+        count = _int(value, key, minimum=1)
+        if count > limit:  # before range(): a count of 10**12 must not be expanded
+            raise ValueError(_too_many(f"{key}={count}", count, limit))
+        return tuple(range(count))
     if not isinstance(value, list | tuple) or not value:
         raise ValueError(f"{key}={value!r} is not allowed; expected a non-empty list of "
                          "seeds or a count")
@@ -128,6 +138,12 @@ def _seeds(value: Any, key: str) -> tuple[int, ...]:
     if len(set(seeds)) != len(seeds):
         raise ValueError(f"{key}={list(seeds)} lists a seed twice")
     return seeds
+
+
+def _too_many(what: str, runs: int, limit: int) -> str:
+    return (f"{what} plans {runs} training runs, more than max_runs={limit}; set "
+            f"max_runs = {runs} at the top of the spec if the study is meant to be that "
+            "large")
 
 
 def _floats(value: Any, key: str, *, positive: bool = False) -> tuple[float, ...]:
@@ -407,6 +423,7 @@ class ExperimentSpec:
     checkpoint_every: int = TrainConfig.checkpoint_every
     preset: str = TrainConfig.preset
     retries: int = 2
+    max_runs: int = MAX_RUNS
     env: tuple[tuple[str, Any], ...] = ()
     ppo: tuple[tuple[str, Any], ...] = ()
     evaluation: EvaluationPlan = field(default_factory=EvaluationPlan)
@@ -505,6 +522,8 @@ class ExperimentSpec:
         }
         if self.sweep is not None:
             out["sweep"] = self.sweep.to_dict()
+        if self.max_runs != MAX_RUNS:  # left out while default: saved specs stay the same
+            out["max_runs"] = self.max_runs
         return out
 
     def to_toml(self) -> str:
@@ -578,8 +597,8 @@ def _switch_suffix(switches: dict[str, Any], growth: dict[str, Any]) -> str:
 
 
 # -- parsing ---------------------------------------------------------------------------
-_TOP_KEYS = ["name", "seeds", "timesteps", "checkpoint_every", "preset", "retries", "env",
-             "ppo", "conditions", "evaluation", "sweep"]
+_TOP_KEYS = ["name", "seeds", "timesteps", "checkpoint_every", "preset", "retries",
+             "max_runs", "env", "ppo", "conditions", "evaluation", "sweep"]
 
 
 def _condition_paths(values: dict[str, Any], where: str) -> dict[str, Any]:
@@ -634,7 +653,7 @@ def _growth(values: dict[str, Any], where: str, body: float | None,
 
 
 def _condition(values: Any, i: int, seeds: tuple[int, ...], preset: str,
-               env: dict[str, Any] | None = None) -> Condition:
+               env: dict[str, Any] | None = None, limit: int = MAX_RUNS) -> Condition:
     where = f"conditions[{i}]"
     paths = _condition_paths(_table(values, where), where)
     body_raw, act_raw = paths.get("env.body_age"), paths.get("env.actuation_age")
@@ -656,7 +675,8 @@ def _condition(values: Any, i: int, seeds: tuple[int, ...], preset: str,
     lr = check_value(PPOConfig, "learning_rate",
                      paths.get("ppo.learning_rate", ppo_preset(cond_preset).learning_rate),
                      f"{where}.ppo.learning_rate")
-    cond_seeds = _seeds(paths["seeds"], f"{where}.seeds") if "seeds" in paths else seeds
+    cond_seeds = (_seeds(paths["seeds"], f"{where}.seeds", limit) if "seeds" in paths
+                  else seeds)
     ppo = _ppo_settings(_section(paths, "ppo", ("learning_rate",)), where)
     name = paths.get("name") or (_default_name(body, act, alpha, lr, cond_preset, preset,
                                                switches, growth)
@@ -671,7 +691,7 @@ def _evaluation(values: Any) -> EvaluationPlan:
     return EvaluationPlan(**values)
 
 
-def _sweep(values: Any, seeds: tuple[int, ...], preset: str) -> Sweep:
+def _sweep(values: Any, seeds: tuple[int, ...], preset: str, limit: int = MAX_RUNS) -> Sweep:
     values = _table(values, "sweep")
     reject_unknown(values, _SWEEP_KEYS, "in [sweep]")
     body = _age(values.get("body_age", Sweep.body_age), "sweep.body_age")
@@ -681,7 +701,7 @@ def _sweep(values: Any, seeds: tuple[int, ...], preset: str) -> Sweep:
         actuation_age=_age(values.get("actuation_age", body), "sweep.actuation_age"),
         alpha=_floats(values.get("alpha", []), "sweep.alpha"),
         lr=_floats(values.get("lr", []), "sweep.lr", positive=True),
-        seeds=_seeds(values["seeds"], "sweep.seeds") if "seeds" in values else seeds,
+        seeds=_seeds(values["seeds"], "sweep.seeds", limit) if "seeds" in values else seeds,
         preset=sweep_preset,
     )
 
@@ -732,7 +752,8 @@ def spec_from_dict(values: dict[str, Any]) -> ExperimentSpec:
         if key not in values:
             raise ValueError(f"the spec needs `{key}`")
     preset = _preset(values.get("preset", ExperimentSpec.preset), "preset")
-    seeds = _seeds(values.get("seeds", [0]), "seeds")
+    limit = _int(values.get("max_runs", MAX_RUNS), "max_runs", minimum=1)
+    seeds = _seeds(values.get("seeds", [0]), "seeds", limit)
     timesteps = _int(values.get("timesteps", ExperimentSpec.timesteps), "timesteps", minimum=1)
     raw_conditions = values["conditions"]
     if not isinstance(raw_conditions, list) or not raw_conditions:
@@ -741,7 +762,7 @@ def spec_from_dict(values: dict[str, Any]) -> ExperimentSpec:
                     _CONDITION_ENV_KEYS)
     spec = ExperimentSpec(
         name=_check_name(_str(values["name"], "name"), "name"),
-        conditions=tuple(_condition(c, i, seeds, preset, dict(env))
+        conditions=tuple(_condition(c, i, seeds, preset, dict(env), limit)
                          for i, c in enumerate(raw_conditions)),
         seeds=seeds,
         timesteps=timesteps,
@@ -750,12 +771,15 @@ def spec_from_dict(values: dict[str, Any]) -> ExperimentSpec:
                               "checkpoint_every", minimum=1),
         preset=preset,
         retries=_int(values.get("retries", 2), "retries"),
+        max_runs=limit,
         env=env,
         ppo=_settings(values.get("ppo", {}), "ppo", [f.name for f in fields(PPOConfig)],
                       frozenset({"learning_rate"})),
         evaluation=_evaluation(values.get("evaluation", {})),
-        sweep=_sweep(values["sweep"], seeds, preset) if "sweep" in values else None,
+        sweep=_sweep(values["sweep"], seeds, preset, limit) if "sweep" in values else None,
     )
+    if spec.n_runs > limit:
+        raise ValueError(_too_many("the spec", spec.n_runs, limit))
     _check_unique(spec)
     spec = _resolve_single_model(spec)
     for c in spec.all_conditions():  # every run must be trainable as configured
