@@ -84,6 +84,15 @@ class ResultsMismatch(ValueError):
     """Two results (or a results folder and an experiment) that may not be combined."""
 
 
+class ResultsCorrupt(ValueError):
+    """A results folder with a file missing or unreadable (never read as if it were fine)."""
+
+
+#: The constraints file (in a source checkout) pinning the versions the committed study
+#: ``results/reproduction`` was made with.
+CONSTRAINTS_FILE = "constraints/reproduction.txt"
+
+
 # -- small helpers ---------------------------------------------------------------------
 def _float32(frame: pd.DataFrame) -> pd.DataFrame:
     """``frame`` with 64-bit float columns stored as 32-bit (7 significant digits).
@@ -116,10 +125,99 @@ def _write_json(path: Path, value: Any) -> None:
 
 
 def _read_json(path: Path) -> dict[str, Any]:
+    """The JSON object in ``path``; {} if there is no such file.
+
+    Raises
+    ------
+    ResultsCorrupt
+        If the file is there but holds no JSON object (a damaged copy, not a missing one).
+    """
     try:
-        return json.loads(Path(path).read_text())
-    except (OSError, json.JSONDecodeError):
+        text = Path(path).read_text()
+    except FileNotFoundError:
         return {}
+    try:
+        value = json.loads(text)
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise _corrupt(Path(path), f"not JSON: {err}") from None
+    if not isinstance(value, dict):
+        raise _corrupt(Path(path), "not a JSON object")
+    return value
+
+
+def _corrupt(path: Path, why: str) -> ResultsCorrupt:
+    """The one-line error for an unreadable file of a results folder."""
+    fix = "restore it (git checkout, or the copy it came from)"
+    if path.parent.parent.name == RUNS_DIR:  # a run's file: that run can be made again
+        fix += f", or delete {path.parent} so that the study makes that run again"
+    return ResultsCorrupt(f"{path} is unreadable ({why}); {fix}")
+
+
+def check_whole(results: Path | str) -> None:
+    """Refuse a folder holding stored runs but not the files that say what they are.
+
+    Without ``experiment.toml`` or ``versions.json`` a folder of runs would be taken for
+    a new one and get this environment's spec or versions written over the truth.
+
+    Raises
+    ------
+    ResultsCorrupt
+        Naming the missing file.
+    """
+    results = Path(results)
+    if not any((results / RUNS_DIR).glob(f"*/{RUN_FILE}")):
+        return
+    for name in (SPEC_FILE, VERSIONS_FILE):
+        if not (results / name).is_file():
+            raise ResultsCorrupt(f"{results} holds runs ({RUNS_DIR}/*/{RUN_FILE}) but no "
+                                 f"{name}; restore it (git checkout, or the copy it came "
+                                 "from) before reading or extending these results")
+
+
+def held_versions(results: Path | str) -> dict[str, str]:
+    """The versions a results folder's runs were made with ({} for a new folder).
+
+    Raises
+    ------
+    ResultsCorrupt
+        If ``versions.json`` is there but holds no ``versions`` table.
+    """
+    path = Path(results) / VERSIONS_FILE
+    values = _read_json(path)
+    if path.is_file() and not isinstance(values.get("versions"), dict):
+        raise _corrupt(path, 'no "versions" table')
+    return dict(values.get("versions", {}))
+
+
+def _pins(path: Path) -> dict[str, str]:
+    """``name==version`` lines of a pip constraints file ({} if there is none)."""
+    try:
+        lines = path.read_text().splitlines()
+    except OSError:
+        return {}
+    pins = (line.split("#")[0].strip().partition("==") for line in lines)
+    return {name.strip().lower(): version.strip() for name, sep, version in pins if sep}
+
+
+def install_hint(held: Mapping[str, str]) -> str:
+    """How to install the versions ``held`` (a results folder's), as one clause.
+
+    Names :data:`CONSTRAINTS_FILE` when it pins exactly these versions (the committed
+    study's), else lists them. Local version labels (``+cpu``) are not pip's to pin.
+    """
+    def plain(version: str) -> str:
+        return version.split("+")[0]
+
+    pins = _pins(Path(__file__).resolve().parents[3] / CONSTRAINTS_FILE)
+    pinned = [k for k in VERSIONED if k in pins]
+    if pinned and all(plain(held.get(k, "")) == pins[k] for k in pinned):
+        torch = f"pip install torch=={pins['torch']} && " if "torch" in pins else ""
+        return (f"to continue it, install the versions it was made with: {torch}pip install "
+                f"-c {CONSTRAINTS_FILE} -e .")
+    packages = " ".join(f"{k}=={plain(held[k])}" for k in VERSIONED[2:]
+                        if held.get(k) not in (None, "unknown", "not installed"))
+    return (f"to continue it, install the versions it was made with (Python "
+            f"{held.get('python', 'unknown')}): pip install {packages}")
 
 
 def normalise_versions(versions: Mapping[str, str]) -> dict[str, str]:
@@ -148,7 +246,8 @@ def _version_difference(a: Mapping[str, str], b: Mapping[str, str]) -> str:
 
 # -- specs: compatible, and the union of their seeds -----------------------------------
 def _without_seeds(values: dict[str, Any]) -> dict[str, Any]:
-    out = {k: v for k, v in values.items() if k != "seeds"}
+    # max_runs bounds a spec's size; it is no setting of the study's runs.
+    out = {k: v for k, v in values.items() if k not in ("seeds", "max_runs")}
     out["conditions"] = [{k: v for k, v in c.items() if k != "seeds"}
                          for c in values["conditions"]]
     if "sweep" in out:
@@ -192,6 +291,8 @@ def union_spec(a: ExperimentSpec, b: ExperimentSpec) -> ExperimentSpec:
         return sorted(set(x) | set(y))
 
     da["seeds"] = union(da["seeds"], db["seeds"])
+    if max(a.max_runs, b.max_runs) != a.max_runs:
+        da["max_runs"] = b.max_runs
     for ca, cb in zip(da["conditions"], db["conditions"], strict=True):
         ca["seeds"] = union(ca["seeds"], cb["seeds"])
     if "sweep" in da:
@@ -215,6 +316,38 @@ def is_results_folder(path: Path | str) -> bool:
     return (path / SPEC_FILE).is_file() and (path / VERSIONS_FILE).is_file()
 
 
+def check_results(results: Path | str, spec: ExperimentSpec,
+                  versions: Mapping[str, str] | None = None) -> ExperimentSpec | None:
+    """Refuse a results folder that ``spec`` may not write into; writes nothing.
+
+    Returns
+    -------
+    ExperimentSpec or None
+        The spec saved in the folder (None: no results folder there yet).
+
+    Raises
+    ------
+    ResultsMismatch
+        If the folder holds another study or results of other package versions (the
+        message says how to install those).
+    ResultsCorrupt
+        If its ``experiment.toml`` or ``versions.json`` is missing or unreadable.
+    """
+    results = Path(results)
+    versions = normalise_versions(versions) if versions is not None else current_versions()
+    check_whole(results)
+    if not is_results_folder(results):
+        return None
+    saved = read_spec_file(results / SPEC_FILE)
+    check_same_study(saved, spec, f"{results} holds other results")
+    held = held_versions(results)
+    if held and held != versions:
+        raise ResultsMismatch(f"{results} holds results made with other versions "
+                              f"({_version_difference(held, versions)}); "
+                              f"{install_hint(held)}, or use another results folder")
+    return saved
+
+
 def claim_results(results: Path | str, spec: ExperimentSpec,
                   versions: Mapping[str, str] | None = None) -> ExperimentSpec:
     """Create ``results`` for ``spec``, or check an existing one holds the same study.
@@ -230,19 +363,13 @@ def claim_results(results: Path | str, spec: ExperimentSpec,
 
     Raises
     ------
-    ResultsMismatch
-        If the folder holds another study or results of other package versions.
+    ResultsMismatch, ResultsCorrupt
+        As :func:`check_results`.
     """
     results = Path(results)
     versions = normalise_versions(versions) if versions is not None else current_versions()
-    if is_results_folder(results):
-        saved = read_spec_file(results / SPEC_FILE)
-        check_same_study(saved, spec, f"{results} holds other results")
-        held = _read_json(results / VERSIONS_FILE).get("versions", {})
-        if held and held != versions:
-            raise ResultsMismatch(f"{results} holds results made with other versions "
-                                  f"({_version_difference(held, versions)}); use another "
-                                  "results folder")
+    saved = check_results(results, spec, versions)
+    if saved is not None:
         spec = union_spec(saved, spec)
     results.mkdir(parents=True, exist_ok=True)
     atomic_write_text(results / SPEC_FILE, spec.to_toml())
@@ -364,7 +491,7 @@ def export_run(spec: ExperimentSpec, job: Job, results: Path | str) -> Path:
 
     results = Path(results)
     meta = _run_meta(job)
-    held = _read_json(results / VERSIONS_FILE).get("versions")
+    held = held_versions(results)
     if held and held != meta["versions"]:
         raise ResultsMismatch(f"{job.job_id} was made with other versions than {results} "
                               f"({_version_difference(held, meta['versions'])})")
@@ -406,9 +533,9 @@ class StoredRun:
 
         The other embodiments' episodes have their outcome columns only (the rest NaN).
         """
-        frames = [pd.read_parquet(self.path / EPISODES_FILE)]
+        frames = [_read_parquet(self.path / EPISODES_FILE)]
         if (self.path / OUTCOMES_FILE).is_file():
-            frames.append(pd.read_parquet(self.path / OUTCOMES_FILE))
+            frames.append(_read_parquet(self.path / OUTCOMES_FILE))
         out = pd.concat(frames, ignore_index=True) if len(frames) > 1 else frames[0]
         for col in out.columns:
             if out[col].dtype == np.float32:
@@ -423,7 +550,7 @@ class StoredRun:
     def actuation(self) -> pd.DataFrame | None:
         """Its Fig. 6b traces (single model only), or None."""
         path = self.path / ACTUATION_FILE
-        return pd.read_parquet(path) if path.is_file() else None
+        return _read_parquet(path) if path.is_file() else None
 
     def config_text(self) -> str:
         """Its saved ``config.toml``."""
@@ -439,6 +566,16 @@ class StoredRun:
             if (a is None) != (b is None) or (a is not None and not a.equals(b)):
                 return False
         return True
+
+
+def _read_parquet(path: Path) -> pd.DataFrame:
+    """A run's table; a missing or damaged file is one line naming it, never a guess."""
+    if not path.is_file():
+        raise _corrupt(path, "missing, though the run's run.json is there")
+    try:
+        return pd.read_parquet(path)
+    except (OSError, ValueError) as err:  # pyarrow's ArrowInvalid is a ValueError
+        raise _corrupt(path, f"not a parquet table: {type(err).__name__}") from None
 
 
 def stored_runs(results: Path | str) -> dict[str, StoredRun]:
@@ -460,6 +597,7 @@ def load_spec_of(results: Path | str) -> ExperimentSpec:
         If ``results`` is no results folder.
     """
     results = Path(results)
+    check_whole(results)
     if not is_results_folder(results):
         raise FileNotFoundError(f"{results} is not a results folder (no {SPEC_FILE} and "
                                 f"{VERSIONS_FILE}); see docs/results.md")
@@ -589,8 +727,7 @@ def merge_results(a: Path | str, b: Path | str, out: Path | str) -> Path:
     a, b, out = Path(a).resolve(), Path(b).resolve(), Path(out).resolve()
     spec_a, spec_b = load_spec_of(a), load_spec_of(b)
     check_same_study(spec_a, spec_b, f"cannot merge {a} and {b}")
-    va = _read_json(a / VERSIONS_FILE).get("versions", {})
-    vb = _read_json(b / VERSIONS_FILE).get("versions", {})
+    va, vb = held_versions(a), held_versions(b)
     if va != vb:
         raise ResultsMismatch(f"cannot merge {a} and {b}: versions differ "
                               f"({_version_difference(va, vb)})")

@@ -43,10 +43,12 @@ from infantroll.experiments.presets import load_spec
 from infantroll.experiments.progress import ProgressView
 from infantroll.experiments.results import (
     ResultsMismatch,
+    check_results,
     claim_results,
     export_run,
     in_results,
     link_results,
+    results_dir_for,
     spec_differences,
     sync_results,
     union_spec,
@@ -361,6 +363,9 @@ def run_experiment(spec: str | Path | ExperimentSpec, out: str | Path, *,
     spec = spec if isinstance(spec, ExperimentSpec) else load_spec(spec)
     exp_dir = Path(out).resolve()
     console = console or Console()
+    # Before the experiment folder is made: a results folder it may not write into is
+    # refused with nothing written.
+    check_results(Path(results) if results is not None else results_dir_for(exp_dir), spec)
     spec = claim_folder(exp_dir, spec)
     results_dir = link_results(exp_dir, results)
     claim_results(results_dir, spec)

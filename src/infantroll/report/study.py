@@ -22,6 +22,7 @@ from infantroll.experiments.costs import ANCHOR_COSTS, estimate_wall_time, measu
 from infantroll.experiments.presets import preset
 from infantroll.experiments.progress import format_seconds
 from infantroll.experiments.results import (
+    check_whole,
     claim_results,
     is_results_folder,
     load_results,
@@ -467,6 +468,7 @@ def results_of(path: Path | str) -> Path:
     from infantroll.experiments.jobs import expand_jobs, is_done
 
     path = Path(path).resolve()
+    check_whole(path)
     if is_results_folder(path):
         return path
     spec = _load_spec(path)
