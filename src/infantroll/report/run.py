@@ -54,9 +54,13 @@ def _overview(doc: Document, run_dir: Path) -> None:
         f"{config.total_timesteps} timesteps trained ({state})."))
 
 
+def _evaluation_folders(run_dir: Path) -> list[Path]:
+    return sorted(p.parent for p in (run_dir / EVAL_DIR).glob(f"*/{SUMMARY_FILE}"))
+
+
 def _evaluations(doc: Document, run_dir: Path) -> None:
     doc.add(Heading("Evaluations"))
-    folders = sorted(p.parent for p in (run_dir / EVAL_DIR).glob(f"*/{SUMMARY_FILE}"))
+    folders = _evaluation_folders(run_dir)
     if not folders:
         doc.add(Paragraph(f"No evaluations: run `infantroll evaluate {run_dir}`."))
         return
@@ -94,13 +98,18 @@ def write_run_report(run_dir: Path | str) -> Path:
     Raises
     ------
     FileNotFoundError
-        If ``run_dir`` holds none of a run's files.
+        If ``run_dir`` holds none of a run's files, or nothing to report (no
+        evaluation and no sensitivity table).
     """
     run_dir = Path(run_dir).resolve()
     if not is_run_folder(run_dir):
         raise FileNotFoundError(f"{run_dir} is not a run folder (none of "
                                 f"{', '.join(RUN_MARKERS)}); train one with "
                                 "`infantroll train --out DIR`")
+    if not (_evaluation_folders(run_dir) or (run_dir / ANALYSIS_DIR / SENSITIVITY_FILE).is_file()):
+        raise FileNotFoundError(f"{run_dir} has no evaluation to report (no "
+                                f"{EVAL_DIR}/*/{SUMMARY_FILE}); run `infantroll evaluate "
+                                f"{run_dir}` first")
     doc = build_run_report(run_dir)
     out = run_dir / REPORT_DIR
     atomic_write_text(out / REPORT_MD_FILE, doc.markdown())

@@ -418,9 +418,14 @@ def load_config(path: Path) -> TrainConfig:
 
     Raises
     ------
+    FileNotFoundError
+        If there is no such file.
     ValueError
         If the file is not valid TOML or holds a bad setting (the message names the file).
     """
+    if not Path(path).is_file():
+        raise FileNotFoundError(f"{path} is not a file; give a config.toml (a run folder's, "
+                                "or one written by hand: infantroll config --reference)")
     with open(path, "rb") as fh:
         try:
             values = tomllib.load(fh)
