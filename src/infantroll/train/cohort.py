@@ -114,6 +114,22 @@ def cohort_support(configs: Sequence[TrainConfig]) -> str | None:
     return cohort_env_support([c.env for c in configs])
 
 
+def check_ready(configs: Sequence[TrainConfig]) -> None:
+    """Raise one line if this machine cannot run these configs' physics backend.
+
+    For ``ppo.backend = "warp"``: the ``gpu`` extra installed, MuJoCo Warp fitting the
+    installed MuJoCo, and the CUDA device asked for present
+    (:func:`infantroll.env.warp.check_ready`). Called before any run folder is made, so
+    a refusal leaves nothing behind.
+    """
+    devices = sorted({c.ppo.warp_device for c in configs if c.ppo.backend == "warp"})
+    if devices:
+        from infantroll.env.warp import check_ready as check_warp
+
+        for device in devices:
+            check_warp(device)
+
+
 def trainer_device(worlds: Any) -> torch.device:
     """The device a cohort trainer keeps its tensors on: ``worlds.device`` or the CPU.
 
@@ -1052,6 +1068,7 @@ def train_members(configs: Sequence[TrainConfig], run_dirs: Sequence[Path | str]
     from infantroll.train.lock import run_lock
 
     configs, dirs = list(configs), [Path(d) for d in run_dirs]
+    check_ready(configs)  # before any folder or lock file is made
     reason = cohort_support(configs)
     if reason and any(c.ppo.backend == "warp" for c in configs):
         # No fallback: the one-model trainer has no Warp worlds.
@@ -1081,6 +1098,7 @@ def resume_cohort(run_dirs: Sequence[Path | str], *, progress: bool = True,
     for d in dirs:
         if not (d / CONFIG_FILE).is_file():
             raise CohortError(f"{d} is not a run folder (no {CONFIG_FILE})")
+    check_ready([load_config(d / CONFIG_FILE) for d in dirs])  # before the locks are taken
     with contextlib.ExitStack() as stack:
         for d in dirs:
             stack.enter_context(run_lock(d))
