@@ -322,3 +322,32 @@ def test_one_step_from_cpu_mujocos_state_agrees_even_where_free_runs_part() -> N
                     np.abs(body.views[name][row + i].numpy() - getattr(data, name)).max()
                     for name in ("qpos", "qvel", "sensordata")])
     assert worst[0] <= 5e-5 and worst[1] <= 5e-3 and worst[2] <= 2e-2, worst
+
+
+@pytest.mark.parametrize("field", ["qvel", "qpos"])
+def test_a_world_with_a_non_finite_state_ends_as_a_termination_and_is_reset(field) -> None:
+    """NaN written into one world's state (what a blown-up simulation leaves): that world's
+    episode ends in that step, marked diverged and not truncated (so no trainer bootstraps
+    from its NaN observation), with zero reward; it is reset from the pool and every
+    observation, reward and the other worlds stay finite and unaffected."""
+    worlds = WarpWorlds([RollConfig(body_age=9.0)], 3, device="cpu")
+    worlds.seed([4])
+    worlds.reset()
+    body = worlds._bodies[0]
+    zeros = torch.zeros((1, 3, worlds.nu))
+    worlds.step(zeros)
+    body.views[field][1, :3] = float("nan")
+    obs, rewards, dones, infos = worlds.step(zeros)
+    assert dones.tolist() == [[False, True, False]]
+    info = infos[0][1]
+    assert info["diverged"] and not info["TimeLimit.truncated"] and not info["is_success"]
+    assert not np.isfinite(info["terminal_observation"]).all()  # what it must not value
+    assert np.isfinite(info["episode"]["r"]) and np.isfinite(info["episode_stats"]["rho_max"])
+    assert float(rewards[0, 1]) == 0.0 and torch.isfinite(rewards).all()
+    assert torch.isfinite(obs).all()  # the reset world's new start
+    assert worlds.divergences.tolist() == [[0, 1, 0]]
+    for _ in range(5):
+        obs, rewards, dones, infos = worlds.step(zeros)
+        assert torch.isfinite(obs).all() and torch.isfinite(rewards).all()
+        assert not dones.any()
+    assert worlds.divergences.tolist() == [[0, 1, 0]]

@@ -100,3 +100,37 @@ def test_warp_cohort_refuses_what_it_cannot_train(tmp_path):
     with pytest.raises(CohortError, match=r"groups=2: ppo.backend='warp' trains a cohort as one"):
         train_cohort(_cohort(), tmp_path / "d", progress=False, groups=2)
     assert not (tmp_path / "d").exists()
+
+
+@pytest.mark.slow
+def test_a_diverged_world_is_reset_counted_and_never_poisons_a_model(tmp_path, monkeypatch):
+    """NaN injected into one world's velocities on Warp's CPU device, twice (one in each
+    rollout): the world ends as a diverged termination, is reset, and both models'
+    weights and Adam moments stay finite; progress.csv's cumulative ``diverged_worlds``
+    counts the two for that member and none for the other."""
+    from stable_baselines3 import PPO
+
+    from infantroll.env.warp import WarpWorlds
+
+    simulate = WarpWorlds._simulate
+    calls = {"n": 0}
+
+    def blow_up(self):
+        simulate(self)
+        calls["n"] += 1
+        if calls["n"] in (10, 80):  # control steps in the first and the second rollout
+            body, slot = self._body_of(1)  # model 1 (seed 8), its world 0
+            body.views["qvel"][slot * self.num_envs] = float("nan")
+
+    monkeypatch.setattr(WarpWorlds, "_simulate", blow_up)
+    runs = train_cohort(_cohort(), tmp_path / "c", progress=False)
+    assert calls["n"] == 128
+    counts = []
+    for run in runs:
+        state = PPO.load(run / "model.zip", device="cpu").policy.state_dict()
+        assert all(torch.isfinite(v).all() for v in state.values()), run.name
+        progress = pd.read_csv(run / "progress.csv")
+        assert list(progress["timesteps"]) == [64, 128]
+        counts.append(progress["diverged_worlds"].tolist())
+        assert np.isfinite(progress["recent_rho_max"]).all()
+    assert counts == [[0, 0], [1, 2]]

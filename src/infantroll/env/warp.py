@@ -36,8 +36,13 @@ Reset
     up to float32 physics (docs/gpu.md).
 Divergence
     Warp does not reset a world that blew up; a world whose ``qacc`` went bad (Warp's
-    ``BADQACC`` flag) or whose command was not finite is truncated with zero reward terms,
-    as ``RollEnv`` does after MuJoCo's own reset.
+    ``BADQACC`` flag), whose command was not finite, or whose roll progress or observation
+    is not finite (a NaN or infinite position, velocity or sensor) ends its episode with
+    zero reward terms and is reset from the pool like any other. Unlike ``RollEnv`` (where
+    MuJoCo has already reset the state, so the terminal observation is finite) it ends as
+    a termination, not a truncation (``TimeLimit.truncated`` False, ``diverged`` True): the
+    trainer must not bootstrap from the value of a non-finite observation, which would
+    carry NaN through GAE into the model's weights.
 Buffers
     ``nconmax`` and ``njmax`` are sized from the model (:func:`buffer_sizes`); a contact or
     constraint overflow after a step raises with the sizes to raise.
@@ -460,15 +465,20 @@ class WarpWorlds:
         ctrl64 = ctrl.double()
         effort = (ctrl64 * ctrl64).sum(-1)
         pelvis_z, torso_z, bad = self._belly_axes()
-        diverged = bad | ~torch.isfinite(effort)
         rho: torch.Tensor = roll_progress(self._sign, pelvis_z, torso_z)[0]  # type: ignore[arg-type]
+        self._observe()
+        # A world whose state is no longer finite anywhere the task reads it (velocities
+        # and sensors as well as positions) has diverged, whatever Warp's flags say.
+        diverged = (bad | ~torch.isfinite(effort) | ~torch.isfinite(rho)
+                    | ~torch.isfinite(self._obs).all(-1))
+        # Its rho stays the last finite one, so that no NaN reaches the episode's rho_max.
+        rho = torch.where(diverged, self._rho, rho)
         success, truncated, terms = self._outcome(rho, effort, diverged)
         reward = terms[..., 0] + terms[..., 1] + terms[..., 2]
         self._rho = rho
         self._ep_return += reward
         torch.maximum(self._ep_rho_max, rho, out=self._ep_rho_max)
         self._ep_terms += terms
-        self._observe()
         dones = success | truncated
         # The one host transfer of the step: which worlds ended, and any buffer overflow.
         overflow = torch.stack([((b.views["overflow"] & _FATAL) != 0).any()
@@ -755,7 +765,10 @@ class WarpWorlds:
                       diverged: bool) -> dict[str, Any]:
         # The keys BatchedRollEnv gives (Monitor's, DummyVecEnv's and the callbacks').
         cfg = self.configs[k]
-        truncated = not success
+        # A diverged world is an episode's end, not a timeout: its state (the terminal
+        # observation) is not finite, so the trainer must not bootstrap from its value.
+        # A termination's value is 0: the world is reset from the pool like any other.
+        truncated = not success and not diverged
         return {
             "episode": {"r": round(float(stat["r"]), 6), "l": int(stat["l"]),
                         "t": round(time.time() - self._ep_start[k, i], 6)},

@@ -24,7 +24,9 @@ class EpisodeMetricsCallback(BaseCallback):
     TensorBoard (``rollout/success_rate``, ``rollout/rho_max``, ``reward/<term>``,
     ``time/fps``, ``exploration/noise_beta``) and appends one row to ``progress.csv``
     (with ``noise_beta``, the current noise exponent, and ``intrinsic``, the mean
-    per-step intrinsic reward added in this rollout; both 0 for plain PPO). With
+    per-step intrinsic reward added in this rollout, both 0 for plain PPO; and
+    ``diverged_worlds``, the number of episodes since the run started that ended because
+    their world's physics diverged, cumulative like ``episodes``). With
     ``episode_log`` (growth runs) every finished episode's body and actuation ages go
     there (``episodes.csv``), and each progress row and TensorBoard (``growth/body_age``)
     get the rollout's mean.
@@ -41,16 +43,19 @@ class EpisodeMetricsCallback(BaseCallback):
         self._terms: list[dict[str, float]] = [{} for _ in range(n_envs)]
         self._episodes: deque[dict[str, float]] = deque(maxlen=WINDOW)
         self._episode_count = 0
+        self._diverged_count = 0
 
     def get_state(self) -> dict[str, Any]:
         """Episode counter, running episode sums and the recent-episode window."""
         return {"rho_max": self._rho_max.copy(), "terms": [dict(t) for t in self._terms],
                 "episodes": [dict(e) for e in self._episodes],
-                "episode_count": int(self._episode_count)}
+                "episode_count": int(self._episode_count),
+                "diverged_count": int(self._diverged_count)}
 
-    def continue_count(self, episodes: int) -> None:
-        """Number episodes on from ``episodes`` (a resume without saved metrics)."""
+    def continue_count(self, episodes: int, diverged: int = 0) -> None:
+        """Count episodes (and diverged ones) on from these (a resume without saved metrics)."""
         self._episode_count = int(episodes)
+        self._diverged_count = int(diverged)
 
     def set_state(self, state: dict[str, Any]) -> None:
         """Continue from a :meth:`get_state` (so ``progress.csv`` counts on after a resume)."""
@@ -62,6 +67,8 @@ class EpisodeMetricsCallback(BaseCallback):
         self._terms = [dict(t) for t in state["terms"]]
         self._episodes = deque((dict(e) for e in state["episodes"]), maxlen=WINDOW)
         self._episode_count = int(state["episode_count"])
+        # States saved before the count existed: count on from 0 (docs/training.md).
+        self._diverged_count = int(state.get("diverged_count", 0))
 
     def _on_step(self) -> bool:
         infos: list[dict[str, Any]] = self.locals["infos"]
@@ -100,6 +107,7 @@ class EpisodeMetricsCallback(BaseCallback):
                 "length": episode["length"]})
         self._episodes.append(episode)
         self._episode_count += 1
+        self._diverged_count += int(bool(info.get("diverged", False)))
         self._rho_max[i] = 0.0
         self._terms[i] = {}
 
@@ -111,7 +119,8 @@ class EpisodeMetricsCallback(BaseCallback):
     def _on_rollout_end(self) -> None:
         keys = sorted({k for e in self._episodes for k in e})
         row = {"timesteps": self.num_timesteps, "episodes": self._episode_count,
-               "fps": self._bar.fps(), "wall_s": self._bar.elapsed()}
+               "diverged_worlds": self._diverged_count, "fps": self._bar.fps(),
+               "wall_s": self._bar.elapsed()}
         row.update({f"recent_{k}": self._recent(k) for k in keys})
         # Exploration settings of this rollout; the intrinsic reward is kept apart from
         # the extrinsic terms above and never enters success.

@@ -806,6 +806,10 @@ class CohortTrainer:
             batch = self._tensor(np.stack([np.asarray(t).reshape(-1) for t in terminal]), None)
         values = torch.cat([self.policy.value_of(k, batch[j: j + 1])[0]
                             for j, (k, _, _) in enumerate(ended)])
+        # A non-finite terminal observation (a world that diverged and was not marked as
+        # a termination) has no value to bootstrap from: 0, as for a termination, so no
+        # NaN enters GAE. On the device, no host sync; the identity wherever it is finite.
+        values = torch.where(torch.isfinite(values), values, torch.zeros_like(values))
         ks = torch.tensor([k for k, _, _ in ended], device=self.device)
         iis = torch.tensor([i for _, i, _ in ended], device=self.device)
         rewards[ks, iis] += self.ppo.gamma * values

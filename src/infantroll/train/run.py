@@ -16,6 +16,7 @@ Evaluation never does: it loads weights only (:mod:`infantroll.train.policy`).
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -242,7 +243,10 @@ def _restore_counters(model: Any, vec_env: Any, metrics: EpisodeMetricsCallback,
         exact.restore(model, vec_env, metrics, exact.load_state(checkpoint.with_suffix("")))
         return True
     if log.rows:
-        metrics.continue_count(int(log.rows[-1].get("episodes", 0)))
+        last = log.rows[-1]
+        diverged = float(last.get("diverged_worlds", 0))  # absent (NaN) in older files
+        metrics.continue_count(int(last.get("episodes", 0)),
+                               0 if math.isnan(diverged) else int(diverged))
     return False
 
 
