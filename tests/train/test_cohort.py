@@ -403,3 +403,107 @@ def test_the_device_path_on_cuda(tmp_path, host_copy_guard):
         model = PPO.load(d / "model.zip", device="cpu")
         assert model.num_timesteps == 512
         assert all(torch.isfinite(v).all() for v in model.policy.state_dict().values())
+
+
+def test_every_ppo_field_is_on_the_cohorts_allow_list_or_checked():
+    """A PPO field added later must be put on one list or the other on purpose; until
+    then the cohort refuses it away from its default (never silently ignores it)."""
+    from dataclasses import fields
+
+    from infantroll.train.cohort import COHORT_PPO_CONDITIONS, COHORT_PPO_FIELDS
+    from infantroll.train.config import PPOConfig
+
+    names = {f.name for f in fields(PPOConfig)}
+    assert not COHORT_PPO_FIELDS & set(COHORT_PPO_CONDITIONS)
+    assert names == COHORT_PPO_FIELDS | set(COHORT_PPO_CONDITIONS)
+
+
+def test_a_ppo_field_the_cohort_does_not_know_is_refused_unless_at_its_default(
+        tmp_path, monkeypatch):
+    from dataclasses import dataclass, replace
+
+    from infantroll.train import cohort, run
+    from infantroll.train.config import PPOConfig
+    from infantroll.typed import setting
+
+    @dataclass(frozen=True)
+    class FuturePPO(PPOConfig):
+        future_switch: bool = setting(False, doc="A switch the cohort was not written for.")
+
+    base = COHORT[0]
+    at_default = replace(base, ppo=FuturePPO(**vars(base.ppo)))
+    assert cohort_support([at_default]) is None
+    on = replace(base, ppo=FuturePPO(**vars(base.ppo), future_switch=True))
+    reason = cohort_support([on])
+    assert "ppo.future_switch=True (not implemented by the cohort trainer)" in reason
+    calls = []
+    monkeypatch.setattr(run, "train", lambda c, d, **kw: calls.append(c.seed) or d)
+    with pytest.warns(UserWarning, match="future_switch"):  # the plain trainer takes it
+        cohort.train_members([on], [tmp_path / "seed5"], progress=False)
+    assert calls == [5]
+
+
+def test_the_allow_list_keeps_what_the_deny_list_accepted():
+    """Settings that change nothing without their switch stay cohort settings (no
+    existing study's cohort is split), the switches themselves are refused as before."""
+    base = COHORT[0]
+    for quiet in ({"ppo.noise_beta_to": 1.0}, {"ppo.sde_sample_freq": 4},
+                  {"ppo.intrinsic_coef": 0.5}, {"ppo.lean_passes": False},
+                  {"ppo.fused_adam": True}, {"ppo.lr_schedule": "linear"},
+                  {"ppo.log_std_init": -1.0}, {"ppo.target_kl": 0.4}):
+        assert cohort_support([base.with_overrides(quiet)]) is None, quiet
+    for loud, why in (({"ppo.noise_beta": 1.0}, "coloured noise"),
+                      ({"ppo.use_sde": True}, "gSDE (ppo.use_sde)"),
+                      ({"ppo.intrinsic": "rnd"}, "ppo.intrinsic"),
+                      ({"ppo.vec_env": "dummy"}, "ppo.vec_env='dummy'")):
+        assert cohort_support([base.with_overrides(loud)]) == f"model 0 (seed 5) uses {why}"
+    both = base.with_overrides({"ppo.noise_beta": 1.0, "growth.body_from": 3.0,
+                                "growth.body_to": 9.0})
+    assert cohort_support([both]) == "model 0 (seed 5) uses growth, coloured noise"
+
+
+def test_the_fused_adam_kernel_is_checked_against_torchs_public_adam(monkeypatch):
+    from infantroll.train import cohort
+
+    assert cohort.fused_adam_check("cpu") is None  # torch >= 2.4: the kernel is torch's Adam
+    real = StackedAdam._step_fused
+
+    def drifted(self, lrs, idx):  # the private call no longer means what Adam means
+        real(self, [2 * lr for lr in lrs], idx)
+
+    try:
+        cohort.fused_adam_check.cache_clear()
+        monkeypatch.setattr(StackedAdam, "_step_fused", drifted)
+        assert "no longer equals torch.optim.Adam(fused=True) on cpu" in \
+            cohort.fused_adam_check("cpu")
+        cohort.fused_adam_check.cache_clear()
+        monkeypatch.delattr(torch, "_fused_adam_")
+        why = cohort.fused_adam_check("cpu")
+        assert "fused Adam kernel is not usable on cpu (AttributeError" in why
+        assert "\n" not in why
+    finally:
+        monkeypatch.undo()
+        cohort.fused_adam_check.cache_clear()
+    assert cohort.fused_adam_check("cpu") is None
+
+
+def test_a_cohort_steps_adam_unfused_where_the_fused_kernel_fails_its_check(
+        tmp_path, monkeypatch):
+    from infantroll.train import cohort
+
+    monkeypatch.setattr(cohort, "fused_adam_check", lambda device: "the kernel is gone")
+    configs = cohort_configs(make_config(9, steps=64, seed=3).with_overrides(
+        {"ppo.n_steps": 64, "ppo.batch_size": 32, "ppo.n_epochs": 1}), 2)
+    dirs = member_dirs(tmp_path, configs)
+    for c, d in zip(configs, dirs, strict=True):
+        prepare_run(c, d)
+    with pytest.warns(UserWarning, match="the kernel is gone; stepping Adam unfused"):
+        trainer = CohortTrainer(configs, dirs)
+    try:
+        assert not trainer.fused_adam and not trainer.adam.fused
+        trainer.learn()
+    finally:
+        trainer.close()
+    for d in dirs:
+        meta = json.loads((d / "meta.json").read_text())
+        assert meta["cohort"]["adam"] == "single-tensor"

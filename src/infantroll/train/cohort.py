@@ -49,14 +49,16 @@ alone, exactly, as a plain run.
 from __future__ import annotations
 
 import contextlib
+import functools
 import math
 import random
 import time
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -65,12 +67,13 @@ import torch
 from infantroll.atomic import atomic_write_bytes
 from infantroll.runfolder import CONFIG_FILE, MODEL_FILE, PROGRESS_FILE, RunFolder
 from infantroll.train.agent import agent_class, make_agent
-from infantroll.train.config import TrainConfig, load_config
+from infantroll.train.config import PPOConfig, TrainConfig, load_config
 
 #: Run folders of a cohort: ``DIR/seed<N>``.
 MEMBER_DIR = "seed{seed}"
 #: A cohort steps Adam with torch's fused kernel whatever ``ppo.fused_adam`` says (see
-#: :class:`CohortTrainer`); each member's ``meta.json`` records it as ``cohort.adam``.
+#: :class:`CohortTrainer`), where :func:`fused_adam_check` passes (else its unfused
+#: single-tensor path); each member's ``meta.json`` records which as ``cohort.adam``.
 FUSED_ADAM = True
 #: Stacked groups a cohort is split into, each advanced by its own thread (see ``_run``).
 DEFAULT_GROUPS = 1
@@ -81,11 +84,81 @@ class CohortError(ValueError):
 
 
 # -- what the cohort path implements ---------------------------------------------------
+#: PPO fields the cohort trainer implements at every value: it reads them (the update's
+#: hyperparameters, the network, the schedules, the worlds' backend) or they cannot change
+#: a cohort's numbers (``lean_passes`` times SB3's passes, which the cohort does not use;
+#: ``fused_adam``: a cohort steps Adam fused either way, see :data:`FUSED_ADAM`). A PPO
+#: field on neither this list nor :data:`COHORT_PPO_CONDITIONS` (a field added later) is
+#: supported only at its default, so that the cohort never silently ignores it.
+COHORT_PPO_FIELDS = frozenset({
+    "learning_rate", "n_envs", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda",
+    "clip_range", "ent_coef", "vf_coef", "max_grad_norm", "net_arch", "torch_threads",
+    "target_kl", "fused_adam", "log_std_init", "lr_schedule", "lean_passes", "backend",
+    "warp_device"})
+
+
+def _coloured(p: PPOConfig) -> str | None:
+    return "coloured noise" if p.coloured_noise else None
+
+
+def _sde(p: PPOConfig) -> str | None:
+    return "gSDE (ppo.use_sde)" if p.use_sde else None
+
+
+def _intrinsic(p: PPOConfig) -> str | None:
+    return "ppo.intrinsic" if p.intrinsic != "none" else None
+
+
+def _dummy(p: PPOConfig) -> str | None:
+    return "ppo.vec_env='dummy'" if p.vec_env != "batched" else None
+
+
+def _device(p: PPOConfig) -> str | None:
+    # CPU MuJoCo worlds hand over numpy arrays: that cohort trains on the CPU (a Warp
+    # cohort's ppo.device is checked against its warp_device in cohort_support).
+    return "ppo.device other than cpu" if p.device != "cpu" and p.backend != "warp" else None
+
+
+#: PPO fields the cohort implements only at some values: each field's check gives the
+#: reason it does not (None: this value is implemented). Fields that only matter together
+#: with another share its check (``sde_sample_freq`` without gSDE changes nothing).
+COHORT_PPO_CONDITIONS: Mapping[str, Callable[[PPOConfig], str | None]] = MappingProxyType({
+    "noise_beta": _coloured, "noise_schedule": _coloured, "noise_beta_to": _coloured,
+    "use_sde": _sde, "sde_sample_freq": _sde,
+    "intrinsic": _intrinsic, "intrinsic_coef": _intrinsic,
+    "vec_env": _dummy, "device": _device})
+
+
+def cohort_ppo_support(p: PPOConfig) -> list[str]:
+    """The PPO settings of ``p`` the cohort trainer does not implement (empty: none).
+
+    An allow-list: :data:`COHORT_PPO_FIELDS` at any value, :data:`COHORT_PPO_CONDITIONS`
+    where their checks pass, and any other field of ``p`` (one the cohort was not written
+    for) only at its default.
+    """
+    default = type(p)()
+    reasons: list[str] = []
+    for f in fields(p):
+        if f.name in COHORT_PPO_FIELDS:
+            continue
+        check = COHORT_PPO_CONDITIONS.get(f.name)
+        if check is not None:
+            why = check(p)
+        elif getattr(p, f.name) != getattr(default, f.name):
+            why = f"ppo.{f.name}={getattr(p, f.name)!r} (not implemented by the cohort trainer)"
+        else:
+            why = None
+        if why and why not in reasons:
+            reasons.append(why)
+    return reasons
+
+
 def cohort_support(configs: Sequence[TrainConfig]) -> str | None:
     """None if :func:`train_cohort` implements these configs together, else why not.
 
     Implemented: plain SB3 ``MlpPolicy`` PPO (white Gaussian noise, no gSDE, no RND, no
-    growth) on the batched env, every PPO setting and the budget the same for all models.
+    growth) on the batched env, every PPO setting and the budget the same for all models;
+    the PPO settings by an allow-list (:func:`cohort_ppo_support`).
     """
     from infantroll.env.cohort import cohort_env_support
 
@@ -94,12 +167,7 @@ def cohort_support(configs: Sequence[TrainConfig]) -> str | None:
     first = configs[0]
     for k, c in enumerate(configs):
         p = c.ppo
-        unsupported = [name for name, on in (
-            ("growth", c.growth.enabled), ("coloured noise", p.coloured_noise),
-            ("gSDE (ppo.use_sde)", p.use_sde), ("ppo.intrinsic", p.intrinsic != "none"),
-            ("ppo.vec_env='dummy'", p.vec_env != "batched"),
-            # CPU MuJoCo worlds hand over numpy arrays: that cohort trains on the CPU.
-            ("ppo.device other than cpu", p.device != "cpu" and p.backend != "warp")) if on]
+        unsupported = (["growth"] if c.growth.enabled else []) + cohort_ppo_support(p)
         if unsupported:
             return f"model {k} (seed {c.seed}) uses {', '.join(unsupported)}"
         if p.backend == "warp" and p.device not in ("cpu", p.warp_device):
@@ -510,6 +578,45 @@ class StackedAdam:
                 "exp_avg_sq": self.exp_avg_sq[j][k].detach().to(p.device, copy=True)}
 
 
+@functools.cache
+def fused_adam_check(device: str = "cpu") -> str | None:
+    """None if :class:`StackedAdam`'s fused path is torch's public fused Adam on ``device``.
+
+    :class:`StackedAdam` calls torch's private kernel ``torch._fused_adam_`` (what
+    ``torch.optim.Adam(fused=True)`` runs; on the CPU since torch 2.4), whose name and
+    arguments torch may change without notice. So once per process and device type, a
+    few steps of small stacked tensors (two models, shapes that exercise the vector loops
+    and their tails) run through both, and must agree bit for bit in weights and moments.
+    Returns why not (one line) where they differ or either is missing; the cohort then
+    steps Adam by the unfused path (:class:`CohortTrainer`). About 0.3 s (2 loaded cores).
+    """
+    try:
+        gen = torch.Generator().manual_seed(0)
+        shapes = [(2, 5, 3), (2, 3), (2, 40, 7)]
+        start = [torch.randn(s, generator=gen).to(device) for s in shapes]
+        grads = [[torch.randn(s, generator=gen).to(device) for s in shapes] for _ in range(3)]
+        stacked = [t.clone().requires_grad_(True) for t in start]
+        public = [torch.nn.Parameter(t.clone()) for t in start]
+        ours = StackedAdam(stacked, eps=1e-5, fused=True)
+        theirs = torch.optim.Adam(public, lr=1e-3, eps=1e-5, fused=True)
+        for step in grads:
+            for mine, other, g in zip(stacked, public, step, strict=True):
+                mine.grad, other.grad = g.clone(), g.clone()
+            ours.step([1e-3, 1e-3], np.ones(2, dtype=bool))
+            theirs.step()
+        same = all(torch.equal(a, b) for a, b in zip(stacked, public, strict=True))
+        same &= all(torch.equal(m, theirs.state[q]["exp_avg"]) and
+                    torch.equal(v, theirs.state[q]["exp_avg_sq"])
+                    for m, v, q in zip(ours.exp_avg, ours.exp_avg_sq, public, strict=True))
+    except Exception as err:  # noqa: BLE001 - a missing or changed kernel, any failure
+        return (f"torch {torch.__version__}'s fused Adam kernel is not usable on {device} "
+                f"({type(err).__name__}: {str(err).splitlines()[0] if str(err) else ''})")
+    if not same:
+        return (f"torch {torch.__version__}'s private torch._fused_adam_ no longer equals "
+                f"torch.optim.Adam(fused=True) on {device}")
+    return None
+
+
 # -- one member of the cohort ---------------------------------------------------------------
 @dataclass
 class Member:
@@ -604,6 +711,13 @@ class CohortTrainer:
         self._torch_worlds = hands_tensors(self.worlds)
         self.k = len(self.configs)
         self.progress = progress
+        #: Adam through torch's fused kernel (:data:`FUSED_ADAM`) where that kernel still
+        #: is torch's public fused Adam here; else the unfused path, with a warning.
+        self.fused_adam = FUSED_ADAM
+        if FUSED_ADAM and (why := fused_adam_check(self.device.type)):
+            warnings.warn(f"cohort training: {why}; stepping Adam unfused (torch's "
+                          "single-tensor algorithm, the same up to rounding)", stacklevel=2)
+            self.fused_adam = False
         self.members: list[Member] = []
         self._cohort = cohort or {"seeds": [c.seed for c in self.configs], "groups": 1,
                                   "group": 0}
@@ -618,7 +732,7 @@ class CohortTrainer:
         # for `paper` (SB3's single-tensor Adam) the same algorithm up to rounding, in one
         # pass over each stacked tensor instead of seven (a third of the unfused update).
         self.adam = StackedAdam(self.policy.params, betas=tuple(group["betas"]),
-                                eps=float(group["eps"]), fused=FUSED_ADAM)
+                                eps=float(group["eps"]), fused=self.fused_adam)
         for k, m in enumerate(policies):
             named = dict(m.named_parameters())
             self.adam.load_from(k, m.optimizer, [named[name] for name in self.policy.names])
@@ -681,7 +795,7 @@ class CohortTrainer:
                                            "checkpoint": getattr(checkpoint, "name", None)})
             meta["cohort"] = {**self._cohort, "size": len(self._cohort["seeds"]),
                               "group_size": self.k, "index_in_group": k,
-                              "adam": "fused" if FUSED_ADAM else "single-tensor",
+                              "adam": "fused" if self.fused_adam else "single-tensor",
                               "values": "per rollout"}
             provenance.write_meta(run_dir, meta)
             self.members.append(member)
