@@ -37,9 +37,10 @@ def _digest(payload: bytes) -> str:
     return hashlib.sha256(payload).hexdigest()[:16]
 
 
-def _frame(frame: pd.DataFrame) -> str:
+def _frame(frame: pd.DataFrame) -> dict[str, str]:
+    """One hash per column, so an added column shows as just that."""
     keep = [c for c in frame.columns if not any(t in c for t in TIMING)]
-    return _digest(frame[keep].to_csv(index=False).encode())
+    return {c: _digest(frame[[c]].to_csv(index=False).encode()) for c in keep}
 
 
 def _weights(run: Path) -> dict[str, str]:
@@ -48,8 +49,8 @@ def _weights(run: Path) -> dict[str, str]:
     return {k: _digest(v.detach().cpu().numpy().tobytes()) for k, v in sorted(state.items())}
 
 
-def _tables(folder: Path) -> dict[str, str]:
-    out = {}
+def _tables(folder: Path) -> dict[str, Any]:
+    out: dict[str, Any] = {}
     for path in sorted(folder.rglob("*")):
         if path.suffix == ".parquet":
             out[str(path.relative_to(folder))] = _frame(pd.read_parquet(path))

@@ -22,11 +22,13 @@ class RollConfig:
     them all with types, defaults and allowed values).
     """
 
-    body_age: float = setting(9.0, doc=f"Body age in months (size and mass), "
+    body_age: float = setting(9.0, ge=MIN_AGE_MONTHS, le=MAX_AGE_MONTHS,
+                              doc=f"Body age in months (size and mass), "
                                        f"{MIN_AGE_MONTHS:g}-{MAX_AGE_MONTHS:g} (the growth "
                                        "data's range).")
     actuation_age: float | None = setting(
-        None, doc="Actuation age in months (strength); none: the same as body_age.")
+        None, ge=MIN_AGE_MONTHS, le=MAX_AGE_MONTHS,
+        doc="Actuation age in months (strength); none: the same as body_age.")
     start: str = setting("supine", choices=POSTURES,
                          doc="Starting posture: supine (the paper's task) or prone "
                              "(prone-to-supine, its future work).")
@@ -38,21 +40,25 @@ class RollConfig:
                                               "body (30 as in the paper's code).")
     hinge_noise: float = setting(0.01, ge=0, lt=1, doc="Half-width (rad) of the uniform "
                                                          "jitter added to every hinge at reset.")
-    success_rho: float = setting(0.95, doc="Roll progress rho in [0, 1] that counts as a "
-                                           "roll (0 < side_lying_rho < success_rho <= 1).")
-    side_lying_rho: float = setting(0.5, doc="Roll progress rho of side-lying (0.5 = 90 "
-                                             "degrees).")
+    success_rho: float = setting(
+        0.95, gt=0, le=1,
+        doc="Roll progress rho in [0, 1] that counts as a roll (0 < side_lying_rho < "
+            "success_rho <= 1).")
+    side_lying_rho: float = setting(0.5, gt=0, lt=1,
+                                    doc="Roll progress rho of side-lying (0.5 = 90 degrees).")
     progress_scale: float = setting(100.0, doc="Scale of the progress reward (the paper's 100).")
     success_reward: float = setting(500.0, doc="Reward of a successful roll (the paper's 500).")
     physics: str = setting("fast", choices=PHYSICS_PRESETS,
                            doc="Solver preset (see infantroll.body.scene.solver_options).")
     head_chest_contact: bool = setting(True, doc="Keep the head-chest contact of the scene.")
-    motor_delay_ms: float = setting(0.0, doc="A command acts this much later (ms, a multiple "
-                                             "of the 5 ms physics step; MuJoCo's native "
-                                             "actuator delay buffer). 0 = off.")
-    sensor_delay_ms: float = setting(0.0, doc="Every sensed observation block is this old (ms, "
-                                              "a multiple of the 5 ms physics step; MuJoCo's "
-                                              "native sensor delay buffer). 0 = off.")
+    motor_delay_ms: float = setting(
+        0.0, ge=0, le=1000,
+        doc="A command acts this much later (ms, a multiple of the 5 ms physics step; "
+            "MuJoCo's native actuator delay buffer). 0 = off.")
+    sensor_delay_ms: float = setting(
+        0.0, ge=0, le=1000,
+        doc="Every sensed observation block is this old (ms, a multiple of the 5 ms physics "
+            "step; MuJoCo's native sensor delay buffer). 0 = off.")
     touch: str = setting("off", choices=TOUCH_MODES,
                          doc="off, or segments: native touch sensors per body segment, "
                              "appended to the observation as block touch.")

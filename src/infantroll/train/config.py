@@ -12,7 +12,7 @@ from typing import Any, Literal, get_args
 
 import tomli_w
 
-from infantroll.body.growth import check_age
+from infantroll.body.growth import MAX_AGE_MONTHS, MIN_AGE_MONTHS, check_age
 from infantroll.env.config import RollConfig
 from infantroll.typed import (
     SettingError,
@@ -232,13 +232,16 @@ class GrowthConfig:
     Each field's ``doc`` says what it means.
     """
 
-    body_from: float | None = setting(None, doc="Body age (months) at timestep 0; set with "
-                                                "body_to or not at all.")
-    body_to: float | None = setting(None, doc="Body age (months) at until_timesteps.")
-    actuation_from: float | None = setting(None, doc="Actuation age (months) at timestep 0; "
-                                                     "none: follows the body's.")
-    actuation_to: float | None = setting(None, doc="Actuation age (months) at "
-                                                   "until_timesteps.")
+    body_from: float | None = setting(
+        None, ge=MIN_AGE_MONTHS, le=MAX_AGE_MONTHS,
+        doc="Body age (months) at timestep 0; set with body_to or not at all.")
+    body_to: float | None = setting(None, ge=MIN_AGE_MONTHS, le=MAX_AGE_MONTHS,
+                                    doc="Body age (months) at until_timesteps.")
+    actuation_from: float | None = setting(
+        None, ge=MIN_AGE_MONTHS, le=MAX_AGE_MONTHS,
+        doc="Actuation age (months) at timestep 0; none: follows the body's.")
+    actuation_to: float | None = setting(None, ge=MIN_AGE_MONTHS, le=MAX_AGE_MONTHS,
+                                         doc="Actuation age (months) at until_timesteps.")
     until_timesteps: int = setting(0, ge=0, doc="Timestep at which the final ages are "
                                                 "reached (0: the end of the run).")
     step_months: float = setting(0.25, gt=0, le=24,
