@@ -8,8 +8,8 @@ kind of actions. Medians of interleaved repeats.
 
     python bench/env.py [--steps 5000] [--repeats 3] [--switches]
 
-With ``--switches`` it instead prints env.step/s with each task switch on (issue 11:
-motor / sensor delay 50 ms, touch, incline, prone start, and growth, i.e. a body rebuilt
+With ``--switches`` it instead prints env.step/s with each task switch on
+(motor / sensor delay 50 ms, touch, incline, prone start, and growth, i.e. a body rebuilt
 at every reset) as a ratio to the plain env, all interleaved in one run, plus the
 rebuild cost of ``set_ages``.
 """

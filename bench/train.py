@@ -127,7 +127,7 @@ def side_by_side(variant: str, steps: int, cores: list[int]) -> tuple[float, flo
         return sum(r[0] for r in results), sum(r[1] for r in results)
 
 
-#: Exploration options of issue 12, as ``--set`` overrides.
+#: Exploration options, as ``--set`` overrides.
 EXPLORATION_OPTIONS = {"pink": "ppo.noise_beta=1.0", "infant": "ppo.noise_schedule=infant",
                        "gsde": "ppo.use_sde=true", "rnd": "ppo.intrinsic=rnd"}
 _EXPLORATION_CHILD = """

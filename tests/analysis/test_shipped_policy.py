@@ -1,4 +1,4 @@
-"""On-policy check of the timing rule on the shipped 9-month policy (issue 10)."""
+"""On-policy check of the timing rule on the shipped 9-month policy."""
 
 from infantroll.analysis.pipeline import analyze_run
 from infantroll.report.demo import install_shipped_run

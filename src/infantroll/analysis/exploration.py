@@ -1,6 +1,6 @@
 """The exploration study's summaries: methods present, steps to success, per-method table.
 
-The ``exploration`` study (issue 12) trains each age with several exploration methods
+The ``exploration`` study trains each age with several exploration methods
 (the ``exploration`` column of the tables, :attr:`infantroll.train.PPOConfig.exploration`);
 :func:`exploration_summary` is the per-(method, age) table that the figure
 (:mod:`infantroll.figures.exploration`) and the report both show.

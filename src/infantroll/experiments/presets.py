@@ -1,7 +1,7 @@
 """Built-in experiment specs: ``paper``, ``quick``, ``exploration`` and the others below.
 
-``reproduction`` is the paper's main study at population scale (issue 24,
-``docs/results.md``): matched ages 1, 3, 6 (8 seeds each) and 9 months (16 seeds),
+``reproduction`` is the paper's main study at population scale
+(``docs/results.md``): matched ages 1, 3, 6 (8 seeds each) and 9 months (16 seeds),
 10^6 timesteps with the ``paper`` preset; every model on the 4x4 cross-embodiment grid
 (40 episodes per cell); 100 pattern episodes per 6- and 9-month model, deterministic
 and sampled; 1000 episodes of the 9-month seed-0 model, no sweep. ``reproduction_paper``
@@ -129,7 +129,7 @@ def exploration_quick_values() -> dict[str, Any]:
     }
 
 
-#: Seeds per age: ``reproduction`` (issue 24's minimum), paper (docs/reference.md#paper-protocol).
+#: Seeds per age: ``reproduction`` (half the paper's), paper (docs/reference.md#paper-protocol).
 #: Oldest first: jobs (and cohorts) run in spec order, and the 9-month condition is also
 #: the cohort trainer's learning check against docs/learning.md (docs/cohort.md#learning).
 REPRODUCTION_SEEDS: Mapping[float, int] = MappingProxyType({9: 16, 6: 8, 3: 8, 1: 8})

@@ -1,6 +1,6 @@
 """Exploration methods compared: learning curves, final success, roll time, patterns.
 
-The ``exploration`` study (issue 12) trains each age with several exploration methods
+The ``exploration`` study trains each age with several exploration methods
 (the ``exploration`` column of the tables, :attr:`infantroll.train.PPOConfig.exploration`).
 :func:`infantroll.analysis.exploration.exploration_summary` is the per-(method, age)
 table behind the figure and the report's table.

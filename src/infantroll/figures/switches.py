@@ -1,4 +1,4 @@
-"""Figures of the task switches (issue 11): the start-posture panel."""
+"""Figures of the task switches: the start-posture panel."""
 
 from __future__ import annotations
 

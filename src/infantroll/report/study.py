@@ -293,7 +293,7 @@ def _sensitivity(doc: Document, tables: Tables, out: Path) -> list[Path]:
 
 
 def _switch_panels(doc: Document, tables: Tables, out: Path) -> list[Path]:
-    """Conditions with task switches (issue 11), and the start-posture panel."""
+    """Conditions with task switches, and the start-posture panel."""
     from infantroll.analysis.conditions import start_conditions
     from infantroll.figures.switches import start_panel
 
