@@ -16,7 +16,8 @@ def test_synthetic_trends_are_read_correctly(tables):
     found = by_claim(tables)
     assert found["Increasingly older bodies reach higher success rates"].verdict == "consistent"
     assert found["Every model has an absolute laterality index of 1"].verdict == "consistent"
-    assert found["Every model has an absolute laterality index of 1"].ours.endswith("models")
+    assert found["Every model has an absolute laterality index of 1"].ours.endswith(
+        "models (deterministic actions)")
     weak = found["Actuation age 1 mo gives low success across all body sizes"]
     assert weak.verdict == "consistent" and "actuation 1 mo" in weak.ours
 
@@ -85,7 +86,7 @@ def test_pattern_claims_name_the_action_mode_of_their_episodes(tables):
     assert mode in ("deterministic", "sampled")
     for f in findings(tables):
         if f.figure in ("4", "5", "6a") and f.verdict != NO_DATA:
-            assert f.ours.endswith(f"{mode} actions)"), f
+            assert f"{mode} actions" in f.ours, f
     sampled = dict(tables)
     ep = tables["episodes"].copy()
     ep["actions"] = "sampled"
@@ -93,26 +94,48 @@ def test_pattern_claims_name_the_action_mode_of_their_episodes(tables):
     assert pattern_actions(sampled) == "sampled"
 
 
-def _cells_frame(shares):
-    """Grid cells: ``shares[condition][actuation_age]`` = shares over body ages 1, 3, 6, 9."""
-    return pd.DataFrame([{"condition": c, "actuation_age": a, "body_age": b,
-                          "share_successful_models": s}
-                         for c, by_act in shares.items() for a, row in by_act.items()
-                         for b, s in zip((1.0, 3.0, 6.0, 9.0), row, strict=True)])
+def _grid_of(shares, n_models=10):
+    """Grid rows of ``n_models`` per condition whose shares of successful models per cell
+    are ``shares[condition][actuation_age]`` over body ages 1, 3, 6, 9 (tenths)."""
+    rows = []
+    for cond, by_act in shares.items():
+        for i in range(n_models):
+            for act, row in by_act.items():
+                for body, share in zip((1.0, 3.0, 6.0, 9.0), row, strict=True):
+                    rows.append({"run": f"{cond}_seed{i}", "condition": cond,
+                                 "actuation_age": act, "body_age": body,
+                                 "successful_model": i < round(share * n_models)})
+    return pd.DataFrame(rows)
+
+
+def _body_size(shares, monkeypatch):
+    from infantroll.report import claims, measures
+
+    grid = _grid_of(shares)
+    runs = pd.DataFrame({"run": grid["run"].unique()})
+    monkeypatch.setattr(claims, "_cells", lambda tables: grid.groupby(
+        ["condition", "actuation_age", "body_age"], as_index=False)["successful_model"]
+        .mean().rename(columns={"successful_model": "share_successful_models"}))
+    monkeypatch.setattr(measures, "main_runs", lambda tables: runs)
+    monkeypatch.setattr(measures, "main_grid_effects", lambda tables: pd.DataFrame())
+    return claims.body_size_matters_little({"grid": grid})
 
 
 def test_body_size_claim_counts_only_conditions_that_mostly_succeed(monkeypatch):
-    from infantroll.report import claims
-
     # age1's models fail everywhere (flat at 0): no evidence either way, left out;
-    # age9 varies by 0.5 over body ages at actuation 6.
+    # age9 varies by 0.5 over body ages at actuation 6, by 0.1 at 9: mean spread 30
+    # points, and every resample of age9's models has some spread at actuation 6.
     shares = {"age1": {6.0: [0, 0, 0, 0], 9.0: [0, 0, 0, 0]},
               "age9": {6.0: [0.4, 0.8, 0.9, 0.9], 9.0: [0.9, 1.0, 1.0, 1.0]}}
-    monkeypatch.setattr(claims, "_cells", lambda tables: _cells_frame(shares))
-    found = claims.body_size_matters_little({})
-    assert found.verdict == "not reproduced (mean spread > 20 points)"
-    assert "in the 1 training condition(s)" in found.ours and "all conditions: mean spread 15" \
-        in found.ours
-    shares["age9"][6.0] = [0.8, 0.8, 0.9, 0.9]
-    assert claims.body_size_matters_little({}).verdict == \
-        "consistent (mean spread <= 20 points)"
+    found = _body_size(shares, monkeypatch)
+    assert "in the 1 training condition(s)" in found.ours and "(age9)" in found.ours
+    assert found.ours.startswith("mean spread over body ages 30 points")
+    assert "without the cell that moves it most (age9 models at actuation 6 mo on the " \
+        "1-month body, 40 %)" in found.ours
+    # The interval decides: at 10 points the whole interval lies above.
+    assert "10: not reproduced" in found.ours
+    # Every model alike at actuation 6 and 9 (no spread at all): consistent everywhere.
+    shares["age9"] = {6.0: [1, 1, 1, 1], 9.0: [1, 1, 1, 1]}
+    found = _body_size(shares, monkeypatch)
+    assert found.verdict == "consistent (threshold 20 points)"
+    assert "10: consistent, 15: consistent, 20: consistent" in found.ours

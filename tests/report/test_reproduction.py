@@ -46,15 +46,18 @@ def test_success_row_states_the_share_and_its_wilson_interval():
     assert row.ours == "3/8 (38 %); first 4 seeds 3/4" and row.interval == "14 %-69 %"
     assert row.verdict == "consistent"  # the paper: a fraction of 1-month models roll
     (none,) = success_rows({"runs": _runs(1, 0, 8)})
-    assert none.verdict == "not reproduced" and none.interval == "0 %-32 %"
+    # 0/8: the interval 0-32 % still holds small fractions, so nothing is decided.
+    assert none.verdict == "undecided" and none.interval == "0 %-32 %"
 
 
 def _episodes(rolls_per_model):
     """Successful matched episodes: side-lying at 0.5 s, full roll at 0.7 s + 10 ms * i."""
-    rows = [{"run": run, "matched": True, "success_set": True, "success": True,
+    rows = [{"run": run, "episode": i, "actions": "deterministic", "matched": True,
+             "success_set": True, "pattern_set": False, "success": True,
              "t_side_lying": 0.5, "t_success": 0.7 + 0.01 * i}
             for run, n in rolls_per_model.items() for i in range(n)]
-    return pd.DataFrame(rows, columns=["run", "matched", "success_set", "success",
+    return pd.DataFrame(rows, columns=["run", "episode", "actions", "matched",
+                                       "success_set", "pattern_set", "success",
                                        "t_side_lying", "t_success"])
 
 
@@ -70,19 +73,21 @@ def test_durations_of_one_rolling_model_get_no_interval_over_models():
 
 def test_velocities_of_one_rolling_model_get_no_interval_over_models():
     def pattern(rolls):
-        return pd.DataFrame([{"run": run, "pattern_set": True, "included": True,
-                              "actions": "sampled", "v_TR": v, "v_CA": v, "v_CL": v}
-                             for run, vs in rolls.items() for v in vs])
+        return pd.DataFrame([{"run": run, "episode": i, "matched": True, "pattern_set": True,
+                              "included": True, "actions": "sampled", "v_TR": v, "v_CA": v,
+                              "v_CL": v}
+                             for run, vs in rolls.items() for i, v in enumerate(vs)])
 
     runs = _runs(6, 1, 4)
     (row,) = velocity_rows({"runs": runs, "episodes": pattern({"age6_seed0": [5.0, 6.0]})})
     assert row.ours.startswith("TR 5.50 (-0.26)")
     assert row.interval.count("none over models (one model rolled)") == 3
-    assert row.verdict == "no interval (one model rolled)"
+    assert row.verdict == "TR undecided, CA undecided, CL undecided"
     (row,) = velocity_rows({"runs": runs, "episodes": pattern({"age6_seed0": [5.0, 6.0],
                                                                "age6_seed1": [5.5]})})
-    assert "none over models" not in row.interval and row.verdict.endswith("/3 paper means "
-                                                                           "inside our interval")
+    # Both models' rolls average 5.5: the interval is 5.5, the paper's means lie outside.
+    assert "none over models" not in row.interval
+    assert row.verdict.startswith("TR not reproduced, CA not reproduced")
 
 
 def _grid(models, success):

@@ -2,7 +2,11 @@
 
 Paper numbers come from the paper's text (its figures are not available) and, where
 marked, from the authors' code as recorded in docs/reference.md#authors-figure-data. Verdicts:
-``consistent``, ``partly``, ``not reproduced``; ``no data`` where the experiment does
+``consistent``, ``not reproduced``, ``undecided`` from an interval or a named test by the
+rule of :mod:`infantroll.report.verdicts` (claims that the reproduction document's
+findings table states too are measured once in :mod:`infantroll.report.measures`, so
+both tables print one verdict); ``partly`` only for claims that have no interval yet
+(the sweep's lr choice); ``no data`` where the experiment does
 not (yet) hold results; ``not tested in this grid`` where the conditions a claim is
 about (e.g. actuation age 1 month) are not among the experiment's conditions, so
 nothing else stands in for them; ``no contrast`` where a claim about a difference
@@ -19,7 +23,17 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from infantroll.analysis.conditions import grid_shares, infant_groups, main_conditions, paper_task
+from infantroll.analysis.conditions import grid_shares, infant_groups, main_conditions
+from infantroll.report import measures
+from infantroll.report.intervals import N_RESAMPLES, pooled_interval, wilson
+from infantroll.report.measures import PAPER_ONE_PATTERN
+from infantroll.report.verdicts import (
+    UNDECIDED,
+    agree,
+    all_of,
+    at_thresholds,
+    verdict_from_interval,
+)
 
 Tables = Mapping[str, pd.DataFrame]
 NO_DATA = "no data"
@@ -27,13 +41,19 @@ NOT_TESTED = "not tested in this grid"
 NO_CONTRAST = "no contrast"
 #: Normalised torso velocity (1/s) per age, authors' data (docs/reference.md#authors-figure-data).
 PAPER_TR_VELOCITY = {1.0: 2.46, 3.0: 3.54, 6.0: 5.76, 9.0: 5.67}
-#: The paper's claim is in the authors' unit (natural log; docs/reference.md#jsd-units).
-PAPER_JSD_LIMIT_NATS = 0.3
 #: Fig. 3's "little impact" of body size: a mean range over body ages of at most this
 #: share of models (a threshold of ours; the paper gives none), among the training
 #: conditions with at least ``SUCCEEDING`` successful models at actuation 6 or 9 months.
 LITTLE_SPREAD = 0.2
 SUCCEEDING = 0.5
+#: Neighbouring values of those two thresholds at which the row restates its verdict.
+SPREAD_THRESHOLDS = (0.1, 0.15, 0.2, 0.25, 0.3)
+SUCCEEDING_THRESHOLDS = (0.25, 0.5, 0.75)
+#: Fig. 3's "low success" at actuation 1 month: a mean share of at most this (ours).
+LOW_SUCCESS = 0.25
+LOW_SUCCESS_THRESHOLDS = (0.15, 0.2, 0.25, 0.3, 0.35)
+#: The paper's "> 90 %" of successful 9-month models at alpha 0.02.
+PAPER_ALPHA_SHARE = 0.9
 
 
 @dataclass(frozen=True)
@@ -85,72 +105,101 @@ def _trend(values: list[float], increasing: bool) -> str:
 
 
 def success_by_age(tables: Tables) -> Finding:
-    """Fig. 2a: older bodies give more successful models."""
+    """Fig. 2a: older bodies give more successful models (Cochran-Armitage trend test)."""
     rows = _age_rows(tables)
     ours = ", ".join(f"{r.train_body_age:g} mo {pct(r.share_successful_models)} "
                      f"({int(r.n_successful_models)}/{int(r.n_models)})"
                      for r in rows.itertuples()) or "n/a"
-    return Finding("2a", "Increasingly older bodies reach higher success rates",
-                   "qualitative (figure values not available)", ours,
-                   _trend(list(rows["share_successful_models"]), increasing=True))
+    claim = "Increasingly older bodies reach higher success rates"
+    paper = "qualitative (figure values not available)"
+    trend = measures.success_trend(tables)
+    if trend is None:
+        return Finding("2a", claim, paper, ours, NO_DATA)
+    if _flat(rows["share_successful_models"]):
+        return Finding("2a", claim, paper, ours, NO_CONTRAST)
+    return Finding("2a", claim, paper, f"{ours}; {trend.label}: p = {trend.p_value:.2g}",
+                   trend.verdict)
 
 
 def selected_alpha_success(tables: Tables) -> Finding:
-    """Appendix: alpha 0.02 gives 94 % successful 9-month models."""
-    rows = _age_rows(tables)
-    nine = rows[(rows["train_body_age"] == 9.0) & (rows["alpha"] == 0.02)]
-    if nine.empty:
-        return Finding("2a/7", "alpha = 0.02 gives > 90 % successful 9-month models",
-                       "94 %", "n/a", _absent(tables["conditions"]))
-    r = nine.iloc[0]
-    verdict = "consistent" if r["share_successful_models"] > 0.9 else "not reproduced"
-    return Finding("2a/7", "alpha = 0.02 gives > 90 % successful 9-month models", "94 %",
-                   f"{pct(r['share_successful_models'])} ({int(r['n_successful_models'])}/"
-                   f"{int(r['n_models'])})", verdict)
+    """Appendix: alpha 0.02 gives > 90 % successful 9-month models (Wilson interval).
+
+    From the sweep's alpha 0.02 models where the sweep has them, else from the main
+    9-month models (trained with alpha 0.02).
+    """
+    claim = "alpha = 0.02 gives > 90 % successful 9-month models"
+    counts = measures.sweep_share(tables, "alpha", 0.02)
+    source = "sweep"
+    if counts is None:
+        runs = measures.main_runs(tables)
+        nine = runs[(runs["train_body_age"] == 9.0) & np.isclose(runs["alpha"], 0.02)]
+        if nine.empty:
+            return Finding("2a/7", claim, "94 %", "n/a", _absent(tables["conditions"]))
+        counts = (int(nine["successful_model"].fillna(False).astype(bool).sum()), len(nine))
+        source = "main 9-month models; the sweep has no alpha 0.02 models yet"
+    k, n = counts
+    low, high = wilson(k, n)
+    return Finding("2a/7", claim, "94 % (> 90 %)",
+                   f"{pct(k / n)} ({k}/{n}; 95 % {pct(low)}-{pct(high)}; {source})",
+                   verdict_from_interval(low, high, above=PAPER_ALPHA_SHARE))
 
 
 def faster_with_age(tables: Tables) -> Finding:
-    """Fig. 2b: older bodies roll faster."""
-    rows = _age_rows(tables)
-    ours = ", ".join(f"{r.train_body_age:g} mo {_ms(r.duration_s_median)}"
-                     for r in rows.itertuples()) or "n/a"
-    return Finding("2b", "Older bodies roll faster (median time to side-lying)",
-                   "minimum durations 680/550/490/460 ms at 1/3/6/9 mo (authors' code)",
-                   ours, _trend(list(rows["duration_s_median"]), increasing=False))
+    """Fig. 2b: older bodies roll faster (trend of per-model median time to side-lying)."""
+    t = measures.duration_trend(tables)
+    claim = "Older bodies roll faster (median time to side-lying)"
+    paper = "minimum durations 680/550/490/460 ms at 1/3/6/9 mo (authors' code)"
+    if t.trend is None:
+        return Finding("2b", claim, paper, "n/a", NO_DATA)
+    return Finding("2b", claim, paper, measures.describe_trend(t, "s", "{:.3f}")
+                   + " (deterministic actions)", t.verdict)
 
 
 def faster_than_infants(tables: Tables) -> Finding:
-    """Fig. 2b: a 6-month MIMo reaches side-lying about 6 times faster than infants."""
+    """Fig. 2b: a 6-month MIMo reaches side-lying about 6 times faster than infants.
+
+    "Much faster" is read as at least twice as fast for the whole 95 % interval of the
+    6-month median (bootstrap over models).
+    """
     ref = tables["reference_durations"]
     infant_s = float(ref["mean_s"].iloc[0]) if not ref.empty else 3.6
-    rows = _age_rows(tables)
-    six = rows[rows["train_body_age"] == 6.0]
     claim = "MIMo is much faster than real infants (S24: 3.6 ± 2.8 s)"
     paper = "6-mo median ≈ 500 ms, roughly 6× faster"
-    if six.empty and not (main_conditions(tables["conditions"])["train_body_age"] == 6.0).any():
+    runs = measures.main_runs(tables)
+    models = list(runs.loc[runs["train_body_age"] == 6.0, "run"])
+    if not models and not (main_conditions(tables["conditions"])["train_body_age"]
+                           == 6.0).any():
         return Finding("2b", claim, paper, "n/a", _absent(tables["conditions"]))
-    if six.empty or pd.isna(six["duration_s_median"].iloc[0]):
+    rolls = measures.duration_rolls(tables)
+    values = [rolls.loc[rolls["run"] == m, "t_side_lying"].dropna().to_numpy()
+              for m in models]
+    if not any(len(v) for v in values):
         return Finding("2b", claim, paper, "n/a", NO_DATA)
-    median = float(six["duration_s_median"].iloc[0])
-    ratio = infant_s / median
-    verdict = "consistent" if ratio >= 2 else "not reproduced"
-    return Finding("2b", claim, paper, f"6-mo median {_ms(median)}, {ratio:.1f}× faster",
-                   verdict)
+    median = float(np.median(np.concatenate(values)))
+    interval = pooled_interval(values, np.median)
+    low, high = interval if interval is not None else (np.nan, np.nan)
+    ratio = (f"{infant_s / high:.1f}-{infant_s / low:.1f}×" if interval is not None
+             else "no interval (one model rolled)")
+    return Finding("2b", claim, paper,
+                   f"6-mo median {_ms(median)}, {infant_s / median:.1f}× faster (95 % {ratio})",
+                   verdict_from_interval(infant_s / high, infant_s / low, above=2.0))
 
 
 def velocities_rise(tables: Tables) -> Finding:
-    """Fig. 2c: normalised torso velocity grows with age."""
-    rows = _age_rows(tables)
-    rows = rows[rows["v_TR_mean"].notna()]
+    """Fig. 2c: normalised torso velocity grows with age (trend over models).
+
+    The verdict is the deterministic episodes' trend: only they exist at every age at
+    which models roll (the sampled pattern episodes are run at 6 and 9 months only).
+    """
     paper = ", ".join(f"{a:g} mo {v:.2f}" for a, v in PAPER_TR_VELOCITY.items())
-    ours = ", ".join(f"{r.train_body_age:g} mo {r.v_TR_mean:.2f}" for r in rows.itertuples())
-    if len(rows) < 2:
-        return Finding("2c", "Normalised velocities rise with age (TR, 1/s)", paper,
-                       ours or "n/a", NO_DATA)
-    first, last = rows["v_TR_mean"].iloc[0], rows["v_TR_mean"].iloc[-1]
-    verdict = (NO_CONTRAST if _flat(rows["v_TR_mean"])
-               else "consistent" if last > first else "not reproduced")
-    return Finding("2c", "Normalised velocities rise with age (TR, 1/s)", paper, ours, verdict)
+    claim = "Normalised velocities rise with age (TR, 1/s)"
+    trends = {m: measures.velocity_trend(tables, m) for m in measures.action_modes(tables)}
+    trends = {m: t for m, t in trends.items() if t.trend is not None}
+    if "deterministic" not in trends:
+        return Finding("2c", claim, paper, "n/a", NO_DATA)
+    ours = "; ".join(f"{m}: {measures.describe_trend(t, '1/s')}" for m, t in trends.items())
+    return Finding("2c", claim, paper, ours + " (verdict: deterministic, every rolling age)",
+                   trends["deterministic"].verdict)
 
 
 def _cells(tables: Tables) -> pd.DataFrame:
@@ -173,14 +222,29 @@ def weak_actuation_fails(tables: Tables) -> Finding:
     if _flat(cells["share_successful_models"]):
         return Finding("3", claim, "qualitative",
                        f"{ours}; every cell at {pct(shares.iloc[0])}", NO_CONTRAST)
-    return Finding("3", claim, "qualitative", ours,
-                   "consistent" if mean <= 0.25 else "not reproduced")
+
+    def decide(line: float) -> str:
+        return "consistent" if mean <= line else "not reproduced"
+
+    # "Low" is a threshold of ours (the paper gives none): the verdict at its neighbours.
+    return Finding("3", claim, "qualitative",
+                   f"{ours}; verdict with 'low' at mean <= "
+                   + at_thresholds(decide, LOW_SUCCESS_THRESHOLDS, pct), decide(LOW_SUCCESS))
 
 
 def body_size_matters_little(tables: Tables) -> Finding:
-    """Fig. 3: with actuation 6 or 9 months, body size changes little."""
-    cells = _cells(tables)
+    """Fig. 3: with actuation 6 or 9 months, body size changes little.
+
+    The statistic is the mean over (training condition, actuation 6 or 9 mo) of the
+    range over body ages of the share of successful models, among the training
+    conditions with at least ``SUCCEEDING`` successful models at strong actuation. Its
+    95 % interval resamples models within each training condition; the verdict is that
+    interval against ``LITTLE_SPREAD`` (a threshold of ours), restated at neighbouring
+    thresholds and filters, with the cell that moves the statistic most.
+    """
+    grid = _strong_grid(tables)
     claim = "With actuation age 6 or 9 mo, body size has little impact"
+    cells = _cells(tables)
     if cells.empty:
         return Finding("3", claim, "qualitative", "n/a", NO_DATA)
     strong = cells[cells["actuation_age"].isin([6.0, 9.0])]
@@ -192,32 +256,106 @@ def body_size_matters_little(tables: Tables) -> Finding:
         return Finding("3", claim, "qualitative",
                        f"every cell at {pct(cells['share_successful_models'].iloc[0])} "
                        "successful models", NO_CONTRAST)
-    # A row of failures is no evidence that strength makes body size irrelevant: only
-    # the training conditions whose models mostly succeed at strong actuation count.
-    levels = strong.groupby("condition")["share_successful_models"].mean()
-    used = levels.index[levels >= SUCCEEDING]
-    if used.empty:
+    spread = _spread_stats(grid, SUCCEEDING)
+    if spread is None:
         return Finding("3", claim, "qualitative",
                        f"no training condition reaches {pct(SUCCEEDING)} successful models "
                        "at actuation 6 or 9 mo", NO_CONTRAST)
-    kept = strong[strong["condition"].isin(used)]
-    spread = _spreads(kept)
-    verdict = (f"not reproduced (mean spread > {100 * LITTLE_SPREAD:.0f} points)"
-               if spread.mean() > LITTLE_SPREAD
-               else f"consistent (mean spread <= {100 * LITTLE_SPREAD:.0f} points)")
+    mean, low, high, used = spread
+
+    def at_spread(line: float) -> str:
+        return verdict_from_interval(low, high, below=line)
+
+    def at_filter(line: float) -> str:
+        other = _spread_stats(grid, line)
+        return "no condition" if other is None else verdict_from_interval(
+            other[1], other[2], below=LITTLE_SPREAD)
+
+    cell, without = _driving_cell(grid, used)
+    effects = measures.main_grid_effects(tables)
+    body = ""
+    if not effects.empty:
+        b = effects["body_effect"].to_numpy()
+        from infantroll.report.intervals import bootstrap_models
+
+        b_low, b_high = bootstrap_models(len(b), lambda idx: float(b[idx].mean()))
+        body = (f"; the grid row's body effect (oldest minus youngest body, episode "
+                f"success, mean over {len(b)} models) {b.mean():+.2f} (95 % {b_low:+.2f} to "
+                f"{b_high:+.2f})")
     return Finding("3", claim, "qualitative",
-                   f"mean spread over body ages {100 * spread.mean():.0f} points "
-                   f"(largest {100 * spread.max():.0f}) in the {len(used)} training "
-                   f"condition(s) with >= {pct(SUCCEEDING)} successful models there "
-                   f"({', '.join(sorted(used))}; mean {pct(kept['share_successful_models'].mean())}"
-                   f"); all conditions: mean spread {100 * _spreads(strong).mean():.0f} points",
-                   verdict)
+                   f"mean spread over body ages {100 * mean:.0f} points (95 % "
+                   f"{100 * low:.0f}-{100 * high:.0f}, models resampled within condition) in "
+                   f"the {len(used)} training condition(s) with >= {pct(SUCCEEDING)} "
+                   f"successful models there ({', '.join(used)}); verdict at spread "
+                   f"threshold (points) {at_thresholds(at_spread, SPREAD_THRESHOLDS, _pts)}; "
+                   f"at {100 * LITTLE_SPREAD:.0f} points with the success filter at "
+                   f"{at_thresholds(at_filter, SUCCEEDING_THRESHOLDS, pct)}; without the "
+                   f"cell that moves it most ({cell}) the mean spread is "
+                   f"{100 * without:.0f} points{body}",
+                   f"{at_spread(LITTLE_SPREAD)} (threshold {100 * LITTLE_SPREAD:.0f} points)")
 
 
-def _spreads(cells: pd.DataFrame) -> pd.Series:
-    """Per (training condition, actuation age): the range of the share over body ages."""
-    return cells.groupby(["condition", "actuation_age"])["share_successful_models"].agg(
+def _pts(x: float) -> str:
+    return f"{100 * x:.0f}"
+
+
+def _strong_grid(tables: Tables) -> pd.DataFrame:
+    """Grid rows (one per model and cell) of the main runs at actuation 6 or 9 months."""
+    grid = tables["grid"]
+    if grid.empty:
+        return grid
+    grid = grid[grid["run"].isin(measures.main_runs(tables)["run"])
+                & grid["actuation_age"].isin([6.0, 9.0])]
+    return grid.assign(ok=grid["successful_model"].fillna(False).astype(bool))
+
+
+def _mean_spread(grid: pd.DataFrame) -> float:
+    shares = grid.groupby(["condition", "actuation_age", "body_age"])["ok"].mean()
+    spreads = shares.groupby(level=["condition", "actuation_age"]).agg(
         lambda s: s.max() - s.min())
+    return float(spreads.mean())
+
+
+def _spread_stats(grid: pd.DataFrame, succeeding: float
+                  ) -> tuple[float, float, float, list[str]] | None:
+    """Mean spread, its 95 % interval and the conditions kept at ``succeeding``."""
+    if grid.empty:
+        return None
+    level = grid.groupby("condition")["ok"].mean()
+    used = sorted(level.index[level >= succeeding])
+    if not used:
+        return None
+    kept = grid[grid["condition"].isin(used)]
+    # Per condition a (models x actuation x body) array of successful-model flags, so
+    # that a resample of models is a row choice.
+    cubes = [sub.pivot_table(index="run", columns=["actuation_age", "body_age"],
+                             values="ok", aggfunc="mean").sort_index(axis=1)
+             for _, sub in kept.groupby("condition")]
+    arrays = [c.to_numpy(dtype=float).reshape(len(c), c.columns.levshape[0], -1)
+              for c in cubes]
+    rng = np.random.default_rng(0)
+    values = np.empty(N_RESAMPLES)
+    for i in range(N_RESAMPLES):
+        spreads = []
+        for a in arrays:
+            shares = np.nanmean(a[rng.integers(0, len(a), len(a))], axis=0)
+            spreads.extend(np.nanmax(shares, axis=1) - np.nanmin(shares, axis=1))
+        values[i] = np.mean(spreads)
+    low, high = np.percentile(values, [2.5, 97.5])
+    return _mean_spread(kept), float(low), float(high), used
+
+
+def _driving_cell(grid: pd.DataFrame, used: list[str]) -> tuple[str, float]:
+    """The (condition, actuation, body) cell whose removal lowers the mean spread most."""
+    kept = grid[grid["condition"].isin(used)]
+    best, label = np.inf, "-"
+    for (cond, act, body), cell in kept.groupby(["condition", "actuation_age", "body_age"]):
+        value = _mean_spread(kept.drop(cell.index))
+        if value < best:
+            best = value
+            label = (f"{cond} models at actuation {act:g} mo on the {body:g}-month body, "
+                     f"{pct(cell['ok'].mean())}")
+    return label, float(best)
 
 
 def pattern_actions(tables: Tables) -> str:
@@ -235,24 +373,30 @@ def pattern_actions(tables: Tables) -> str:
 
 
 def jsd_below(tables: Tables) -> Finding:
-    """Fig. 4: every JSD between MIMo and real infants is below 0.3."""
-    rows = matched_jsd(tables)
-    rows = rows[rows["jsd"].notna()]
+    """Fig. 4: every JSD between MIMo and real infants is below 0.3 (nats).
+
+    Per action mode: not reproduced if some pair's 95 % interval lies at or above 0.3,
+    consistent if every pair's lies below (:func:`~infantroll.report.verdicts.all_of`);
+    then one verdict over the modes (:func:`~infantroll.report.verdicts.agree`).
+    """
     claim = "All JSDs between MIMo (6, 9 mo) and real infants are below 0.3"
     paper = "all < 0.3 (the authors' code: natural log)"
-    if rows.empty:
+    pairs = [j for j in measures.jsd_pairs(tables) if np.isfinite(j.value)]
+    if not pairs:
         return Finding("4", claim, paper, "n/a", NO_DATA)
-    parts, verdict = [], NO_DATA
-    for assignment, sub in rows.groupby("assignment", sort=False):
-        worst = sub.loc[sub["jsd_nats"].idxmax()]
-        parts.append(f"{assignment} K16 rows: max {worst['jsd_nats']:.3f} nats "
-                     f"({worst['jsd']:.3f} base {worst['base']:g}; {worst['group']} vs "
-                     f"{worst['study']} {worst['kind']}) over {len(sub)} pairs")
-        if assignment == "corrected" or verdict == NO_DATA:
-            verdict = ("consistent" if worst["jsd_nats"] < PAPER_JSD_LIMIT_NATS
-                       else "not reproduced")
-    return Finding("4", claim, paper,
-                   "; ".join(parts) + f" ({pattern_actions(tables)} actions)", verdict)
+    parts, verdicts = [], []
+    for mode in dict.fromkeys(j.actions for j in pairs):
+        sub = [j for j in pairs if j.actions == mode]
+        worst = max(sub, key=lambda j: j.value)
+        count = {v: sum(j.verdict == v for j in sub) for v in ("consistent", UNDECIDED,
+                                                               "not reproduced")}
+        verdicts.append(all_of(j.verdict for j in sub))
+        parts.append(f"{mode} actions: max {worst.value:.3f} nats ({worst.age:g} mo vs "
+                     f"{worst.study} {worst.kind}); of {len(sub)} pairs "
+                     f"{count['consistent']} below 0.3, {count['not reproduced']} at or "
+                     f"above, {count[UNDECIDED]} spanning it (95 % intervals)")
+    return Finding("4", claim, paper, "; ".join(parts) + " (corrected K16 rows)",
+                   agree(verdicts))
 
 
 def matched_jsd(tables: Tables) -> pd.DataFrame:
@@ -266,41 +410,41 @@ def matched_jsd(tables: Tables) -> pd.DataFrame:
 
 
 def one_sided(tables: Tables) -> Finding:
-    """Every model rolls to one side only (|LI| = 1)."""
-    runs = tables["runs"]
-    rows = paper_task(runs[runs["laterality_index"].notna()])
-    if rows.empty:
-        return Finding("-", "Every model has an absolute laterality index of 1", "all models",
-                       "n/a", NO_DATA)
-    one = np.isclose(rows["laterality_index"].abs(), 1.0)
-    return Finding("-", "Every model has an absolute laterality index of 1", "all models",
-                   f"{int(one.sum())}/{len(rows)} models",
-                   "consistent" if one.all() else "partly" if one.mean() >= 0.8
-                   else "not reproduced")
+    """Every model rolls to one side only (|LI| = 1), in every action mode."""
+    claim = "Every model has an absolute laterality index of 1"
+    found = [lat for m in measures.action_modes(tables)
+             if (lat := measures.laterality(tables, m)) is not None]
+    if not found:
+        return Finding("-", claim, "all models", "n/a", NO_DATA)
+    return Finding("-", claim, "all models",
+                   "; ".join(f"{lat.k}/{lat.n} models ({lat.actions} actions)"
+                             for lat in found), agree(lat.verdict for lat in found))
 
 
 def few_single_pattern(tables: Tables) -> Finding:
-    """Fig. 5: fewer than 20 % of models show exactly one pattern."""
-    runs = tables["runs"]
-    groups = list(infant_groups(tables["conditions"]).values())
-    rows = runs[runs["condition"].isin(groups) & (runs["n_included"].fillna(0) > 0)]
+    """Fig. 5: fewer than 20 % of models show exactly one (A-F movement) pattern.
+
+    ``other`` and ``undetermined`` are no patterns; one verdict over the action modes.
+    """
     claim = "Fewer than 20 % of models (6 and 9 mo) show exactly one unique pattern"
-    if rows.empty:
+    found = [u for m in measures.action_modes(tables)
+             if (u := measures.unique_patterns(tables, "movement", m)) is not None]
+    if not found:
         return Finding("5", claim, "< 20 %", "n/a", NO_DATA)
-    movement = (rows["n_unique_movement"] == 1).mean()
-    combined = (rows["n_unique_patterns"] == 1).mean()
-    return Finding("5", claim, "< 20 %",
-                   f"movement {pct(movement)}, support+movement {pct(combined)} of "
-                   f"{len(rows)} models ({pattern_actions(tables)} actions)",
-                   "consistent" if movement < 0.2 else "not reproduced")
+    ours = "; ".join(f"movement (A-F) {pct(u.k / u.n)} ({u.k}/{u.n}, 95 % {pct(u.low)}-"
+                     f"{pct(u.high)}; {u.none_named} with no A-F roll; "
+                     f"{pct(float((u.labels == 1).mean()))} counting other and "
+                     f"undetermined) ({u.actions} actions)" for u in found)
+    return Finding("5", claim, f"< {100 * PAPER_ONE_PATTERN:.0f} %", ours,
+                   agree(u.verdict for u in found))
 
 
 def single_model_varies(tables: Tables) -> Finding:
     """Fig. 6a: one model uses several support and movement patterns."""
     patterns = tables["patterns"]
-    # An undetermined roll shows no nameable pattern, so it is no pattern of its own.
+    # An undetermined or other roll shows no nameable pattern, so it is no pattern.
     rows = patterns[(patterns["scope"] == "single_model") & (patterns["count"] > 0)
-                    & (patterns["pattern"] != "undetermined")]
+                    & ~patterns["pattern"].isin(["undetermined", "other"])]
     claim = "A single 9-month model uses several support and movement patterns"
     if rows.empty:
         return Finding("6a", claim, "yes (1000 episodes)", "n/a", NO_DATA)

@@ -15,29 +15,59 @@ the answer would move with other seeds). The qualitative claims of
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
 from infantroll.experiments.costs import StudyCost, study_cost
 from infantroll.experiments.spec import ExperimentSpec
-from infantroll.figures.paper import infant_groups
-from infantroll.figures.statistics import paper_task
-from infantroll.report.claims import PAPER_JSD_LIMIT_NATS, findings, pattern_actions
+from infantroll.report.claims import findings
 from infantroll.report.document import Bullets, Document, Heading, Paragraph
+from infantroll.report.intervals import (
+    CONFIDENCE,
+    N_RESAMPLES,
+    bootstrap_models,
+    pooled_interval,
+    pooled_statistic,
+    wilson,
+)
+from infantroll.report.measures import (
+    PAPER_JSD_LIMIT_NATS,
+    PAPER_ONE_PATTERN,
+    AgeTrend,
+    action_modes,
+    describe_trend,
+    duration_rolls,
+    duration_trend,
+    grid_effects,
+    jsd_pairs,
+    laterality,
+    main_grid_effects,
+    main_runs,
+    mode_episodes,
+    pattern_rolls,
+    success_pairs,
+    success_trend,
+    unique_patterns,
+    velocity_trend,
+)
 from infantroll.report.study import preset_caveat
+from infantroll.report.verdicts import (
+    verdict_from_interval,
+    verdict_within_tolerance,
+)
+
+__all__ = ["CONFIDENCE", "N_RESAMPLES", "Row", "all_rows", "bootstrap_models",
+           "duration_rows", "grid_effects", "grid_row", "pooled_interval",
+           "pooled_statistic", "reproduction_document", "success_rows", "velocity_rows",
+           "wilson", "write_reproduction"]
 
 Tables = Mapping[str, pd.DataFrame]
 #: The command that regenerates the committed document.
 COMMAND = "infantroll report results/reproduction --markdown docs/reproduction.md"
-CONFIDENCE = 0.95
-N_RESAMPLES = 2000
 #: Normalised velocities (1/s, mean and SD) of TR, CA, CL per age: the authors' figure
 #: data (their plotting script for the ICDL figure).
 PAPER_VELOCITY: Mapping[float, Mapping[str, tuple[float, float]]] = {
@@ -46,7 +76,10 @@ PAPER_VELOCITY: Mapping[float, Mapping[str, tuple[float, float]]] = {
     6.0: {"TR": (5.76, 1.36), "CA": (5.99, 1.67), "CL": (4.67, 1.81)},
     9.0: {"TR": (5.67, 1.36), "CA": (6.00, 1.49), "CL": (6.30, 1.41)},
 }
-#: Minimum roll duration per age in the authors' duration plot (ms; probably full roll).
+#: Minimum roll duration per age, hard-coded in the authors' bar-chart script (ms).
+#: Which time it is (side-lying or full roll) their code does not record
+#: (docs/reference.md#authors-figure-data); the paper defines duration as the time to
+#: side-lying, so that is what the rows compare it with.
 PAPER_MIN_MS: Mapping[float, float] = {1.0: 680, 3.0: 550, 6.0: 490, 9.0: 460}
 #: Pooled JSDs (nats) of the authors' models, from their hard-coded pattern percentages
 #: (final analysis settings): (age, kind, study) -> JSD.
@@ -56,10 +89,12 @@ PAPER_JSD_NATS: Mapping[tuple[float, str, str], float] = {
     (6.0, "support", "K16"): 0.097, (6.0, "movement", "K16"): 0.156,
     (6.0, "movement", "S24"): 0.243,
 }
-#: Share of models with exactly one unique pattern the paper stays below.
-PAPER_ONE_PATTERN = 0.2
-#: Relative distance from the authors' minimum duration still counted as consistent.
+#: Relative distance from the authors' minimum duration still counted as consistent
+#: (:func:`~infantroll.report.verdicts.verdict_within_tolerance`: a minimum over rolls
+#: has no useful bootstrap interval).
 MIN_TOLERANCE = 0.2
+#: The paper's share of successful 9-month models (34 of 36).
+PAPER_NINE_MONTH_SHARE = 0.94
 
 
 @dataclass(frozen=True)
@@ -71,74 +106,6 @@ class Row:
     ours: str
     interval: str
     verdict: str
-
-
-# -- intervals -------------------------------------------------------------------------
-def wilson(k: int, n: int, confidence: float = CONFIDENCE) -> tuple[float, float]:
-    """Wilson score interval of a share ``k / n`` (NaN, NaN for ``n`` = 0)."""
-    if n <= 0:
-        return (np.nan, np.nan)
-    ci = stats.binomtest(int(k), int(n)).proportion_ci(confidence_level=confidence,
-                                                       method="wilson")
-    return (float(ci.low), float(ci.high))
-
-
-def bootstrap_models(n_models: int, statistic: Callable[[np.ndarray], float], *,
-                     confidence: float = CONFIDENCE, n_resamples: int = N_RESAMPLES,
-                     seed: int = 0) -> tuple[float, float]:
-    """Percentile bootstrap interval of ``statistic(model indices)``, resampling models.
-
-    ``statistic`` gets an integer array of model indices (with repeats) and pools those
-    models' data. Fewer than two models, or a statistic that does not vary: the
-    interval is that value (or NaN). A resample whose models have no data at all (the
-    statistic is NaN, e.g. a pattern that only some models ever show) is left out:
-    the interval is then conditional on a resample having data, and NaN when fewer
-    than half of the resamples have any.
-    """
-    if n_models < 2:
-        value = statistic(np.arange(n_models)) if n_models else np.nan
-        return (value, value)
-
-    def stat(idx: np.ndarray) -> float:
-        return float(statistic(np.asarray(idx, dtype=int)))
-
-    with warnings.catch_warnings():  # a constant or partly-NaN distribution is handled below
-        warnings.simplefilter("ignore")
-        res = stats.bootstrap((np.arange(n_models),), stat, vectorized=False, paired=False,
-                              n_resamples=n_resamples, confidence_level=confidence,
-                              method="percentile", rng=np.random.default_rng(seed))
-    values = np.asarray(res.bootstrap_distribution, dtype=float)
-    finite = values[np.isfinite(values)]
-    if finite.size < values.size / 2:
-        return (np.nan, np.nan)
-    tail = 50.0 * (1.0 - confidence)
-    low, high = np.percentile(finite, [tail, 100.0 - tail])
-    return (float(low), float(high))
-
-
-def pooled_statistic(values: Sequence[np.ndarray],
-                     reduce: Callable[[np.ndarray], Any]) -> Callable[[np.ndarray], float]:
-    """A :func:`bootstrap_models` statistic: ``reduce`` of the chosen models' values.
-
-    ``values`` holds one array per model; models without values are skipped, and NaN
-    comes back when every chosen model has none.
-    """
-    def statistic(idx: np.ndarray) -> float:
-        chosen = [values[i] for i in idx if len(values[i])]
-        return float(reduce(np.concatenate(chosen))) if chosen else float("nan")
-    return statistic
-
-
-def pooled_interval(values: Sequence[np.ndarray], reduce: Callable[[np.ndarray], Any]
-                    ) -> tuple[float, float] | None:
-    """:func:`bootstrap_models` of :func:`pooled_statistic`; None if under two models have values.
-
-    Resampling models says nothing when one model holds every value: each resample with
-    data is that model again, and the "interval" would be its own value.
-    """
-    if sum(1 for v in values if len(v)) < 2:
-        return None
-    return bootstrap_models(len(values), pooled_statistic(values, reduce))
 
 
 #: What an interval row says where :func:`pooled_interval` has none.
@@ -158,38 +125,27 @@ def _ms(x: float) -> str:
 
 
 # -- the study's models ----------------------------------------------------------------
-def _main_runs(tables: Tables) -> pd.DataFrame:
-    """Done runs of the main matched conditions of the paper's task."""
-    runs = paper_task(tables["runs"])
-    runs = runs[(runs["status"] == "done")
-                & (runs["train_body_age"] == runs["train_actuation_age"])]
-    return runs.sort_values(["train_body_age", "seed"])
+_main_runs = main_runs
 
 
 def _ages(tables: Tables) -> list[float]:
-    return sorted(_main_runs(tables)["train_body_age"].unique())
-
-
-def _matched_success(tables: Tables) -> pd.DataFrame:
-    ep = tables["episodes"]
-    return ep[ep["matched"] & ep["success_set"] & ep["success"].astype(bool)]
+    return sorted(main_runs(tables)["train_body_age"].unique())
 
 
 # -- rows ------------------------------------------------------------------------------
 def success_rows(tables: Tables) -> list[Row]:
     """Share of successful models per age, Wilson intervals."""
-    runs = _main_runs(tables)
+    runs = main_runs(tables)
     rows = []
     for age, sub in runs.groupby("train_body_age"):
         k, n = int(sub["successful_model"].fillna(False).astype(bool).sum()), len(sub)
         low, high = wilson(k, n)
         if age == 1.0:
-            paper, verdict = ("a fraction of the 1-month models roll",
-                              "consistent" if k > 0 else "not reproduced")
+            paper = "a fraction of the 1-month models roll (share > 0)"
+            verdict = verdict_from_interval(low, high, above=0.0)
         elif age == 9.0:
             paper = "94 % of the 9-month models (alpha 0.02, 36 models)"
-            verdict = ("consistent" if high >= 0.94 and low <= 0.94 else
-                       "not reproduced" if high < 0.94 else "higher")
+            verdict = verdict_from_interval(low, high, value=PAPER_NINE_MONTH_SHARE)
         else:
             paper, verdict = "rises with age (figure values not published)", "see trend"
         # Whether more seeds change the share: the first half of the seeds alone.
@@ -206,18 +162,46 @@ def success_rows(tables: Tables) -> list[Row]:
     return rows
 
 
+def success_contrast_rows(tables: Tables) -> list[Row]:
+    """Success between ages: the trend test and Fisher's test between neighbouring ages.
+
+    Each row states the smallest difference its test detects with 80 % power at the
+    study's numbers of models, so that an undecided verdict says how large a difference
+    it leaves open.
+    """
+    trend = success_trend(tables)
+    contrasts = ([trend] if trend is not None else []) + success_pairs(tables)
+    return [Row(f"successful models rise with age: {c.label}",
+                "rises with age (Fig. 2a)",
+                f"p = {c.p_value:.2g}, {'rising' if c.rising else 'not rising'}",
+                f"detectable at 80 % power (alpha 0.05): {c.detectable}", c.verdict)
+            for c in contrasts]
+
+
+def _min_verdict(ours_s: float, paper_ms: float) -> str:
+    verdict = verdict_within_tolerance(1000 * ours_s, paper_ms, MIN_TOLERANCE)
+    diff = 1000 * ours_s - paper_ms
+    return f"{verdict} ({diff:+.0f} ms, {100 * diff / paper_ms:+.0f} %)"
+
+
 def duration_rows(tables: Tables) -> list[Row]:
-    """Times to side-lying and to full roll per age: median, IQR, minimum."""
-    ep = _matched_success(tables)
-    runs = _main_runs(tables)
+    """Times to side-lying and to full roll per age: median, IQR, minimum.
+
+    The verdict compares the authors' minimum with our side-lying minimum (the paper's
+    definition of duration) within :data:`MIN_TOLERANCE`; the full-roll minimum is
+    compared beside it, labelled.
+    """
+    ep = duration_rolls(tables)
     rows = []
-    for age, sub in runs.groupby("train_body_age"):
+    for age, sub in main_runs(tables).groupby("train_body_age"):
         models = list(sub["run"])
         rolled = ep[ep["run"].isin(models)]
+        paper_min = PAPER_MIN_MS.get(age, np.nan)
+        finding = f"time to side-lying / full roll, {age:g} mo"
+        paper = (f"minimum {paper_min:.0f} ms (authors' figure script; side-lying or full "
+                 "roll not recorded, note below)")
         if rolled.empty:
-            rows.append(Row(f"time to side-lying / full roll, {age:g} mo",
-                            f"minimum {PAPER_MIN_MS.get(age, np.nan):.0f} ms", "no rolls",
-                            "n/a", "no data"))
+            rows.append(Row(finding, paper, "no rolls", "n/a", "no data"))
             continue
         parts, intervals = [], []
         for col, label in (("t_side_lying", "side-lying"), ("t_success", "full roll")):
@@ -233,106 +217,90 @@ def duration_rows(tables: Tables) -> list[Row]:
             interval = pooled_interval(values, np.median)
             intervals.append(f"median {label}: {ONE_MODEL}" if interval is None
                              else f"median {label} {_range(*interval, _ms)} ms")
-        full_min = float(rolled["t_success"].min()) if "t_success" in rolled else np.nan
-        paper_min = PAPER_MIN_MS.get(age, np.nan)
-        diff = 1000 * full_min - paper_min
-        verdict = ("no data" if pd.isna(diff) else "consistent"
-                   if abs(diff) <= MIN_TOLERANCE * paper_min
-                   else f"{'slower' if diff > 0 else 'faster'} by {abs(diff):.0f} ms")
-        rows.append(Row(f"time to side-lying / full roll, {age:g} mo",
-                        f"minimum {paper_min:.0f} ms (authors' plot; probably full roll)",
-                        "; ".join(parts), "; ".join(intervals),
-                        f"{verdict} (full-roll minimum vs the authors')"))
+        sampled = mode_episodes(tables, "sampled")
+        sampled = sampled[sampled["run"].isin(models) & sampled["success"].astype(bool)]
+        if not sampled.empty:
+            parts.append(f"sampled actions: side-lying min {_ms(sampled['t_side_lying'].min())}"
+                         f" ms, full roll min {_ms(sampled['t_success'].min())} ms "
+                         f"({len(sampled)} rolls)")
+        verdict = (f"side-lying (the paper's definition): "
+                   f"{_min_verdict(rolled['t_side_lying'].min(), paper_min)}")
+        if "t_success" in rolled:
+            verdict += f"; full roll: {_min_verdict(rolled['t_success'].min(), paper_min)}"
+        rows.append(Row(finding, paper, "; ".join(parts), "; ".join(intervals), verdict))
     return rows
+
+
+def _trend_row(finding: str, paper: str, t: AgeTrend, unit: str) -> Row:
+    interval = ("n/a" if t.trend is None else
+                f"slope {t.trend.low:+.3g} to {t.trend.high:+.3g} {unit}/month")
+    return Row(finding, paper, describe_trend(t, unit), interval, t.verdict)
 
 
 def velocity_rows(tables: Tables) -> list[Row]:
-    """Normalised TR/CA/CL velocities per age (mean over rolls; bootstrap over models)."""
-    ep = tables["episodes"]
-    pattern = ep[ep["pattern_set"] & ep["included"].astype(bool)]
+    """Normalised TR/CA/CL velocities per age and action mode (bootstrap over models).
+
+    Each limb's verdict: the paper's mean inside our 95 % interval or not.
+    """
     rows = []
-    for age, sub in _main_runs(tables).groupby("train_body_age"):
-        models = list(sub["run"])
-        rolls = pattern[pattern["run"].isin(models)]
-        paper = PAPER_VELOCITY.get(age)
-        if rolls.empty or paper is None:
-            continue
-        ours, intervals, inside, tested = [], [], 0, 0
-        for limb, (p_mean, _sd) in paper.items():
-            values = [rolls.loc[rolls["run"] == m, f"v_{limb}"].dropna().to_numpy()
-                      for m in models]
-            pooled = np.concatenate(values)
-            if not len(pooled):
+    for actions in action_modes(tables):
+        rolls_all = pattern_rolls(tables, actions)
+        for age, sub in main_runs(tables).groupby("train_body_age"):
+            models = list(sub["run"])
+            rolls = rolls_all[rolls_all["run"].isin(models)]
+            paper = PAPER_VELOCITY.get(age)
+            if rolls.empty or paper is None:
                 continue
-            ours.append(f"{limb} {pooled.mean():.2f} ({pooled.mean() - p_mean:+.2f})")
-            interval = pooled_interval(values, np.mean)
-            if interval is None:
-                intervals.append(f"{limb}: {ONE_MODEL}")
-                continue
-            low, high = interval
-            intervals.append(f"{limb} {low:.2f}-{high:.2f}")
-            inside += int(low <= p_mean <= high)
-            tested += 1
-        verdict = (f"{inside}/{tested} paper means inside our interval" if tested
-                   else "no interval (one model rolled)" if ours else "no data")
-        rows.append(Row(f"normalised velocity (1/s; ours minus paper in brackets), "
-                        f"{age:g} mo ({pattern_actions(tables)} actions)",
-                        ", ".join(f"{k} {m:.2f} ± {s:.2f}" for k, (m, s) in paper.items()),
-                        ", ".join(ours) or "n/a", ", ".join(intervals) or "n/a", verdict))
+            ours, intervals, verdicts = [], [], []
+            for limb, (p_mean, _sd) in paper.items():
+                values = [rolls.loc[rolls["run"] == m, f"v_{limb}"].dropna().to_numpy()
+                          for m in models]
+                pooled = np.concatenate(values)
+                if not len(pooled):
+                    continue
+                ours.append(f"{limb} {pooled.mean():.2f} ({pooled.mean() - p_mean:+.2f})")
+                interval = pooled_interval(values, np.mean)
+                low, high = interval if interval is not None else (np.nan, np.nan)
+                intervals.append(f"{limb}: {ONE_MODEL}" if interval is None
+                                 else f"{limb} {low:.2f}-{high:.2f}")
+                verdicts.append(f"{limb} {verdict_from_interval(low, high, value=p_mean)}")
+            rows.append(Row(f"normalised velocity (1/s; ours minus paper in brackets), "
+                            f"{age:g} mo ({actions} actions)",
+                            ", ".join(f"{k} {m:.2f} ± {s:.2f}" for k, (m, s) in paper.items()),
+                            ", ".join(ours) or "n/a", ", ".join(intervals) or "n/a",
+                            ", ".join(verdicts) or "no data"))
     return rows
 
 
-def grid_effects(grid: pd.DataFrame) -> pd.DataFrame:
-    """Per model: actuation-age and body-age effects on episode success in its grid.
-
-    The actuation effect is the mean over body ages of success at the oldest minus the
-    youngest actuation age; the body effect likewise with the roles swapped. Models
-    whose grid lacks a corner are left out.
-
-    Returns
-    -------
-    pandas.DataFrame
-        ``run``, ``actuation_effect``, ``body_effect``, ``difference`` (actuation minus
-        body).
-    """
-    rows = []
-    for run, sub in grid.groupby("run", sort=True):
-        cells = sub.pivot_table(index="actuation_age", columns="body_age",
-                                values="success_rate", aggfunc="mean")
-        if cells.shape[0] < 2 or cells.shape[1] < 2 or cells.isna().to_numpy().any():
+def trend_rows(tables: Tables) -> list[Row]:
+    """Fig. 2b and 2c as trends over every age at which models roll (models as units)."""
+    rows = [_trend_row("median time to side-lying falls with age (per-model medians; "
+                       "deterministic actions)", "older bodies roll faster (Fig. 2b)",
+                       duration_trend(tables), "s")]
+    paper = ", ".join(f"{a:g} mo {v['TR'][0]:.2f}" for a, v in PAPER_VELOCITY.items())
+    for actions in action_modes(tables):
+        t = velocity_trend(tables, actions)
+        if t.per_age.empty:
             continue
-        act = float((cells.iloc[-1] - cells.iloc[0]).mean())
-        body = float((cells.iloc[:, -1] - cells.iloc[:, 0]).mean())
-        rows.append({"run": run, "actuation_effect": act, "body_effect": body,
-                     "difference": act - body})
-    return pd.DataFrame(rows, columns=["run", "actuation_effect", "body_effect",
-                                       "difference"])
+        rows.append(_trend_row(f"normalised TR velocity rises with age (per-model means; "
+                               f"{actions} actions)", f"rises with age: {paper}", t, "1/s"))
+    return rows
 
 
 def grid_row(tables: Tables) -> Row | None:
     """Body vs actuation age (Fig. 3) as one statistic with a bootstrap interval."""
-    grid = tables["grid"]
-    grid = grid[grid["run"].isin(_main_runs(tables)["run"])]
-    effects = grid_effects(grid)
+    effects = main_grid_effects(tables)
     if effects.empty:
         return None
     d = effects["difference"].to_numpy()
     low, high = bootstrap_models(len(d), lambda idx: float(d[idx].mean()))
-    verdict = ("consistent" if low > 0 else "not reproduced" if high < 0 else "undecided")
     return Row("actuation age vs body age on success (cross-embodiment grid): mean over "
                "models of "
                "(actuation effect - body effect), episode success, oldest minus youngest",
                "actuation age matters more than body size (> 0)",
                f"{d.mean():+.2f} (actuation {effects['actuation_effect'].mean():+.2f}, body "
                f"{effects['body_effect'].mean():+.2f}; {len(d)} models)",
-               f"{low:+.2f} to {high:+.2f}", verdict)
-
-
-def _model_counts(rolls: pd.DataFrame, models: Sequence[str], kind: str) -> np.ndarray:
-    from infantroll.analysis.summaries import pattern_counts
-
-    return np.array([pattern_counts(rolls.loc[rolls["run"] == m, kind], kind,
-                                    drop_other=True).to_numpy() for m in models], dtype=float)
+               f"{low:+.2f} to {high:+.2f}", verdict_from_interval(low, high, above=0.0))
 
 
 def jsd_rows(tables: Tables, assignment: str = "corrected") -> list[Row]:
@@ -340,97 +308,75 @@ def jsd_rows(tables: Tables, assignment: str = "corrected") -> list[Row]:
 
     For each age-matched pair and each way of choosing actions in the pattern episodes.
     """
-    from infantroll.analysis.divergence import jensen_shannon
-    from infantroll.analysis.reference import real_infant_distribution, reference_sets
-
-    ep = tables["episodes"]
-    runs = _main_runs(tables)
-    groups = infant_groups(tables["conditions"])
     out = []
-    for infant_group, condition in groups.items():
-        models = list(runs.loc[runs["condition"] == condition, "run"])
-        age = float(runs.loc[runs["condition"] == condition, "train_body_age"].iloc[0]) \
-            if models else np.nan
-        for actions in sorted(set(ep["actions"].dropna()) if "actions" in ep else {"-"}):
-            rolls = ep[ep["matched"] & ep["run"].isin(models) & ep["included"].astype(bool)
-                       & (ep["episode"] < _pattern_episodes(tables))
-                       & (ep.get("actions", "deterministic") == actions)]
-            if rolls.empty:
-                continue
-            for study, group, kind in reference_sets(assignment):
-                if group != infant_group:
-                    continue
-                ref = real_infant_distribution(study, group, kind,
-                                               assignment=assignment).to_numpy()
-                counts = _model_counts(rolls, models, kind)
-
-                def jsd(idx: np.ndarray, c: np.ndarray = counts,
-                        r: np.ndarray = ref) -> float:
-                    pooled = c[idx].sum(axis=0)
-                    return jensen_shannon(pooled, r, np.e) if pooled.sum() else np.nan
-
-                n_rolls = int(counts.sum())
-                value = jsd(np.arange(len(models)))
-                low, high = bootstrap_models(len(models), jsd)
-                paper = PAPER_JSD_NATS.get((age, kind, study))
-                verdict = ("consistent" if high < PAPER_JSD_LIMIT_NATS else
-                           "not reproduced" if low >= PAPER_JSD_LIMIT_NATS else "undecided")
-                out.append(Row(
-                    f"JSD {kind}, MIMo {age:g} mo vs {study} {group} ({actions} actions)",
-                    f"< {PAPER_JSD_LIMIT_NATS} nats"
-                    + (f"; authors' pooled models {paper:.3f} nats" if paper else ""),
-                    f"{value:.3f} nats = {value / np.log(2):.3f} bits ({len(models)} models, "
-                    f"{n_rolls} rolls)",
-                    f"{low:.3f}-{high:.3f} nats = {low / np.log(2):.3f}-"
-                    f"{high / np.log(2):.3f} bits" if np.isfinite(low) else
-                    "not computable (too few models with such rolls)", verdict))
+    for j in jsd_pairs(tables, assignment):
+        paper = PAPER_JSD_NATS.get((j.age, j.kind, j.study))
+        out.append(Row(
+            f"JSD {j.kind}, MIMo {j.age:g} mo vs {j.study} {j.group} ({j.actions} actions)",
+            f"< {PAPER_JSD_LIMIT_NATS} nats"
+            + (f"; authors' pooled models {paper:.3f} nats" if paper else ""),
+            f"{j.value:.3f} nats = {j.value / np.log(2):.3f} bits ({j.n_models} models, "
+            f"{j.n_rolls} rolls)",
+            f"{j.low:.3f}-{j.high:.3f} nats = {j.low / np.log(2):.3f}-"
+            f"{j.high / np.log(2):.3f} bits" if np.isfinite(j.low) else
+            "not computable (too few models with such rolls)", j.verdict))
     return out
 
 
-def _pattern_episodes(tables: Tables) -> int:
-    """Pattern episodes per model (the largest episode index of the pattern set + 1)."""
-    ep = tables["episodes"]
-    sel = ep.loc[ep["pattern_set"], "episode"]
-    return int(sel.max()) + 1 if len(sel) else 0
+def _histogram(counts: pd.Series) -> str:
+    return ", ".join(f"{i}: {c}" for i, c in counts.value_counts().sort_index().items())
 
 
 def unique_pattern_rows(tables: Tables) -> list[Row]:
-    """Distribution of unique movement patterns per model (6 and 9 mo) and the share with one."""
-    runs = _main_runs(tables)
-    groups = list(infant_groups(tables["conditions"]).values())
-    sub = runs[runs["condition"].isin(groups) & (runs["n_included"].fillna(0) > 0)]
-    if sub.empty:
-        return []
+    """Models (6 and 9 mo) with exactly one unique pattern, per kind and action mode.
+
+    ``other`` and ``undetermined`` are no patterns: the share counts A-F only; the row
+    gives the count with them as well.
+    """
     rows = []
-    for kind, col in (("movement", "n_unique_movement"), ("support", "n_unique_support"),
-                      ("support+movement", "n_unique_patterns")):
-        counts = sub[col].astype(int).value_counts().sort_index()
-        k, n = int((sub[col] == 1).sum()), len(sub)
-        low, high = wilson(k, n)
-        verdict = ("consistent" if high < PAPER_ONE_PATTERN else
-                   "not reproduced" if low >= PAPER_ONE_PATTERN else
-                   "consistent (interval reaches 20 %)" if k / n < PAPER_ONE_PATTERN
-                   else "undecided")
-        rows.append(Row(f"models with exactly one unique {kind} pattern (6 and 9 mo, "
-                        f"{pattern_actions(tables)} actions)",
-                        "fewer than 20 % of models",
-                        f"{k}/{n} ({_pct(k / n)}); models by number of patterns: "
-                        + ", ".join(f"{i}: {c}" for i, c in counts.items()),
-                        _range(low, high, _pct), verdict))
+    for actions in action_modes(tables):
+        for kind in ("movement", "support", "support+movement"):
+            u = unique_patterns(tables, kind, actions)
+            if u is None:
+                continue
+            ours = (f"{u.k}/{u.n} ({_pct(u.k / u.n)}); models by number of patterns: "
+                    f"{_histogram(u.named)}")
+            if kind != "support":
+                with_other = int((u.labels == 1).sum())
+                ours += (f"; {u.n_named_rolls} A-F rolls in all, {u.none_named} models "
+                         f"with none; counting other and undetermined as patterns: "
+                         f"{with_other}/{u.n} with one "
+                         f"({_histogram(u.labels)})")
+            rows.append(Row(f"models with exactly one unique {kind} pattern (6 and 9 mo, "
+                            f"{actions} actions{'; A-F only' if kind != 'support' else ''})",
+                            f"fewer than {100 * PAPER_ONE_PATTERN:.0f} % of models",
+                            ours, _range(u.low, u.high, _pct), u.verdict))
     return rows
 
 
-def laterality_row(tables: Tables) -> Row | None:
-    """Share of models that roll to one side only (|LI| = 1)."""
-    runs = _main_runs(tables)
-    runs = runs[runs["laterality_index"].notna()]
-    if runs.empty:
-        return None
-    k, n = int(np.isclose(runs["laterality_index"].abs(), 1.0).sum()), len(runs)
-    low, high = wilson(k, n)
-    return Row("models with absolute laterality index 1 (rolled evaluation episodes)",
-               "every model", f"{k}/{n} ({_pct(k / n)})", _range(low, high, _pct),
-               "consistent" if k == n else "not reproduced")
+def laterality_rows(tables: Tables) -> list[Row]:
+    """Share of models that roll to one side only (|LI| = 1), per action mode."""
+    rows = []
+    for actions in action_modes(tables):
+        lat = laterality(tables, actions)
+        if lat is None:
+            continue
+        both = lat.index[~np.isclose(lat.index.abs(), 1.0)]
+        ours = f"{lat.k}/{lat.n} ({_pct(lat.k / lat.n)})"
+        if len(both):
+            ours += "; " + ", ".join(f"{r} LI {v:+.2f}" for r, v in both.items())
+        rows.append(Row(f"models with absolute laterality index 1 (rolled episodes of the "
+                        f"first {_mode_span(tables)} at the trained embodiment, {actions} "
+                        "actions)", "every model", ours, _range(lat.low, lat.high, _pct),
+                        lat.verdict))
+    return rows
+
+
+def _mode_span(tables: Tables) -> str:
+    from infantroll.report.measures import pattern_episodes
+
+    n = pattern_episodes(tables)
+    return f"{n} episodes" if n else "episodes"
 
 
 def rho_rows(tables: Tables) -> list[Row]:
@@ -493,10 +439,10 @@ def milestone_rows(ages: Sequence[float]) -> list[Row]:
 
 def all_rows(tables: Tables) -> list[Row]:
     """Every row of the findings table, in the paper's order."""
-    rows = [*success_rows(tables), *duration_rows(tables), *velocity_rows(tables)]
+    rows = [*success_rows(tables), *success_contrast_rows(tables), *duration_rows(tables),
+            *velocity_rows(tables), *trend_rows(tables)]
     rows += [r for r in (grid_row(tables),) if r is not None]
-    rows += [*jsd_rows(tables), *unique_pattern_rows(tables)]
-    rows += [r for r in (laterality_row(tables),) if r is not None]
+    rows += [*jsd_rows(tables), *unique_pattern_rows(tables), *laterality_rows(tables)]
     return rows + rho_rows(tables)
 
 
