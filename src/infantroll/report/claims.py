@@ -151,7 +151,7 @@ def faster_with_age(tables: Tables) -> Finding:
     paper = "minimum durations 680/550/490/460 ms at 1/3/6/9 mo (authors' code)"
     if t.trend is None:
         return Finding("2b", claim, paper, "n/a", NO_DATA)
-    return Finding("2b", claim, paper, measures.describe_trend(t, "s", "{:.3f}")
+    return Finding("2b", claim, paper, measures.describe_trend(t, "s", "{:.3f} s")
                    + " (deterministic actions)", t.verdict)
 
 

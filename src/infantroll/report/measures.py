@@ -278,11 +278,11 @@ def age_trend_of(tables: Tables, column: str, *, actions: str, reduce: str, rise
 
 def describe_trend(t: AgeTrend, unit: str, fmt: str = "{:.2f}") -> str:
     """``"1 mo 2.1 (1 model), ...; slope +0.30 unit/month (95 % ...); Spearman ..."``."""
-    ages = ", ".join(f"{a:g} mo {fmt.format(v)} ({int(t.models_per_age[a])} model"
-                     f"{'s' if t.models_per_age[a] != 1 else ''})"
-                     for a, v in t.per_age.items())
+    ages = "mean over models per age: " + ", ".join(
+        f"{a:g} mo {fmt.format(v)} ({int(t.models_per_age[a])} model"
+        f"{'s' if t.models_per_age[a] != 1 else ''})" for a, v in t.per_age.items())
     if t.trend is None:
-        return f"{ages or 'no rolls'}; fewer than two ages with rolls"
+        return f"{ages}; fewer than two ages with rolls"
     single = [f"{a:g}" for a, n in t.models_per_age.items() if n == 1]
     return (f"{ages}; slope {t.trend.slope:+.3g} {unit}/month (95 % {t.trend.low:+.3g} to "
             f"{t.trend.high:+.3g}; models resampled within age"

@@ -234,7 +234,8 @@ def duration_rows(tables: Tables) -> list[Row]:
 def _trend_row(finding: str, paper: str, t: AgeTrend, unit: str) -> Row:
     interval = ("n/a" if t.trend is None else
                 f"slope {t.trend.low:+.3g} to {t.trend.high:+.3g} {unit}/month")
-    return Row(finding, paper, describe_trend(t, unit), interval, t.verdict)
+    return Row(finding, paper, describe_trend(t, unit, "{:.3f} s" if unit == "s" else "{:.2f}"),
+               interval, t.verdict)
 
 
 def velocity_rows(tables: Tables) -> list[Row]:
@@ -509,12 +510,37 @@ def reproduction_document(spec: ExperimentSpec, tables: Tables, *,
             Paragraph("Intervals: Wilson for shares of models; percentile bootstrap over "
                       f"models ({N_RESAMPLES} resamples; one whose models have no data for "
                       "the statistic is left out) for medians, means, JSDs and the "
-                      "grid statistic. JSDs are in nats (the authors' natural log, so the "
-                      f"paper's {PAPER_JSD_LIMIT_NATS} applies) and bits; K16 movement rows "
-                      "in the corrected assignment. Durations: successful episodes of the "
-                      f"{spec.evaluation.episodes} deterministic ones at the trained "
-                      "embodiment; side-lying at rho "
-                      ">= 0.5, full roll at rho >= 0.95."))
+                      "grid statistic; age trends as the slope over per-model values "
+                      "with models resampled within age. JSDs are in nats (the authors' "
+                      f"natural log, so the paper's {PAPER_JSD_LIMIT_NATS} applies) and bits; "
+                      "K16 movement rows in the corrected assignment. Durations: successful "
+                      f"episodes of the {spec.evaluation.episodes} deterministic ones at the "
+                      "trained embodiment; side-lying at rho >= 0.5, full roll at rho >= "
+                      "0.95. Patterns, velocities and laterality: the first pattern "
+                      "episodes of each action mode at the trained embodiment (at 1 and 3 "
+                      "months the deterministic evaluation episodes); unique patterns count "
+                      "A-F only (`other` and `undetermined` are no patterns)."),
+            Paragraph("Verdicts (one rule for both tables, infantroll.report.verdicts): "
+                      "a paper value is consistent inside our 95 % interval and not "
+                      "reproduced outside it; a paper inequality is consistent if it holds "
+                      "for the whole interval, not reproduced if it fails for the whole "
+                      "interval, else undecided; a named test (Cochran-Armitage, Fisher) "
+                      "is consistent if significant (two-sided p < 0.05) in the paper's "
+                      "direction, not reproduced if significant the other way, else "
+                      "undecided, and its row states the smallest difference it detects "
+                      "with 80 % power (exact binomial enumeration). A claim read in "
+                      "several ways (both action modes) is decided only where the readings "
+                      "agree. Minimum durations have no useful interval: within "
+                      f"{100 * MIN_TOLERANCE:.0f} % of the authors' minimum is consistent."),
+            Paragraph("The authors' minimum durations are hard-coded in their bar-chart "
+                      "script; their duration script prints the minimum over the "
+                      "successful episodes of all an age's models of either the time to "
+                      "full roll (its default) or, with `--side_lying`, the time to "
+                      "side-lying, with sampled actions, and which of the two gave the "
+                      "plotted numbers is not recorded (docs/reference.md#authors-figure-"
+                      "data). The paper defines duration as the time to side-lying, so the "
+                      "verdict compares our side-lying minimum; the full roll is compared "
+                      "beside it, labelled."))
     doc.table(("finding", "paper", "this study", "95 % interval", "verdict"),
               [(r.finding, r.paper, r.ours, r.interval, r.verdict) for r in all_rows(tables)])
     doc.add(Heading("The paper's qualitative claims"))
