@@ -82,6 +82,7 @@ from infantroll.env.batched import (
 from infantroll.env.config import RollConfig
 from infantroll.env.observation import ObservationReader
 from infantroll.env.task import REWARD_TERMS, frame_skip, roll_progress
+from infantroll.torchutil import host as _host
 
 #: How to get the optional extra; every "not installed" error names it.
 INSTALL_HINT = 'pip install -e ".[gpu]"'
@@ -224,11 +225,6 @@ def buffer_sizes(model: mujoco.MjModel) -> tuple[int, int]:
     condim = int(max(np.max(model.geom_condim, initial=1), np.max(model.pair_dim, initial=1)))
     rows = condim if model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC else max(1, 2 * (condim - 1))
     return nconmax, ne + nf + nl + nconmax * rows
-
-
-def _host(tensor: torch.Tensor) -> np.ndarray:
-    """A numpy copy (on the CPU device ``.cpu().numpy()`` would share the tensor's memory)."""
-    return tensor.detach().cpu().numpy().copy()
 
 
 def _quiet(wp: Any) -> None:

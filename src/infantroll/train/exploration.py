@@ -33,6 +33,7 @@ from stable_baselines3.common.distributions import DiagGaussianDistribution
 from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.preprocessing import get_action_dim, get_flattened_obs_dim
 
+from infantroll.train import sb3_state
 from infantroll.train.noise import ColoredNoiseProcess, NoiseSchedule
 from infantroll.train.rnd import RND
 
@@ -152,7 +153,7 @@ class ExplorationCallback(BaseCallback):
     def _on_training_start(self) -> None:
         noise = self.model.noise_process
         if noise is not None:
-            starts = np.asarray(self.model._last_episode_starts, dtype=bool)
+            starts = np.asarray(sb3_state.last_episode_starts(self.model), dtype=bool)
             if starts.shape[0] != noise.n_envs:
                 noise.resize(starts.shape[0])
             noise.reset(starts)

@@ -35,7 +35,7 @@ _ENTROPY_CONST = 0.5 + 0.5 * math.log(2 * math.pi)
 Layers = list[tuple[torch.Tensor, torch.Tensor]]
 
 
-def _tanh_mlp(seq: nn.Module) -> Layers | None:
+def tanh_mlp(seq: nn.Module) -> Layers | None:
     """(weight, bias) of each layer of ``Linear, Tanh, Linear, Tanh, ...``, else None."""
     if not isinstance(seq, nn.Sequential):
         return None
@@ -70,8 +70,8 @@ def unsupported(policy: Any) -> str | None:
         (policy.share_features_extractor
          and type(policy.features_extractor) is FlattenExtractor, "not a shared flatten "
          "extractor"),
-        (_tanh_mlp(policy.mlp_extractor.policy_net) is not None
-         and _tanh_mlp(policy.mlp_extractor.value_net) is not None, "not a tanh MLP"),
+        (tanh_mlp(policy.mlp_extractor.policy_net) is not None
+         and tanh_mlp(policy.mlp_extractor.value_net) is not None, "not a tanh MLP"),
     ]
     return next((why for ok, why in checks if not ok), None)
 
@@ -98,12 +98,22 @@ def _gaussian(policy: Any, latent_pi: torch.Tensor) -> tuple[torch.Tensor, torch
     return mean, scale
 
 
-def _log_prob(actions: torch.Tensor, mean: torch.Tensor, scale: torch.Tensor) -> torch.Tensor:
-    # torch's Normal.log_prob, summed over action dimensions (SB3's sum_independent_dims).
+def gaussian_log_prob(actions: torch.Tensor, mean: torch.Tensor,
+                      scale: torch.Tensor) -> torch.Tensor:
+    """Log density as torch's ``Normal.log_prob`` computes it, summed over the last axis.
+
+    SB3's ``sum_independent_dims`` of a diagonal Gaussian; any leading axes (rows, or the
+    cohort's models and steps) are kept.
+    """
     var = scale**2
     log_scale = scale.log()
     per_dim = -((actions - mean) ** 2) / (2 * var) - log_scale - _LOG_SQRT_2PI
-    return per_dim.sum(dim=1)
+    return per_dim.sum(dim=-1)
+
+
+def gaussian_entropy(scale: torch.Tensor) -> torch.Tensor:
+    """Entropy as torch's ``Normal.entropy`` computes it, summed over the last axis."""
+    return (_ENTROPY_CONST + torch.log(scale)).sum(dim=-1)
 
 
 def _forward(policy: Any, pi: Layers, vf: Layers, original: Callable[..., Any]
@@ -117,7 +127,7 @@ def _forward(policy: Any, pi: Layers, vf: Layers, original: Callable[..., Any]
         # Normal.rsample: standard normal noise from torch's global generator.
         eps = torch.empty(mean.shape, dtype=mean.dtype, device=mean.device).normal_()
         actions = mean + eps * scale
-        return actions, values, _log_prob(actions, mean, scale)
+        return actions, values, gaussian_log_prob(actions, mean, scale)
 
     return forward
 
@@ -129,9 +139,9 @@ def _evaluate_actions(policy: Any, pi: Layers, vf: Layers, original: Callable[..
             return original(obs, actions)
         latent_pi, latent_vf = _latents(obs, pi, vf)
         mean, scale = _gaussian(policy, latent_pi)
-        log_prob = _log_prob(actions, mean, scale)
+        log_prob = gaussian_log_prob(actions, mean, scale)
         values = F.linear(latent_vf, policy.value_net.weight, policy.value_net.bias)
-        entropy = (_ENTROPY_CONST + torch.log(scale)).sum(dim=1)
+        entropy = gaussian_entropy(scale)
         return values, log_prob, entropy
 
     return evaluate_actions
@@ -148,8 +158,8 @@ def install(policy: Any) -> bool:
         return True
     if unsupported(policy) is not None:
         return False
-    pi = _tanh_mlp(policy.mlp_extractor.policy_net)
-    vf = _tanh_mlp(policy.mlp_extractor.value_net)
+    pi = tanh_mlp(policy.mlp_extractor.policy_net)
+    vf = tanh_mlp(policy.mlp_extractor.value_net)
     assert pi is not None and vf is not None
     forward = _forward(policy, pi, vf, policy.forward)
     evaluate = _evaluate_actions(policy, pi, vf, policy.evaluate_actions)

@@ -18,8 +18,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -58,7 +57,7 @@ if TYPE_CHECKING:
     from infantroll.train.callbacks import EpisodeMetricsCallback
     from infantroll.train.progress import ProgressLog
 
-__all__ = ["prepare_run", "resume", "train"]
+__all__ = ["finish_run", "mark_running", "prepare_run", "resume", "train", "write_checkpoint"]
 
 
 def _load_latest(run_dir: Path, vec_env: Any, meta: dict[str, Any], config: TrainConfig, *,
@@ -185,6 +184,7 @@ def _train_into(run_dir: Path, config: TrainConfig, *, progress: bool, trust: bo
 def _session(run_dir: Path, config: TrainConfig, vec_env: Any, *, progress: bool,
              trust: bool) -> None:
     """The steps of one training session on ``vec_env``, in the order they must run."""
+    from infantroll.torchutil import distribution_checks_off
     from infantroll.train.callbacks import CheckpointCallback, EpisodeMetricsCallback
     from infantroll.train.progress import TrainingProgressBar
 
@@ -196,13 +196,13 @@ def _session(run_dir: Path, config: TrainConfig, vec_env: Any, *, progress: bool
                                      episode_log=episode_log)
     exact_resume = _restore_counters(model, vec_env, metrics, checkpoint, log)
     callbacks = _growth_callbacks(config, vec_env, start)
-    _mark_running(run_dir, meta, start, checkpoint, exact_resume)
+    mark_running(run_dir, meta, start, checkpoint, exact_resume)
     on_checkpoint = _checkpoint_writer(run_dir, meta, vec_env, metrics, (log, episode_log))
     callbacks += [metrics, CheckpointCallback(config.checkpoint_every, on_checkpoint)]
     wall, cpu = time.perf_counter(), time.process_time()
-    with _distribution_checks_off(), bar:
+    with distribution_checks_off(), bar:
         _learn(model, config.total_timesteps - start, callbacks, fresh=checkpoint is None)
-    _finish(run_dir, meta, model, (log, episode_log), (wall, cpu))
+    finish_run(run_dir, meta, model, (log, episode_log), (wall, cpu))
 
 
 def _start_model(run_dir: Path, config: TrainConfig, vec_env: Any, meta: dict[str, Any], *,
@@ -263,14 +263,18 @@ def _growth_callbacks(config: TrainConfig, vec_env: Any, start: int) -> list[Any
     return [growth]
 
 
-def _mark_running(run_dir: Path, meta: dict[str, Any], start: int, checkpoint: Path | None,
-                  exact_resume: bool) -> None:
-    """``meta.json``: status running, and where a resumed session started."""
+def mark_running(run_dir: Path, meta: dict[str, Any], start: int, checkpoint: Path | None,
+                 exact_resume: bool, extra: Mapping[str, Any] | None = None) -> None:
+    """``meta.json``: status running, where a resumed session started, and ``extra``.
+
+    ``extra``: further entries the trainer records (a cohort member: its cohort).
+    """
     meta.update(status="running", started=meta.get("started", now()))
     meta.setdefault("resumed_at", [])
     if start:
         meta["resumed_at"].append({"timesteps": start, "time": now(), "exact": exact_resume,
                                    "checkpoint": checkpoint.name if checkpoint else None})
+    meta.update(extra or {})
     write_meta(run_dir, meta)
 
 
@@ -278,6 +282,28 @@ def _save_logs(logs: tuple[ProgressLog, ProgressLog | None]) -> None:
     for log in logs:
         if log is not None:
             log.save()
+
+
+def write_checkpoint(run_dir: Path, meta: dict[str, Any], model: Any, steps: int,
+                     state: dict[str, Any], logs: tuple[ProgressLog, ProgressLog | None]
+                     ) -> None:
+    """Write the checkpoint of step ``steps``: resume state, logs, model and ``meta.json``.
+
+    ``state`` is what :func:`infantroll.train.state.capture` collects. Order matters:
+    state files, then the zip's hash, then the zip itself, so that a checkpoint whose zip
+    is visible has everything a resume needs on disk.
+    """
+    from infantroll.train import state as exact
+
+    path = RunFolder(run_dir).checkpoint(steps)
+    exact.save_state(path.with_suffix(""), state)
+    payload = model_bytes(model)
+    _save_logs(logs)
+    record_hash(run_dir, meta, path, payload)
+    atomic_write_bytes(path, payload)
+    prune_checkpoints(run_dir)
+    meta["timesteps"] = steps
+    write_meta(run_dir, meta)
 
 
 def _checkpoint_writer(run_dir: Path, meta: dict[str, Any], vec_env: Any,
@@ -288,36 +314,10 @@ def _checkpoint_writer(run_dir: Path, meta: dict[str, Any], vec_env: Any,
     from infantroll.train import state as exact
 
     def on_checkpoint(model: Any, steps: int) -> None:
-        # Order matters: state files, then the zip's hash, then the zip itself, so that
-        # a checkpoint whose zip is visible has everything a resume needs on disk.
-        path = RunFolder(run_dir).checkpoint(steps)
-        exact.save_state(path.with_suffix(""), exact.capture(model, vec_env, metrics))
-        payload = model_bytes(model)
-        _save_logs(logs)
-        record_hash(run_dir, meta, path, payload)
-        atomic_write_bytes(path, payload)
-        prune_checkpoints(run_dir)
-        meta["timesteps"] = steps
-        write_meta(run_dir, meta)
+        write_checkpoint(run_dir, meta, model, steps, exact.capture(model, vec_env, metrics),
+                         logs)
 
     return on_checkpoint
-
-
-@contextmanager
-def _distribution_checks_off() -> Iterator[None]:
-    """torch.distributions' argument checks off, restored afterwards.
-
-    They only raise on bad input; without them the policy's forward passes cost ~10 %
-    less and give the same numbers.
-    """
-    import torch
-
-    validate = torch.distributions.Distribution._validate_args
-    torch.distributions.Distribution.set_default_validate_args(False)
-    try:
-        yield
-    finally:
-        torch.distributions.Distribution.set_default_validate_args(validate)
 
 
 def _learn(model: Any, remaining: int, callbacks: list[Any], *, fresh: bool) -> None:
@@ -329,9 +329,13 @@ def _learn(model: Any, remaining: int, callbacks: list[Any], *, fresh: bool) -> 
                     reset_num_timesteps=fresh, tb_log_name="ppo", progress_bar=False)
 
 
-def _finish(run_dir: Path, meta: dict[str, Any], model: Any,
-            logs: tuple[ProgressLog, ProgressLog | None], began: tuple[float, float]) -> None:
-    """Write ``model.zip`` (hash first), the logs and ``meta.json`` status finished."""
+def finish_run(run_dir: Path, meta: dict[str, Any], model: Any,
+               logs: tuple[ProgressLog, ProgressLog | None], began: tuple[float, float]
+               ) -> None:
+    """Write ``model.zip`` (hash first), the logs and ``meta.json`` status finished.
+
+    ``began``: ``time.perf_counter()`` and ``time.process_time()`` at the session's start.
+    """
     wall, cpu = began
     payload = model_bytes(model)
     record_hash(run_dir, meta, run_dir / MODEL_FILE, payload)

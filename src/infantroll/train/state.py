@@ -15,12 +15,16 @@ import io
 import json
 import random
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from infantroll.atomic import atomic_write_bytes, atomic_write_text
 from infantroll.runfolder import STATE_SUFFIXES
+from infantroll.train import sb3_state
+
+if TYPE_CHECKING:
+    import torch
 
 STATE_FORMAT = 1
 _ARRAY = "__array__"
@@ -98,30 +102,59 @@ def load_state(stem: Path) -> dict[str, Any]:
         raise StateError(f"the resume state of {stem} is unreadable: {err}") from None
 
 
-# -- global RNGs -----------------------------------------------------------------------
-def rng_state() -> dict[str, Any]:
-    """The global torch, numpy and Python RNG states (PPO samples actions and minibatches)."""
+# -- RNGs -----------------------------------------------------------------------------
+def rng_state(torch_rng: torch.Generator | None = None,
+              numpy_rng: np.random.RandomState | None = None) -> dict[str, Any]:
+    """The torch, numpy and Python RNG states (PPO samples actions and minibatches).
+
+    By default torch's and numpy's global generators (a plain run draws from them); a
+    cohort member passes its own two. Python's is always the global one.
+    """
     import torch
 
-    name, keys, pos, has_gauss, gauss = np.random.get_state()
+    torch_state = (torch_rng.get_state() if torch_rng is not None
+                   else torch.get_rng_state()).numpy().copy()
+    name, keys, pos, has_gauss, gauss = (numpy_rng.get_state() if numpy_rng is not None
+                                         else np.random.get_state())
     version, internal, gauss_next = random.getstate()
-    return {"torch": torch.get_rng_state().numpy().copy(),
+    return {"torch": torch_state,
             "numpy": {"name": name, "keys": keys, "pos": int(pos), "has_gauss": int(has_gauss),
                       "gauss": float(gauss)},
             "python": {"version": version, "internal": np.array(internal, dtype=np.int64),
                        "gauss_next": gauss_next}}
 
 
-def set_rng_state(state: dict[str, Any]) -> None:
-    """Restore :func:`rng_state`."""
+def _numpy_tuple(n: dict[str, Any]) -> tuple[Any, ...]:
+    """:func:`rng_state`'s numpy entry as the tuple ``RandomState.set_state`` takes."""
+    return (n["name"], np.asarray(n["keys"], dtype=np.uint32), n["pos"], n["has_gauss"],
+            n["gauss"])
+
+
+def _torch_state(state: Any) -> torch.Tensor:
     import torch
 
-    torch.set_rng_state(torch.from_numpy(np.asarray(state["torch"], dtype=np.uint8)))
-    n = state["numpy"]
-    np.random.set_state((n["name"], np.asarray(n["keys"], dtype=np.uint32), n["pos"],
-                         n["has_gauss"], n["gauss"]))
+    return torch.from_numpy(np.asarray(state, dtype=np.uint8))
+
+
+def set_rng_state(state: dict[str, Any]) -> None:
+    """Restore :func:`rng_state` into the global generators."""
+    import torch
+
+    torch.set_rng_state(_torch_state(state["torch"]))
+    np.random.set_state(_numpy_tuple(state["numpy"]))
     p = state["python"]
     random.setstate((p["version"], tuple(int(v) for v in p["internal"]), p["gauss_next"]))
+
+
+def generators(state: dict[str, Any]) -> tuple[torch.Generator, np.random.RandomState]:
+    """A torch and a numpy generator continuing :func:`rng_state`'s two streams."""
+    import torch
+
+    gen = torch.Generator()
+    gen.set_state(_torch_state(state["torch"]))
+    rs = np.random.RandomState()
+    rs.set_state(_numpy_tuple(state["numpy"]))
+    return gen, rs
 
 
 # -- vectorised envs -------------------------------------------------------------------
@@ -174,12 +207,17 @@ def set_vec_env_state(vec_env: Any, state: dict[str, Any]) -> None:
 
 
 # -- the learner -----------------------------------------------------------------------
-def capture(model: Any, vec_env: Any, metrics: Any) -> dict[str, Any]:
-    """Everything :func:`restore` needs, taken at a rollout boundary."""
+def capture(model: Any, vec_env: Any, metrics: Any,
+            rng: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Everything :func:`restore` needs, taken at a rollout boundary.
+
+    ``rng``: the generators' states the run draws from (default: the global ones,
+    :func:`rng_state`).
+    """
     return {"num_timesteps": int(model.num_timesteps),
-            "last_obs": np.asarray(model._last_obs).copy(),
-            "last_episode_starts": np.asarray(model._last_episode_starts).copy(),
-            "rng": rng_state(), "vec_env": vec_env_state(vec_env),
+            "last_obs": np.asarray(sb3_state.last_obs(model)).copy(),
+            "last_episode_starts": np.asarray(sb3_state.last_episode_starts(model)).copy(),
+            "rng": rng_state() if rng is None else rng, "vec_env": vec_env_state(vec_env),
             "metrics": metrics.get_state(), "exploration": _exploration_state(model)}
 
 
@@ -198,8 +236,8 @@ def restore(model: Any, vec_env: Any, metrics: Any, state: dict[str, Any]) -> No
         raise StateError(f"the resume state is of timestep {state['num_timesteps']}, the "
                          f"model of {model.num_timesteps}")
     set_vec_env_state(vec_env, state["vec_env"])
-    model._last_obs = np.asarray(state["last_obs"]).copy()
-    model._last_episode_starts = np.asarray(state["last_episode_starts"]).copy()
+    sb3_state.set_rollout_start(model, np.asarray(state["last_obs"]).copy(),
+                                np.asarray(state["last_episode_starts"]).copy())
     metrics.set_state(state["metrics"])
     if state.get("exploration") and callable(getattr(model, "set_exploration_state", None)):
         model.set_exploration_state(state["exploration"])
