@@ -47,12 +47,12 @@ class HostCopyGuard:
     ``watch(trainer)``: while the trainer's ``_collect`` or ``_update`` runs, every
     ``torch.Tensor`` method of :data:`_HOST_METHODS` raises, except inside the worlds'
     ``step``/``reset`` (the worlds' own business) and the trainer's two sanctioned host
-    transfers, ``cohort._host_flags`` (the done flags) and ``cohort._host`` (checkpoints,
-    and the KL early stop's values), whose arguments are recorded in ``calls``.
+    transfers, ``rollout.host_flags`` (the done flags) and ``update.host`` (the KL early
+    stop's values), whose arguments are recorded in ``calls``.
     """
 
     def __init__(self, monkeypatch: pytest.MonkeyPatch) -> None:
-        from infantroll.train import cohort
+        from infantroll.train.cohort import rollout, update
 
         self.monkeypatch = monkeypatch
         self.watching = False
@@ -62,8 +62,8 @@ class HostCopyGuard:
         for name in _HOST_METHODS:
             method = getattr(torch.Tensor, name)
             monkeypatch.setattr(torch.Tensor, name, self._guarded(name, method))
-        for name in ("_host", "_host_flags"):
-            monkeypatch.setattr(cohort, name, self._sanctioned(name, getattr(cohort, name)))
+        for module, name in ((update, "host"), (rollout, "host_flags")):
+            monkeypatch.setattr(module, name, self._sanctioned(name, getattr(module, name)))
 
     def _guarded(self, name, method):
         guard = self

@@ -110,7 +110,7 @@ def test_rollout_pass_samples_sb3s_actions_and_values_them_once_per_rollout(tmp_
         prepare_run(c, d)
     trainer = CohortTrainer(configs, dirs)
     k, n, dim = 2, configs[0].ppo.n_envs, trainer.worlds.observation_space.shape[0]
-    steps, nu = 5, trainer._low.shape[0]
+    steps, nu = 5, trainer.low.shape[0]
     obs = torch.randn((steps, k, n, dim), generator=torch.Generator().manual_seed(1))
     gens = [torch.Generator().manual_seed(10 + j) for j in range(k)]
     eps = torch.empty((k, n, nu))
@@ -317,7 +317,7 @@ def test_the_device_path_keeps_every_tensor_on_the_worlds_device_without_host_co
     from infantroll.train import cohort
 
     plain, plain_dirs = _trainer(tmp_path, "numpy", lambda w: w)
-    assert plain.device == torch.device("cpu") and not plain._torch_worlds
+    assert plain.device == torch.device("cpu") and not plain.torch_worlds
     plain.learn()
 
     trainer, dirs = _trainer(tmp_path, "torch", TorchWorlds)
@@ -346,10 +346,10 @@ def test_the_device_path_keeps_every_tensor_on_the_worlds_device_without_host_co
     state = [*trainer.policy.params, *trainer.adam.exp_avg, *trainer.adam.exp_avg_sq,
              *(m.last_obs for m in trainer.members), *(m.last_starts for m in trainer.members)]
     assert all(t.device == device for t in state)
-    flags = [c for c in host_copy_guard.calls if c[1] == "_host_flags"]
+    flags = [c for c in host_copy_guard.calls if c[1] == "host_flags"]
     assert len(flags) == rollouts * 32 and all(c[0] == "_collect" and c[2] is torch.Tensor
                                                and c[3] == (k, n) for c in flags)
-    kl = [c for c in host_copy_guard.calls if c[1] == "_host"]  # fast: ppo.target_kl = 0.4
+    kl = [c for c in host_copy_guard.calls if c[1] == "host"]  # fast: ppo.target_kl = 0.4
     assert kl and all(c[0] == "_update" and c[3] == (k,) for c in kl)
     assert len(host_copy_guard.calls) == len(flags) + len(kl)
 
@@ -381,7 +381,7 @@ def test_host_copy_guard_catches_a_numpy_conversion_in_the_rollout(tmp_path, hos
 
 
 def test_ppo_device_of_a_cohort():
-    from infantroll.train import cohort
+    from infantroll.train.cohort import members
 
     base = COHORT[0]
     assert "ppo.device other than cpu" in cohort_support(
@@ -393,7 +393,7 @@ def test_ppo_device_of_a_cohort():
     assert "ppo.device='cuda:1'" in reason and "ppo.warp_device='cuda'" in reason
     on_warp = base.with_overrides({**warp, "ppo.device": "cuda"})
     # the SB3 objects (initial weights, saving) are built on the CPU
-    assert cohort._on_cpu(on_warp) == on_warp.with_overrides({"ppo.device": "cpu"})
+    assert members._on_cpu(on_warp) == on_warp.with_overrides({"ppo.device": "cpu"})
 
 
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
@@ -408,7 +408,7 @@ def test_the_device_path_on_cuda(tmp_path, host_copy_guard):
     trainer.learn()
     assert all(t.device == trainer.device for t in (*trainer.policy.params,
                                                      *trainer.adam.exp_avg_sq))
-    assert {c[1] for c in host_copy_guard.calls} == {"_host_flags", "_host"}
+    assert {c[1] for c in host_copy_guard.calls} == {"host_flags", "host"}
     for d in dirs:
         model = PPO.load(d / "model.zip", device="cpu")
         assert model.num_timesteps == 512
@@ -499,9 +499,9 @@ def test_the_fused_adam_kernel_is_checked_against_torchs_public_adam(monkeypatch
 
 def test_a_cohort_steps_adam_unfused_where_the_fused_kernel_fails_its_check(
         tmp_path, monkeypatch):
-    from infantroll.train import cohort
+    from infantroll.train.cohort import optim
 
-    monkeypatch.setattr(cohort, "fused_adam_check", lambda device: "the kernel is gone")
+    monkeypatch.setattr(optim, "fused_adam_check", lambda device: "the kernel is gone")
     configs = cohort_configs(make_config(9, steps=64, seed=3).with_overrides(
         {"ppo.n_steps": 64, "ppo.batch_size": 32, "ppo.n_epochs": 1}), 2)
     dirs = member_dirs(tmp_path, configs)

@@ -47,10 +47,10 @@ def _guarded_run(configs, out, guard) -> list:
         trainer.close()
     k, n = len(configs), configs[0].ppo.n_envs
     steps = configs[0].total_timesteps // n
-    flags = [c for c in guard.calls if c[1] == "_host_flags"]
+    flags = [c for c in guard.calls if c[1] == "host_flags"]
     # One host transfer per control step, the Warp worlds' own done flags as a tensor.
     assert len(flags) == steps and all(c[2] is torch.Tensor and c[3] == (k, n) for c in flags)
-    assert all(c[0] == "_update" and c[3] == (k,) for c in guard.calls if c[1] == "_host")
+    assert all(c[0] == "_update" and c[3] == (k,) for c in guard.calls if c[1] == "host")
     return runs
 
 
