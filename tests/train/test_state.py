@@ -44,3 +44,28 @@ def test_a_vec_env_with_its_own_state_is_asked_for_it():
     fresh.state = None
     set_vec_env_state(fresh, vec_env_state(env))
     np.testing.assert_array_equal(fresh.state["t"], [1, 2])
+
+
+def test_rng_state_of_given_generators_continues_their_streams():
+    """A cohort member's generators saved by ``rng_state`` and rebuilt by ``generators``
+    draw what the originals draw next; without arguments it reads the global ones."""
+    import torch
+
+    from infantroll.train.state import generators, rng_state, set_rng_state
+
+    gen, rs = torch.Generator().manual_seed(3), np.random.RandomState(4)
+    torch.randn(5, generator=gen)
+    rs.standard_normal()  # leaves a cached Gaussian (has_gauss) to carry over
+    saved = rng_state(gen, rs)
+    again_gen, again_rs = generators(saved)
+    assert torch.equal(torch.randn(7, generator=again_gen), torch.randn(7, generator=gen))
+    assert np.array_equal(again_rs.standard_normal(9), rs.standard_normal(9))
+    torch.manual_seed(1)
+    np.random.seed(2)
+    before = rng_state()
+    want = torch.rand(3), np.random.rand(3)
+    set_rng_state(before)
+    assert torch.equal(torch.rand(3), want[0]) and np.array_equal(np.random.rand(3), want[1])
+    global_gen, global_rs = generators(before)
+    assert torch.equal(torch.rand(3, generator=global_gen), want[0])
+    assert np.array_equal(global_rs.rand(3), want[1])
