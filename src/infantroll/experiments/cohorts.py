@@ -3,8 +3,9 @@
 Jobs whose runs share every PPO setting and the budget (the preset, ``total_timesteps``,
 ``checkpoint_every``; body ages and seeds may differ) and that the cohort trainer
 implements are grouped, in spec order, into cohorts of at most ``K``. A cohort is
-scheduled as one job, its *leader* (the first member), whose training stage trains every
-member's run folder together (:func:`infantroll.train.cohort.train_members`, or
+scheduled as one job, its *leader* (the first member), whose training stage
+(:mod:`infantroll.experiments.jobs`) trains every member's run folder together
+(:func:`infantroll.train.cohort.train_members`, or
 :func:`~infantroll.train.cohort.resume_cohort` for interrupted ones) and which then
 evaluates and analyses its own run; the other members are queued as soon as the leader
 has ended (ahead of the next cohort), as ordinary jobs whose training stage finds their
@@ -15,7 +16,6 @@ worker (on Ray, one task).
 from __future__ import annotations
 
 import json
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
@@ -151,28 +151,3 @@ def _interrupted_cohorts(jobs: Sequence[Job]) -> tuple[list[list[Job]], list[Job
                 cohorts.append(chunk)
                 taken.update(m.job_id for m in chunk)
     return cohorts, [j for j in jobs if j.job_id not in taken]
-
-
-def train_cohort_stage(job: Job) -> tuple[str, int]:
-    """The training stage of a cohort's leader: train (or resume) every member together."""
-    from infantroll.runfolder import CONFIG_FILE
-    from infantroll.train.cohort import resume_cohort, train_members
-
-    members = (job, *job.cohort)
-    dirs = [m.run_dir for m in members]
-    started = [(d / CONFIG_FILE).is_file() for d in dirs]
-    steps = sum(m.config.total_timesteps for m in members)
-    if not any(started):
-        train_members([m.config for m in members], dirs, progress=False)
-        return "trained-cohort", steps
-    if all(started):
-        resume_cohort(dirs, progress=False)
-        return "resumed-cohort", steps
-    warnings.warn(f"cohort of {job.job_id}: only some members' folders exist; each "
-                  "trains on its own", stacklevel=2)
-    from infantroll.experiments.jobs import _train_stage
-
-    mode, total = "trained-alone", 0
-    for m in members:
-        total += _train_stage(replace(m, cohort=()))[1]
-    return mode, total

@@ -16,7 +16,8 @@ import os
 import socket
 import time
 import traceback
-from dataclasses import dataclass, field
+import warnings
+from dataclasses import dataclass, field, replace
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any, TypedDict
@@ -239,9 +240,7 @@ def _train_stage(job: Job) -> tuple[str, int]:
     from infantroll.train import RunError, load_config, resume, run_status, train
 
     if job.cohort:
-        from infantroll.experiments.cohorts import train_cohort_stage
-
-        return train_cohort_stage(job)
+        return _train_cohort_stage(job)
     config_path = job.run_dir / CONFIG_FILE
     if not config_path.is_file():
         train(job.config, job.run_dir, progress=False)
@@ -254,6 +253,31 @@ def _train_stage(job: Job) -> tuple[str, int]:
         return "skipped", 0
     resume(job.run_dir, progress=False)
     return "resumed", job.config.total_timesteps - status.timesteps
+
+
+def _train_cohort_stage(job: Job) -> tuple[str, int]:
+    """The training stage of a cohort's leader: train (or resume) every member together.
+
+    The cohort was formed by :func:`infantroll.experiments.cohorts.plan_cohorts`.
+    """
+    from infantroll.train.cohort import resume_cohort, train_members
+
+    members = (job, *job.cohort)
+    dirs = [m.run_dir for m in members]
+    started = [(d / CONFIG_FILE).is_file() for d in dirs]
+    steps = sum(m.config.total_timesteps for m in members)
+    if not any(started):
+        train_members([m.config for m in members], dirs, progress=False)
+        return "trained-cohort", steps
+    if all(started):
+        resume_cohort(dirs, progress=False)
+        return "resumed-cohort", steps
+    warnings.warn(f"cohort of {job.job_id}: only some members' folders exist; each "
+                  "trains on its own", stacklevel=2)
+    mode, total = "trained-alone", 0
+    for m in members:
+        total += _train_stage(replace(m, cohort=()))[1]
+    return mode, total
 
 
 def _evaluated(folder: Path, episodes: int) -> bool:
