@@ -272,15 +272,16 @@ def test_spec_defaults_are_the_run_defaults():
     assert Sweep().body_age == TrainConfig().env.body_age
 
 
-def test_the_schema_module_does_not_import_the_presets():
+def test_the_spec_modules_do_not_import_the_presets():
     import ast
     import inspect
 
-    import infantroll.experiments.spec as schema
+    from infantroll.experiments import naming, readers, schema, spec
 
-    imported = [n.module for n in ast.walk(ast.parse(inspect.getsource(schema)))
-                if isinstance(n, ast.ImportFrom)]
-    assert "infantroll.experiments.presets" not in imported
+    for module in (spec, schema, naming, readers):
+        imported = [n.module for n in ast.walk(ast.parse(inspect.getsource(module)))
+                    if isinstance(n, ast.ImportFrom)]
+        assert "infantroll.experiments.presets" not in imported, module.__name__
 
 
 def test_evaluation_sensitivity_is_off_by_default_and_saved_only_when_on():
