@@ -13,6 +13,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from scipy.spatial.distance import jensenshannon
 
+from infantroll.analysis.classify import classify_roll
 from infantroll.analysis.divergence import jensen_shannon
 from infantroll.analysis.patterns import (
     MOVEMENT_PATTERNS,
@@ -21,7 +22,6 @@ from infantroll.analysis.patterns import (
     TIMING_LABELS,
     TIMINGS,
     UNDETERMINED,
-    classify_roll,
     movement_pattern,
     support_pattern,
     timing_label,

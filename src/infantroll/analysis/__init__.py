@@ -49,8 +49,10 @@ from infantroll.analysis.actuation import (
     chain_actuators,
     ipsi_contra_profiles,
 )
+from infantroll.analysis.classify import ClassifyOptions, RollPatterns, classify_roll
 from infantroll.analysis.divergence import JSD_BASE, bootstrap_jsd, jensen_shannon
 from infantroll.analysis.filtering import lowpass
+from infantroll.analysis.limbs import roll_direction, velocity_peak
 from infantroll.analysis.patterns import (
     LIMBS,
     MOVEMENT_PATTERNS,
@@ -61,11 +63,6 @@ from infantroll.analysis.patterns import (
     TIMING_SOURCES,
     TIMINGS,
     UNDETERMINED,
-    ClassifyOptions,
-    RollPatterns,
-    classify_roll,
-    roll_direction,
-    velocity_peak,
 )
 from infantroll.analysis.pipeline import (
     AnalysisOptions,

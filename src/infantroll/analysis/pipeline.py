@@ -8,7 +8,7 @@
     ``embodiment``, ``body_age``, ``actuation_age``, ``n_samples`` (samples analysed),
     ``classified``, ``excluded``, ``included``, ``reason`` (why a row is not included),
     ``actions`` (``deterministic`` or ``sampled``: how the evaluation chose actions)
-    and every field of :class:`~infantroll.analysis.patterns.RollPatterns`
+    and every field of :class:`~infantroll.analysis.classify.RollPatterns`
     (``direction``, ``support``, ``movement``, ``movement_paper_timing``,
     ``movement_code_timing``, ``r2``, ``t_torso``, ``v_<limb>``,
     ``timing_<limb>``, ``timing_source_<limb>``, ``timing_mf_<limb>`` (model-free
@@ -40,7 +40,7 @@ Pre-processing per episode (authors' code unless noted)
 3. Crop to the samples before side-lying is first reached (rho < 0.5), from the
    first sample: no onset detection (code; ``crop="full"`` keeps the whole episode).
 4. Skip episodes with 26 or fewer samples left (code: 260 ms at 100 Hz).
-5. Classify with :func:`~infantroll.analysis.patterns.classify_roll` at the native
+5. Classify with :func:`~infantroll.analysis.classify.classify_roll` at the native
    100 Hz (the code resamples to 60 Hz first, imitating K16's camera; we do not unless
    ``resample_hz`` asks for it).
 """
@@ -59,17 +59,16 @@ import numpy as np
 import pandas as pd
 
 from infantroll.analysis._checks import as_float_array, one_of
+from infantroll.analysis.classify import ClassifyOptions, classify_roll
 from infantroll.analysis.divergence import JSD_BASE
+from infantroll.analysis.limbs import roll_direction as _roll_direction
 from infantroll.analysis.patterns import (
     LIMBS,
     MOVEMENT_PATTERNS,
     SUPPORT_LIMBS,
     TIMED_LIMBS,
     TIMING_CONVENTIONS,
-    ClassifyOptions,
-    classify_roll,
 )
-from infantroll.analysis.patterns import roll_direction as _roll_direction
 from infantroll.analysis.reference import (
     ASSIGNMENTS,
     DEFAULT_ASSIGNMENT,
@@ -116,8 +115,8 @@ class AnalysisOptions(ClassifyOptions):
     Attributes
     ----------
     window_s, threshold_mm_s, r2_min, cutoff_hz, timing_convention, fit_method, f_rule
-        Those of :class:`~infantroll.analysis.patterns.ClassifyOptions`, passed to
-        :func:`~infantroll.analysis.patterns.classify_roll`.
+        Those of :class:`~infantroll.analysis.classify.ClassifyOptions`, passed to
+        :func:`~infantroll.analysis.classify.classify_roll`.
     resample_hz : float or None
         None analyses the native 100 Hz samples; a rate (the authors: 60, K16's
         camera) first resamples every cropped series linearly onto ``k / resample_hz``.

@@ -102,7 +102,7 @@ def synthetic_roll(
         Times in s.
     lateral_mm : dict of str to numpy.ndarray
         Displacements keyed by site (positive = infant's left), as
-        :func:`~infantroll.analysis.patterns.classify_roll` expects.
+        :func:`~infantroll.analysis.classify.classify_roll` expects.
     """
     one_of(direction, "direction", DIRECTIONS)
     shape = shape or RollShape()

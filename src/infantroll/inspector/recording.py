@@ -11,8 +11,8 @@ episode's view data on demand:
   recorded analysis sites (``replay_error_m``);
 * the analysis curves, from the analysis' own functions and settings:
   :func:`~infantroll.analysis.pipeline.analysed_series`,
-  :func:`~infantroll.analysis.patterns.oriented_limbs` and
-  :func:`~infantroll.analysis.patterns.classify_roll` (fits, velocity peaks, T_TR, the
+  :func:`~infantroll.analysis.limbs.oriented_limbs` and
+  :func:`~infantroll.analysis.classify.classify_roll` (fits, velocity peaks, T_TR, the
   window, the stationary threshold, labels and timing sources).
 """
 
@@ -30,6 +30,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from infantroll.analysis.classify import classify_roll
+from infantroll.analysis.limbs import oriented_limbs
 from infantroll.analysis.patterns import (
     LIMB_SITES,
     LIMBS,
@@ -38,8 +40,6 @@ from infantroll.analysis.patterns import (
     SUPPORT_PATTERNS,
     TIMED_LIMBS,
     UNDETERMINED,
-    classify_roll,
-    oriented_limbs,
 )
 from infantroll.analysis.pipeline import (
     AnalysisOptions,
