@@ -20,8 +20,8 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from dataclasses import fields, replace
-from typing import Any
+from dataclasses import dataclass, fields, replace
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 import mujoco
@@ -36,8 +36,8 @@ from infantroll.env.observation import ObservationReader
 from infantroll.env.task import (
     REWARD_TERMS,
     STATE_SPEC,
+    StepOutcome,
     frame_skip,
-    has_diverged,
     reset_world,
     roll_progress,
     simulate,
@@ -60,6 +60,117 @@ def batched_support(config: RollConfig) -> str | None:
     if changed:
         return f"the batched env does not implement env.{', env.'.join(changed)}"
     return None
+
+
+@dataclass(frozen=True)
+class WorldArrays:
+    """The per-world arrays of a batch of worlds, which a task step updates in place.
+
+    Leading shape ``(N,)`` for one :class:`BatchedRollEnv`'s worlds, ``(K, N)`` for a
+    :meth:`stack` of K envs' (whose rows each env then keeps with
+    :meth:`BatchedRollEnv.share`), ``(K * N,)`` for its :meth:`flat` view.
+    """
+
+    #: The clipped commands (float64, ``nu`` per world).
+    ctrl: np.ndarray
+    #: The observations (float32).
+    obs: np.ndarray
+    #: The roll progress after the last step (or reset).
+    rho: np.ndarray
+    #: Control steps taken in the episode (int64).
+    steps: np.ndarray
+    #: The episode's summed reward, its largest rho and its summed reward terms.
+    episode_return: np.ndarray
+    episode_rho_max: np.ndarray
+    episode_terms: np.ndarray
+    #: Steps whose physics diverged, per world (int64).
+    divergences: np.ndarray
+
+    @classmethod
+    def zeros(cls, n: int, nu: int, obs_dim: int) -> WorldArrays:
+        """Zeroed arrays of ``n`` worlds."""
+        return cls(ctrl=np.zeros((n, nu)), obs=np.zeros((n, obs_dim), dtype=np.float32),
+                   rho=np.zeros(n), steps=np.zeros(n, dtype=np.int64),
+                   episode_return=np.zeros(n), episode_rho_max=np.zeros(n),
+                   episode_terms=np.zeros((n, len(REWARD_TERMS))),
+                   divergences=np.zeros(n, dtype=np.int64))
+
+    @classmethod
+    def stack(cls, batches: Sequence[WorldArrays]) -> WorldArrays:
+        """New arrays with one leading row per batch, holding copies of their values."""
+        return cls(**{f.name: np.stack([getattr(b, f.name) for b in batches])
+                      for f in fields(cls)})
+
+    def row(self, k: int) -> WorldArrays:
+        """Views of row ``k`` (one batch of a :meth:`stack`)."""
+        return WorldArrays(**{f.name: getattr(self, f.name)[k] for f in fields(self)})
+
+    def flat(self) -> WorldArrays:
+        """Views with the two leading axes of a :meth:`stack` merged into one."""
+        return WorldArrays(**{f.name: (a := getattr(self, f.name)).reshape(-1, *a.shape[2:])
+                              for f in fields(self)})
+
+
+class World(NamedTuple):
+    """What a task step reads of one world: its data, observation reader and belly axes."""
+
+    data: mujoco.MjData
+    reader: ObservationReader
+    #: The pelvis and torso rotation matrices (views of ``data.xmat``).
+    pelvis_xmat: np.ndarray
+    torso_xmat: np.ndarray
+
+
+def write_commands(actions: np.ndarray, low: np.ndarray, high: np.ndarray, ctrl: np.ndarray,
+                   worlds: Sequence[mujoco.MjData]) -> np.ndarray:
+    """Clip ``actions`` into ``ctrl`` and every world's controls; the worlds' start times.
+
+    ``ctrl`` has one row per world (or a stack of such rows, in world order); ``low`` and
+    ``high`` are the float64 force ranges, broadcasting against it.
+    """
+    # As RollEnv.step: float32 actions cast to float64 by maximum/minimum.
+    np.maximum(actions, low, out=ctrl)
+    np.minimum(ctrl, high, out=ctrl)
+    rows = ctrl.reshape(len(worlds), -1)
+    start_time = np.empty(len(worlds))
+    for i, data in enumerate(worlds):
+        data.ctrl[:] = rows[i]
+        start_time[i] = data.time
+    return start_time
+
+
+def task_step(config: RollConfig, sign: float, arrays: WorldArrays, worlds: Sequence[World],
+              start_time: np.ndarray, step_dt: Any) -> tuple[StepOutcome, np.ndarray, np.ndarray]:
+    """After a step's physics: observe, reward and count every world; (outcome, reward, diverged).
+
+    ``arrays`` (leading shape ``(len(worlds),)``) are updated in place: the step counts,
+    observations, rho and episode sums; ``step_dt`` is the control step's length (one
+    number, or one per world). :class:`~infantroll.env.roll.RollEnv`'s operations, one
+    world at a time where it works on one world, so the numbers are its numbers.
+    """
+    n = len(worlds)
+    arrays.steps[:] += 1
+    effort, now = np.empty(n), np.empty(n)
+    pelvis_z, torso_z = np.empty(n), np.empty(n)
+    for i, world in enumerate(worlds):
+        row = arrays.ctrl[i]
+        effort[i] = row @ row  # one dot per world, as RollEnv sums it
+        now[i] = world.data.time
+        pelvis_z[i] = world.pelvis_xmat[6]
+        torso_z[i] = world.torso_xmat[6]
+        arrays.obs[i] = world.reader.fill(row)
+    # infantroll.env.task.has_diverged for every world
+    diverged = (now < start_time + step_dt - 1e-9) | ~np.isfinite(effort)
+    rho = roll_progress(sign, pelvis_z, torso_z)[0]
+    out = step_outcome(config, rho, arrays.rho, effort, diverged, arrays.steps)
+    reward = out.reward
+    arrays.rho[:] = rho
+    arrays.divergences[:] += diverged
+    arrays.episode_return[:] += reward
+    np.maximum(arrays.episode_rho_max, rho, out=arrays.episode_rho_max)
+    arrays.episode_terms[:] += np.stack([out.success_term, out.progress_term,
+                                         out.effort_term], 1)
+    return out, reward, diverged
 
 
 class SharedVecEnv(VecEnv):
@@ -107,34 +218,32 @@ class BatchedRollEnv(SharedVecEnv):
         self._pending_ages: tuple[float, float | None] | None = None
         self._build(int(n_envs))
         low, high = self.model.actuator_forcerange.T.astype(np.float32)
+        obs_dim = self.handles[0].reader.size
         super().__init__(int(n_envs),
-                         gym.spaces.Box(-np.inf, np.inf, (self.readers[0].size,), np.float32),
+                         gym.spaces.Box(-np.inf, np.inf, (obs_dim,), np.float32),
                          gym.spaces.Box(low=low, high=high, dtype=np.float32))
         n, nu = self.num_envs, self.model.nu
-        self._ctrl = np.zeros((n, nu))
-        self._obs = np.zeros((n, self.readers[0].size), dtype=np.float32)
+        #: The per-world arrays a step updates (see :meth:`share`).
+        self.arrays = WorldArrays.zeros(n, nu, obs_dim)
         self._actions = np.zeros((n, nu), dtype=np.float32)
-        self._rho = np.zeros(n)
-        self._steps = np.zeros(n, dtype=np.int64)
-        self._ep_return = np.zeros(n)
-        self._ep_rho_max = np.zeros(n)
-        self._ep_terms = np.zeros((n, len(REWARD_TERMS)))
         self._ep_start = np.zeros(n)
-        self.divergences = np.zeros(n, dtype=np.int64)
 
     # -- model ---------------------------------------------------------------------------
     def _build(self, n: int) -> None:
         cfg = self.config
         self.model = build_model(cfg.body_age, cfg.resolved_actuation_age, **cfg.scene())
+        #: Each world's ``MjData`` and :class:`World` (rebuilt with the model).
         self.worlds = [mujoco.MjData(self.model) for _ in range(n)]
-        self.readers = [ObservationReader(self.model, d) for d in self.worlds]
+        self.handles = [World(d, ObservationReader(self.model, d), d.body(C.PELVIS_BODY).xmat,
+                              d.body(C.TORSO_BODY).xmat) for d in self.worlds]
         self.frame_skip = frame_skip(cfg.ctrl_dt, self.model.opt.timestep)
-        self._step_dt = self.frame_skip * self.model.opt.timestep
-        self._low = self.model.actuator_forcerange[:, 0].copy()
-        self._high = self.model.actuator_forcerange[:, 1].copy()
-        self._sign = -1.0 if cfg.start == "supine" else 1.0
-        self._hip = [d.body(C.PELVIS_BODY).xmat for d in self.worlds]
-        self._chest = [d.body(C.TORSO_BODY).xmat for d in self.worlds]
+        #: A control step's length in seconds.
+        self.step_dt = self.frame_skip * self.model.opt.timestep
+        #: The float64 force ranges the commands are clipped to.
+        self.command_low = self.model.actuator_forcerange[:, 0].copy()
+        self.command_high = self.model.actuator_forcerange[:, 1].copy()
+        #: -1 for a supine start, 1 for a prone one (rho's sign, see ``roll_progress``).
+        self.sign = -1.0 if cfg.start == "supine" else 1.0
         self._nstate = mujoco.mj_stateSize(self.model, STATE_SPEC)
 
     def set_ages(self, body_age: float, actuation_age: float | None = None) -> None:
@@ -158,7 +267,7 @@ class BatchedRollEnv(SharedVecEnv):
         self._pending_ages = None
         self.config = replace(self.config, body_age=body, actuation_age=act)
         self._build(self.num_envs)
-        if self.readers[0].size != self._obs.shape[1]:  # the observation space's size
+        if self.handles[0].reader.size != self.arrays.obs.shape[1]:  # the observation space's size
             raise RuntimeError("the new body changed the observation layout")
 
     # -- VecEnv API --------------------------------------------------------------------
@@ -169,11 +278,34 @@ class BatchedRollEnv(SharedVecEnv):
             self._reset_world(i, self._seeds[i])
         self._reset_seeds()
         self._reset_options()
-        return self._obs.copy()
+        return self.arrays.obs.copy()
+
+    @property
+    def divergences(self) -> np.ndarray:
+        """Steps whose physics diverged, per world (int64)."""
+        return self.arrays.divergences
+
+    def share(self, arrays: WorldArrays) -> None:
+        """Keep this env's per-world arrays in ``arrays`` from now on.
+
+        ``arrays`` are usually views of a larger batch (row ``k`` of a
+        :meth:`WorldArrays.stack` of K envs' arrays), so that a caller stepping many envs
+        (:class:`~infantroll.env.cohort.CohortWorlds`) computes their task step in one
+        :func:`task_step` over the whole batch, while this env's resets,
+        :meth:`get_state` and :meth:`set_state` keep working on its rows. Shapes and
+        dtypes must be this env's; the current values are copied in.
+        """
+        for f in fields(WorldArrays):
+            mine, theirs = getattr(self.arrays, f.name), getattr(arrays, f.name)
+            if theirs.shape != mine.shape or theirs.dtype != mine.dtype:
+                raise ValueError(f"shared {f.name} is {theirs.dtype} {theirs.shape}; this env "
+                                 f"has {mine.dtype} {mine.shape}")
+            theirs[...] = mine
+        self.arrays = arrays
 
     def step_async(self, actions: np.ndarray) -> None:
         """Store the actions of all worlds (``(n_envs, nu)``)."""
-        self._actions = np.asarray(actions, dtype=np.float32).reshape(self._ctrl.shape)
+        self._actions = np.asarray(actions, dtype=np.float32).reshape(self.arrays.ctrl.shape)
 
     def step_wait(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict[str, Any]]]:
         """Step every world; finished episodes are reset, their last observation kept."""
@@ -188,73 +320,54 @@ class BatchedRollEnv(SharedVecEnv):
         caller that advances the physics of many envs at once
         (:class:`~infantroll.env.cohort.CohortWorlds`) calls the two halves itself.
         """
-        ctrl = self._ctrl
-        # As RollEnv.step: float32 actions cast to float64 by maximum/minimum.
-        np.maximum(self._actions, self._low, out=ctrl)
-        np.minimum(ctrl, self._high, out=ctrl)
-        start_time = np.empty(self.num_envs)
-        for i, data in enumerate(self.worlds):
-            data.ctrl[:] = ctrl[i]
-            start_time[i] = data.time
-        return start_time
+        return write_commands(self._actions, self.command_low, self.command_high,
+                              self.arrays.ctrl, self.worlds)
 
     def end_step(self, start_time: np.ndarray
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict[str, Any]]]:
         """Observe, reward and reset after the physics of a step (see :meth:`begin_step`)."""
-        cfg, ctrl, worlds = self.config, self._ctrl, self.worlds
-        n = self.num_envs
-        self._steps += 1
-        effort = np.empty(n)
-        diverged = np.empty(n, dtype=bool)
-        pelvis_z = np.empty(n)
-        torso_z = np.empty(n)
-        for i, data in enumerate(worlds):
-            row = ctrl[i]
-            effort[i] = row @ row  # one dot per world, as RollEnv sums it
-            diverged[i] = has_diverged(data.time, start_time[i], self._step_dt, effort[i])
-            pelvis_z[i] = self._hip[i][6]
-            torso_z[i] = self._chest[i][6]
-            self._obs[i] = self.readers[i].fill(row)
-        rho = roll_progress(self._sign, pelvis_z, torso_z)[0]
-        out = step_outcome(cfg, rho, self._rho, effort, diverged, self._steps)
-        reward = out.reward
-        self._rho[:] = rho  # in place: CohortWorlds holds views of these arrays
-        self.divergences += diverged
-        self._ep_return += reward
-        np.maximum(self._ep_rho_max, rho, out=self._ep_rho_max)
-        self._ep_terms += np.stack([out.success_term, out.progress_term, out.effort_term], 1)
+        out, reward, diverged = task_step(self.config, self.sign, self.arrays, self.handles,
+                                          start_time, self.step_dt)
         truncated = out.truncated
         growing = self._pending_ages is not None
         if growing:  # every episode ends here; the next ones start on the new body
             truncated = np.logical_or(truncated, np.logical_not(out.success))
         dones = np.logical_or(out.success, truncated)
-        infos: list[dict[str, Any]] = [{} for _ in range(n)]
+        infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
         for i in np.flatnonzero(dones).tolist():
-            infos[i] = self._episode_info(i, bool(out.success[i]), bool(truncated[i]),
-                                          bool(diverged[i]))
-            if not growing:
-                self._reset_world(i, None)
+            infos[i] = self.finish_episode(i, bool(out.success[i]), bool(truncated[i]),
+                                           bool(diverged[i]), reset=not growing)
         if growing:
             self._apply_pending_ages()
-            for i in range(n):
+            for i in range(self.num_envs):
                 self._reset_world(i, None)
-        return self._obs.copy(), reward.astype(np.float32), dones, infos
+        return self.arrays.obs.copy(), reward.astype(np.float32), dones, infos
 
-    def _episode_info(self, i: int, success: bool, truncated: bool,
-                      diverged: bool) -> dict[str, Any]:
-        # The keys Monitor, DummyVecEnv and EpisodeMetricsCallback provide or read.
-        return {
-            "episode": {"r": round(float(self._ep_return[i]), 6), "l": int(self._steps[i]),
+    def finish_episode(self, i: int, success: bool, truncated: bool, diverged: bool, *,
+                       reset: bool = True) -> dict[str, Any]:
+        """World ``i``'s episode ended in this step: its ``info``; then reset it (``reset``).
+
+        The keys ``Monitor``, ``DummyVecEnv`` and the training callbacks provide or read
+        (see the module docstring). :meth:`end_step` calls it, and so does a caller that
+        computed the step with :func:`task_step` over shared arrays (see :meth:`share`).
+        """
+        a = self.arrays
+        info = {
+            "episode": {"r": round(float(a.episode_return[i]), 6), "l": int(a.steps[i]),
                         "t": round(time.time() - self._ep_start[i], 6)},
-            "episode_stats": {"rho_max": float(self._ep_rho_max[i]),
+            "episode_stats": {"rho_max": float(a.episode_rho_max[i]),
                               **{f"reward_{name}": float(v)
-                                 for name, v in zip(REWARD_TERMS, self._ep_terms[i], strict=True)}},
+                                 for name, v in zip(REWARD_TERMS, a.episode_terms[i],
+                                                    strict=True)}},
             "is_success": success, "diverged": diverged,
             "body_age": self.config.body_age,
             "actuation_age": self.config.resolved_actuation_age,
             "TimeLimit.truncated": truncated and not success,
-            "terminal_observation": self._obs[i].copy(),
+            "terminal_observation": a.obs[i].copy(),
         }
+        if reset:
+            self._reset_world(i, None)
+        return info
 
     def _reset_world(self, i: int, seed: int | None) -> None:
         rng = self._rngs[i]
@@ -263,14 +376,15 @@ class BatchedRollEnv(SharedVecEnv):
             rng = self._rngs[i] = seeding.np_random(seed)[0]
         data = self.worlds[i]
         reset_world(self.model, data, self.config, rng)
-        self._ctrl[i] = 0.0
-        self._steps[i] = 0
-        self._rho[i] = roll_progress(self._sign, float(self._hip[i][6]),
-                                     float(self._chest[i][6]))[0]
-        self._obs[i] = self.readers[i].fill(self._ctrl[i])
-        self._ep_return[i] = 0.0
-        self._ep_rho_max[i] = 0.0
-        self._ep_terms[i] = 0.0
+        self.arrays.ctrl[i] = 0.0
+        self.arrays.steps[i] = 0
+        world = self.handles[i]
+        self.arrays.rho[i] = roll_progress(self.sign, float(world.pelvis_xmat[6]),
+                                           float(world.torso_xmat[6]))[0]
+        self.arrays.obs[i] = world.reader.fill(self.arrays.ctrl[i])
+        self.arrays.episode_return[i] = 0.0
+        self.arrays.episode_rho_max[i] = 0.0
+        self.arrays.episode_terms[i] = 0.0
         self._ep_start[i] = time.time()
 
     def close(self) -> None:
@@ -296,11 +410,12 @@ class BatchedRollEnv(SharedVecEnv):
             "n_envs": self.num_envs,
             "body_age": float(self.config.body_age),
             "actuation_age": float(self.config.resolved_actuation_age),
-            "mj_state": states, "ctrl": self._ctrl.copy(), "obs": self._obs.copy(),
-            "rho": self._rho.copy(), "steps": self._steps.copy(),
-            "episode_return": self._ep_return.copy(),
-            "episode_rho_max": self._ep_rho_max.copy(),
-            "episode_terms": self._ep_terms.copy(),
+            "mj_state": states, "ctrl": self.arrays.ctrl.copy(),
+            "obs": self.arrays.obs.copy(),
+            "rho": self.arrays.rho.copy(), "steps": self.arrays.steps.copy(),
+            "episode_return": self.arrays.episode_return.copy(),
+            "episode_rho_max": self.arrays.episode_rho_max.copy(),
+            "episode_terms": self.arrays.episode_terms.copy(),
             "divergences": self.divergences.copy(),
             **rng_arrays(self._rngs),
             "pending_seeds": np.array([-1 if s is None else s for s in self._seeds],
@@ -325,13 +440,13 @@ class BatchedRollEnv(SharedVecEnv):
                              f"{(self.num_envs, self._nstate)}")
         for i, data in enumerate(self.worlds):
             mujoco.mj_setState(self.model, data, mj_state[i], STATE_SPEC)
-        self._ctrl[:] = state["ctrl"]
-        self._obs[:] = state["obs"]
-        self._rho[:] = state["rho"]
-        self._steps[:] = state["steps"]
-        self._ep_return[:] = state["episode_return"]
-        self._ep_rho_max[:] = state["episode_rho_max"]
-        self._ep_terms[:] = state["episode_terms"]
+        self.arrays.ctrl[:] = state["ctrl"]
+        self.arrays.obs[:] = state["obs"]
+        self.arrays.rho[:] = state["rho"]
+        self.arrays.steps[:] = state["steps"]
+        self.arrays.episode_return[:] = state["episode_return"]
+        self.arrays.episode_rho_max[:] = state["episode_rho_max"]
+        self.arrays.episode_terms[:] = state["episode_terms"]
         self.divergences[:] = state["divergences"]
         now = time.time()
         self._ep_start[:] = now

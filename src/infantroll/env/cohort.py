@@ -26,20 +26,35 @@ from __future__ import annotations
 import copy
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
 import mujoco
 import numpy as np
 
-from infantroll.env.batched import BatchedRollEnv, batched_support
+from infantroll.env.batched import (
+    BatchedRollEnv,
+    WorldArrays,
+    batched_support,
+    task_step,
+    write_commands,
+)
 from infantroll.env.config import RollConfig
-from infantroll.env.task import roll_progress, simulate, step_outcome
+from infantroll.env.task import simulate
 from infantroll.machine import usable_cores
 
-#: The per-world arrays of a BatchedRollEnv that a shared task step updates in place.
-_SHARED = ("_ctrl", "_obs", "_rho", "_steps", "_ep_return", "_ep_rho_max", "_ep_terms",
-           "divergences")
+
+@dataclass(frozen=True)
+class _Shared:
+    """The task state of every model's worlds as one batch (see ``_share_arrays``)."""
+
+    #: (K, N, ...) arrays whose row k model k's env keeps (``BatchedRollEnv.share``).
+    arrays: WorldArrays
+    #: The force ranges (K, 1, nu), the control step per world (K * N,).
+    low: np.ndarray
+    high: np.ndarray
+    step_dt: np.ndarray
 
 
 def cohort_env_support(configs: Sequence[RollConfig]) -> str | None:
@@ -147,84 +162,48 @@ class CohortWorlds:
         for future in others:
             future.result()
 
-    def _share_arrays(self, configs: list[RollConfig]) -> dict[str, Any] | None:
-        """(K, N) arrays whose rows are every env's own per-world arrays, or None.
+    def _share_arrays(self, configs: list[RollConfig]) -> _Shared | None:
+        """Every env's per-world arrays as rows of one (K, N) batch, or None.
 
-        When the models differ only in their ages, one task step computes the rewards,
-        flags and episode sums of all ``K x N`` worlds with the same numpy operations
-        each env would run on its ``N`` (so bit for bit the same numbers); the envs'
-        arrays become views of these, so their resets, ``get_state`` and ``set_state``
-        keep working on them. Otherwise each env steps its own worlds.
+        When the models differ only in their ages, one :func:`task_step` computes the
+        rewards, flags and episode sums of all ``K x N`` worlds with the same numpy
+        operations each env would run on its ``N`` (so bit for bit the same numbers); the
+        envs keep their rows (:meth:`BatchedRollEnv.share`), so their resets,
+        ``get_state`` and ``set_state`` keep working on them. Otherwise each env steps
+        its own worlds.
         """
         neutral = [c.to_dict() | {"body_age": 0.0, "actuation_age": None} for c in configs]
         if any(n != neutral[0] for n in neutral):
             return None
-        shared: dict[str, Any] = {}
-        for name in _SHARED:
-            stacked = np.stack([getattr(env, name) for env in self.envs])
-            for k, env in enumerate(self.envs):
-                setattr(env, name, stacked[k])
-            shared[name] = stacked
-        shared["low"] = np.stack([env._low for env in self.envs])[:, None, :]
-        shared["high"] = np.stack([env._high for env in self.envs])[:, None, :]
-        shared["worlds"] = [(env.worlds[i], env.readers[i], env._hip[i], env._chest[i])
-                            for env in self.envs for i in range(self.num_envs)]
-        shared["step_dt"] = np.repeat([env._step_dt for env in self.envs], self.num_envs)
-        return shared
+        arrays = WorldArrays.stack([env.arrays for env in self.envs])
+        for k, env in enumerate(self.envs):
+            env.share(arrays.row(k))
+        return _Shared(arrays=arrays,
+                       low=np.stack([env.command_low for env in self.envs])[:, None, :],
+                       high=np.stack([env.command_high for env in self.envs])[:, None, :],
+                       step_dt=np.repeat([env.step_dt for env in self.envs], self.num_envs))
 
     def _step_shared(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                          list[list[dict[str, Any]]]]:
         # BatchedRollEnv.begin_step / end_step of every env at once (see _share_arrays).
         sh, n = self._shared, self.num_envs
         assert sh is not None
-        ctrl = sh["_ctrl"]
-        np.maximum(actions, sh["low"], out=ctrl)
-        np.minimum(ctrl, sh["high"], out=ctrl)
-        flat_ctrl = ctrl.reshape(-1, ctrl.shape[-1])
-        worlds = sh["worlds"]
-        total = len(worlds)
-        start_time = np.empty(total)
-        for j, (data, _, _, _) in enumerate(worlds):
-            data.ctrl[:] = flat_ctrl[j]
-            start_time[j] = data.time
+        worlds = [data for env in self.envs for data in env.worlds]
+        start_time = write_commands(actions, sh.low, sh.high, sh.arrays.ctrl, worlds)
         self._physics()
-        steps = sh["_steps"]
-        steps += 1
-        effort, now = np.empty(total), np.empty(total)
-        pelvis_z, torso_z = np.empty(total), np.empty(total)
-        obs = sh["_obs"].reshape(total, -1)
-        for j, (data, reader, hip, chest) in enumerate(worlds):
-            row = flat_ctrl[j]
-            effort[j] = row @ row  # one dot per world, as RollEnv sums it
-            now[j] = data.time
-            pelvis_z[j] = hip[6]
-            torso_z[j] = chest[6]
-            obs[j] = reader.fill(row)
-        # has_diverged for every world
-        diverged = (now < start_time + sh["step_dt"] - 1e-9) | ~np.isfinite(effort)
         env0 = self.envs[0]
-        rho = roll_progress(env0._sign, pelvis_z, torso_z)[0]
-        flat = {name: sh[name].reshape(total, *sh[name].shape[2:]) for name in _SHARED}
-        out = step_outcome(env0.config, rho, flat["_rho"], effort, diverged,
-                           flat["_steps"])
-        reward = out.reward
-        flat["_rho"][:] = rho
-        flat["divergences"] += diverged
-        flat["_ep_return"] += reward
-        np.maximum(flat["_ep_rho_max"], rho, out=flat["_ep_rho_max"])
-        flat["_ep_terms"] += np.stack([out.success_term, out.progress_term,
-                                       out.effort_term], 1)
+        out, reward, diverged = task_step(env0.config, env0.sign, sh.arrays.flat(),
+                                          [w for env in self.envs for w in env.handles],
+                                          start_time, sh.step_dt)
         dones = np.logical_or(out.success, out.truncated)
         infos: list[list[dict[str, Any]]] = [[{} for _ in range(n)] for _ in self.envs]
         for world in np.flatnonzero(dones):
             k, i = divmod(int(world), n)
-            env = self.envs[k]
-            infos[k][i] = env._episode_info(i, bool(out.success[world]),
-                                            bool(out.truncated[world]),
-                                            bool(diverged[world]))
-            env._reset_world(i, None)
+            infos[k][i] = self.envs[k].finish_episode(i, bool(out.success[world]),
+                                                      bool(out.truncated[world]),
+                                                      bool(diverged[world]))
         shape = (self.num_models, n)
-        return (sh["_obs"].copy(), reward.astype(np.float32).reshape(shape),
+        return (sh.arrays.obs.copy(), reward.astype(np.float32).reshape(shape),
                 dones.reshape(shape), infos)
 
     # -- interface -----------------------------------------------------------------------
@@ -271,10 +250,6 @@ class CohortWorlds:
         for env, saved in zip(self.envs, state["envs"], strict=True):
             env.set_state(saved)
         self._plan = self._partition()  # a state of other ages rebuilt a model
-        if self._shared is not None:
-            self._shared["worlds"] = [(env.worlds[i], env.readers[i], env._hip[i],
-                                       env._chest[i])
-                                      for env in self.envs for i in range(self.num_envs)]
 
     def close(self) -> None:
         """Stop the physics threads."""

@@ -19,7 +19,7 @@ Physics
 Task
     Roll progress comes from the pelvis and torso quaternions (the world-z component of the
     local x axis, ``2 (x z - w y)``, as ``xmat[6]`` in :class:`RollEnv`); reward terms and
-    flags are :func:`infantroll.env.task.step_outcome`'s formulas in torch; the observation
+    flags are :func:`infantroll.env.task.step_outcome` itself, run on torch tensors; the observation
     is :class:`~infantroll.env.observation.ObservationReader`'s layout, built from the
     same index slices.
 Reset
@@ -81,7 +81,13 @@ from infantroll.env.batched import (
 )
 from infantroll.env.config import RollConfig
 from infantroll.env.observation import ObservationReader
-from infantroll.env.task import REWARD_TERMS, frame_skip, roll_progress
+from infantroll.env.task import (
+    REWARD_TERMS,
+    frame_skip,
+    outcome_settings,
+    roll_progress,
+    step_outcome,
+)
 
 #: How to get the optional extra; every "not installed" error names it.
 INSTALL_HINT = 'pip install -e ".[gpu]"'
@@ -390,11 +396,8 @@ class WarpWorlds:
 
         cfgs = self.configs
         self._sign = per_model([-1.0 if c.start == "supine" else 1.0 for c in cfgs])
-        self._alpha = per_model([c.alpha for c in cfgs])
-        self._success_rho = per_model([c.success_rho for c in cfgs])
-        self._progress_scale = per_model([c.progress_scale for c in cfgs])
-        self._success_reward = per_model([c.success_reward for c in cfgs])
-        self._max_steps = torch.tensor([c.max_steps for c in cfgs], device=dev).reshape(k, 1)
+        self._task = outcome_settings(cfgs, lambda values, integral: torch.tensor(
+            values, dtype=torch.int64 if integral else torch.float64, device=dev).reshape(k, 1))
         self._obs = torch.zeros((k, n, self.obs_dim), dtype=torch.float32, device=dev)
         self._ctrl = torch.zeros((k, n, self.nu), dtype=torch.float32, device=dev)
         self._rho = torch.zeros((k, n), dtype=torch.float64, device=dev)
@@ -465,7 +468,7 @@ class WarpWorlds:
         ctrl64 = ctrl.double()
         effort = (ctrl64 * ctrl64).sum(-1)
         pelvis_z, torso_z, bad = self._belly_axes()
-        rho: torch.Tensor = roll_progress(self._sign, pelvis_z, torso_z)[0]  # type: ignore[arg-type]
+        rho: torch.Tensor = roll_progress(self._sign, pelvis_z, torso_z)[0]
         self._observe()
         # A world whose state is no longer finite anywhere the task reads it (velocities
         # and sensors as well as positions) has diverged, whatever Warp's flags say.
@@ -473,8 +476,9 @@ class WarpWorlds:
                     | ~torch.isfinite(self._obs).all(-1))
         # Its rho stays the last finite one, so that no NaN reaches the episode's rho_max.
         rho = torch.where(diverged, self._rho, rho)
-        success, truncated, terms = self._outcome(rho, effort, diverged)
-        reward = terms[..., 0] + terms[..., 1] + terms[..., 2]
+        out = step_outcome(self._task, rho, self._rho, effort, diverged, self._steps, xp=torch)
+        success, truncated, reward = out.success, out.truncated, out.reward
+        terms = torch.stack([out.success_term, out.progress_term, out.effort_term], -1)
         self._rho = rho
         self._ep_return += reward
         torch.maximum(self._ep_rho_max, rho, out=self._ep_rho_max)
@@ -579,18 +583,6 @@ class WarpWorlds:
         axis_z = 2.0 * (x * z - w * y)  # R[2, 0] of mju_quat2Mat
         flag = (views["overflow"] & int(OverflowType.BADQACC)) != 0
         return axis_z[:, 0], axis_z[:, 1], flag | ~torch.isfinite(views["qpos"]).all(-1)
-
-    def _outcome(self, rho: torch.Tensor, effort: torch.Tensor, diverged: torch.Tensor
-                 ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """:func:`infantroll.env.task.step_outcome` in torch: success, truncated, terms."""
-        success = (rho >= self._success_rho) & ~diverged
-        truncated = diverged | ((self._steps >= self._max_steps) & ~success)
-        zero = torch.zeros_like(rho)
-        terms = torch.stack([
-            torch.where(success, self._success_reward.expand_as(rho), zero),
-            torch.where(success | diverged, zero, self._progress_scale * (rho - self._rho)),
-            torch.where(diverged, zero, -self._alpha * effort)], -1)
-        return success, truncated, terms
 
     def _observe(self) -> None:
         """Write every world's observation (ObservationReader's layout) into ``_obs``."""
@@ -723,7 +715,7 @@ class WarpWorlds:
         self._check_overflow(np.array([hit and b is body for b in self._bodies]), pool=True)
         body.pool_obs = self._body_obs(body, pool)
         pelvis, torso, _ = self._body_axes(body, pool)
-        body.pool_rho = roll_progress(body.views["sign"], pelvis, torso)[0]  # type: ignore[arg-type]
+        body.pool_rho = roll_progress(body.views["sign"], pelvis, torso)[0]
         body.unsettled = False
 
     def _write_state(self, body: _Body, index: torch.Tensor | slice, state: np.ndarray,
