@@ -118,9 +118,9 @@ def main() -> None:
     try:
         import warp as wp
 
-        from infantroll.env.warp import _quiet
+        from infantroll.env.warp.ready import quiet_warp
 
-        _quiet(wp)
+        quiet_warp(wp)
         wp.init()
         device = device or ("cuda" if wp.is_cuda_available() else "cpu")
     except ImportError:

@@ -4,7 +4,7 @@ from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from infantroll.env import RollConfig, RollEnv
-from infantroll.env.batched import BatchedRollEnv, batched_support
+from infantroll.env.batched import BatchedRollEnv, WorldArrays, batched_support
 
 # Short episodes so that resets (success, truncation) happen within a few hundred steps.
 CONFIG = RollConfig(max_steps=40, success_rho=0.006, side_lying_rho=0.003)
@@ -100,3 +100,26 @@ def test_unknown_switches_are_refused():
     assert batched_support(CONFIG) is None
     with pytest.raises(ValueError, match="n_envs"):
         BatchedRollEnv(0, CONFIG)
+
+
+def test_shared_arrays_hold_the_env_state_and_step_it_as_before():
+    """BatchedRollEnv.share: the env keeps its per-world arrays in a caller's batch (as
+    CohortWorlds does), with its current values, and steps exactly as an unshared env."""
+    alone, shared = BatchedRollEnv(3, CONFIG), BatchedRollEnv(3, CONFIG)
+    for env in (alone, shared):
+        env.seed(7)
+        env.reset()
+    batch = WorldArrays.stack([shared.arrays, BatchedRollEnv(3, CONFIG).arrays])
+    shared.share(batch.row(0))
+    np.testing.assert_array_equal(batch.obs[0], alone.arrays.obs)
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        actions = rng.uniform(-1, 1, (3, alone.model.nu)).astype(np.float32)
+        want, got = alone.step(actions), shared.step(actions)
+        for w, g in zip(want[:3], got[:3], strict=True):
+            np.testing.assert_array_equal(g, w)
+    assert np.shares_memory(shared.arrays.rho, batch.rho)
+    np.testing.assert_array_equal(batch.steps[0], alone.arrays.steps)
+    np.testing.assert_array_equal(batch.episode_return[0], alone.arrays.episode_return)
+    with pytest.raises(ValueError, match=r"shared ctrl is float64 \(2, "):
+        shared.share(WorldArrays.zeros(2, alone.model.nu, alone.observation_space.shape[0]))

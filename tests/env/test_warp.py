@@ -28,6 +28,7 @@ import torch  # noqa: E402
 from infantroll.env.config import RollConfig  # noqa: E402
 from infantroll.env.roll import RollEnv  # noqa: E402
 from infantroll.env.warp import WarpWorlds  # noqa: E402
+from infantroll.env.warp.body import write_state  # noqa: E402
 
 AGES = (3.0, 9.0)
 N_ENVS = 2
@@ -151,10 +152,10 @@ def test_set_state_continues_identically(run: dict) -> None:
 
 
 def test_buffer_overflow_fails_in_one_line(monkeypatch: pytest.MonkeyPatch) -> None:
-    import infantroll.env.warp as warp_env
+    import infantroll.env.warp.body as warp_body
 
     # A lying infant has 3-9 contacts and 75-90 constraint rows.
-    monkeypatch.setattr(warp_env, "buffer_sizes", lambda model: (2, 40))
+    monkeypatch.setattr(warp_body, "buffer_sizes", lambda model: (2, 40))
     worlds = WarpWorlds([RollConfig(body_age=9.0)], 1, device="cpu")
     # the first starts are settled on the device, so the first reset already overflows
     with pytest.raises(RuntimeError, match=r"buffer overflow .* nconmax=2, njmax=40") as err:
@@ -307,10 +308,10 @@ def test_one_step_from_cpu_mujocos_state_agrees_even_where_free_runs_part() -> N
     worst = np.zeros(3)
     for _ in range(60):
         controls = rng.uniform(-1, 1, (len(AGES), N_ENVS, worlds.nu)).astype(np.float32)
-        for body in worlds._bodies:  # the private state writer: CPU MuJoCo's state in
+        for body in worlds._bodies:  # CPU MuJoCo's state in
             rows = [np.concatenate([d.qpos, d.qvel, d.act, d.qacc_warmstart, [d.time]])
                     for k in body.members for d in (env.data for env in envs[k])]
-            worlds._write_state(body, torch.arange(len(rows)), np.stack(rows))
+            write_state(body, torch.arange(len(rows)), np.stack(rows))
         worlds.step(torch.as_tensor(controls))
         for k in range(len(AGES)):
             body = worlds._bodies[worlds._where[k][0]]

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from infantroll.env import warp as warp_env
+from infantroll.env.warp import ready as warp_env
 
 PYPROJECT = Path(__file__).resolve().parents[2] / "pyproject.toml"
 

@@ -87,7 +87,7 @@ def test_cli_warp_on_cuda_without_cuda_is_one_line_and_makes_no_folder(
     a GPU: refused before any run folder exists."""
     import torch
 
-    from infantroll.env import warp as warp_env
+    from infantroll.env.warp import ready as warp_env
 
     monkeypatch.setattr(warp_env, "require_warp", lambda: None)  # as if the extra were there
     monkeypatch.setattr(warp_env, "check_versions", lambda: None)
@@ -102,7 +102,7 @@ def test_cli_warp_on_cuda_without_cuda_is_one_line_and_makes_no_folder(
 
 def test_cli_warp_with_a_mismatched_mujoco_warp_is_one_line_and_makes_no_folder(
         tmp_path, monkeypatch):
-    from infantroll.env import warp as warp_env
+    from infantroll.env.warp import ready as warp_env
 
     monkeypatch.setattr(warp_env, "require_warp", lambda: None)
     monkeypatch.setattr(warp_env, "installed_versions", lambda: ("4.2.0", "4.1.0"))
@@ -113,7 +113,7 @@ def test_cli_warp_with_a_mismatched_mujoco_warp_is_one_line_and_makes_no_folder(
 
 def test_resuming_a_warp_cohort_checks_the_machine_before_taking_the_locks(
         tmp_path, monkeypatch):
-    from infantroll.env import warp as warp_env
+    from infantroll.env.warp import ready as warp_env
     from infantroll.train.cohort import resume_cohort
 
     cfg = make_config(9, steps=64).with_overrides({"ppo.backend": "warp",

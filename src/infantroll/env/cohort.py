@@ -69,8 +69,9 @@ def cohort_env_support(configs: Sequence[RollConfig]) -> str | None:
 class CohortWorlds:
     """``K`` models x ``N`` rolling worlds, stepped in one call.
 
-    Interface (a GPU implementation offers the same; arrays may then be torch tensors,
-    and callers use ``torch.as_tensor`` / ``np.asarray`` on what they get):
+    Interface (:class:`infantroll.env.worlds.Worlds` is what the cohort trainer uses of
+    it; :class:`~infantroll.env.warp.WarpWorlds` offers the same, its arrays torch
+    tensors, and callers use ``torch.as_tensor`` / ``np.asarray`` on what they get):
 
     ``CohortWorlds(configs, n_envs, *, threads=None)``
         ``configs``: one :class:`RollConfig` per model (``K = len(configs)``; body ages
