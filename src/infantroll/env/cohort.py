@@ -27,7 +27,7 @@ import copy
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import mujoco
@@ -43,6 +43,9 @@ from infantroll.env.batched import (
 from infantroll.env.config import RollConfig
 from infantroll.env.task import simulate
 from infantroll.machine import usable_cores
+
+if TYPE_CHECKING:
+    import torch
 
 
 @dataclass(frozen=True)
@@ -77,8 +80,9 @@ class CohortWorlds:
         ``configs``: one :class:`RollConfig` per model (``K = len(configs)``; body ages
         may differ, observation and action sizes may not); ``n_envs``: worlds per model
         (``N``); ``threads``: physics threads (default: the usable cores).
-    ``num_models``, ``num_envs``, ``observation_space``, ``action_space``
-        ``K``, ``N`` and one world's spaces (the same for every model).
+    ``num_models``, ``num_envs``, ``observation_space``, ``action_space``, ``device``
+        ``K``, ``N``, one world's spaces (the same for every model), and None (numpy
+        arrays, no torch device).
     ``seed(seeds)``
         One seed (or None) per model: model ``k``'s world ``i`` is reset with
         ``seeds[k] + i`` at the next :meth:`reset`, as SB3 seeds a ``VecEnv``.
@@ -121,6 +125,8 @@ class CohortWorlds:
                                  f"{first.action_space.shape}")
         self.num_models = len(self.envs)
         self.num_envs = int(n_envs)
+        #: No torch device: these worlds take and hand over numpy arrays.
+        self.device: torch.device | None = None
         self.observation_space: gym.spaces.Box = first.observation_space  # type: ignore[assignment]
         self.action_space: gym.spaces.Box = first.action_space  # type: ignore[assignment]
         threads = usable_cores() if threads is None else int(threads)

@@ -5,9 +5,9 @@ arrays) and :class:`~infantroll.env.warp.WarpWorlds` (MuJoCo Warp, torch tensors
 Warp device). mypy checks both against it (the functions at the end of this module, seen
 only by the type checker, so importing this module imports neither MuJoCo Warp nor Warp).
 
-Beyond the protocol, worlds may have a ``device`` attribute: where it is a
-``torch.device``, the trainer takes their arrays as torch tensors there and hands them its
-commands as tensors; otherwise it works on the CPU with numpy arrays.
+Where :attr:`Worlds.device` is a ``torch.device``, the trainer takes the worlds' arrays as
+torch tensors there and hands them its commands as tensors; where it is None, it works on
+the CPU with numpy arrays.
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import gymnasium as gym
+import torch
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
 #: One step's results: observations ``(K, N, obs_dim)`` float32, rewards ``(K, N)``
@@ -35,6 +36,11 @@ class Worlds(Protocol):
     ``terminal_observation``, ``episode``, ``episode_stats``, ``is_success``,
     ``diverged`` and ``TimeLimit.truncated`` (an empty dict while an episode runs).
     """
+
+    @property
+    def device(self) -> torch.device | None:
+        """Where the worlds take and hand over torch tensors; None: numpy arrays."""
+        ...
 
     @property
     def envs(self) -> Sequence[VecEnv]:
