@@ -16,6 +16,7 @@ from typing import Any
 
 import torch
 
+from infantroll.env.worlds import Worlds
 from infantroll.train.cohort import optim, rollout, update
 from infantroll.train.cohort.members import Member, common_checkpoint, load_member
 from infantroll.train.cohort.optim import StackedAdam
@@ -25,22 +26,22 @@ from infantroll.train.cohort.support import CohortError, cohort_support
 from infantroll.train.config import TrainConfig
 
 
-def trainer_device(worlds: Any) -> torch.device:
+def trainer_device(worlds: Worlds) -> torch.device:
     """The device a cohort trainer keeps its tensors on: ``worlds.device`` or the CPU.
 
     Worlds whose ``device`` is a ``torch.device`` (:class:`~infantroll.env.warp.WarpWorlds`)
     hand over torch tensors there; any other worlds (CPU MuJoCo's
     :class:`~infantroll.env.cohort.CohortWorlds`) hand over numpy arrays, used on the CPU.
     """
-    return worlds.device if hands_tensors(worlds) else torch.device("cpu")
+    return worlds.device if worlds.device is not None else torch.device("cpu")
 
 
-def hands_tensors(worlds: Any) -> bool:
+def hands_tensors(worlds: Worlds) -> bool:
     """Whether ``worlds`` take and return torch tensors (a ``torch.device`` attribute)."""
     return isinstance(getattr(worlds, "device", None), torch.device)
 
 
-def _make_worlds(configs: list[TrainConfig], threads: int | None) -> Any:
+def _make_worlds(configs: list[TrainConfig], threads: int | None) -> Worlds:
     """The physics of every model's ``n_envs`` worlds: Warp's or CPU MuJoCo's."""
     p = configs[0].ppo
     if p.backend == "warp":
@@ -70,8 +71,9 @@ class CohortTrainer:
 
     ``CohortTrainer(members_configs, run_dirs, worlds=None)`` builds (or, for run folders
     with checkpoints, loads) every member; :meth:`learn` trains all to the budget and
-    writes their run folders. ``worlds`` may be any object with
-    :class:`~infantroll.env.cohort.CohortWorlds`' interface whose ``envs[k]`` is an SB3
+    writes their run folders. ``worlds`` may be any
+    :class:`~infantroll.env.worlds.Worlds` (mypy checks :class:`~infantroll.env.cohort.CohortWorlds`
+    and :class:`~infantroll.env.warp.WarpWorlds` against it); its ``envs[k]`` is an SB3
     ``VecEnv`` for model ``k``'s PPO object.
 
     The trainer's tensors (stacked weights, Adam moments, rollout buffer, GAE, minibatches)
@@ -88,7 +90,7 @@ class CohortTrainer:
     """
 
     def __init__(self, configs: Sequence[TrainConfig], run_dirs: Sequence[Path], *,
-                 trust: bool = True, progress: bool = False, worlds: Any = None,
+                 trust: bool = True, progress: bool = False, worlds: Worlds | None = None,
                  threads: int | None = None, cohort: dict[str, Any] | None = None) -> None:
         reason = cohort_support(configs)
         if reason:
@@ -97,7 +99,8 @@ class CohortTrainer:
         self.ppo = self.configs[0].ppo
         self.total_timesteps = self.configs[0].total_timesteps
         torch.set_num_threads(self.ppo.torch_threads)
-        self.worlds = worlds if worlds is not None else _make_worlds(self.configs, threads)
+        self.worlds: Worlds = (worlds if worlds is not None
+                               else _make_worlds(self.configs, threads))
         self.device = trainer_device(self.worlds)
         #: Torch worlds take the commands as device tensors; numpy worlds as arrays.
         self.torch_worlds = hands_tensors(self.worlds)
