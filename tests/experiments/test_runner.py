@@ -309,3 +309,27 @@ def test_a_cohorts_members_are_queued_as_soon_as_their_leader_ends(tmp_path, mon
     # before the third cohort trains
     assert at[first[0]] == 0 and at[second[0]] == 1
     assert max(at[m] for m in first[1:] + second[1:]) < at[third[0]]
+
+
+def test_a_curve_without_training_episodes_has_no_first_70_timestep():
+    from infantroll.experiments.tables import first_learned
+    from infantroll.train.progress import first_reaching
+
+    curve = pd.DataFrame({"run": ["a"], "timesteps": [2048], "episodes": [0]})
+    assert first_reaching(curve) is None
+    assert first_learned(curve, ["a", "b"]).isna().all()
+
+
+@pytest.mark.slow
+def test_a_run_that_finishes_no_training_episode_lands_in_the_results(tmp_path):
+    # 2048 steps on 8 envs is 256 steps per env, shorter than one episode: progress.csv
+    # has no success column, and the results sync once died on it (KeyError).
+    spec = spec_from_dict({"name": "noepisode", "seeds": [0], "timesteps": 2048,
+                           "preset": "fast", "conditions": [{"body_age": 9}],
+                           "evaluation": {"episodes": 1}})
+    exp = run_experiment(spec, tmp_path / "exp", backend="inline", console=quiet())
+    curve = pd.read_csv(exp / "runs" / "age9_seed0" / "progress.csv")
+    assert "recent_success" not in curve and int(curve["episodes"].iloc[-1]) == 0
+    runs = pd.read_csv(exp / "results" / "runs.csv")
+    assert list(runs["run"]) == ["age9_seed0"] and list(runs["status"]) == ["done"]
+    assert runs["first_70_timestep"].isna().all()

@@ -32,8 +32,11 @@ def first_reaching(progress: pd.DataFrame, threshold: float = LEARNED_THRESHOLD)
     Returns
     -------
     int or None
-        None if the run never got there.
+        None if the run never got there, or if it finished no training episode (a
+        budget shorter than one episode): its ``progress.csv`` has no success column.
     """
+    if "recent_success" not in progress:
+        return None
     hit = progress.loc[progress["recent_success"] >= threshold, "timesteps"]
     return int(hit.iloc[0]) if len(hit) else None
 
