@@ -14,6 +14,7 @@ not do before choosing an OpenGL backend.
 
 from __future__ import annotations
 
+import errno
 import functools
 import tomllib
 from collections.abc import Callable, Mapping
@@ -41,6 +42,8 @@ experiment_app = typer.Typer(no_args_is_help=True, cls=LazyGroup,
                              help="Experiment grids (many runs).")
 app.add_typer(experiment_app, name="experiment")
 console = Console()
+#: OSError numbers of a full disk or quota: one line, as for bad input, not a traceback.
+_FULL_DISK: frozenset[int] = frozenset({errno.ENOSPC, errno.EDQUOT})
 
 
 def _expected_errors() -> tuple[type[BaseException], ...]:
@@ -62,9 +65,13 @@ def _friendly_errors(func: F) -> F:
         except typer.Exit:
             raise
         except Exception as exc:
-            if not isinstance(exc, _expected_errors()):
+            full = isinstance(exc, OSError) and exc.errno in _FULL_DISK
+            if not full and not isinstance(exc, _expected_errors()):
                 raise
             message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+            if full:  # atomic writes left every earlier file whole: the rerun goes on
+                message = (f"{exc}; free some space, then run the same command again (what "
+                           "was finished is kept)")
             typer.echo(f"error: {message}", err=True)
             raise typer.Exit(code=2) from None
 

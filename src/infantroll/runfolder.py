@@ -26,7 +26,7 @@ Experiment folder (``infantroll experiment run``, then ``report``)::
     jobs/<job_id>.json     job state (status, attempt, error, timings)
     tables/<name>.parquet  aggregated tables (infantroll.experiments.tables)
     status.json            the last runner's summary
-    .runner.lock           the runner's lock
+    .runner.lock           the runner's lock (flock), .runner.lock.json its holder
     report/                report.md, report.html, figures/<key>.png
     results/               the compact results folder (below)
     results_dir.txt        or: the path of a results folder elsewhere
@@ -86,6 +86,8 @@ JOBS_DIR = "jobs"
 TABLES_DIR = "tables"
 STATUS_FILE = "status.json"
 RUNNER_LOCK_FILE = ".runner.lock"
+#: Host, pid and start time of the runner holding ``RUNNER_LOCK_FILE`` (for messages).
+RUNNER_HOLDER_FILE = ".runner.lock.json"
 REPORT_DIR = "report"
 FIGURES_DIR = "figures"
 #: The report, as Markdown and as HTML (in ``report/``, also in a demo folder).

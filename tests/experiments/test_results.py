@@ -1,3 +1,4 @@
+import hashlib
 import json
 import os
 import shutil
@@ -205,6 +206,12 @@ def test_incompatible_merges_are_refused_in_one_line(whole, tmp_path):
     episodes = pd.read_parquet(path)
     episodes.loc[0, "success"] = not episodes.loc[0, "success"]
     episodes.to_parquet(path, index=False)
+    # Altered behind run.json's back: refused as damaged, naming the file.
+    _one_line_refusal(a, conflict, tmp_path / "c4", "episodes.parquet differs from the sha256")
+    # Another valid result of the same run (its hash recorded): a conflicting duplicate.
+    meta = json.loads((path.parent / "run.json").read_text())
+    meta["sha256"]["episodes.parquet"] = hashlib.sha256(path.read_bytes()).hexdigest()
+    (path.parent / "run.json").write_text(json.dumps(meta))
     _one_line_refusal(a, conflict, tmp_path / "c4", "run age9_seed0 is in both")
 
     busy = tmp_path / "busy"

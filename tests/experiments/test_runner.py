@@ -17,7 +17,6 @@ from infantroll.experiments.progress import ProgressView
 from infantroll.experiments.runner import (
     check_no_orphans,
     claim_folder,
-    runner_lock,
     schedule,
     training_first,
 )
@@ -207,22 +206,6 @@ def test_a_folder_holding_another_experiment_is_refused(tmp_path):
     claim_folder(tmp_path, spec_from_dict(tiny_values()))
     with pytest.raises(ValueError, match="another experiment.*timesteps"):
         claim_folder(tmp_path, spec_from_dict(tiny_values(timesteps=512)))
-
-
-def test_a_second_live_runner_is_refused_but_a_dead_ones_lock_is_taken_over(tmp_path):
-    lock = tmp_path / ".runner.lock"
-    sleeper = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(30)"])
-    try:
-        lock.write_text(json.dumps({"pid": sleeper.pid, "host": os.uname().nodename}))
-        with pytest.raises(RunError, match="another runner"):
-            with runner_lock(tmp_path):
-                pass
-    finally:
-        sleeper.kill()
-        sleeper.wait()
-    with runner_lock(tmp_path):  # the pid is gone now
-        assert json.loads(lock.read_text())["pid"] == os.getpid()
-    assert not lock.exists()
 
 
 def test_backend_settings_are_checked_before_anything_runs(tmp_path):

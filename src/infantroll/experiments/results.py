@@ -28,10 +28,16 @@ Layout (``docs/results.md``)::
 A run is identified by its id (``<condition>_seed<S>``) and its job fingerprint (the
 config and evaluations it computes); its content (config, episodes, curve, traces) is
 what a merge compares, its costs and host are not.
+
+``run.json`` records the sha256 of each of its run's files (``sha256``; runs exported
+before it load unchecked), so a truncated or altered file is refused in one line
+(:class:`ResultsCorrupt`) and a rerun of the study re-exports or retrains that run;
+a file that does not parse is refused the same way.
 """
 
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 import platform
@@ -82,6 +88,10 @@ _JOB_COLUMNS = ("run", "condition", "seed", "status", "attempts", "error", "host
 
 class ResultsMismatch(ValueError):
     """Two results (or a results folder and an experiment) that may not be combined."""
+
+
+class ResultsCorrupt(ResultsMismatch):
+    """A run of a results folder whose files are truncated, altered or unreadable."""
 
 
 # -- small helpers ---------------------------------------------------------------------
@@ -290,9 +300,11 @@ def _run_meta(job: Job) -> dict[str, Any]:
 
 def is_exported(job: Job, results: Path) -> bool:
     """True if ``results`` holds ``job``'s latest finished state."""
-    meta = _read_json(results / RUNS_DIR / job.job_id / RUN_FILE)
+    folder = results / RUNS_DIR / job.job_id
+    meta = _read_json(folder / RUN_FILE)
     return (meta.get("fingerprint") == job.fingerprint()
-            and meta.get("finished") == read_state(job).get("finished"))
+            and meta.get("finished") == read_state(job).get("finished")
+            and StoredRun(folder, meta).fault() is None)
 
 
 def in_results(job: Job, results: Path) -> bool:
@@ -300,10 +312,13 @@ def in_results(job: Job, results: Path) -> bool:
 
     Such a job need not run again in this experiment folder, even if its run folder is
     gone (another machine, an earlier sitting): its compact results are what a study
-    keeps (``run.json`` is written last, so a run folder with it is whole).
+    keeps (``run.json`` is written last, so a run folder with it is whole). A run whose
+    files differ from their recorded hashes is not held: it runs again.
     """
-    meta = _read_json(results / RUNS_DIR / job.job_id / RUN_FILE)
-    return bool(meta) and meta.get("fingerprint") == job.fingerprint()
+    folder = results / RUNS_DIR / job.job_id
+    meta = _read_json(folder / RUN_FILE)
+    return (bool(meta) and meta.get("fingerprint") == job.fingerprint()
+            and StoredRun(folder, meta).fault() is None)
 
 
 def split_episodes(episodes: pd.DataFrame, body_age: float,
@@ -331,19 +346,23 @@ def write_run(results: Path, meta: dict[str, Any], episodes: pd.DataFrame, confi
     out = Path(results) / RUNS_DIR / str(meta["run"])
     matched, others = split_episodes(episodes, meta["train_body_age"],
                                      meta["train_actuation_age"])
-    atomic_write_bytes(out / EPISODES_FILE, _parquet_bytes(_float32(matched)))
+    files: dict[str, bytes] = {EPISODES_FILE: _parquet_bytes(_float32(matched))}
     if not others.empty:
-        atomic_write_bytes(out / OUTCOMES_FILE, _parquet_bytes(_float32(others)))
-    atomic_write_text(out / CONFIG_FILE, config_text)
+        files[OUTCOMES_FILE] = _parquet_bytes(_float32(others))
+    files[CONFIG_FILE] = config_text.encode("utf-8")
     if curve is not None:
-        atomic_write_text(out / CURVE_FILE, agg.curve_columns(curve).to_csv(
-            index=False, float_format="%.6g"))
+        files[CURVE_FILE] = agg.curve_columns(curve).to_csv(
+            index=False, float_format="%.6g").encode("utf-8")
     if actuation is not None and not actuation.empty:
-        atomic_write_bytes(out / ACTUATION_FILE, _parquet_bytes(actuation))
+        files[ACTUATION_FILE] = _parquet_bytes(actuation)
     if sensitivity is not None:
-        atomic_write_text(out / SENSITIVITY_FILE, sensitivity)
-    # run.json last: a run folder without it is incomplete and is not read.
-    _write_json(out / RUN_FILE, meta)
+        files[SENSITIVITY_FILE] = sensitivity.encode("utf-8")
+    for name, payload in files.items():
+        atomic_write_bytes(out / name, payload)
+    # run.json last: a run folder without it is incomplete and is not read. Its hashes
+    # tell a damaged file from a good one.
+    _write_json(out / RUN_FILE, {**meta, "sha256": {
+        name: hashlib.sha256(payload).hexdigest() for name, payload in files.items()}})
     return out
 
 
@@ -400,6 +419,30 @@ class StoredRun:
     def run(self) -> str:
         """The run id."""
         return str(self.meta["run"])
+
+    def fault(self) -> str | None:
+        """What is wrong with its files (missing, or not the sha256 ``run.json`` records).
+
+        None if nothing is, or if ``run.json`` records no hashes (exported before them).
+        """
+        for name, digest in sorted(dict(self.meta.get("sha256") or {}).items()):
+            path = self.path / name
+            try:
+                actual = hashlib.sha256(path.read_bytes()).hexdigest()
+            except OSError:
+                return f"{path} is missing"
+            if actual != digest:
+                return (f"{path} differs from the sha256 recorded in {RUN_FILE} "
+                        "(truncated or altered)")
+        return None
+
+    def check(self) -> None:
+        """Raise :class:`ResultsCorrupt` (one line) if :meth:`fault` finds something."""
+        fault = self.fault()
+        if fault is not None:
+            raise ResultsCorrupt(f"{fault}; run the study's `infantroll experiment run` "
+                                 f"command again to re-export or retrain {self.run}, or "
+                                 f"delete {self.path}")
 
     def episodes(self) -> pd.DataFrame:
         """Its analysed episodes, trained embodiment first, floats as 64-bit again.
@@ -492,12 +535,12 @@ def load_results(results: Path | str) -> tuple[ExperimentSpec, dict[str, pd.Data
     info = pd.DataFrame(rows)
     meta = info.set_index("run")
     done = [j for j in jobs if states[j.job_id] == "done"]
-    ep = agg.combine_episodes(spec, [agg.label_episodes(stored[j.job_id].episodes(),
-                                                        j.job_id, meta.loc[j.job_id])
-                                     for j in done])
+    parts = {j.job_id: _read_run(stored[j.job_id]) for j in done}
+    ep = agg.combine_episodes(spec, [agg.label_episodes(parts[j.job_id][0], j.job_id,
+                                                        meta.loc[j.job_id]) for j in done])
     curves = [agg.label_curve(c, {"run": j.job_id, **meta.loc[j.job_id].to_dict()})
-              for j in done if (c := stored[j.job_id].curve()) is not None]
-    traces = [t for j in done if (t := stored[j.job_id].actuation()) is not None]
+              for j in done if (c := parts[j.job_id][1]) is not None]
+    traces = [t for j in done if (t := parts[j.job_id][2]) is not None]
     tables = agg.derive_tables(
         spec, info, ep, pd.concat(curves, ignore_index=True) if curves else agg.empty_curves(),
         pd.concat(traces, ignore_index=True) if traces
@@ -505,6 +548,27 @@ def load_results(results: Path | str) -> tuple[ExperimentSpec, dict[str, pd.Data
         _job_rows(jobs, stored, states))
     tables["sensitivity"] = _sensitivity(stored, done)
     return spec, tables
+
+
+def _read_run(run: StoredRun) -> tuple[pd.DataFrame, pd.DataFrame | None,
+                                       pd.DataFrame | None]:
+    """A stored run's episodes, curve and traces, checked against its recorded hashes.
+
+    Raises
+    ------
+    ResultsCorrupt
+        One line naming the run's folder, if a file differs from its hash or does not
+        parse (a folder exported before the hashes: its schema is the check).
+    """
+    import pyarrow as pa
+
+    run.check()
+    try:
+        return run.episodes(), run.curve(), run.actuation()
+    except (OSError, ValueError, pa.ArrowException, pd.errors.ParserError) as err:
+        raise ResultsCorrupt(f"{run.path} holds a file that does not read ({err}); run the "
+                             "study's `infantroll experiment run` command again to "
+                             f"re-export or retrain {run.run}, or delete that folder") from None
 
 
 def _job_rows(jobs: Sequence[Job], stored: Mapping[str, StoredRun],
@@ -597,6 +661,8 @@ def merge_results(a: Path | str, b: Path | str, out: Path | str) -> Path:
     if out not in (a, b) and out.exists() and any(out.iterdir()):
         raise ResultsMismatch(f"--out {out} is not empty; give a new folder (or A or B)")
     runs_a, runs_b = stored_runs(a), stored_runs(b)
+    for stored in [*runs_a.values(), *runs_b.values()]:
+        stored.check()  # a damaged copy is neither compared nor copied
     for run in sorted(set(runs_a) & set(runs_b)):
         if not runs_a[run].same_content(runs_b[run]):
             raise ResultsMismatch(f"cannot merge {a} and {b}: run {run} is in both with "

@@ -17,6 +17,7 @@ from collections import deque
 from collections.abc import Callable, Hashable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -54,7 +55,14 @@ from infantroll.experiments.results import (
 )
 from infantroll.experiments.spec import ExperimentSpec, read_spec_file, save_spec
 from infantroll.experiments.tables import aggregate
-from infantroll.runfolder import JOBS_DIR, RUNNER_LOCK_FILE, SPEC_FILE, STATUS_FILE, RunError
+from infantroll.runfolder import (
+    JOBS_DIR,
+    RUNNER_HOLDER_FILE,
+    RUNNER_LOCK_FILE,
+    SPEC_FILE,
+    STATUS_FILE,
+    RunError,
+)
 
 _POLL_S = 1.0
 
@@ -138,25 +146,46 @@ def _pid_alive(pid: int) -> bool:
     return True
 
 
+def _runner_holder(path: Path) -> str:
+    """``host H, pid P, since T`` of the runner that holds an experiment folder."""
+    try:
+        info = json.loads(path.read_text())
+        return f"pid {info['pid']} on {info['host']}, since {info['started']}"
+    except (OSError, ValueError, KeyError, TypeError):
+        return "holder unknown: it is still starting"
+
+
 @contextmanager
 def runner_lock(exp_dir: Path) -> Iterator[None]:
-    """Keep two runners out of one folder; a lock left by a killed runner is taken over."""
-    path = exp_dir / RUNNER_LOCK_FILE
-    host = socket.gethostname()
-    if path.is_file():
-        try:
-            other = json.loads(path.read_text())
-        except (OSError, json.JSONDecodeError):
-            other = {}
-        pid, other_host = int(other.get("pid", -1)), other.get("host")
-        if pid != os.getpid() and (other_host != host or _pid_alive(pid)):
-            raise RunError(f"another runner (pid {pid} on {other_host}) works on {exp_dir}; "
-                           f"wait for it, or delete {path} if it is no longer running")
-    atomic_write_text(path, json.dumps({"pid": os.getpid(), "host": host}))
+    """Keep two runners out of one experiment folder (creating it).
+
+    An OS lock (``flock``) on ``.runner.lock``: taken before the runner writes anything,
+    and dropped by the OS however its holder ends, so a runner killed with ``kill -9``
+    never blocks the next one. ``.runner.lock.json`` names the holder for the message.
+
+    Raises
+    ------
+    RunError
+        At once, without waiting, if another runner holds the folder (one line naming it).
+    """
+    from filelock import FileLock, Timeout
+
+    exp_dir.mkdir(parents=True, exist_ok=True)
+    holder = exp_dir / RUNNER_HOLDER_FILE
+    lock = FileLock(str(exp_dir / RUNNER_LOCK_FILE), timeout=0)
     try:
+        lock.acquire()
+    except Timeout:
+        raise RunError(f"another runner ({_runner_holder(holder)}) works on {exp_dir}; wait "
+                       "for it to finish, or stop it, then run the same command again") from None
+    try:
+        atomic_write_text(holder, json.dumps({
+            "pid": os.getpid(), "host": socket.gethostname(),
+            "started": datetime.now(UTC).isoformat(timespec="seconds")}))
         yield
     finally:
-        path.unlink(missing_ok=True)
+        holder.unlink(missing_ok=True)
+        lock.release()
 
 
 def _python_alive(pid: int) -> bool:
@@ -361,11 +390,12 @@ def run_experiment(spec: str | Path | ExperimentSpec, out: str | Path, *,
     spec = spec if isinstance(spec, ExperimentSpec) else load_spec(spec)
     exp_dir = Path(out).resolve()
     console = console or Console()
-    spec = claim_folder(exp_dir, spec)
-    results_dir = link_results(exp_dir, results)
-    claim_results(results_dir, spec)
-    jobs = expand_jobs(spec, exp_dir)
+    # The lock first: a second runner is refused before it writes anything.
     with runner_lock(exp_dir):
+        spec = claim_folder(exp_dir, spec)
+        results_dir = link_results(exp_dir, results)
+        claim_results(results_dir, spec)
+        jobs = expand_jobs(spec, exp_dir)
         # A job is done here, or in the results folder (from another machine or sitting).
         pending = [j for j in jobs if not is_done(j)]
         kept = {j.job_id for j in pending if in_results(j, results_dir)}
@@ -376,29 +406,8 @@ def run_experiment(spec: str | Path | ExperimentSpec, out: str | Path, *,
                       f"{len(todo)} to run ({backend} backend) -> {exp_dir}",
                       highlight=False, markup=False, soft_wrap=True)
         if todo:
-            plan = plan_resources(len(todo), workers)
-            if backend == "local":
-                console.print(f"local backend: {plan.describe()}", highlight=False,
-                              markup=False, soft_wrap=True)
-                workers = plan.workers
-            runner = make_backend(backend, address=address, workers=workers,
-                                  blas_threads=plan.blas_threads)
-            queue = list(todo)
-            if cohort:
-                from infantroll.experiments.cohorts import plan_cohorts
-
-                grouped = plan_cohorts(todo, cohort)
-                console.print(grouped.describe(), highlight=False, markup=False,
-                              soft_wrap=True)
-                queue = grouped.first  # members are queued when their leader ends
-            queue = training_first(queue)
-            try:
-                with ProgressView(len(jobs), len(jobs) - len(todo), console=console,
-                                  live=live) as view:
-                    hook = _results_hook(spec, results_dir, console)
-                    schedule(queue, runner, retries=spec.retries, view=view, on_done=hook)
-            finally:
-                runner.close()
+            _run_todo(spec, jobs, todo, results_dir, _Launch(backend, address, workers,
+                                                             cohort, live), console)
         aggregate(spec, exp_dir, jobs)
         sync_results(spec, jobs, results_dir, [j.job_id for j in jobs if is_done(j)])
         status = write_status(exp_dir, spec, jobs, results_dir, sorted(kept))
@@ -408,3 +417,42 @@ def run_experiment(spec: str | Path | ExperimentSpec, out: str | Path, *,
         if raise_on_failure:
             raise ExperimentFailed(exp_dir, failures)
     return exp_dir
+
+
+@dataclass(frozen=True)
+class _Launch:
+    """How :func:`run_experiment` was asked to run its jobs."""
+
+    backend: str
+    address: str | None
+    workers: int | None
+    cohort: int
+    live: bool | None
+
+
+def _run_todo(spec: ExperimentSpec, jobs: Sequence[Job], todo: Sequence[Job], results: Path,
+              launch: _Launch, console: Console) -> None:
+    """Run the jobs ``todo`` of ``jobs`` on a backend made for them, then close it."""
+    plan = plan_resources(len(todo), launch.workers)
+    workers = launch.workers
+    if launch.backend == "local":
+        console.print(f"local backend: {plan.describe()}", highlight=False, markup=False,
+                      soft_wrap=True)
+        workers = plan.workers
+    runner = make_backend(launch.backend, address=launch.address, workers=workers,
+                          blas_threads=plan.blas_threads)
+    queue = list(todo)
+    if launch.cohort:
+        from infantroll.experiments.cohorts import plan_cohorts
+
+        grouped = plan_cohorts(todo, launch.cohort)
+        console.print(grouped.describe(), highlight=False, markup=False, soft_wrap=True)
+        queue = grouped.first  # members are queued when their leader ends
+    queue = training_first(queue)
+    try:
+        with ProgressView(len(jobs), len(jobs) - len(todo), console=console,
+                          live=launch.live) as view:
+            hook = _results_hook(spec, results, console)
+            schedule(queue, runner, retries=spec.retries, view=view, on_done=hook)
+    finally:
+        runner.close()

@@ -50,6 +50,7 @@ from infantroll.train.provenance import (
     readable,
     record_hash,
     run_status,
+    sha256_file,
     write_meta,
 )
 
@@ -61,18 +62,61 @@ __all__ = ["prepare_run", "resume", "train"]
 
 
 def _load_latest(run_dir: Path, vec_env: Any, meta: dict[str, Any], config: TrainConfig, *,
-                 trust: bool) -> tuple[Any, Path] | None:
-    """The newest readable checkpoint, loaded onto ``vec_env`` (None: there is none)."""
+                 trust: bool) -> tuple[Any, Path, dict[str, Any] | None] | None:
+    """The newest intact checkpoint loaded onto ``vec_env``, with its resume state.
+
+    A damaged checkpoint (truncated zip, sha256 not the recorded one, resume state
+    truncated or altered) is skipped for the one before it, and noted in ``meta``'s
+    ``discarded_checkpoints``; it is never unpickled. None: the run has no checkpoint.
+
+    Raises
+    ------
+    RunError
+        If no checkpoint is intact (the newest one's fault is named), or if one has no
+        recorded hash and ``trust`` is off.
+    """
     found = checkpoints(run_dir)
+    faults: list[str] = []
     for _, path in reversed(found):
-        if readable(path):
-            if not trust:
-                check_trusted(run_dir, path, meta)
-            return agent_class(config).load(path, env=vec_env, device="cpu"), path
+        fault, state = _checkpoint_fault(run_dir, path, meta, trust=trust)
+        if fault is None:
+            _note_discarded(meta, faults)
+            return agent_class(config).load(path, env=vec_env, device="cpu"), path, state
+        faults.append(fault)
     if found:
-        raise RunError(f"every checkpoint in {run_dir / CHECKPOINT_DIR} is corrupt; "
-                       "delete them to restart the run from scratch")
+        raise RunError(f"every checkpoint in {run_dir / CHECKPOINT_DIR} is corrupt (newest: "
+                       f"{faults[0]}); delete them to restart the run from scratch")
     return None
+
+
+def _checkpoint_fault(run_dir: Path, path: Path, meta: dict[str, Any], *,
+                      trust: bool) -> tuple[str | None, dict[str, Any] | None]:
+    """(what is wrong with checkpoint ``path`` or None, its resume state or None)."""
+    from infantroll.train import state as exact
+
+    if not readable(path):
+        return f"{path.name} is not an intact archive", None
+    if not trust:
+        recorded = meta.get("sha256", {}).get(path.relative_to(run_dir).as_posix())
+        if recorded is None:
+            check_trusted(run_dir, path, meta)  # raises: no hash is a trust question
+        if recorded != sha256_file(path):
+            return (f"{path.name} differs from the sha256 recorded in meta.json when it was "
+                    "saved; pass --trust only if you trust where this folder came from"), None
+    stem = path.with_suffix("")
+    if not exact.has_state(stem):
+        return None, None  # a checkpoint from before exact resume: continued approximately
+    try:
+        return None, exact.load_state(stem)
+    except exact.StateError as err:
+        return str(err), None
+
+
+def _note_discarded(meta: dict[str, Any], faults: list[str]) -> None:
+    """Record in ``meta`` the checkpoints skipped for an older one (kept for inspection)."""
+    if faults:
+        meta.setdefault("discarded_checkpoints", []).extend(
+            {"time": now(), "why": why} for why in faults)
 
 
 def _clear_run_folder(out: Path) -> None:
@@ -188,12 +232,12 @@ def _session(run_dir: Path, config: TrainConfig, vec_env: Any, *, progress: bool
     from infantroll.train.progress import TrainingProgressBar
 
     meta = read_meta(run_dir)
-    model, checkpoint, start = _start_model(run_dir, config, vec_env, meta, trust=trust)
+    model, checkpoint, start, state = _start_model(run_dir, config, vec_env, meta, trust=trust)
     log, episode_log = _progress_logs(run_dir, config, start)
     bar = TrainingProgressBar(config.total_timesteps, start, enabled=progress)
     metrics = EpisodeMetricsCallback(log, bar, n_envs=config.ppo.n_envs,
                                      episode_log=episode_log)
-    exact_resume = _restore_counters(model, vec_env, metrics, checkpoint, log)
+    exact_resume = _restore_counters(model, vec_env, metrics, state, log)
     callbacks = _growth_callbacks(config, vec_env, start)
     _mark_running(run_dir, meta, start, checkpoint, exact_resume)
     on_checkpoint = _checkpoint_writer(run_dir, meta, vec_env, metrics, (log, episode_log))
@@ -205,20 +249,21 @@ def _session(run_dir: Path, config: TrainConfig, vec_env: Any, *, progress: bool
 
 
 def _start_model(run_dir: Path, config: TrainConfig, vec_env: Any, meta: dict[str, Any], *,
-                 trust: bool) -> tuple[Any, Path | None, int]:
-    """(agent, checkpoint it was loaded from or None, its timesteps) to train on."""
+                 trust: bool) -> tuple[Any, Path | None, int, dict[str, Any] | None]:
+    """(agent, checkpoint it was loaded from or None, its timesteps, its resume state)."""
     from infantroll.train import lean
 
     loaded = _load_latest(run_dir, vec_env, meta, config, trust=trust)
+    state = None
     if loaded:
-        model, checkpoint = loaded
+        model, checkpoint, state = loaded
         model.tensorboard_log = str(run_dir / TB_DIR)
         start = int(model.num_timesteps)
     else:
         model, checkpoint, start = make_agent(config, vec_env, run_dir / TB_DIR), None, 0
     if config.ppo.lean_passes:  # SB3's numbers with less Python per call (see lean.py)
         lean.install(model.policy)
-    return model, checkpoint, start
+    return model, checkpoint, start, state
 
 
 def _progress_logs(run_dir: Path, config: TrainConfig,
@@ -233,13 +278,13 @@ def _progress_logs(run_dir: Path, config: TrainConfig,
 
 
 def _restore_counters(model: Any, vec_env: Any, metrics: EpisodeMetricsCallback,
-                      checkpoint: Path | None, log: ProgressLog) -> bool:
-    """Restore envs, RNGs and counters from ``checkpoint``'s state files; True if exact."""
+                      state: dict[str, Any] | None, log: ProgressLog) -> bool:
+    """Restore envs, RNGs and counters from a checkpoint's resume ``state``; True if exact."""
     from infantroll.train import state as exact
 
-    if checkpoint is not None and exact.has_state(checkpoint.with_suffix("")):
+    if state is not None:
         # Each env's saved state carries its ages, so it is rebuilt at the age it had.
-        exact.restore(model, vec_env, metrics, exact.load_state(checkpoint.with_suffix("")))
+        exact.restore(model, vec_env, metrics, state)
         return True
     if log.rows:
         metrics.continue_count(int(log.rows[-1].get("episodes", 0)))

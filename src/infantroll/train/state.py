@@ -6,14 +6,19 @@ step counters, Monitor episode sums), the global torch / numpy / Python RNG stat
 the training log's episode counters. :func:`capture` collects them into a nested dict of
 numpy arrays, numbers, strings, lists and dicts; :func:`save_state` writes that as an
 ``.npz`` of arrays (read back with ``allow_pickle=False``) plus a ``.json`` of the rest,
-so loading a checkpoint's state never unpickles anything.
+so loading a checkpoint's state never unpickles anything. The ``.json`` records the
+sha256 of the ``.npz`` and of its own state tree, so a truncated or altered state file
+is refused (:class:`StateError`), never read as a good one; state files written before
+these hashes load unchecked.
 """
 
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 import random
+import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -62,6 +67,11 @@ def state_paths(stem: Path) -> tuple[Path, Path]:
     return stem.with_name(stem.name + arrays), stem.with_name(stem.name + rest)
 
 
+def _tree_digest(tree: Any) -> str:
+    """sha256 of the state tree in a canonical JSON form (key order does not count)."""
+    return hashlib.sha256(json.dumps(tree, sort_keys=True).encode()).hexdigest()
+
+
 def save_state(stem: Path, state: dict[str, Any]) -> None:
     """Write ``state`` as ``<stem>.state.npz`` (arrays) and ``<stem>.state.json`` (the rest)."""
     arrays: dict[str, np.ndarray] = {}
@@ -70,9 +80,13 @@ def save_state(stem: Path, state: dict[str, Any]) -> None:
     buffer = io.BytesIO()
     # numpy's stub types **kwds as if a key could be its own allow_pickle flag
     np.savez(buffer, **arrays)  # type: ignore[arg-type]
-    atomic_write_bytes(npz, buffer.getvalue())
-    # The JSON goes last: its presence says the arrays are complete.
-    atomic_write_text(js, json.dumps({"format": STATE_FORMAT, "state": tree}))
+    payload = buffer.getvalue()
+    atomic_write_bytes(npz, payload)
+    # The JSON goes last: its presence says the arrays are complete, and its hashes let
+    # a load tell a damaged file from a good one.
+    atomic_write_text(js, json.dumps({"format": STATE_FORMAT, "state": tree,
+                                      "npz_sha256": hashlib.sha256(payload).hexdigest(),
+                                      "state_sha256": _tree_digest(tree)}))
 
 
 def has_state(stem: Path) -> bool:
@@ -86,16 +100,29 @@ def load_state(stem: Path) -> dict[str, Any]:
     Raises
     ------
     StateError
-        If a file is missing or unreadable.
+        If a file is missing, unreadable, or differs from the hash recorded for it.
     """
     npz, js = state_paths(stem)
     try:
         doc = json.loads(js.read_text())
-        with np.load(npz, allow_pickle=False) as archive:
+        payload = npz.read_bytes()
+        _check_digests(doc, payload, npz, js)
+        with np.load(io.BytesIO(payload), allow_pickle=False) as archive:
             arrays = {k: archive[k] for k in archive.files}
         return _join(doc["state"], arrays)
-    except (OSError, ValueError, KeyError) as err:
+    except (OSError, ValueError, KeyError, TypeError, EOFError, zipfile.BadZipFile) as err:
+        if isinstance(err, StateError):
+            raise
         raise StateError(f"the resume state of {stem} is unreadable: {err}") from None
+
+
+def _check_digests(doc: dict[str, Any], payload: bytes, npz: Path, js: Path) -> None:
+    """Refuse state files whose content is not what :func:`save_state` recorded."""
+    if "npz_sha256" in doc and hashlib.sha256(payload).hexdigest() != doc["npz_sha256"]:
+        raise StateError(f"{npz} differs from the sha256 recorded in {js.name} (truncated "
+                         "or altered)")
+    if "state_sha256" in doc and _tree_digest(doc["state"]) != doc["state_sha256"]:
+        raise StateError(f"{js} differs from the sha256 it records (altered)")
 
 
 # -- global RNGs -----------------------------------------------------------------------

@@ -1,0 +1,48 @@
+"""The study every chaos test faults: two runs of a few seconds each, and its baseline."""
+
+import os
+import shutil
+from pathlib import Path
+
+import pytest
+from rich.console import Console
+
+from infantroll.experiments import run_experiment
+from infantroll.experiments.spec import spec_from_dict
+
+#: Two runs (ages 3 and 9), four checkpoints each (128 .. 512), one evaluation episode.
+VALUES = {
+    "name": "chaos", "seeds": [0], "timesteps": 640, "checkpoint_every": 128,
+    "preset": "fast", "conditions": [{"body_age": 3}, {"body_age": 9}],
+    "env": {"max_steps": 30},
+    "ppo": {"n_envs": 2, "n_steps": 64, "batch_size": 64, "n_epochs": 1},
+    "evaluation": {"episodes": 1},
+}
+RUNS = ("age3_seed0", "age9_seed0")
+
+
+def quiet() -> Console:
+    return Console(file=open(os.devnull, "w"), force_terminal=False)
+
+
+def result_files(results: Path) -> dict[str, bytes]:
+    """Every compact file of every run but run.json (costs, host, times), by path."""
+    return {p.relative_to(results).as_posix(): p.read_bytes()
+            for p in sorted((results / "runs").rglob("*"))
+            if p.is_file() and p.name != "run.json"}
+
+
+@pytest.fixture(scope="session")
+def baseline(tmp_path_factory) -> Path:
+    """The study run once, uninterrupted (inline backend): its experiment folder."""
+    folder = tmp_path_factory.mktemp("baseline")
+    return run_experiment(spec_from_dict(VALUES), folder / "exp", backend="inline",
+                          console=quiet())
+
+
+@pytest.fixture()
+def finished_copy(baseline, tmp_path) -> Path:
+    """A copy of the finished baseline study, to damage."""
+    exp = tmp_path / "exp"
+    shutil.copytree(baseline, exp)
+    return exp
