@@ -26,10 +26,14 @@ def quiet() -> Console:
 
 
 def result_files(results: Path) -> dict[str, bytes]:
-    """Every compact file of every run but run.json (costs, host, times), by path."""
+    """Every compact file of every run but run.json (costs, host, times), by path.
+
+    A temporary file a kill left half-written (``.NAME.XXXX.tmp``) is no file of the run:
+    nothing reads it.
+    """
     return {p.relative_to(results).as_posix(): p.read_bytes()
             for p in sorted((results / "runs").rglob("*"))
-            if p.is_file() and p.name != "run.json"}
+            if p.is_file() and p.name != "run.json" and not p.name.startswith(".")}
 
 
 @pytest.fixture(scope="session")

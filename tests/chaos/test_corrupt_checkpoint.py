@@ -12,6 +12,8 @@ import torch
 from infantroll.train import make_config, resume, train
 from infantroll.train.provenance import checkpoints
 
+pytestmark = pytest.mark.slow  # trains a run of 768 steps first
+
 CONFIG = make_config(9, steps=768, checkpoint_every=256, seed=3).with_overrides(
     {"ppo.n_steps": 128, "ppo.batch_size": 64, "ppo.n_epochs": 1, "env.max_steps": 30})
 

@@ -423,9 +423,13 @@ class StoredRun:
     def fault(self) -> str | None:
         """What is wrong with its files (missing, or not the sha256 ``run.json`` records).
 
-        None if nothing is, or if ``run.json`` records no hashes (exported before them).
+        None if nothing is. A run exported before the hashes is checked by reading its
+        tables instead (a truncated parquet does not parse).
         """
-        for name, digest in sorted(dict(self.meta.get("sha256") or {}).items()):
+        hashes = dict(self.meta.get("sha256") or {})
+        if not hashes:
+            return self._unreadable()
+        for name, digest in sorted(hashes.items()):
             path = self.path / name
             try:
                 actual = hashlib.sha256(path.read_bytes()).hexdigest()
@@ -434,6 +438,15 @@ class StoredRun:
             if actual != digest:
                 return (f"{path} differs from the sha256 recorded in {RUN_FILE} "
                         "(truncated or altered)")
+        return None
+
+    def _unreadable(self) -> str | None:
+        import pyarrow as pa
+
+        try:
+            self.episodes(), self.curve(), self.actuation()
+        except (OSError, ValueError, pa.ArrowException, pd.errors.ParserError) as err:
+            return f"{self.path} holds a file that does not read ({err})"
         return None
 
     def check(self) -> None:
@@ -552,23 +565,16 @@ def load_results(results: Path | str) -> tuple[ExperimentSpec, dict[str, pd.Data
 
 def _read_run(run: StoredRun) -> tuple[pd.DataFrame, pd.DataFrame | None,
                                        pd.DataFrame | None]:
-    """A stored run's episodes, curve and traces, checked against its recorded hashes.
+    """A stored run's episodes, curve and traces, checked (:meth:`StoredRun.check`).
 
     Raises
     ------
     ResultsCorrupt
-        One line naming the run's folder, if a file differs from its hash or does not
-        parse (a folder exported before the hashes: its schema is the check).
+        One line naming the file or the run's folder, if a file differs from its hash or
+        does not parse.
     """
-    import pyarrow as pa
-
     run.check()
-    try:
-        return run.episodes(), run.curve(), run.actuation()
-    except (OSError, ValueError, pa.ArrowException, pd.errors.ParserError) as err:
-        raise ResultsCorrupt(f"{run.path} holds a file that does not read ({err}); run the "
-                             "study's `infantroll experiment run` command again to "
-                             f"re-export or retrain {run.run}, or delete that folder") from None
+    return run.episodes(), run.curve(), run.actuation()
 
 
 def _job_rows(jobs: Sequence[Job], stored: Mapping[str, StoredRun],
