@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 import threading
 import time
 from collections import deque
@@ -18,10 +19,10 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor
 from concurrent.futures import wait as wait_futures
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Protocol
 
-from infantroll.experiments.jobs import Job, JobResult, run_job
+from infantroll.experiments.jobs import Job, JobResult, read_state, run_job
 from infantroll.machine import usable_cores
 
 BACKENDS: tuple[str, ...] = ("local", "ray", "inline")
@@ -138,19 +139,38 @@ class LocalBackend:
         done, _ = wait_futures(list(self._futures), timeout=timeout,
                                return_when=FIRST_COMPLETED)
         out: list[tuple[Hashable, JobResult]] = []
-        broken = False
+        lost: list[tuple[Future[JobResult], Job, int, BaseException]] = []
         for future in done:
             job, attempt = self._futures.pop(future)
             try:
                 out.append((future, future.result()))
             except BrokenProcessPool as err:
-                broken = True
-                out.append((future, _crashed(job, attempt, err)))
+                lost.append((future, job, attempt, err))
             except Exception as err:  # e.g. a job description that cannot be pickled
                 out.append((future, _crashed(job, attempt, err)))
-        if broken and self._pool is not None:
-            self._pool.shutdown(wait=False, cancel_futures=True)
-            self._pool = None
+        if lost and self._pool is not None:
+            out += self._lost_with_pool(lost)
+        return out
+
+    def _lost_with_pool(self, lost: list[tuple[Future[JobResult], Job, int, BaseException]]
+                        ) -> list[tuple[Hashable, JobResult]]:
+        """Results of the jobs a broken pool failed; the ones it only took down are marked.
+
+        When one worker dies the pool terminates (SIGTERM) every other worker and fails
+        their jobs too. Those jobs did nothing wrong: they are ``collateral`` and the
+        runner retries them without spending one of their retries.
+        """
+        assert self._pool is not None
+        processes = dict(getattr(self._pool, "_processes", None) or {})
+        self._pool.shutdown(wait=True, cancel_futures=True)  # joins them: exit codes known
+        self._pool = None
+        out: list[tuple[Hashable, JobResult]] = []
+        for future, job, attempt, err in lost:
+            state = read_state(job)
+            proc = processes.get(state.get("pid")) if state.get("attempt") == attempt else None
+            taken_down = proc is None or proc.exitcode == -signal.SIGTERM
+            result = _crashed(job, attempt, err)
+            out.append((future, replace(result, collateral=True) if taken_down else result))
         return out
 
     def running(self) -> int:

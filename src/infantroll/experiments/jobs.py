@@ -112,7 +112,9 @@ class JobResult:
     """What :func:`run_job` returns (also written to the job's state file).
 
     ``ok`` False means the job raised; ``error`` is the one-line message and
-    ``traceback`` the full one. Timings are wall seconds of this attempt.
+    ``traceback`` the full one. Timings are wall seconds of this attempt. ``collateral``:
+    the job's worker was stopped because another one died (a broken process pool), so
+    the attempt does not count against its retries.
     """
 
     job_id: str
@@ -130,6 +132,7 @@ class JobResult:
     analysis_s: float = 0.0
     total_s: float = 0.0
     stages: tuple[str, ...] = field(default_factory=tuple)
+    collateral: bool = False
 
 
 def job_id(condition: str, seed: int) -> str:

@@ -250,7 +250,9 @@ def schedule(jobs: Sequence[Job], backend: Backend, *, retries: int,
                 view.finished(job, result)
                 if on_done is not None:
                     on_done(job)
-            elif n <= retries:
+            elif n <= retries or result.collateral:
+                if result.collateral:
+                    attempts[job.job_id] = n - 1  # taken down with another worker
                 view.retrying(job, result, n)
                 queue.append(job)
                 continue
