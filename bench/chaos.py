@@ -12,7 +12,7 @@ whether the finished results equal the baseline's bit for bit (every compact fil
 
     PYTHONPATH=src python bench/chaos.py [--out DIR] [--only NAME ...] [--no-ray]
 
-About 10 minutes on 2 cores (the Ray case alone about 2). Exit status 1 if a fault was
+About 10 to 20 minutes on 2 cores (the Ray case alone about 1). Exit status 1 if a fault was
 not survived.
 """
 
@@ -247,7 +247,8 @@ def corrupt_checkpoint(name: str, how: str) -> Callable[[Path, Path], Row]:
         fell_back = "step_000000256.zip" in meta and "discarded_checkpoints" in meta
         outcome = (f"interrupted ({first.say()}); same command: {again.say()}, "
                    f"{'resumed from 256' if fell_back else 'DID NOT fall back'}")
-        return row(f"{how}d checkpoint{name}", "between sittings", outcome, study, baseline)
+        said = {"truncate": "truncated", "flip": "altered (1 byte)"}[how]
+        return row(f"{said} checkpoint{name}", "between sittings", outcome, study, baseline)
     return scenario
 
 
