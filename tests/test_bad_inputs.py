@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from infantroll.experiments.presets import PRESETS, preset
-from infantroll.experiments.results import CONSTRAINTS_FILE, install_hint
+from infantroll.experiments.results import CONSTRAINTS_FILE, current_versions, install_hint
 from infantroll.experiments.spec import MAX_RUNS, spec_from_dict
 
 _TOOL = Path(__file__).resolve().parents[1] / "tools" / "bad_inputs.py"
@@ -59,11 +59,23 @@ def test_max_runs_lets_a_large_study_through_and_is_saved_only_when_set():
 def test_the_version_refusal_names_the_constraints_file_only_for_its_versions():
     root = Path(__file__).resolve().parents[1]
     held = json.loads((root / "results" / "reproduction" / "versions.json").read_text())
-    hint = install_hint(held["versions"])
+    ours = current_versions()["infantroll"]
+    hint = install_hint({**held["versions"], "infantroll": ours}, "c059d179cc05")
     assert hint.endswith(f"pip install torch==2.13.0 && pip install -c {CONSTRAINTS_FILE} "
                          "-e .")
-    other = {**held["versions"], "mujoco": "4.2.0", "torch": "2.14.0+cpu"}
+    assert "worktree" not in hint  # the same infantroll: this checkout's code will do
+    other = {**held["versions"], "infantroll": ours, "mujoco": "4.2.0", "torch": "2.14.0+cpu"}
     hint = install_hint(other)
     assert CONSTRAINTS_FILE not in hint
     assert "(Python 3.11): pip install mujoco==4.2.0 gymnasium==1.4.0" in hint
     assert "torch==2.14.0 numpy==2.4.6" in hint
+
+
+def test_the_version_refusal_names_the_code_of_an_older_infantroll():
+    root = Path(__file__).resolve().parents[1]
+    held = {**json.loads((root / "results" / "reproduction" / "versions.json").read_text())[
+        "versions"], "infantroll": "0.0.9"}
+    hint = install_hint(held, "c059d179cc058c591ba67f50e1e00dd70c94e20d")
+    assert "git worktree add ../infantroll-0.0.9 c059d179cc05 && pip install torch==2.13.0" \
+        in hint
+    assert hint.endswith(f"{root / CONSTRAINTS_FILE} -e ../infantroll-0.0.9")

@@ -18,9 +18,14 @@ if not _os.environ.get("DISPLAY") and "MUJOCO_GL" not in _os.environ:
     else:
         _os.environ["MUJOCO_GL"] = "disable"
 
+from importlib import metadata as _metadata  # noqa: E402
+
 import gymnasium as _gym  # noqa: E402
 
-__version__ = "0.1.0"
+try:  # pyproject.toml holds the version; an installed package's metadata carries it
+    __version__ = _metadata.version("infantroll")
+except _metadata.PackageNotFoundError:  # run from a source tree without installing
+    __version__ = "unknown"
 
 if "infantroll/Roll-v0" not in _gym.registry:
     _gym.register(id="infantroll/Roll-v0", entry_point="infantroll.env.roll:RollEnv")

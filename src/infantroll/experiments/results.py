@@ -208,25 +208,47 @@ def _pins(path: Path) -> dict[str, str]:
     return {name.strip().lower(): version.strip() for name, sep, version in pins if sep}
 
 
-def install_hint(held: Mapping[str, str]) -> str:
+def study_commit(results: Path | str) -> str | None:
+    """The git commit of the code that made a results folder's newest run, if recorded."""
+    newest: tuple[str, str] | None = None
+    for path in sorted((Path(results) / RUNS_DIR).glob(f"*/{RUN_FILE}")):
+        meta = _read_json(path)
+        commit, finished = meta.get("git_commit"), str(meta.get("finished", ""))
+        if commit and (newest is None or finished > newest[0]):
+            newest = (finished, str(commit))
+    return newest[1] if newest else None
+
+
+def install_hint(held: Mapping[str, str], commit: str | None = None) -> str:
     """How to install the versions ``held`` (a results folder's), as one clause.
 
     Names :data:`CONSTRAINTS_FILE` when it pins exactly these versions (the committed
     study's), else lists them. Local version labels (``+cpu``) are not pip's to pin.
+    Where infantroll's own version differs from this one, its code is part of the
+    install: a worktree at ``commit`` (the study's, :func:`study_commit`), installed with
+    this checkout's constraints file.
     """
     def plain(version: str) -> str:
         return version.split("+")[0]
 
+    target, code = ".", ""
+    ours = current_versions()["infantroll"]
+    if commit and held.get("infantroll") not in (None, "unknown", ours):
+        target = f"../infantroll-{held['infantroll']}"
+        code = f"git worktree add {target} {commit[:12]} && "
     pins = _pins(Path(__file__).resolve().parents[3] / CONSTRAINTS_FILE)
     pinned = [k for k in VERSIONED if k in pins]
     if pinned and all(plain(held.get(k, "")) == pins[k] for k in pinned):
         torch = f"pip install torch=={pins['torch']} && " if "torch" in pins else ""
-        return (f"to continue it, install the versions it was made with: {torch}pip install "
-                f"-c {CONSTRAINTS_FILE} -e .")
+        constraints = CONSTRAINTS_FILE if target == "." else Path(
+            __file__).resolve().parents[3] / CONSTRAINTS_FILE
+        return (f"to continue it, install the code and versions it was made with: {code}"
+                f"{torch}pip install -c {constraints} -e {target}")
     packages = " ".join(f"{k}=={plain(held[k])}" for k in VERSIONED[2:]
                         if held.get(k) not in (None, "unknown", "not installed"))
-    return (f"to continue it, install the versions it was made with (Python "
-            f"{held.get('python', 'unknown')}): pip install {packages}")
+    return (f"to continue it, install the code and versions it was made with (Python "
+            f"{held.get('python', 'unknown')}): {code}pip install {packages}"
+            + (f" && pip install --no-deps -e {target}" if code else ""))
 
 
 def normalise_versions(versions: Mapping[str, str]) -> dict[str, str]:
@@ -353,7 +375,8 @@ def check_results(results: Path | str, spec: ExperimentSpec,
     if held and held != versions:
         raise ResultsMismatch(f"{results} holds results made with other versions "
                               f"({_version_difference(held, versions)}); "
-                              f"{install_hint(held)}, or use another results folder")
+                              f"{install_hint(held, study_commit(results))}, or use another "
+                              "results folder")
     return saved
 
 
