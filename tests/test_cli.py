@@ -81,10 +81,10 @@ def test_analyze_without_evaluations_is_one_line(tmp_path):
     (["--seed", "-1"], "error: seed=-1 is not allowed; expected an integer >= 0"),
     (["--preset", "turbo"], "error: preset='turbo' is not allowed; expected one of "
                             "['paper', 'fast']"),
-    (["--body-age", "30"], "error: env.body_age=30.0 months is outside the supported range "
-                           "[0.5, 24.0] months of the growth data"),
-    (["--actuation-age", "0.1"], "error: env.actuation_age=0.1 months is outside the "
-                                 "supported range [0.5, 24.0] months of the growth data"),
+    (["--body-age", "30"], "error: env.body_age=30.0 is not allowed; expected a number in "
+                           "[0.5, 24]"),
+    (["--actuation-age", "0.1"], "error: env.actuation_age=0.1 is not allowed; expected a "
+                                 "number in [0.5, 24]"),
     (["--checkpoint-every", "0"], "error: checkpoint_every=0 is not allowed; expected an "
                                   "integer > 0"),
 ])

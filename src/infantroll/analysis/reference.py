@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import tomllib
 from collections.abc import Mapping
+from dataclasses import dataclass
 from functools import cache
 from importlib.resources import files
 from types import MappingProxyType
@@ -180,3 +181,53 @@ def age_group(months: float) -> str | None:
         if lo <= months <= hi:
             return name
     return None
+
+
+# -- the paper's own numbers ------------------------------------------------------------
+@dataclass(frozen=True)
+class PaperNumbers:
+    """The paper's numbers infantroll compares itself with (``data/paper/paper.toml``)."""
+
+    nine_month_share: float
+    nine_month_models: int
+    selected_alpha: float
+    alpha_rule_share: float
+    selected_lr: float
+    min_duration_ms: Mapping[float, float]
+    median_6mo_ms: float
+    faster_than_infants: float
+    velocity: Mapping[float, Mapping[str, tuple[float, float]]]
+    jsd_limit_nats: float
+    pooled_jsd_nats: Mapping[tuple[float, str, str], float]
+    one_pattern_below: float
+
+
+def _by_age(table: Mapping[str, Any]) -> dict[float, Any]:
+    return {float(age): value for age, value in table.items()}
+
+
+@cache
+def paper_numbers() -> PaperNumbers:
+    """The paper's numbers, read once from the package data."""
+    raw = tomllib.loads((files(_PACKAGE) / "data" / "paper" / "paper.toml")
+                        .read_text(encoding="utf-8"))
+    s, d, v, j = raw["success"], raw["durations"], raw["velocities"], raw["jsd"]
+    means, sds = _by_age(v["mean"]), _by_age(v["sd"])
+    velocity = {age: MappingProxyType({limb: (float(m), float(sds[age][limb]))
+                                       for limb, m in limbs.items()})
+                for age, limbs in means.items()}
+    return PaperNumbers(
+        nine_month_share=float(s["nine_month_share"]),
+        nine_month_models=int(s["nine_month_models"]),
+        selected_alpha=float(s["selected_alpha"]),
+        alpha_rule_share=float(s["alpha_rule_share"]),
+        selected_lr=float(s["selected_lr"]),
+        min_duration_ms=MappingProxyType({a: float(ms) for a, ms in _by_age(d["min_ms"]).items()}),
+        median_6mo_ms=float(d["median_6mo_ms"]),
+        faster_than_infants=float(d["faster_than_infants"]),
+        velocity=MappingProxyType(velocity),
+        jsd_limit_nats=float(j["limit_nats"]),
+        pooled_jsd_nats=MappingProxyType({(float(r["age"]), r["kind"], r["study"]):
+                                          float(r["nats"]) for r in j["pooled_nats"]}),
+        one_pattern_below=float(raw["patterns"]["one_pattern_below"]),
+    )

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from infantroll.analysis.reference import paper_numbers
 from infantroll.experiments import tables as agg
 from infantroll.experiments.jobs import expand_jobs
 from infantroll.experiments.spec import ExperimentSpec, spec_from_dict
@@ -35,9 +36,9 @@ _TIMINGS = {"A": ("stationary", "stationary", "synchronous", "synchronous"),
             "F": ("synchronous", "synchronous", "synchronous", "synchronous"),
             "other": ("synchronous", "stationary", "synchronous", "leading")}
 _OFFSET_S = {"stationary": np.nan, "synchronous": 0.0, "leading": -0.15, "following": 0.15}
-#: Normalised velocities (1/s) of TR, CA, CL per age (docs/reference.md#authors-figure-data).
-_VELOCITY = {1.0: (2.46, 2.25, 2.34), 3.0: (3.54, 3.36, 4.24), 6.0: (5.76, 5.99, 4.67),
-             9.0: (5.67, 6.00, 6.30)}
+#: Normalised velocities (1/s) of TR, CA, CL per age: the paper's (data/paper/paper.toml).
+_VELOCITY = {age: tuple(limbs[limb][0] for limb in ("TR", "CA", "CL"))
+             for age, limbs in paper_numbers().velocity.items()}
 
 
 def synthetic_spec(seeds: int = 3, ages: Sequence[float] = (1, 3, 6, 9)) -> ExperimentSpec:

@@ -24,6 +24,7 @@ import numpy as np
 import pandas as pd
 
 from infantroll.analysis.conditions import grid_shares, infant_groups, main_conditions
+from infantroll.analysis.reference import paper_numbers
 from infantroll.report import measures
 from infantroll.report.intervals import N_RESAMPLES, pooled_interval, wilson
 from infantroll.report.measures import PAPER_ONE_PATTERN
@@ -39,8 +40,10 @@ Tables = Mapping[str, pd.DataFrame]
 NO_DATA = "no data"
 NOT_TESTED = "not tested in this grid"
 NO_CONTRAST = "no contrast"
+#: The paper's numbers (``data/paper/paper.toml``, the one place they are written).
+PAPER = paper_numbers()
 #: Normalised torso velocity (1/s) per age, authors' data (docs/reference.md#authors-figure-data).
-PAPER_TR_VELOCITY = {1.0: 2.46, 3.0: 3.54, 6.0: 5.76, 9.0: 5.67}
+PAPER_TR_VELOCITY = {age: limbs["TR"][0] for age, limbs in PAPER.velocity.items()}
 #: Fig. 3's "little impact" of body size: a mean range over body ages of at most this
 #: share of models (a threshold of ours; the paper gives none), among the training
 #: conditions with at least ``SUCCEEDING`` successful models at actuation 6 or 9 months.
@@ -53,7 +56,10 @@ SUCCEEDING_THRESHOLDS = (0.25, 0.5, 0.75)
 LOW_SUCCESS = 0.25
 LOW_SUCCESS_THRESHOLDS = (0.15, 0.2, 0.25, 0.3, 0.35)
 #: The paper's "> 90 %" of successful 9-month models at alpha 0.02.
-PAPER_ALPHA_SHARE = 0.9
+PAPER_ALPHA_SHARE = PAPER.alpha_rule_share
+#: The paper's share of successful 9-month models, and its selected alpha with it.
+_NINE = f"{100 * PAPER.nine_month_share:.0f} %"
+_SELECTED = f"{PAPER.selected_alpha:g} ({_NINE})"
 
 
 @dataclass(frozen=True)
@@ -134,12 +140,12 @@ def selected_alpha_success(tables: Tables) -> Finding:
         runs = measures.main_runs(tables)
         nine = runs[(runs["train_body_age"] == 9.0) & np.isclose(runs["alpha"], 0.02)]
         if nine.empty:
-            return Finding("2a/7", claim, "94 %", "n/a", _absent(tables["conditions"]))
+            return Finding("2a/7", claim, _NINE, "n/a", _absent(tables["conditions"]))
         counts = (int(nine["successful_model"].fillna(False).astype(bool).sum()), len(nine))
         source = "main 9-month models; the sweep has no alpha 0.02 models yet"
     k, n = counts
     low, high = wilson(k, n)
-    return Finding("2a/7", claim, "94 % (> 90 %)",
+    return Finding("2a/7", claim, f"{_NINE} (> {100 * PAPER_ALPHA_SHARE:.0f} %)",
                    f"{pct(k / n)} ({k}/{n}; 95 % {pct(low)}-{pct(high)}; {source})",
                    verdict_from_interval(low, high, above=PAPER_ALPHA_SHARE))
 
@@ -148,7 +154,9 @@ def faster_with_age(tables: Tables) -> Finding:
     """Fig. 2b: older bodies roll faster (trend of per-model median time to side-lying)."""
     t = measures.duration_trend(tables)
     claim = "Older bodies roll faster (median time to side-lying)"
-    paper = "minimum durations 680/550/490/460 ms at 1/3/6/9 mo (authors' code)"
+    ages = sorted(PAPER.min_duration_ms)
+    paper = (f"minimum durations {'/'.join(f'{PAPER.min_duration_ms[a]:.0f}' for a in ages)} "
+             f"ms at {'/'.join(f'{a:g}' for a in ages)} mo (authors' code)")
     if t.trend is None:
         return Finding("2b", claim, paper, "n/a", NO_DATA)
     return Finding("2b", claim, paper, measures.describe_trend(t, "s", "{:.3f} s")
@@ -164,7 +172,8 @@ def faster_than_infants(tables: Tables) -> Finding:
     ref = tables["reference_durations"]
     infant_s = float(ref["mean_s"].iloc[0]) if not ref.empty else 3.6
     claim = "MIMo is much faster than real infants (S24: 3.6 ± 2.8 s)"
-    paper = "6-mo median ≈ 500 ms, roughly 6× faster"
+    paper = (f"6-mo median ≈ {PAPER.median_6mo_ms:.0f} ms, roughly "
+             f"{PAPER.faster_than_infants:g}× faster")
     runs = measures.main_runs(tables)
     models = list(runs.loc[runs["train_body_age"] == 6.0, "run"])
     if not models and not (main_conditions(tables["conditions"])["train_body_age"]
@@ -471,16 +480,16 @@ def alpha_choice(tables: Tables) -> Finding:
     rows = _sweep_rows(tables, "alpha")
     claim = "alpha = 0.02 is the highest value with > 90 % successful models"
     if rows["value"].nunique() < 2:
-        return Finding("7a", claim, "0.02 (94 %)", "n/a", NO_DATA)
+        return Finding("7a", claim, _SELECTED, "n/a", NO_DATA)
     listing = _sweep_listing(rows)
     if not np.isclose(rows["value"], 0.02).any():
-        return Finding("7a", claim, "0.02 (94 %)", listing, NOT_TESTED)
+        return Finding("7a", claim, _SELECTED, listing, NOT_TESTED)
     if _flat(rows["share_successful_models"]):
-        return Finding("7a", claim, "0.02 (94 %)", listing, NO_CONTRAST)
+        return Finding("7a", claim, _SELECTED, listing, NO_CONTRAST)
     ok = rows[rows["share_successful_models"] > 0.9]
     best = ok["value"].max() if not ok.empty else math.nan
     verdict = "consistent" if best == 0.02 else "not reproduced"
-    return Finding("7a", claim, "0.02 (94 %)", f"{listing}; highest > 90 %: "
+    return Finding("7a", claim, _SELECTED, f"{listing}; highest > 90 %: "
                    f"{'none' if pd.isna(best) else f'{best:g}'}", verdict)
 
 

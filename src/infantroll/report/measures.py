@@ -21,6 +21,7 @@ import pandas as pd
 
 from infantroll.analysis.conditions import infant_groups, paper_task
 from infantroll.analysis.patterns import MOVEMENT_PATTERNS
+from infantroll.analysis.reference import paper_numbers
 from infantroll.report.intervals import (
     Trend,
     age_trend,
@@ -38,7 +39,7 @@ from infantroll.report.verdicts import (
 
 Tables = Mapping[str, pd.DataFrame]
 #: The paper's Fig. 5 claim: fewer than this share of models show exactly one pattern.
-PAPER_ONE_PATTERN = 0.2
+PAPER_ONE_PATTERN = paper_numbers().one_pattern_below
 ACTION_MODES: tuple[str, ...] = ("deterministic", "sampled")
 
 
@@ -328,7 +329,7 @@ def ages_label(ages: Sequence[float]) -> str:
 
 # -- JSDs against real infants -----------------------------------------------------------
 #: The paper's claim is in the authors' unit (natural log; docs/reference.md#jsd-units).
-PAPER_JSD_LIMIT_NATS = 0.3
+PAPER_JSD_LIMIT_NATS = paper_numbers().jsd_limit_nats
 
 
 @dataclass(frozen=True)

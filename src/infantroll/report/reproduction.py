@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from infantroll.analysis.reference import paper_numbers
 from infantroll.experiments.costs import StudyCost, study_cost
 from infantroll.experiments.spec import ExperimentSpec
 from infantroll.report.claims import findings
@@ -68,33 +69,25 @@ __all__ = ["CONFIDENCE", "N_RESAMPLES", "Row", "all_rows", "bootstrap_models",
 Tables = Mapping[str, pd.DataFrame]
 #: The command that regenerates the committed document.
 COMMAND = "infantroll report results/reproduction --markdown docs/reproduction.md"
+#: The paper's numbers (``data/paper/paper.toml``, the one place they are written).
+PAPER = paper_numbers()
 #: Normalised velocities (1/s, mean and SD) of TR, CA, CL per age: the authors' figure
 #: data (their plotting script for the ICDL figure).
-PAPER_VELOCITY: Mapping[float, Mapping[str, tuple[float, float]]] = {
-    1.0: {"TR": (2.46, 1.22), "CA": (2.25, 1.19), "CL": (2.34, 1.51)},
-    3.0: {"TR": (3.54, 1.69), "CA": (3.36, 1.81), "CL": (4.24, 2.04)},
-    6.0: {"TR": (5.76, 1.36), "CA": (5.99, 1.67), "CL": (4.67, 1.81)},
-    9.0: {"TR": (5.67, 1.36), "CA": (6.00, 1.49), "CL": (6.30, 1.41)},
-}
+PAPER_VELOCITY: Mapping[float, Mapping[str, tuple[float, float]]] = PAPER.velocity
 #: Minimum roll duration per age, hard-coded in the authors' bar-chart script (ms).
 #: Which time it is (side-lying or full roll) their code does not record
 #: (docs/reference.md#authors-figure-data); the paper defines duration as the time to
 #: side-lying, so that is what the rows compare it with.
-PAPER_MIN_MS: Mapping[float, float] = {1.0: 680, 3.0: 550, 6.0: 490, 9.0: 460}
+PAPER_MIN_MS: Mapping[float, float] = PAPER.min_duration_ms
 #: Pooled JSDs (nats) of the authors' models, from their hard-coded pattern percentages
 #: (final analysis settings): (age, kind, study) -> JSD.
-PAPER_JSD_NATS: Mapping[tuple[float, str, str], float] = {
-    (9.0, "support", "K16"): 0.146, (9.0, "movement", "K16"): 0.055,
-    (9.0, "support", "K21"): 0.126, (9.0, "movement", "K21"): 0.058,
-    (6.0, "support", "K16"): 0.097, (6.0, "movement", "K16"): 0.156,
-    (6.0, "movement", "S24"): 0.243,
-}
+PAPER_JSD_NATS: Mapping[tuple[float, str, str], float] = PAPER.pooled_jsd_nats
 #: Relative distance from the authors' minimum duration still counted as consistent
 #: (:func:`~infantroll.report.verdicts.verdict_within_tolerance`: a minimum over rolls
 #: has no useful bootstrap interval).
 MIN_TOLERANCE = 0.2
 #: The paper's share of successful 9-month models (34 of 36).
-PAPER_NINE_MONTH_SHARE = 0.94
+PAPER_NINE_MONTH_SHARE = PAPER.nine_month_share
 
 
 @dataclass(frozen=True)
@@ -144,7 +137,8 @@ def success_rows(tables: Tables) -> list[Row]:
             paper = "a fraction of the 1-month models roll (share > 0)"
             verdict = verdict_from_interval(low, high, above=0.0)
         elif age == 9.0:
-            paper = "94 % of the 9-month models (alpha 0.02, 36 models)"
+            paper = (f"{100 * PAPER.nine_month_share:.0f} % of the 9-month models (alpha "
+                     f"{PAPER.selected_alpha:g}, {PAPER.nine_month_models} models)")
             verdict = verdict_from_interval(low, high, value=PAPER_NINE_MONTH_SHARE)
         else:
             paper, verdict = "rises with age (figure values not published)", "see trend"
