@@ -198,9 +198,14 @@ def train(
     trust: bool = typer.Option(False, help="With --resume: load a checkpoint whose hash is "
                                "not the one meta.json recorded (it is unpickled: only for "
                                "folders you trust)."),
-    cohort: int = typer.Option(0, help="Train seeds SEED..SEED+K-1 together in one process "
-                               "into OUT/seed<N> (docs/cohort.md); with --resume DIR, "
-                               "continue the cohort in DIR. 0: off."),
+    cohort: int = typer.Option(0, help="Train seeds SEED..SEED+K-1 together into "
+                               "OUT/seed<N> (docs/cohort.md); with --resume DIR, continue "
+                               "the cohort in DIR as it was placed. 0: off."),
+    processes: int | None = typer.Option(None, help="With --cohort: train it in N "
+                                         "processes, each a group of contiguous seeds "
+                                         "pinned to a core of its own (default: one per "
+                                         "usable core, at most K; 1: one process). A Warp "
+                                         "cohort is one process."),
 ) -> None:
     """Train a PPO policy (the paper's set-up by default)."""
     from infantroll.train import TrainConfig, load_config
@@ -209,6 +214,9 @@ def train(
     from infantroll.train import train as train_run
 
     overrides = {**settings, **_parse_overrides(set_)}
+    if processes is not None and (not cohort or resume is not None):
+        raise ValueError("--processes applies to a new --cohort only (a resumed cohort "
+                         "keeps the placement its meta.json records)")
     if cohort and resume is not None:
         members = cohorts.resume_cohort(cohorts.cohort_members(resume), progress=progress,
                                         trust=trust)
@@ -227,7 +235,8 @@ def train(
                                     f"{cfg.env.resolved_actuation_age:g}_seed{cfg.seed}")
     if cohort:
         members = cohorts.train_cohort(cohorts.cohort_configs(cfg, cohort), target,
-                                       overwrite=overwrite, progress=progress)
+                                       overwrite=overwrite, progress=progress,
+                                       processes=processes)
         console.print(f"finished {', '.join(map(str, members))}")
         return
     console.print(f"finished {train_run(cfg, target, overwrite=overwrite, progress=progress)}")

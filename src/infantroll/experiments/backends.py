@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-import threading
-import time
 from collections import deque
 from collections.abc import Hashable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor
@@ -22,7 +20,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 from infantroll.experiments.jobs import Job, JobResult, run_job
-from infantroll.machine import usable_cores
+from infantroll.machine import exit_with_parent, limit_native_threads, usable_cores
 
 BACKENDS: tuple[str, ...] = ("local", "ray", "inline")
 
@@ -49,14 +47,6 @@ class Backend(Protocol):
 def _crashed(job: Job, attempt: int, err: BaseException) -> JobResult:
     return JobResult(job.job_id, ok=False, attempt=attempt,
                      error=f"worker lost: {type(err).__name__}: {err}")
-
-
-def _exit_with_parent(parent: int, period_s: float = 1.0) -> None:
-    while os.getppid() == parent:
-        time.sleep(period_s)
-    # The runner is gone (killed): stop, so that no orphan keeps writing to a run folder
-    # that the next runner will resume from its last checkpoint.
-    os._exit(70)
 
 
 @dataclass(frozen=True)
@@ -91,11 +81,10 @@ def plan_resources(n_jobs: int, workers: int | None = None,
 
 
 def _init_worker(blas_threads: int = 1) -> None:
-    # Before torch or numpy start their thread pools in the fresh process.
-    for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
-        os.environ.setdefault(var, str(blas_threads))
-    threading.Thread(target=_exit_with_parent, args=(os.getppid(),), daemon=True,
-                     name="exit-with-parent").start()
+    # Before torch starts its thread pools in the fresh process; a worker whose runner
+    # was killed stops instead of writing on into run folders the next runner resumes.
+    limit_native_threads(blas_threads)
+    exit_with_parent(os.getppid())
 
 
 class LocalBackend:

@@ -1,4 +1,4 @@
-"""Cohort training: K PPO models learn in lockstep in one process, each its preset's learner.
+"""Cohort training: K PPO models learn in lockstep, each its preset's learner.
 
 A cohort is ``K`` run configurations that share every PPO setting and the budget (they
 differ in seed, and may differ in the task, e.g. the body age). Each model keeps what a
@@ -54,12 +54,15 @@ The package, one idea per module:
 * :mod:`.rollout`: one rollout of every model, timeout bootstraps, GAE;
 * :mod:`.update`: PPO's update of every model (losses, clipping, the KL stop);
 * :mod:`.trainer`: :class:`CohortTrainer`, which builds the members and runs the loop;
+* :mod:`.processes`: a cohort's groups in pinned processes of their own;
 * :mod:`.api`: the entry points (:func:`train_cohort`, :func:`train_members`,
-  :func:`resume_cohort`) and the grouping of a cohort into threads.
+  :func:`resume_cohort`) and the placement of a cohort's groups in threads or
+  processes.
 """
 
 from infantroll.train.cohort.api import (
     DEFAULT_GROUPS,
+    DEFAULT_PROCESSES,
     cohort_configs,
     resume_cohort,
     train_cohort,
@@ -78,8 +81,8 @@ from infantroll.train.cohort.support import (
 )
 from infantroll.train.cohort.trainer import CohortTrainer, hands_tensors, trainer_device
 
-__all__ = ["COHORT_PPO_CONDITIONS", "COHORT_PPO_FIELDS", "DEFAULT_GROUPS", "FUSED_ADAM",
-           "MEMBER_DIR", "CohortError", "CohortTrainer", "Member", "StackedAdam",
+__all__ = ["COHORT_PPO_CONDITIONS", "COHORT_PPO_FIELDS", "DEFAULT_GROUPS", "DEFAULT_PROCESSES",
+           "FUSED_ADAM", "MEMBER_DIR", "CohortError", "CohortTrainer", "Member", "StackedAdam",
            "StackedPolicy", "check_ready", "cohort_configs", "cohort_members",
            "cohort_ppo_support", "cohort_support", "fused_adam_check", "hands_tensors",
            "member_dirs", "resume_cohort", "train_cohort", "train_members", "trainer_device"]

@@ -1,5 +1,12 @@
 """The cohort trainer's entry points: train a cohort, train given folders, resume.
 
+Where a cohort runs (its placement): split into stacked groups of contiguous seeds,
+either all in this process, each group in its own thread, or each group in a process of
+its own pinned to a core (:mod:`.processes`). The Python API trains in this process
+unless asked (:data:`DEFAULT_PROCESSES`); ``infantroll train --cohort K`` uses one process
+per usable core. The placement is recorded in each member's ``meta.json`` and reused on
+resume.
+
 Configs the cohort does not implement (:func:`~.support.cohort_support`) are trained one
 after the other by :func:`infantroll.train.run.train`, with a warning saying why (a Warp
 cohort refuses instead: the one-model trainer has no Warp worlds).
@@ -17,17 +24,24 @@ from typing import Any
 
 import numpy as np
 
+from infantroll.machine import usable_core_ids
 from infantroll.runfolder import CONFIG_FILE
 from infantroll.torchutil import distribution_checks_off
 from infantroll.train import provenance, run
 from infantroll.train.cohort.members import member_dirs
+from infantroll.train.cohort.processes import train_in_processes
 from infantroll.train.cohort.support import CohortError, check_ready, cohort_support
 from infantroll.train.cohort.trainer import CohortTrainer
 from infantroll.train.config import TrainConfig, load_config
 from infantroll.train.lock import run_lock
 
-#: Stacked groups a cohort is split into, each advanced by its own thread (see ``_run``).
+#: Stacked groups a cohort trained in one process is split into, each advanced by its own
+#: thread (see ``_run``).
 DEFAULT_GROUPS = 1
+#: Processes the Python API trains a cohort in: 1, this one (the experiment runner's
+#: workers train one cohort each). ``processes=None`` asks for one per usable core, at
+#: most K, each training one group: what ``infantroll train --cohort K`` does.
+DEFAULT_PROCESSES: int | None = 1
 
 
 def cohort_configs(config: TrainConfig, k: int) -> list[TrainConfig]:
@@ -38,26 +52,33 @@ def cohort_configs(config: TrainConfig, k: int) -> list[TrainConfig]:
 
 
 def train_cohort(configs: Sequence[TrainConfig], out: Path | str, *, overwrite: bool = False,
-                 progress: bool = True, groups: int | None = None) -> list[Path]:
+                 progress: bool = True, groups: int | None = None,
+                 processes: int | None = DEFAULT_PROCESSES) -> list[Path]:
     """Train ``configs`` as one cohort into ``out/seed<N>``; returns the run folders.
 
-    Configs the cohort does not implement (:func:`cohort_support`) are trained one after
-    the other by :func:`infantroll.train.run.train`, with a warning saying why.
+    ``processes``: how many processes train it (default :data:`DEFAULT_PROCESSES`, 1:
+    this one, its ``groups`` in threads); ``None``: one per usable core, at most K. With
+    more than one, each process trains one group of contiguous seeds, pinned to a core of
+    its own, so ``groups`` is the number of processes (or left out). A Warp cohort is one
+    process and one group. Configs the cohort does not implement (:func:`cohort_support`)
+    are trained one after the other by :func:`infantroll.train.run.train`, with a
+    warning saying why.
     """
     configs = list(configs)
     seeds = [c.seed for c in configs]
     if len(set(seeds)) != len(seeds):
         raise CohortError(f"seeds {seeds} repeat; each member needs its own seed<N> folder")
     return train_members(configs, member_dirs(Path(out), configs), overwrite=overwrite,
-                         progress=progress, groups=groups)
+                         progress=progress, groups=groups, processes=processes)
 
 
 def train_members(configs: Sequence[TrainConfig], run_dirs: Sequence[Path | str], *,
-                  overwrite: bool = False, progress: bool = True,
-                  groups: int | None = None) -> list[Path]:
+                  overwrite: bool = False, progress: bool = True, groups: int | None = None,
+                  processes: int | None = DEFAULT_PROCESSES) -> list[Path]:
     """Train fresh run folders ``run_dirs`` (one per config) as one cohort.
 
-    Each folder's writer lock is held for the whole training. Unsupported configs
+    ``groups`` and ``processes`` place it as in :func:`train_cohort`. Each folder's
+    writer lock is held for the whole training (by the process that trains it). Unsupported configs
     (:func:`cohort_support`) are trained one after the other by
     :func:`infantroll.train.run.train`, with a warning saying why.
     """
@@ -73,13 +94,13 @@ def train_members(configs: Sequence[TrainConfig], run_dirs: Sequence[Path | str]
                       "(same results, slower)", stacklevel=2)
         return [run.train(c, d, overwrite=overwrite, progress=progress)
                 for c, d in zip(configs, dirs, strict=True)]
-    groups = _warp_groups(configs, groups)
-    with contextlib.ExitStack() as stack:
+    placement = _placement(configs, groups, processes)  # before any folder is made
+    with contextlib.ExitStack() as locks:
         for d in dirs:
-            stack.enter_context(run_lock(d))
+            locks.enter_context(run_lock(d))
         for c, d in zip(configs, dirs, strict=True):
             run.prepare_run(c, d, overwrite=overwrite)
-        return _run(configs, dirs, progress=progress, trust=True, groups=groups)
+        return _run(configs, dirs, locks, progress=progress, trust=True, placement=placement)
 
 
 def resume_cohort(run_dirs: Sequence[Path | str], *, progress: bool = True,
@@ -90,9 +111,9 @@ def resume_cohort(run_dirs: Sequence[Path | str], *, progress: bool = True,
         if not (d / CONFIG_FILE).is_file():
             raise CohortError(f"{d} is not a run folder (no {CONFIG_FILE})")
     check_ready([load_config(d / CONFIG_FILE) for d in dirs])  # before the locks are taken
-    with contextlib.ExitStack() as stack:
+    with contextlib.ExitStack() as locks:
         for d in dirs:
-            stack.enter_context(run_lock(d))
+            locks.enter_context(run_lock(d))
         configs = [load_config(d / CONFIG_FILE) for d in dirs]
         if all(provenance.run_status(d).finished for d in dirs):
             raise CohortError(f"every member of {dirs[0].parent} is already finished")
@@ -100,50 +121,68 @@ def resume_cohort(run_dirs: Sequence[Path | str], *, progress: bool = True,
         if reason:
             raise CohortError(f"{reason}; resume each with `infantroll train --resume DIR`")
         saved = provenance.read_meta(dirs[0]).get("cohort", {})
-        return _run(configs, dirs, progress=progress, trust=trust,
-                    groups=int(saved.get("groups", DEFAULT_GROUPS)))
+        # Records from before processes were recorded: one process.
+        placement = _placement(configs, int(saved.get("groups", DEFAULT_GROUPS)),
+                               int(saved.get("processes", 1)))
+        return _run(configs, dirs, locks, progress=progress, trust=trust,
+                    placement=placement)
 
 
-def _warp_groups(configs: Sequence[TrainConfig], groups: int | None) -> int | None:
-    """``groups`` as asked; a Warp cohort is one group (all its worlds in one device call)."""
-    if not configs or configs[0].ppo.backend != "warp":
-        return groups
-    if groups not in (None, 1):
-        raise CohortError(f"groups={groups!r}: ppo.backend='warp' trains a cohort as one "
-                          "group (all its worlds in one batched device call)")
-    return 1
+def _placement(configs: Sequence[TrainConfig], groups: int | None,
+               processes: int | None) -> tuple[int, int]:
+    """``(groups, processes)`` for ``configs``: at most K of each, checked.
+
+    A Warp cohort is one group in one process (all its worlds in one batched device
+    call). Several processes train one group each.
+    """
+    k = len(configs)
+    for name, value in (("groups", groups), ("processes", processes)):
+        if value is not None and (int(value) != value or value < 1):
+            raise CohortError(f"{name}={value!r} is not allowed; expected an integer >= 1")
+    if configs and configs[0].ppo.backend == "warp":
+        for name, value in (("groups", groups), ("processes", processes)):
+            if value not in (None, 1):
+                raise CohortError(f"{name}={value!r}: ppo.backend='warp' trains a cohort "
+                                  "as one group in one process (all its worlds in one "
+                                  "batched device call)")
+        return 1, 1
+    count = min(len(usable_core_ids()) if processes is None else int(processes), k)
+    if count == 1:
+        return min(DEFAULT_GROUPS if groups is None else int(groups), k), 1
+    if groups is not None and min(int(groups), k) != count:
+        raise CohortError(f"groups={groups} with processes={count}: each process trains "
+                          "one group; leave groups out, or train in one process")
+    return count, count
 
 
-def _group_count(configs: list[TrainConfig], groups: int | None) -> int:
-    """How many stacked groups: ``groups`` (default :data:`DEFAULT_GROUPS`), at most K."""
-    groups = _warp_groups(configs, groups)
-    groups = min(DEFAULT_GROUPS if groups is None else int(groups), len(configs))
-    if groups < 1:
-        raise CohortError(f"groups={groups!r} is not allowed; expected an integer >= 1")
-    return groups
-
-
-def _run(configs: list[TrainConfig], dirs: list[Path], *, progress: bool, trust: bool,
-         groups: int | None) -> list[Path]:
-    """Train the cohort as ``groups`` stacked groups, each in its own thread.
+def _run(configs: list[TrainConfig], dirs: list[Path], locks: contextlib.ExitStack, *,
+         progress: bool, trust: bool, placement: tuple[int, int]) -> list[Path]:
+    """Train the cohort as ``placement = (groups, processes)`` says; ``locks``: its locks.
 
     A model's numbers depend (in the last bits) on how many models share its stacked
-    tensors, never on the others' values, so the grouping is part of the run: fixed by
-    ``groups`` (default :data:`DEFAULT_GROUPS`), recorded in ``meta.json`` and reused on
-    resume, whatever the machine. The groups' threads overlap: MuJoCo's ``mj_step`` and
-    torch's kernels release the GIL.
+    tensors, never on the others' values, so the grouping is part of the run: recorded
+    in ``meta.json`` and reused on resume, whatever the machine. In one process the
+    groups' threads overlap where MuJoCo's ``mj_step`` and torch's kernels release the
+    GIL; in several (:mod:`.processes`), each group has a core, and takes its members'
+    locks from ``locks`` (released here: the writer holds the lock).
     """
-    count = _group_count(configs, groups)
+    count, processes = placement
     bounds = np.linspace(0, len(configs), count + 1).round().astype(int)
+    parts = [slice(bounds[g], bounds[g + 1]) for g in range(count)]
     # The members' folder names let an interrupted experiment form the cohort again.
     info: dict[str, Any] = {"seeds": [c.seed for c in configs], "groups": count,
-                            "members": [d.name for d in dirs]}
+                            "processes": processes, "members": [d.name for d in dirs]}
+    if processes > 1:
+        locks.close()
+        cores = usable_core_ids()
+        return train_in_processes([(configs[p], dirs[p], {**info, "group": g})
+                                   for g, p in enumerate(parts)], cores,
+                                  progress=progress, trust=trust)
     trainers: list[CohortTrainer] = []
     with distribution_checks_off():
         try:
             # Built one after the other: make_agent seeds torch's and numpy's global RNGs.
-            for g in range(count):
-                part = slice(bounds[g], bounds[g + 1])
+            for g, part in enumerate(parts):
                 # One group: its physics alone is threaded; several: one thread per group.
                 trainers.append(CohortTrainer(configs[part], dirs[part], trust=trust,
                                               progress=progress and g == 0,
