@@ -26,22 +26,27 @@ A preset may carry ``:key=value,...`` overrides (any ``infantroll train --set`` 
 measures each exploration option (pink noise, the infant schedule, gSDE, RND) as a
 throughput ratio to the same preset without it, all in one run (see ``exploration``).
     python bench/train.py --cohort [--cohort-sizes paper=16 fast=8] [--cohort-steps 2048]
-                          [--cohort-groups 1 2]
+                          [--cohort-processes 1]
 
-measures cohort training (``infantroll train --cohort K``, all cores, docs/cohort.md):
-per preset, the timesteps/s of all K models together against two plain runs of the
-preset side by side (one per core, summed), two cohorts of K/2 side by side (one pinned
-process per core, as ``experiment run SPEC --cohort K/2`` runs them), and the machine's
-physics limit measured in the same run (each core stepping half of the same K x N worlds
-through ``CohortWorlds`` in a pinned process of its own, with recorded controls of an
-untrained policy, no learning), each figure also as a share of that limit. Every figure
-is the median over ``--repeats``, alternated.
+measures the user's command, ``infantroll train --cohort K --preset P`` (a subprocess, as
+typed: one pinned process per usable core, docs/cohort.md; ``--cohort-processes N``
+measures it with ``--processes N`` too): per preset, the timesteps/s of all K models
+together (the members' ``meta.json``: all timesteps over the longest session) against two
+plain runs of the preset side by side (one per core, summed), and the machine's physics
+limit measured in the same run (each core stepping half of the same K x N worlds through
+``CohortWorlds`` in a pinned process of its own, with recorded controls of an untrained
+policy, no learning), each figure also as a share of that limit. Every figure is the
+median over ``--repeats``, alternated.
 
     python bench/train.py --cohort-scaling 1 2 4 8 16 32 [--cohort-preset paper]
 
-prints the scaling curve: one cohort of each K in one process (its physics threaded over
-all cores, one stacked group), timesteps/s of all K models, per CPU second of the
-process, and each as a ratio to K = 1.
+prints the scaling curve of ``infantroll train --cohort K --processes 1`` (one process,
+its physics threaded over all cores, one stacked group): timesteps/s of all K models, per
+CPU second of the process, and each as a ratio to K = 1.
+
+Every table prints the CPU's capability (``torch.backends.cpu.get_cpu_capability()``:
+``avx2``, ``avx512``, ...) beside its ratios: the stacked matmuls and the update are
+slower relative to the physics on a CPU without AVX-512.
 
 Needs ``taskset`` (util-linux); the machine should be otherwise idle, and timings on a
 shared machine are noisy: compare only numbers from the same run.
@@ -171,27 +176,14 @@ def exploration(presets: list[str], steps: int, repeats: int) -> None:
                 rates[name].append(measure_exploration(preset, overrides, steps))
         base = statistics.median(rates["none"])
         print(f"preset {preset}: {steps} timesteps, {repeats} repeats")
-        print(f"{'option':8s} {'timesteps/s':>12s} {'x none':>7s}  all runs")
+        print(f"{'option':8s} {'timesteps/s':>12s} {'x none':>7s} {'cpu':>8s}  all runs")
         for name, values in rates.items():
             median = statistics.median(values)
             runs = " ".join(f"{v:.0f}" for v in values)
-            print(f"{name:8s} {median:12.0f} {median / base:7.2f}  {runs}")
+            print(f"{name:8s} {median:12.0f} {median / base:7.2f} {cpu_capability():>8s}"
+                  f"  {runs}")
 
 
-_COHORT_CHILD = """
-import json, sys, tempfile
-from pathlib import Path
-from infantroll.train import make_config
-from infantroll.train.cohort import cohort_configs, train_cohort
-preset, k, steps, groups = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
-configs = cohort_configs(make_config(9, preset=preset, steps=steps,
-                                     checkpoint_every=10**9), k)
-with tempfile.TemporaryDirectory() as tmp:
-    runs = train_cohort(configs, tmp, progress=False, groups=groups)
-    meta = json.loads((Path(runs[0]) / "meta.json").read_text())
-print(json.dumps({"fps": k * meta["timesteps"] / meta["wall_s_last_session"],
-                  "cpu": k * meta["timesteps"] / meta["cpu_s_last_session"]}))
-"""
 _PHYSICS_CHILD = """
 import json, sys, time
 import numpy as np
@@ -214,15 +206,6 @@ print(json.dumps({"fps": k * n * steps / wall, "cpu": k * n * steps / cpu}))
 """
 
 
-def _child(code: str, *args: object) -> tuple[float, float]:
-    result = subprocess.run([sys.executable, "-c", code, *map(str, args)], env=_env(),
-                            capture_output=True, text=True)
-    if result.returncode:
-        raise SystemExit(f"bench child failed:\n{result.stderr[-2000:]}")
-    out = json.loads(result.stdout.strip().splitlines()[-1])
-    return float(out["fps"]), float(out["cpu"])
-
-
 def _pinned_children(code: str, cores: list[int], *args: object) -> float:
     """Summed timesteps/s of one child per core, started together, each pinned to its
     core with ``taskset`` (so a cohort's physics pool has one thread)."""
@@ -239,60 +222,109 @@ def _pinned_children(code: str, cores: list[int], *args: object) -> float:
     return total
 
 
-def cohorts(sizes: list[str], steps: int, repeats: int, groups: list[int]) -> None:
-    """Print each cohort's timesteps/s against two plain runs and the physics limit.
+def _cohort_command(preset: str, k: int, steps: int, out: Path,
+                    processes: int | None) -> list[str]:
+    """``infantroll train --cohort K``, as a user types it (``processes``: None, the
+    command's default)."""
+    placed = [] if processes is None else ["--processes", str(processes)]
+    return [sys.executable, "-m", "infantroll", "train", "--cohort", str(k), "--preset",
+            preset, "--seed", "0", "--steps", str(steps), "--checkpoint-every", str(10**9),
+            "--out", str(out), "--no-progress", *placed]
 
-    ``groups``: the cohort is measured split into each of these numbers of stacked
-    groups (one thread each; 1 = one group whose physics alone is threaded).
+
+def measure_cohort(preset: str, k: int, steps: int,
+                   processes: int | None = None) -> tuple[float, float]:
+    """(timesteps per wall second, per CPU second) of all members of one cohort command.
+
+    Read from the members' ``meta.json`` as a plain run's figure is: all members'
+    timesteps over the longest member session; per CPU second, over the CPU time of its
+    processes (the members of a group share theirs).
+    """
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "cohort"
+        result = subprocess.run(_cohort_command(preset, k, steps, out, processes),
+                                env=_env(), capture_output=True, text=True)
+        if result.returncode:
+            raise SystemExit(f"cohort of {k} {preset} failed:\n{result.stderr[-2000:]}")
+        metas = [json.loads(m.read_text()) for m in sorted(out.glob("seed*/meta.json"))]
+    timesteps = sum(m["timesteps"] for m in metas)
+    wall = max(m["wall_s_last_session"] for m in metas)
+    cpu = {m["cohort"].get("group", 0): m["cpu_s_last_session"] for m in metas}
+    return timesteps / wall, timesteps / sum(cpu.values())
+
+
+def _placement_name(processes: int | None) -> str:
+    if processes is None:
+        return "default: a process per core"
+    return f"--processes {processes}"
+
+
+def cohorts(sizes: list[str], steps: int, repeats: int,
+            processes: list[int | None]) -> None:
+    """Print each cohort command's timesteps/s against two plain runs and the physics
+    limit.
+
+    ``processes``: the cohort command is measured with each of these ``--processes``
+    (None: the command's default, one per usable core).
     """
     from infantroll.train.config import ppo_preset
 
+    capability = cpu_capability()
     for item in sizes:
         preset, _, k_text = item.partition("=")
         k, n = int(k_text), ppo_preset(preset).n_envs
-        rates: dict[str, list[float]] = {f"cohort{g}": [] for g in groups}
-        rates.update(split=[], two=[], physics=[])
+        names = {f"cohort{p}": f"train --cohort {k} ({_placement_name(p)})"
+                 for p in processes}
+        rates: dict[str, list[float]] = {name: [] for name in names}
+        rates.update(two=[], physics=[])
         for _ in range(repeats):  # alternated, so load changes hit every set-up alike
-            for g in groups:
-                rates[f"cohort{g}"].append(_child(_COHORT_CHILD, preset, k, steps, g)[0])
-            rates["split"].append(_pinned_children(_COHORT_CHILD, [0, 1], preset, k // 2,
-                                                   steps, 1))
+            for p in processes:
+                rates[f"cohort{p}"].append(measure_cohort(preset, k, steps, p)[0])
             rates["two"].append(side_by_side(preset, steps, [0, 1])[0])
             # The limit: each core steps half the worlds in a process of its own, so no
-            # Python of one half waits for the other's (one process with a thread pool
-            # runs its per-step Python on one core and is no limit).
+            # Python of one half waits for the other's.
             rates["physics"].append(_pinned_children(_PHYSICS_CHILD, [0, 1], k // 2, n,
                                                      max(steps // 8, 64)))
         med = {name: statistics.median(v) for name, v in rates.items()}
         print(f"cohort of {k} {preset} ({k} x {n} worlds), {steps} timesteps per model, "
-              f"{repeats} repeats; medians, timesteps/s of all models together")
-        print(f"{'set-up':32s} {'timesteps/s':>12s} {'x two runs':>11s} {'of physics':>11s}"
-              "  all runs")
-        names = {f"cohort{g}": f"cohort of {k} {preset}, {g} group{'s' * (g > 1)}"
-                 for g in groups}
-        names.update(split=f"two cohorts of {k // 2}, one per core",
-                     two=f"two {preset} side by side", physics="physics limit (2 pinned)")
+              f"{repeats} repeats; medians, timesteps/s of all models together; CPU "
+              f"capability {capability}")
+        print(f"{'set-up':44s} {'timesteps/s':>12s} {'x two runs':>11s} {'of physics':>11s}"
+              f" {'cpu':>8s}  all runs")
+        names.update(two=f"two {preset} side by side", physics="physics limit (2 pinned)")
         for name, values in rates.items():
             runs = " ".join(f"{v:.0f}" for v in values)
-            print(f"{names[name]:32s} {med[name]:12.0f} {med[name] / med['two']:10.2f}x "
-                  f"{med[name] / med['physics']:10.0%}  {runs}")
+            print(f"{names[name]:44s} {med[name]:12.0f} {med[name] / med['two']:10.2f}x "
+                  f"{med[name] / med['physics']:10.0%} {capability:>8s}  {runs}")
 
 
 def scaling(preset: str, sizes: list[int], steps: int, repeats: int) -> None:
     """Print one process's timesteps/s (wall, CPU) for each cohort size in ``sizes``."""
+    capability = cpu_capability()
     rates: dict[int, list[tuple[float, float]]] = {k: [] for k in sizes}
     for _ in range(repeats):  # alternated, so load changes hit every size alike
         for k in sizes:
-            rates[k].append(_child(_COHORT_CHILD, preset, k, steps, 1))
+            rates[k].append(measure_cohort(preset, k, steps, processes=1))
     med = {k: (statistics.median(r[0] for r in v), statistics.median(r[1] for r in v))
            for k, v in rates.items()}
     base = med[sizes[0]]
-    print(f"scaling of one {preset} cohort process (all cores, 1 group), {steps} timesteps "
-          f"per model, {repeats} repeats; medians, timesteps/s of all K models together; "
+    print(f"scaling of `infantroll train --cohort K --processes 1 --preset {preset}` (one "
+          f"process, its physics threaded over all cores, 1 group), {steps} timesteps per "
+          f"model, {repeats} repeats; medians, timesteps/s of all K models together; "
           f"ratios to K = {sizes[0]}")
-    print(f"{'K':>4s} {'timesteps/s':>12s} {'ratio':>7s} {'per CPU s':>10s} {'ratio':>7s}")
+    print(f"{'K':>4s} {'timesteps/s':>12s} {'ratio':>7s} {'per CPU s':>10s} {'ratio':>7s}"
+          f" {'cpu':>8s}")
     for k, (wall, cpu) in med.items():
-        print(f"{k:4d} {wall:12.0f} {wall / base[0]:6.2f}x {cpu:10.0f} {cpu / base[1]:6.2f}x")
+        print(f"{k:4d} {wall:12.0f} {wall / base[0]:6.2f}x {cpu:10.0f} {cpu / base[1]:6.2f}x"
+              f" {capability:>8s}")
+
+
+def cpu_capability() -> str:
+    """The CPU kernels torch runs here (``default``, ``avx2``, ``avx512``, ...): they set
+    how fast the stacked matmuls and the update are, so every ratio is printed with it."""
+    import torch
+
+    return str(torch.backends.cpu.get_cpu_capability()).lower()
 
 
 def _row(name: str, values: list[tuple[float, float]], plain: list[tuple[float, float]],
@@ -303,7 +335,8 @@ def _row(name: str, values: list[tuple[float, float]], plain: list[tuple[float, 
     base = (statistics.median(p[0] for p in plain), statistics.median(p[1] for p in plain))
     paired = statistics.median(v[0] / p[0] for v, p in zip(values, plain, strict=True))
     return (f"{name:{width}s} {med:12.0f} {min(wall):7.0f}-{max(wall):<7.0f}"
-            f" {med / base[0]:8.2f}x {paired:8.2f}x {cpu:10.0f} {cpu / base[1]:8.2f}x")
+            f" {med / base[0]:8.2f}x {paired:8.2f}x {cpu:10.0f} {cpu / base[1]:8.2f}x"
+            f" {cpu_capability():>8s}")
 
 
 def main() -> None:
@@ -322,8 +355,9 @@ def main() -> None:
                         help="PRESET=K cohorts to measure")
     parser.add_argument("--cohort-steps", type=int, default=2048,
                         help="timesteps per model (and per side-by-side run)")
-    parser.add_argument("--cohort-groups", type=int, nargs="+", default=[1, 2],
-                        help="stacked groups (threads) to split each cohort into")
+    parser.add_argument("--cohort-processes", type=int, nargs="+", metavar="N",
+                        help="also measure the cohort command with --processes N (default: "
+                        "only as typed, one process per usable core)")
     parser.add_argument("--cohort-scaling", type=int, nargs="+", metavar="K",
                         help="the scaling curve over these cohort sizes (one process each)")
     parser.add_argument("--cohort-preset", default="paper",
@@ -336,7 +370,8 @@ def main() -> None:
         scaling(args.cohort_preset, args.cohort_scaling, args.cohort_steps, args.repeats)
         return
     if args.cohort:
-        cohorts(args.cohort_sizes, args.cohort_steps, args.repeats, args.cohort_groups)
+        cohorts(args.cohort_sizes, args.cohort_steps, args.repeats,
+                [None, *(args.cohort_processes or [])])
         return
     variants = ["plain SB3", *args.presets]
     rates: dict[str, list[tuple[float, float]]] = {v: [] for v in variants}
@@ -355,7 +390,7 @@ def main() -> None:
           "'per CPU s' = timesteps per second of the process's own CPU time (robust to "
           "a shared machine)")
     print(f"{'set-up':{width}s} {'timesteps/s':>12s} {'range':^15s} {'ratio':>9s}"
-          f" {'paired':>9s} {'per CPU s':>10s} {'ratio':>9s}")
+          f" {'paired':>9s} {'per CPU s':>10s} {'ratio':>9s} {'cpu':>8s}")
     for variant in variants:
         print(_row(variant, rates[variant], plain, width))
     if together:
