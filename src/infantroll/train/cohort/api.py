@@ -78,8 +78,8 @@ def train_members(configs: Sequence[TrainConfig], run_dirs: Sequence[Path | str]
     """Train fresh run folders ``run_dirs`` (one per config) as one cohort.
 
     ``groups`` and ``processes`` place it as in :func:`train_cohort`. Each folder's
-    writer lock is held for the whole training (by the process that trains it). Unsupported configs
-    (:func:`cohort_support`) are trained one after the other by
+    writer lock is held for the whole training, by the process that trains it.
+    Unsupported configs (:func:`cohort_support`) are trained one after the other by
     :func:`infantroll.train.run.train`, with a warning saying why.
     """
     configs, dirs = list(configs), [Path(d) for d in run_dirs]
