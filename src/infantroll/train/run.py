@@ -330,11 +330,12 @@ def _learn(model: Any, remaining: int, callbacks: list[Any], *, fresh: bool) -> 
 
 
 def finish_run(run_dir: Path, meta: dict[str, Any], model: Any,
-               logs: tuple[ProgressLog, ProgressLog | None], began: tuple[float, float]
-               ) -> None:
+               logs: tuple[ProgressLog, ProgressLog | None], began: tuple[float, float],
+               extra: Mapping[str, Any] | None = None) -> None:
     """Write ``model.zip`` (hash first), the logs and ``meta.json`` status finished.
 
     ``began``: ``time.perf_counter()`` and ``time.process_time()`` at the session's start.
+    ``extra``: further entries the trainer records (a cohort member: ``cpu_shared_by``).
     """
     wall, cpu = began
     payload = model_bytes(model)
@@ -344,4 +345,5 @@ def finish_run(run_dir: Path, meta: dict[str, Any], model: Any,
     meta.update(status="finished", finished=now(), timesteps=int(model.num_timesteps),
                 wall_s_last_session=round(time.perf_counter() - wall, 3),
                 cpu_s_last_session=round(time.process_time() - cpu, 3))
+    meta.update(extra or {})
     write_meta(run_dir, meta)

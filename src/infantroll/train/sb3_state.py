@@ -45,3 +45,28 @@ def set_progress_remaining(agent: Any, remaining: float) -> None:
     SB3's ``_current_progress_remaining``, saved with the learner.
     """
     agent._current_progress_remaining = remaining
+
+
+def start_logging(agent: Any, tb_dir: str, *, fresh: bool) -> None:
+    """Set ``agent`` up to log as SB3's ``learn`` does, without the rest of its set-up.
+
+    What ``learn``'s ``_setup_learn`` prepares for logging only: the TensorBoard logger
+    (``tb_dir/ppo_<n>``, a new folder for a fresh run, the last one continued on a
+    resume), the clock and start count of ``time/fps`` and empty episode windows. Its
+    environment reset is left out: the cohort trainer steps the worlds itself.
+    """
+    import time
+    from collections import deque
+
+    from stable_baselines3.common.utils import configure_logger
+
+    agent.set_logger(configure_logger(agent.verbose, tb_dir, "ppo", fresh))
+    agent.start_time = time.time_ns()
+    agent._num_timesteps_at_start = agent.num_timesteps
+    agent.ep_info_buffer = deque(maxlen=agent._stats_window_size)
+    agent.ep_success_buffer = deque(maxlen=agent._stats_window_size)
+
+
+def add_episode_infos(agent: Any, infos: list[dict[str, Any]], dones: Any) -> None:
+    """One step's infos into the episode windows ``rollout/ep_*_mean`` are taken from."""
+    agent._update_info_buffer(infos, dones)

@@ -113,10 +113,17 @@ class Member:
         run.write_checkpoint(self.run_dir, self.meta, agent, steps, state, (self.log, None))
 
     def finish(self, k: int, policy: StackedPolicy, adam: StackedAdam,
-               began: tuple[float, float]) -> None:
-        """``model.zip``, the log and ``meta.json`` status finished, as a plain run's."""
+               began: tuple[float, float], *, shared_by: int) -> None:
+        """``model.zip``, the logs and ``meta.json`` status finished, as a plain run's.
+
+        ``shared_by``: the members this process trained. Its CPU time is theirs together
+        and cannot be told apart per member, so ``cpu_s_last_session`` is the process's
+        and ``cpu_shared_by`` says by how many members it is shared.
+        """
         agent = self.sync_agent(k, policy, adam)
-        run.finish_run(self.run_dir, self.meta, agent, (self.log, None), began)
+        agent.logger.close()
+        run.finish_run(self.run_dir, self.meta, agent, (self.log, None), began,
+                       {"cpu_shared_by": shared_by})
 
 
 def _agent(config: TrainConfig, run_dir: Path, env: Any, meta: dict[str, Any],

@@ -69,6 +69,11 @@ class StackedPolicy:
         self._log_std = index["log_std"]
         self.num_models = len(policies)
 
+    @property
+    def log_std(self) -> torch.Tensor:
+        """The models' log standard deviations ``(K, nu)`` (SB3's ``policy.log_std``)."""
+        return self.params[self._log_std]
+
     def _mlp(self, features: torch.Tensor, layers: list[tuple[int, int]]) -> torch.Tensor:
         p = self.params
         for w, b in layers:

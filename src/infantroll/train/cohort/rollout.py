@@ -14,6 +14,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import torch
 
+from infantroll.train import sb3_state
+
 if TYPE_CHECKING:
     from infantroll.train.cohort.policy import StackedPolicy
     from infantroll.train.cohort.trainer import CohortTrainer
@@ -85,6 +87,7 @@ def _count_step(t: CohortTrainer, infos: list[list[dict[str, Any]]],
         m.agent.num_timesteps = m.num_timesteps
         m.metrics.update_locals({"infos": infos[j], "dones": dones[j]})
         m.metrics.on_step()
+        sb3_state.add_episode_infos(m.agent, infos[j], dones[j])
 
 
 def _returns(policy: StackedPolicy, buf: Buffer, obs: torch.Tensor, dones: torch.Tensor,

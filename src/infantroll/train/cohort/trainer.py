@@ -16,7 +16,7 @@ from typing import Any
 
 import torch
 
-from infantroll.train.cohort import optim, rollout, update
+from infantroll.train.cohort import logs, optim, rollout, update
 from infantroll.train.cohort.members import Member, common_checkpoint, load_member
 from infantroll.train.cohort.optim import StackedAdam
 from infantroll.train.cohort.policy import StackedPolicy
@@ -224,12 +224,14 @@ class CohortTrainer:
         from infantroll.train.progress import TrainingProgressBar
 
         began = time.perf_counter(), time.process_time()
+        logs.start(self.members)
         obs, starts = self._first_obs()
         every = self.configs[0].checkpoint_every
         next_checkpoint = None
         bar = TrainingProgressBar(self.k * self.total_timesteps, self.k * self.start,
                                   enabled=self.progress)
         self.bar = bar if self.progress else None
+        iteration = 0  # SB3's count of this session's rollouts (time/iterations)
         with bar:
             while self.members[0].num_timesteps < self.total_timesteps:
                 steps = self.members[0].num_timesteps
@@ -242,9 +244,11 @@ class CohortTrainer:
                     next_checkpoint = (steps // every + 1) * every
                 buf, obs, starts = self._collect(obs, starts)
                 self._keep_start(obs, starts)
+                iteration += 1
+                logs.dump_rollout(self.members, iteration)
                 self._update(buf)
         for k, m in enumerate(self.members):
-            m.finish(k, self.policy, self.adam, began)
+            m.finish(k, self.policy, self.adam, began, shared_by=self.k)
         return [m.run_dir for m in self.members]
 
     def _checkpoint(self, steps: int) -> None:

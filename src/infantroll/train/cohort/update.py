@@ -16,6 +16,7 @@ import torch
 
 from infantroll.torchutil import host
 from infantroll.train import sb3_state
+from infantroll.train.cohort.logs import UpdateLog
 from infantroll.train.cohort.support import CohortError
 
 if TYPE_CHECKING:
@@ -78,11 +79,14 @@ def update(t: CohortTrainer, buf: Buffer) -> None:
     stopped = np.zeros(k, dtype=bool)
     mask = torch.ones(k, dtype=torch.float32, device=t.device)
     target = p.target_kl or None
-    for _ in range(p.n_epochs):
+    log = UpdateLog(k, t.device)
+    for epoch in range(p.n_epochs):
         perms = _permutations(t.members, stopped, size, t.device)
         for start in range(0, size, p.batch_size):
             idx = perms[:, start: start + p.batch_size]
-            loss, kl = losses(t.policy, p, data, rows, idx, clip_range)
+            loss, parts = losses(t.policy, p, data, rows, idx, clip_range)
+            log.minibatch(epoch, ~stopped, loss, parts)
+            kl = parts["kl"]
             if target is not None:  # SB3: the minibatch that crosses it is not applied
                 now = ~stopped & (host(kl) > 1.5 * target)
                 if now.any():
@@ -100,11 +104,18 @@ def update(t: CohortTrainer, buf: Buffer) -> None:
             break
     for m in t.members:
         sb3_state.set_n_updates(m.agent, m.n_updates)
+    log.record(t.members, buf, lrs, clip_range, t.policy.log_std)
 
 
 def losses(policy: StackedPolicy, p: PPOConfig, data: Buffer, rows: torch.Tensor,
-           idx: torch.Tensor, clip_range: float) -> tuple[torch.Tensor, torch.Tensor]:
-    """Each model's PPO loss ``(K,)`` on its minibatch ``idx`` and its approximate KL."""
+           idx: torch.Tensor, clip_range: float
+           ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+    """Each model's PPO loss ``(K,)`` on its minibatch ``idx``, and what SB3 logs of it.
+
+    The second item holds ``(K,)`` tensors without gradient: the approximate KL
+    (``kl``, which SB3's early stop reads) and the terms :class:`~.logs.UpdateLog`
+    averages (``pg``, ``value``, ``entropy``, ``clip``: the clip fraction).
+    """
     values, log_prob, entropy = policy.evaluate(data["obs"][rows, idx],
                                                 data["actions"][rows, idx])
     adv = data["advantages"][rows, idx]
@@ -121,4 +132,6 @@ def losses(policy: StackedPolicy, p: PPOConfig, data: Buffer, rows: torch.Tensor
     with torch.no_grad():
         log_ratio = log_prob - old_log_prob
         kl = torch.mean((torch.exp(log_ratio) - 1) - log_ratio, dim=1)
-    return loss, kl
+        clip = torch.mean((torch.abs(ratio - 1) > clip_range).float(), dim=1)
+    return loss, {"kl": kl, "pg": policy_loss.detach(), "value": value_loss.detach(),
+                  "entropy": entropy_loss.detach(), "clip": clip}
