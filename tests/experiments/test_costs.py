@@ -100,3 +100,19 @@ def test_cohorts_recorded_before_members_were_named_are_told_apart_by_their_sess
     cost = study_cost(jobs)
     assert cost.train_wall_s == pytest.approx(100.2 + 160.1 + 50.0)
     assert sorted(cost.job_seconds) == [10.0, 10.0, 10.0, 60.0, 110.2, 170.1]
+
+
+def test_a_cohort_trained_as_two_processes_counts_each_processs_cpu_once():
+    # A cohort of 4 in two processes of 2 members: each member records its process's
+    # CPU time (300 s and 280 s) and cpu_shared_by 2.
+    jobs = pd.DataFrame({"run": list("abcd"), "condition": ["x"] * 4, "status": ["done"] * 4,
+                         "total_s": [10.0] * 4, "train_s": [0.0] * 4,
+                         "wall_s": [310.0, 310.0, 300.0, 300.0],
+                         "cpu_s": [300.0, 300.0, 280.0, 280.0], "cpu_shared_by": [2.0] * 4,
+                         "trainer": ["cohort of 4"] * 4, "cohort": ["a+b+c+d"] * 4})
+    cost = study_cost(jobs)
+    assert cost.train_wall_s == 310.0 and cost.train_cpu_s == pytest.approx(580.0)
+    # Without the record, one process is counted (as before it was recorded); with only
+    # some members done, never less than one whole process.
+    assert study_cost(jobs.drop(columns="cpu_shared_by")).train_cpu_s == pytest.approx(300.0)
+    assert study_cost(jobs.iloc[:1]).train_cpu_s == pytest.approx(300.0)

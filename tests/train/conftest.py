@@ -46,13 +46,14 @@ class HostCopyGuard:
 
     ``watch(trainer)``: while the trainer's ``_collect`` or ``_update`` runs, every
     ``torch.Tensor`` method of :data:`_HOST_METHODS` raises, except inside the worlds'
-    ``step``/``reset`` (the worlds' own business) and the trainer's two sanctioned host
-    transfers, ``rollout.host_flags`` (the done flags) and ``update.host`` (the KL early
-    stop's values), whose arguments are recorded in ``calls``.
+    ``step``/``reset`` (the worlds' own business) and the trainer's three sanctioned host
+    transfers, ``rollout.host_flags`` (the done flags), ``update.host`` (the KL early
+    stop's values) and ``logs.host`` (an update's logged values, once per update), whose
+    arguments are recorded in ``calls``.
     """
 
     def __init__(self, monkeypatch: pytest.MonkeyPatch) -> None:
-        from infantroll.train.cohort import rollout, update
+        from infantroll.train.cohort import logs, rollout, update
 
         self.monkeypatch = monkeypatch
         self.watching = False
@@ -62,8 +63,10 @@ class HostCopyGuard:
         for name in _HOST_METHODS:
             method = getattr(torch.Tensor, name)
             monkeypatch.setattr(torch.Tensor, name, self._guarded(name, method))
-        for module, name in ((update, "host"), (rollout, "host_flags")):
-            monkeypatch.setattr(module, name, self._sanctioned(name, getattr(module, name)))
+        for module, name, label in ((update, "host", "host"),
+                                    (rollout, "host_flags", "host_flags"),
+                                    (logs, "host", "log_host")):
+            monkeypatch.setattr(module, name, self._sanctioned(label, getattr(module, name)))
 
     def _guarded(self, name, method):
         guard = self

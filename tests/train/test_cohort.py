@@ -312,8 +312,8 @@ def test_the_device_path_keeps_every_tensor_on_the_worlds_device_without_host_co
         tmp_path, host_copy_guard):
     """Worlds that hand over torch tensors (the Warp path, here on the CPU): observations,
     rewards and dones go into the policies and buffers as tensors, the only host
-    transfers are the done flags per step and the KL stop's (K,) values per minibatch,
-    and the run is the numpy path's bit for bit."""
+    transfers are the done flags per step, the KL stop's (K,) values per minibatch and
+    the logged values once per update, and the run is the numpy path's bit for bit."""
     from infantroll.train import cohort
 
     plain, plain_dirs = _trainer(tmp_path, "numpy", lambda w: w)
@@ -351,7 +351,9 @@ def test_the_device_path_keeps_every_tensor_on_the_worlds_device_without_host_co
                                                and c[3] == (k, n) for c in flags)
     kl = [c for c in host_copy_guard.calls if c[1] == "host"]  # fast: ppo.target_kl = 0.4
     assert kl and all(c[0] == "_update" and c[3] == (k,) for c in kl)
-    assert len(host_copy_guard.calls) == len(flags) + len(kl)
+    logged = [c for c in host_copy_guard.calls if c[1] == "log_host"]
+    assert len(logged) == rollouts and all(c[0] == "_update" for c in logged)
+    assert len(host_copy_guard.calls) == len(flags) + len(kl) + len(logged)
 
     for ours, theirs in zip(dirs, plain_dirs, strict=True):
         a, b = _weights(ours), _weights(theirs)

@@ -253,7 +253,11 @@ def _units(done: pd.DataFrame) -> list[pd.DataFrame]:
     units = [done.loc[[i]] for i in done.index[~in_cohort]]
     if named.any():
         units += [g for _, g in done[in_cohort & named].groupby("cohort", sort=False)]
-    legacy = done[in_cohort & ~named].assign(_size=trainer.str.extract(r"(\d+)")[0])
+    # The sizes of the legacy rows only: a column assigned to an empty frame would bring
+    # its whole index (every run) with it.
+    legacy_rows = in_cohort & ~named
+    legacy = done[legacy_rows].assign(
+        _size=trainer[legacy_rows].str.extract(r"(\d+)")[0])
     for _, same in legacy.groupby("_size", sort=False):
         size = int(same["_size"].iloc[0])
         rows: list[int] = []
@@ -269,6 +273,21 @@ def _units(done: pd.DataFrame) -> list[pd.DataFrame]:
     return units
 
 
+def _cpu_per_wall_s(wall: pd.Series, cpu: pd.Series, shared_by: pd.Series) -> float:
+    """CPU seconds per wall second of one unit's last training session.
+
+    A cohort process records its CPU time in each of its members' ``cpu_s``, with
+    ``cpu_shared_by`` its number of members, so one process is counted once: the largest
+    ratio (what units recorded without ``cpu_shared_by`` count: plain runs, cohorts
+    trained before it was recorded), or, where larger, the members' shares summed (a
+    cohort trained as several processes, each counted once when all its members are in).
+    """
+    one_process = float((cpu / wall).fillna(1.0).max())
+    if not (shared_by.notna().all() and cpu.notna().any() and wall.max() > 0):
+        return one_process
+    return max(one_process, float((cpu / shared_by).sum() / wall.max()))
+
+
 def study_cost(jobs: pd.DataFrame) -> StudyCost:
     """:class:`StudyCost` from a ``jobs`` table (compact results).
 
@@ -277,7 +296,8 @@ def study_cost(jobs: pd.DataFrame) -> StudyCost:
     jobs : pandas.DataFrame
         One row per planned run: ``run``, ``condition``, ``status``, ``total_s`` and,
         where known, ``train_s`` (training inside the job), ``wall_s`` and ``cpu_s`` (the
-        last training session), ``train_wall_s`` (every session) and ``trainer``.
+        last training session), ``cpu_shared_by`` (the members whose process's CPU time
+        ``cpu_s`` is), ``train_wall_s`` (every session) and ``trainer``.
     """
     done = jobs[jobs["status"] == "done"]
 
@@ -292,7 +312,7 @@ def study_cost(jobs: pd.DataFrame) -> StudyCost:
         last_wall, last_cpu = col(unit, "wall_s"), col(unit, "cpu_s")
         every = col(unit, "train_wall_s").fillna(last_wall).fillna(0.0)
         wall = float(every.max())
-        cpu = wall * float((last_cpu / last_wall).fillna(1.0).max())
+        cpu = wall * _cpu_per_wall_s(last_wall, last_cpu, col(unit, "cpu_shared_by"))
         resumed += int((every > last_wall.fillna(0.0) + 1.0).sum())
         # Each member's job besides training: evaluation, analysis, overhead.
         other = (col(unit, "total_s").fillna(0.0) - col(unit, "train_s").fillna(0.0)

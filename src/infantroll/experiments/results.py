@@ -76,8 +76,8 @@ OUTCOME_COLUMNS: tuple[str, ...] = ("run", "embodiment", "body_age", "actuation_
                                     "t_side_lying", "t_success", "rho_max", "direction")
 _JOB_COLUMNS = ("run", "condition", "seed", "status", "attempts", "error", "host",
                 "timesteps", "planned_episodes", "trained_steps", "evaluated_episodes",
-                "train_s", "eval_s", "analysis_s", "total_s", "wall_s", "cpu_s", "train_wall_s",
-                "trainer", "cohort")
+                "train_s", "eval_s", "analysis_s", "total_s", "wall_s", "cpu_s", "cpu_shared_by",
+                "train_wall_s", "trainer", "cohort")
 
 
 class ResultsMismatch(ValueError):
@@ -407,6 +407,8 @@ def _run_meta(job: Job) -> dict[str, Any]:
             "timesteps": int(meta.get("timesteps", job.config.total_timesteps)),
             "wall_s": meta.get("wall_s_last_session"),
             "cpu_s": meta.get("cpu_s_last_session"),
+            # A cohort member's cpu_s is its process's, shared by this many members.
+            "cpu_shared_by": meta.get("cpu_shared_by"),
             # Which trainer made it: a plain run, or a member of a cohort of K models.
             "trainer": f"cohort of {int(cohort.get('size', 0))}" if cohort is not None
             else "plain",
@@ -656,7 +658,8 @@ def _job_rows(jobs: Sequence[Job], stored: Mapping[str, StoredRun],
                "cohort": meta.get("cohort"),
                "timesteps": job.config.total_timesteps, "planned_episodes": job.episodes}
         for key in ("trained_steps", "evaluated_episodes", "train_s", "eval_s",
-                    "analysis_s", "total_s", "wall_s", "cpu_s", "train_wall_s"):
+                    "analysis_s", "total_s", "wall_s", "cpu_s", "cpu_shared_by",
+                    "train_wall_s"):
             value = meta.get(key)
             row[key] = float(value) if value is not None else float("nan")
         rows.append(row)

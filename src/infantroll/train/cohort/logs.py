@@ -9,7 +9,7 @@ infos and its ``train/*`` values from its own minibatches.
 
 :class:`UpdateLog` gathers an update's diagnostics as ``(K,)`` tensors, one set per
 minibatch for all models at once, and turns them into SB3's numbers at the update's
-end with one copy to the host. It only reads tensors the update computed (under
+end with one copy to the host (:func:`to_host`). It only reads tensors the update computed (under
 ``no_grad``) and draws no random numbers, so no trained number depends on it.
 """
 
@@ -84,19 +84,24 @@ class UpdateLog:
                clip_range: float, log_std: torch.Tensor) -> None:
         """Record each member's ``train/*`` values of this update in its logger."""
         counted = np.stack(self._counted)  # (M, K)
-        values = {name: host(torch.stack(rows)) for name, rows in self._rows.items()}
+        names = list(self._rows)
+        with torch.no_grad():
+            *stacked, loss, std, values, returns = to_host(
+                [torch.stack(self._rows[name]) for name in names]
+                + [self._loss, torch.exp(log_std.detach()).mean(dim=1), buf["values"],
+                   buf["returns"]])
+        per_minibatch = dict(zip(names, stacked, strict=True))
         epochs = np.asarray(self._epoch)
-        ev = _explained_variances(buf, self.k)
-        loss = host(self._loss)
-        std = host(torch.exp(log_std.detach()).mean(dim=1))
+        ev = [explained_variance(values[:, j].reshape(-1), returns[:, j].reshape(-1))
+              for j in range(self.k)]
         for j, m in enumerate(members):
             rows = counted[:, j]
             last = rows & (epochs == epochs[rows].max())  # the model's last epoch
             logger = m.agent.logger
             logger.record("train/learning_rate", lrs[j])
             for name, tag in AVERAGED.items():
-                logger.record(tag, np.mean(values[name][rows, j].astype(np.float64)))
-            logger.record("train/approx_kl", np.mean(values["kl"][last, j]))
+                logger.record(tag, np.mean(per_minibatch[name][rows, j].astype(np.float64)))
+            logger.record("train/approx_kl", np.mean(per_minibatch["kl"][last, j]))
             logger.record("train/loss", float(loss[j]))
             logger.record("train/explained_variance", ev[j])
             logger.record("train/std", float(std[j]))
@@ -104,8 +109,11 @@ class UpdateLog:
             logger.record("train/clip_range", clip_range)
 
 
-def _explained_variances(buf: Buffer, k: int) -> list[float]:
-    """Each model's explained variance of its rollout's returns by its values (SB3's)."""
-    values, returns = host(buf["values"]), host(buf["returns"])
-    return [explained_variance(values[:, j].reshape(-1), returns[:, j].reshape(-1))
-            for j in range(k)]
+def to_host(tensors: list[torch.Tensor]) -> list[np.ndarray]:
+    """Host copies of float32 ``tensors`` in one transfer (one sync on a device)."""
+    flat = host(torch.cat([t.reshape(-1).float() for t in tensors]))
+    out, start = [], 0
+    for t in tensors:
+        out.append(flat[start: start + t.numel()].reshape(t.shape))
+        start += t.numel()
+    return out
