@@ -10,7 +10,7 @@ import tomli_w
 from infantroll.experiments.jobs import Job
 from infantroll.experiments.presets import quick_values
 from infantroll.experiments.spec import ExperimentSpec, spec_from_dict
-from infantroll.train.config import save_config
+from infantroll.train.config import preset_version, save_config
 from infantroll.train.provenance import new_meta, write_meta
 
 #: Budgets that make a job take seconds: 2 PPO updates of 128 steps, 30-step episodes.
@@ -62,7 +62,8 @@ def fake_run_folder(job: Job, timesteps: int = 128, status: str = "running",
     """
     job.run_dir.mkdir(parents=True)
     save_config(job.run_dir / "config.toml", job.config)
-    meta = new_meta(job.config.seed, job.config.total_timesteps)
+    meta = new_meta(job.config.seed, job.config.total_timesteps,
+                    preset_version(job.config.preset))
     meta.update(status=status, timesteps=timesteps)
     if cohort:
         meta["cohort"] = cohort

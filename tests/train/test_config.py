@@ -16,7 +16,15 @@ from infantroll.train import (
     make_vec_env,
     save_config,
 )
-from infantroll.train.config import PPOConfig, setting_paths, settings
+from infantroll.train.config import (
+    PRESET_VERSIONS,
+    PPOConfig,
+    SettingError,
+    ppo_preset,
+    preset_version,
+    setting_paths,
+    settings,
+)
 
 
 def _defaults(function):
@@ -269,3 +277,40 @@ def test_unknown_keys_have_one_message_everywhere():
         with pytest.raises(ValueError, match=r"^unknown setting '(env\.)?colour'; allowed: .*"
                                              r"env\.alpha"):
             make()
+
+
+#: sha256 of each preset's settings (``asdict`` as sorted JSON) at each version. A preset
+#: whose settings change needs a new version in ``PRESET_VERSIONS`` and its hash here
+#: (and a CHANGELOG entry). A new field at a default that changes no run's numbers is
+#: no new version: then the current version's hash is updated.
+PRESET_HASHES = {
+    ("paper", 1): "4c192cf967f1c93b98d99f9ac03092680bb528d9ea5891c97f55b230c118cfcd",
+    ("fast", 3): "df4a8ec3fa4f0ae797c42126c9801c0ccbb553bbb25590fb0118735a4942d5fd",
+}
+
+
+@pytest.mark.parametrize("name", sorted(PRESET_VERSIONS))
+def test_a_preset_whose_settings_change_gets_a_new_version(name):
+    import hashlib
+    import json
+    from dataclasses import asdict
+
+    settings = json.dumps(asdict(ppo_preset(name)), sort_keys=True)
+    version = preset_version(name)
+    assert (name, version) in PRESET_HASHES, f"record preset {name!r} version {version}'s hash"
+    assert hashlib.sha256(settings.encode()).hexdigest() == PRESET_HASHES[name, version], (
+        f"preset {name!r}'s settings changed: raise its version in PRESET_VERSIONS "
+        "(train/config.py) and record the new hash here")
+
+
+def test_every_preset_has_a_version_and_runs_record_it(tmp_path):
+    import json
+
+    from infantroll.train import prepare_run
+
+    assert set(PRESET_VERSIONS) == set(PPO_PRESETS)
+    assert preset_version("fast") == 3 and preset_version("paper") == 1
+    with pytest.raises(SettingError, match="preset='slow'"):
+        preset_version("slow")
+    run = prepare_run(make_config(9, preset="fast", steps=256), tmp_path / "run")
+    assert json.loads((run / "meta.json").read_text())["preset_version"] == 3

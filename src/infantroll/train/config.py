@@ -210,6 +210,19 @@ PPO_PRESETS: Mapping[str, PPOConfig] = MappingProxyType({
 })
 
 
+#: Each preset's version, raised whenever its settings change (recorded in every run's
+#: ``meta.json`` as ``preset_version``). ``paper`` 1: SB3's defaults, as in the paper.
+#: ``fast`` 1 (2026-12-13): minibatch 256, lr 6e-4; 2 (2026-12-16): lr 1.8e-3 with
+#: ``target_kl`` 0.6; 3 (since 2026-12-17): lr 1.2e-3 with ``target_kl`` 0.4.
+PRESET_VERSIONS: Mapping[str, int] = MappingProxyType({"paper": 1, "fast": 3})
+
+
+def preset_version(name: str) -> int:
+    """The current version of preset ``name`` (:data:`PRESET_VERSIONS`)."""
+    ppo_preset(name)  # an unknown name raises SettingError
+    return PRESET_VERSIONS[name]
+
+
 def ppo_preset(name: str) -> PPOConfig:
     """PPO settings of a named preset."""
     try:

@@ -1,9 +1,9 @@
 """What a run folder records about itself: versions, git commit, meta.json, hashes, status.
 
-``meta.json`` holds the versions, git commit, host, times, seed, status and the sha256 of
-every checkpoint and model this code saved into the folder. SB3's loader unpickles (runs)
-code stored in an archive, so resuming first checks a file against its recorded hash
-(:func:`check_trusted`).
+``meta.json`` holds the versions, git commit, host, times, seed, preset version, status
+and the sha256 of every checkpoint and model this code saved into the folder. SB3's
+loader unpickles (runs) code stored in an archive, so resuming first checks a file
+against its recorded hash (:func:`check_trusted`).
 """
 
 from __future__ import annotations
@@ -72,12 +72,17 @@ def now() -> str:
     return datetime.now(UTC).isoformat(timespec="seconds")
 
 
-def new_meta(seed: int, total_timesteps: int) -> dict[str, Any]:
-    """``meta.json`` of a run folder just created (status ``created``)."""
+def new_meta(seed: int, total_timesteps: int, preset_version: int) -> dict[str, Any]:
+    """``meta.json`` of a run folder just created (status ``created``).
+
+    ``preset_version``: the version of the preset its PPO settings start from
+    (:data:`infantroll.train.config.PRESET_VERSIONS`).
+    """
     return {"status": "created", "seed": seed, "created": now(),
             "host": socket.gethostname(), "versions": versions(),
             "git_commit": git_commit(), "timesteps": 0,
-            "total_timesteps": total_timesteps, "sha256": {}}
+            "total_timesteps": total_timesteps, "preset_version": preset_version,
+            "sha256": {}}
 
 
 def read_meta(run_dir: Path) -> dict[str, Any]:

@@ -37,7 +37,7 @@ from infantroll.runfolder import (
     RunFolder,
 )
 from infantroll.train.agent import agent_class, check_backend, make_agent, make_vec_env
-from infantroll.train.config import TrainConfig, load_config, save_config
+from infantroll.train.config import TrainConfig, load_config, preset_version, save_config
 from infantroll.train.lock import run_lock
 from infantroll.train.provenance import (
     check_trusted,
@@ -108,7 +108,8 @@ def prepare_run(config: TrainConfig, out: Path, *, overwrite: bool = False) -> P
         spec = build_spec(config.env.body_age, config.env.resolved_actuation_age,
                           **config.env.scene())
         atomic_write_text(out / BODY_FILE, spec.to_xml())
-        write_meta(out, new_meta(config.seed, config.total_timesteps))
+        write_meta(out, new_meta(config.seed, config.total_timesteps,
+                                 preset_version(config.preset)))
     return out
 
 
