@@ -37,7 +37,7 @@ from infantroll.runfolder import (
     RunFolder,
 )
 from infantroll.train.agent import agent_class, check_backend, make_agent, make_vec_env
-from infantroll.train.config import TrainConfig, load_config, save_config
+from infantroll.train.config import TrainConfig, load_config, preset_version, save_config
 from infantroll.train.lock import run_lock
 from infantroll.train.provenance import (
     check_trusted,
@@ -152,7 +152,8 @@ def prepare_run(config: TrainConfig, out: Path, *, overwrite: bool = False) -> P
         spec = build_spec(config.env.body_age, config.env.resolved_actuation_age,
                           **config.env.scene())
         atomic_write_text(out / BODY_FILE, spec.to_xml())
-        write_meta(out, new_meta(config.seed, config.total_timesteps))
+        write_meta(out, new_meta(config.seed, config.total_timesteps,
+                                 preset_version(config.preset)))
     return out
 
 
@@ -375,11 +376,12 @@ def _learn(model: Any, remaining: int, callbacks: list[Any], *, fresh: bool) -> 
 
 
 def finish_run(run_dir: Path, meta: dict[str, Any], model: Any,
-               logs: tuple[ProgressLog, ProgressLog | None], began: tuple[float, float]
-               ) -> None:
+               logs: tuple[ProgressLog, ProgressLog | None], began: tuple[float, float],
+               extra: Mapping[str, Any] | None = None) -> None:
     """Write ``model.zip`` (hash first), the logs and ``meta.json`` status finished.
 
     ``began``: ``time.perf_counter()`` and ``time.process_time()`` at the session's start.
+    ``extra``: further entries the trainer records (a cohort member: ``cpu_shared_by``).
     """
     wall, cpu = began
     payload = model_bytes(model)
@@ -389,4 +391,5 @@ def finish_run(run_dir: Path, meta: dict[str, Any], model: Any,
     meta.update(status="finished", finished=now(), timesteps=int(model.num_timesteps),
                 wall_s_last_session=round(time.perf_counter() - wall, 3),
                 cpu_s_last_session=round(time.process_time() - cpu, 3))
+    meta.update(extra or {})
     write_meta(run_dir, meta)
