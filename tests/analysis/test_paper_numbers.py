@@ -33,3 +33,12 @@ def test_docs_reference_shows_the_data_files_velocities_and_minima():
     for (age, kind, study), nats in paper.pooled_jsd_nats.items():
         if age == 9.0 and kind == "support":
             assert f"{nats:.3f}" in text, f"docs/reference.md: {study} support JSD"
+
+
+def test_docs_reference_shows_the_authors_a_to_f_shares():
+    flat = " ".join(REFERENCE.read_text().split())
+    shares = paper_numbers().authors_af_share
+    tries = paper_numbers().authors_tries_per_model
+    assert (f"{100 * shares[9.0]:.0f} % of the 9-month and {100 * shares[6.0]:.0f} % of "
+            "the 6-month episodes into A-F") in flat
+    assert f"{tries} tries per model" in flat

@@ -200,6 +200,10 @@ class PaperNumbers:
     jsd_limit_nats: float
     pooled_jsd_nats: Mapping[tuple[float, str, str], float]
     one_pattern_below: float
+    #: Share of the authors' pooled episodes in A-F per age (their code, every roll
+    #: labelled from whatever its fit returns).
+    authors_af_share: Mapping[float, float]
+    authors_tries_per_model: int
 
 
 def _by_age(table: Mapping[str, Any]) -> dict[float, Any]:
@@ -230,4 +234,7 @@ def paper_numbers() -> PaperNumbers:
         pooled_jsd_nats=MappingProxyType({(float(r["age"]), r["kind"], r["study"]):
                                           float(r["nats"]) for r in j["pooled_nats"]}),
         one_pattern_below=float(raw["patterns"]["one_pattern_below"]),
+        authors_af_share=MappingProxyType({a: float(x) for a, x in _by_age(
+            raw["authors_movement"]["af_share"]).items()}),
+        authors_tries_per_model=int(raw["authors_movement"]["tries_per_model"]),
     )
