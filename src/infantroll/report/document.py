@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import html
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+
+import pandas as pd
 
 
 @dataclass(frozen=True)
@@ -133,3 +135,13 @@ _CSS = ("body{font-family:sans-serif;max-width:60em;margin:2em auto;padding:0 1e
         "th,td{border:1px solid #ccc;padding:0.25em 0.5em;text-align:left}"
         "th{background:#f4f4f4}img{max-width:100%}figcaption{font-style:italic;"
         "color:#555}")
+
+
+def percent(x: float) -> str:
+    """``x`` (a share) as ``"94 %"``; ``"n/a"`` where it is missing."""
+    return "n/a" if pd.isna(x) else f"{100 * x:.0f} %"
+
+
+def span(low: float, high: float, fmt: Callable[[float], str]) -> str:
+    """An interval as ``"fmt(low)-fmt(high)"``; ``"n/a"`` where an end is missing."""
+    return "n/a" if pd.isna(low) or pd.isna(high) else f"{fmt(low)}-{fmt(high)}"
