@@ -33,14 +33,10 @@ from pathlib import Path
 import pandas as pd
 import tomli_w
 
+from infantroll.experiments.presets import chaos_values
+
 ROOT = Path(__file__).resolve().parents[1]
-SPEC = {
-    "name": "chaos", "seeds": [0], "timesteps": 640, "checkpoint_every": 128,
-    "preset": "fast", "conditions": [{"body_age": 3}, {"body_age": 9}],
-    "env": {"max_steps": 30},
-    "ppo": {"n_envs": 2, "n_steps": 64, "batch_size": 64, "n_epochs": 1},
-    "evaluation": {"episodes": 1},
-}
+SPEC = chaos_values()
 RUNS = ("age3_seed0", "age9_seed0")
 #: Timing and host columns: not part of what must be bit-identical.
 TIMING = ("wall_s", "cpu_s")

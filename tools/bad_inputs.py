@@ -73,7 +73,7 @@ class Outcome:
 #: A valid spec, tiny, that every spec case breaks in one place. Were a case accepted,
 #: it would train 64 steps in this process (``--backend inline``), not a study.
 BASE_SPEC: dict[str, Any] = {
-    "name": "bad", "seeds": [0], "timesteps": 64, "preset": "fast",
+    "name": "bad", "seeds": [0], "total_timesteps": 64, "preset": "fast",
     "conditions": [{"body_age": 9}], "evaluation": {"episodes": 1},
 }
 

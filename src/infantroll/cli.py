@@ -33,8 +33,11 @@ F = TypeVar("F", bound=Callable[..., Any])
 #: Shorthand flags of ``train``, each standing for one dotted setting (``--set PATH=...``).
 RUN_FLAGS: Mapping[str, str] = MappingProxyType({
     "body-age": "env.body_age", "actuation-age": "env.actuation_age", "seed": "seed",
-    "steps": "total_timesteps", "checkpoint-every": "checkpoint_every", "preset": "preset",
+    "total-timesteps": "total_timesteps", "checkpoint-every": "checkpoint_every",
+    "preset": "preset",
 })
+#: Shorter spellings a flag of :data:`RUN_FLAGS` also answers to (documented aliases).
+FLAG_ALIASES: Mapping[str, tuple[str, ...]] = MappingProxyType({"total-timesteps": ("steps",)})
 app = typer.Typer(add_completion=False, no_args_is_help=True, cls=LazyGroup,
                   help="A simulated infant learns to roll over; measure its rolls like "
                        "infant-motor studies do.")
@@ -186,7 +189,7 @@ def _validate_body(png: Path | None) -> None:
 
 @lazy_command("train", after="body")
 def _train_command() -> Callable[..., Any]:
-    return _friendly_errors(with_setting_flags(train, RUN_FLAGS))
+    return _friendly_errors(with_setting_flags(train, RUN_FLAGS, FLAG_ALIASES))
 
 
 def train(
@@ -448,7 +451,7 @@ def config(
     from infantroll.experiments.configuration import configuration_reference
 
     if reference:
-        typer.echo(configuration_reference(RUN_FLAGS), nl=False)
+        typer.echo(configuration_reference(RUN_FLAGS, FLAG_ALIASES), nl=False)
         return
     from infantroll.train.config import settings
 

@@ -61,11 +61,14 @@ def lazy_command(name: str, group: str = "",
 
 
 
-def with_setting_flags(func: Callable[..., Any], flags: Mapping[str, str]) -> Callable[..., Any]:
+def with_setting_flags(func: Callable[..., Any], flags: Mapping[str, str],
+                       aliases: Mapping[str, tuple[str, ...]] | None = None
+                       ) -> Callable[..., Any]:
     """``func`` with one option per entry of ``flags`` (flag -> dotted setting) added.
 
     Type, default and help come from the setting's field; an option left out is not
-    passed on, so ``func(settings=...)`` receives only the settings typed.
+    passed on, so ``func(settings=...)`` receives only the settings typed. ``aliases``
+    gives a flag further spellings (``{"total-timesteps": ("steps",)}``).
     """
     from infantroll.train.config import settings  # here: it imports MuJoCo
 
@@ -81,7 +84,9 @@ def with_setting_flags(func: Callable[..., Any], flags: Mapping[str, str]) -> Ca
         added.append(inspect.Parameter(
             flag.replace("-", "_"), inspect.Parameter.POSITIONAL_OR_KEYWORD,
             annotation=base | None,
-            default=typer.Option(None, f"--{flag}", help=help_text, show_default=False)))
+            default=typer.Option(None, f"--{flag}",
+                                 *(f"--{a}" for a in (aliases or {}).get(flag, ())),
+                                 help=help_text, show_default=False)))
 
     @functools.wraps(func)
     def wrapper(**kwargs: Any) -> Any:

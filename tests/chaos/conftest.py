@@ -8,16 +8,11 @@ import pytest
 from rich.console import Console
 
 from infantroll.experiments import run_experiment
+from infantroll.experiments.presets import chaos_values
 from infantroll.experiments.spec import spec_from_dict
 
-#: Two runs (ages 3 and 9), four checkpoints each (128 .. 512), one evaluation episode.
-VALUES = {
-    "name": "chaos", "seeds": [0], "timesteps": 640, "checkpoint_every": 128,
-    "preset": "fast", "conditions": [{"body_age": 3}, {"body_age": 9}],
-    "env": {"max_steps": 30},
-    "ppo": {"n_envs": 2, "n_steps": 64, "batch_size": 64, "n_epochs": 1},
-    "evaluation": {"episodes": 1},
-}
+#: The built-in ``chaos`` spec: two runs, four checkpoints each, one evaluation episode.
+VALUES = chaos_values()
 RUNS = ("age3_seed0", "age9_seed0")
 
 

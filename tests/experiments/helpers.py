@@ -15,7 +15,7 @@ from infantroll.train.provenance import new_meta, write_meta
 
 #: Budgets that make a job take seconds: 2 PPO updates of 128 steps, 30-step episodes.
 TINY_BUDGET: dict[str, Any] = {
-    "timesteps": 256, "checkpoint_every": 128,
+    "total_timesteps": 256, "checkpoint_every": 128,
     "env": {"max_steps": 30}, "ppo": {"n_steps": 128, "n_epochs": 1},
 }
 TINY_EVALUATION: dict[str, Any] = {

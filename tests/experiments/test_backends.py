@@ -30,7 +30,7 @@ def test_missing_ray_gives_an_install_hint(monkeypatch):
 
 
 def test_a_worker_that_dies_comes_back_as_a_failed_result(tmp_path):
-    spec = spec_from_dict(tiny_values(ages=(3,), timesteps=100_000, checkpoint_every=50_000))
+    spec = spec_from_dict(tiny_values(ages=(3,), total_timesteps=100_000, checkpoint_every=50_000))
     job = expand_jobs(spec, tmp_path)[0]
     backend = LocalBackend(workers=1)
     try:

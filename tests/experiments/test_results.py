@@ -179,9 +179,9 @@ def test_incompatible_merges_are_refused_in_one_line(whole, tmp_path):
     other = tmp_path / "other"
     shutil.copytree(a, other)
     values = SPEC.to_dict()
-    values["timesteps"] = 40_960
+    values["total_timesteps"] = 40_960
     (other / "experiment.toml").write_text(spec_from_dict(values).to_toml())
-    _one_line_refusal(a, other, tmp_path / "c1", r"specs differ in \['timesteps'\]")
+    _one_line_refusal(a, other, tmp_path / "c1", r"specs differ in \['total_timesteps'\]")
 
     fast = tmp_path / "fast"
     shutil.copytree(a, fast)
@@ -245,7 +245,7 @@ def test_a_results_folder_takes_more_seeds_of_its_study_but_no_other_study(tmp_p
     wider = claim_results(tmp_path, spec_from_dict(tiny_values(seeds=[1, 2])))
     assert [c.seeds for c in wider.conditions] == [(0, 1, 2), (0, 1, 2)]
     with pytest.raises(ResultsMismatch, match="specs differ in"):
-        claim_results(tmp_path, spec_from_dict(tiny_values(timesteps=512)))
+        claim_results(tmp_path, spec_from_dict(tiny_values(total_timesteps=512)))
     with pytest.raises(ResultsMismatch, match="other versions"):
         claim_results(tmp_path, spec, versions={"torch": "0.0.1"})
     update_results(tmp_path)  # no runs yet: every planned run is missing

@@ -205,7 +205,7 @@ def test_a_failing_job_is_reported_and_does_not_stop_the_others(tmp_path):
 def test_a_folder_holding_another_experiment_is_refused(tmp_path):
     claim_folder(tmp_path, spec_from_dict(tiny_values()))
     with pytest.raises(ValueError, match="another experiment.*timesteps"):
-        claim_folder(tmp_path, spec_from_dict(tiny_values(timesteps=512)))
+        claim_folder(tmp_path, spec_from_dict(tiny_values(total_timesteps=512)))
 
 
 def test_backend_settings_are_checked_before_anything_runs(tmp_path):

@@ -320,3 +320,13 @@ def test_reproduction_preset_is_the_issues_study_and_extends_to_the_papers_seeds
     assert claim_folder(tmp_path, full).to_dict() == full.to_dict()
     with pytest.raises(ValueError, match="holds another experiment"):
         claim_folder(tmp_path, preset("paper"))
+
+
+def test_the_budget_has_one_name_and_reads_its_older_one():
+    base = {"name": "budget", "conditions": [{"body_age": 9}]}
+    new = spec_from_dict({**base, "total_timesteps": 4096})
+    old = spec_from_dict({**base, "timesteps": 4096})
+    assert new == old and new.total_timesteps == 4096
+    assert "total_timesteps" in new.to_dict() and "timesteps" not in new.to_dict()
+    with pytest.raises(ValueError, match="gives total_timesteps twice"):
+        spec_from_dict({**base, "total_timesteps": 4096, "timesteps": 4096})

@@ -85,10 +85,12 @@ def _ppo_presets() -> list[str]:
     return out
 
 
-def configuration_reference(flags: Mapping[str, str] | None = None) -> str:
+def configuration_reference(flags: Mapping[str, str] | None = None,
+                            aliases: Mapping[str, tuple[str, ...]] | None = None) -> str:
     """Every setting of a run and an experiment spec, as Markdown.
 
-    ``flags`` (flag -> dotted setting) are the command line's shorthand flags.
+    ``flags`` (flag -> dotted setting) are the command line's shorthand flags, ``aliases``
+    (flag -> older spellings) the other names each still answers to.
     """
     rows = settings()
     lines = ["# Configuration reference", "",
@@ -106,8 +108,10 @@ def configuration_reference(flags: Mapping[str, str] | None = None) -> str:
         lines += [f"## {title}", "", *_rows_table(chosen), ""]
     if flags:
         lines += ["## Shorthand flags of `infantroll train`", "",
-                  "| flag | setting |", "|---|---|",
-                  *(f"| `--{flag}` | `{path}` |" for flag, path in flags.items()), ""]
+                  "| flag | setting | also accepted |", "|---|---|---|",
+                  *(f"| `--{flag}` | `{path}` | "
+                    f"{', '.join(f'`--{a}`' for a in (aliases or {}).get(flag, ()))} |"
+                    for flag, path in flags.items()), ""]
     lines += ["## PPO presets (`preset`)", "",
               "Setting `preset` re-bases every `ppo.*` setting on the preset; `ppo.*` "
               "settings given with it apply on top.", "", *_ppo_presets(), ""]
@@ -115,7 +119,9 @@ def configuration_reference(flags: Mapping[str, str] | None = None) -> str:
               "Top level of a spec file (`name` and `[[conditions]]` are required; "
               "`[env]` and `[ppo]` set task and PPO settings for every run):", "",
               *_spec_table(ExperimentSpec, ""), "",
-              "`checkpoint_every` is at most `timesteps`; `[sweep]`'s `actuation_age` "
+              "`checkpoint_every` is at most `total_timesteps` (the run setting of the "
+              "same name; spec files may still call it `timesteps`); `[sweep]`'s "
+              "`actuation_age` "
               "defaults to its `body_age`, its `seeds` and `preset` to the spec's.", "",
               "A `[[conditions]]` entry takes `name`, `seeds`, `preset` and any `env.*`, "
               "`ppo.*` or `growth.*` path above (in TOML, `env.alpha = 0.04` or a table "

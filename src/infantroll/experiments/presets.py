@@ -8,7 +8,8 @@ and sampled; 1000 episodes of the 9-month seed-0 model, no sweep. ``reproduction
 is the same study (same name) with the paper's 18/18/18/36 seeds: run it into the same
 ``--out`` (or ``--results``) and only the runs not yet there are trained.
 
-``quick`` runs in minutes; ``exploration`` compares exploration methods (below) and
+``chaos`` is the seconds-long study the fault-injection drills break. ``quick`` runs in
+minutes; ``exploration`` compares exploration methods (below) and
 ``exploration_quick`` is its minutes-long variant.
 
 ``paper`` follows the paper and the authors' scripts (docs/reference.md#paper-protocol):
@@ -42,7 +43,7 @@ def paper_values() -> dict[str, Any]:
         "name": "paper",
         "seeds": 18,
         # The paper's budget and checkpoints are the run defaults (10^6 and 10^5 steps).
-        "timesteps": TrainConfig.total_timesteps,
+        "total_timesteps": TrainConfig.total_timesteps,
         "checkpoint_every": TrainConfig.checkpoint_every,
         "preset": "paper",
         "conditions": [
@@ -65,7 +66,7 @@ def quick_values() -> dict[str, Any]:
     return {
         "name": "quick",
         "seeds": [0, 1],
-        "timesteps": 20_480,
+        "total_timesteps": 20_480,
         "checkpoint_every": 10_240,
         "preset": "fast",
         "conditions": [{"body_age": 3}, {"body_age": 9}],
@@ -107,7 +108,7 @@ def exploration_values() -> dict[str, Any]:
     return {
         "name": "exploration",
         "seeds": 6,
-        "timesteps": TrainConfig.total_timesteps,
+        "total_timesteps": TrainConfig.total_timesteps,
         "checkpoint_every": TrainConfig.checkpoint_every,
         "preset": "paper",
         "conditions": _exploration_conditions((6, 9)),
@@ -120,7 +121,7 @@ def exploration_quick_values() -> dict[str, Any]:
     return {
         "name": "exploration_quick",
         "seeds": [0],
-        "timesteps": 4096,
+        "total_timesteps": 4096,
         "checkpoint_every": 4096,
         "preset": "fast",
         "conditions": _exploration_conditions((9,)),
@@ -144,7 +145,7 @@ def reproduction_values(seeds: Mapping[float, int] = REPRODUCTION_SEEDS) -> dict
     """
     return {
         "name": "reproduction",
-        "timesteps": 1_000_000,
+        "total_timesteps": 1_000_000,
         "checkpoint_every": 100_000,
         "preset": "paper",
         "conditions": [{"body_age": age, "seeds": n} for age, n in seeds.items()],
@@ -161,6 +162,22 @@ def reproduction_paper_values() -> dict[str, Any]:
     return reproduction_values(PAPER_SEEDS)
 
 
+def chaos_values() -> dict[str, Any]:
+    """The ``chaos`` spec: the seconds-long study that the fault-injection drills break.
+
+    Two runs (ages 3 and 9, ``fast``), four checkpoints each (128 .. 512 of 640
+    timesteps) and one evaluation episode: enough files and stages for a fault to land
+    in each, small enough to run many times (``tests/chaos``, ``bench/chaos.py``).
+    """
+    return {
+        "name": "chaos", "seeds": [0], "total_timesteps": 640, "checkpoint_every": 128,
+        "preset": "fast", "conditions": [{"body_age": 3}, {"body_age": 9}],
+        "env": {"max_steps": 30},
+        "ppo": {"n_envs": 2, "n_steps": 64, "batch_size": 64, "n_epochs": 1},
+        "evaluation": {"episodes": 1},
+    }
+
+
 PRESETS: Mapping[str, Callable[[], dict[str, Any]]] = MappingProxyType({
     "paper": paper_values,
     "quick": quick_values,
@@ -168,6 +185,7 @@ PRESETS: Mapping[str, Callable[[], dict[str, Any]]] = MappingProxyType({
     "exploration_quick": exploration_quick_values,
     "reproduction": reproduction_values,
     "reproduction_paper": reproduction_paper_values,
+    "chaos": chaos_values,
 })
 
 

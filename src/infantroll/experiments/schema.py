@@ -237,7 +237,7 @@ class ExperimentSpec:
     name: str
     conditions: tuple[Condition, ...]
     seeds: tuple[int, ...] = (0,)
-    timesteps: int = TrainConfig.total_timesteps
+    total_timesteps: int = TrainConfig.total_timesteps
     checkpoint_every: int = TrainConfig.checkpoint_every
     preset: str = TrainConfig.preset
     retries: int = 2
@@ -304,7 +304,7 @@ class ExperimentSpec:
         env.update(dict(condition.switches))
         growth = GrowthConfig(**dict(condition.growth)) if condition.growth else None
         config = make_config(condition.body_age, condition.actuation_age,
-                             preset=condition.preset, seed=seed, steps=self.timesteps,
+                             preset=condition.preset, seed=seed, steps=self.total_timesteps,
                              checkpoint_every=self.checkpoint_every, alpha=condition.alpha,
                              growth=growth, **env)
         overrides = {f"ppo.{k}": v for k, v in (*self.ppo, *condition.ppo)}
@@ -332,7 +332,7 @@ class ExperimentSpec:
     def to_dict(self) -> dict[str, Any]:
         """Every setting, defaults resolved; :func:`spec_from_dict` reads it back."""
         out: dict[str, Any] = {
-            "name": self.name, "seeds": list(self.seeds), "timesteps": self.timesteps,
+            "name": self.name, "seeds": list(self.seeds), "total_timesteps": self.total_timesteps,
             "checkpoint_every": self.checkpoint_every, "preset": self.preset,
             "retries": self.retries, "env": dict(self.env), "ppo": dict(self.ppo),
             "conditions": [c.to_dict() for c in self.conditions],

@@ -4,7 +4,7 @@ A spec is a TOML file (or a built-in preset, :mod:`infantroll.experiments.preset
 
     name = "tiny"
     seeds = [0, 1]              # or a count: seeds = 18 means 0..17
-    timesteps = 2048
+    total_timesteps = 2048
     # optional: checkpoint_every, preset ("paper" | "fast"), retries, max_runs
     [[conditions]]
     body_age = 3                # actuation_age defaults to body_age
@@ -41,8 +41,10 @@ is saved as ``experiment.toml`` next to the runs.
 from __future__ import annotations
 
 import tomllib
+from collections.abc import Mapping
 from dataclasses import fields, replace
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 from infantroll.env.config import RollConfig
@@ -120,8 +122,21 @@ _CONDITION_KEYS = [*_CONDITION_OWN_KEYS, *CONDITION_ALIASES,
                                                                          "growth"))]
 _EVALUATION_KEYS = [f.name for f in fields(EvaluationPlan)]
 _SWEEP_KEYS = [f.name for f in fields(Sweep)]
-_TOP_KEYS = ["name", "seeds", "timesteps", "checkpoint_every", "preset", "retries",
-             "max_runs", "env", "ppo", "conditions", "evaluation", "sweep"]
+_TOP_KEYS = ["name", "seeds", "total_timesteps", "timesteps", "checkpoint_every", "preset",
+             "retries", "max_runs", "env", "ppo", "conditions", "evaluation", "sweep"]
+
+
+#: Older names of top-level spec keys, still read (listed in docs/configuration.md).
+TOP_ALIASES: Mapping[str, str] = MappingProxyType({"timesteps": "total_timesteps"})
+
+
+def _budget(values: dict[str, Any]) -> Any:
+    """The spec's ``total_timesteps`` (or its older name ``timesteps``), or the default."""
+    given = [k for k in ("total_timesteps", *TOP_ALIASES) if k in values]
+    if len(given) > 1:
+        raise ValueError("the spec gives total_timesteps twice (as total_timesteps and as "
+                         "its older name timesteps); keep one")
+    return values[given[0]] if given else ExperimentSpec.total_timesteps
 
 
 def _condition_paths(values: dict[str, Any], where: str) -> dict[str, Any]:
@@ -289,7 +304,7 @@ def spec_from_dict(values: dict[str, Any]) -> ExperimentSpec:
     preset = read_preset(values.get("preset", ExperimentSpec.preset), "preset")
     limit = read_int(values.get("max_runs", MAX_RUNS), "max_runs", minimum=1)
     seeds = read_seeds(values.get("seeds", [0]), "seeds", limit)
-    timesteps = read_int(values.get("timesteps", ExperimentSpec.timesteps), "timesteps", minimum=1)
+    timesteps = read_int(_budget(values), "total_timesteps", minimum=1)
     raw_conditions = values["conditions"]
     if not isinstance(raw_conditions, list) or not raw_conditions:
         raise ValueError("conditions must be a non-empty array of tables ([[conditions]])")
@@ -300,7 +315,7 @@ def spec_from_dict(values: dict[str, Any]) -> ExperimentSpec:
         conditions=tuple(_condition(c, i, seeds, preset, dict(env), limit)
                          for i, c in enumerate(raw_conditions)),
         seeds=seeds,
-        timesteps=timesteps,
+        total_timesteps=timesteps,
         checkpoint_every=read_int(values.get("checkpoint_every",
                                          min(ExperimentSpec.checkpoint_every, timesteps)),
                               "checkpoint_every", minimum=1),

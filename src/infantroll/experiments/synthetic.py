@@ -44,7 +44,7 @@ _VELOCITY = {age: tuple(limbs[limb][0] for limb in ("TR", "CA", "CL"))
 def synthetic_spec(seeds: int = 3, ages: Sequence[float] = (1, 3, 6, 9)) -> ExperimentSpec:
     """A small spec with every feature: grid evaluation, patterns, single model, sweep."""
     return spec_from_dict({
-        "name": "synthetic", "seeds": seeds, "timesteps": 20_480,
+        "name": "synthetic", "seeds": seeds, "total_timesteps": 20_480,
         "conditions": [{"body_age": a} for a in ages],
         "evaluation": {"episodes": 10, "embodiments": "grid", "grid_ages": list(ages),
                        "pattern_episodes": 20, "single_model_episodes": 60},

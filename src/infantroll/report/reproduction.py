@@ -450,7 +450,7 @@ def _overview(doc: Document, spec: ExperimentSpec, tables: Tables, source: str,
                       "do not edit by hand (docs/results.md says how to rerun or extend "
                       "the study)."),
             Heading("Study"), Bullets((
-                f"study {spec.name!r}: {spec.timesteps:,} timesteps per model, PPO "
+                f"study {spec.name!r}: {spec.total_timesteps:,} timesteps per model, PPO "
                 f"preset(s) {', '.join(sorted({c.preset for c in spec.all_conditions()}))}",
                 f"models done: {per_age} ({int((runs['status'] == 'done').sum())} of "
                 f"{len(runs)} planned runs)",

@@ -75,7 +75,7 @@ def _overview(doc: Document, spec: ExperimentSpec, tables: Tables) -> None:
                       for c in spec.all_conditions())
     doc.add(Heading("Experiment"), Bullets((
         f"conditions: {conds}",
-        f"budget: {spec.timesteps:,} timesteps per run; presets: "
+        f"budget: {spec.total_timesteps:,} timesteps per run; presets: "
         f"{', '.join(sorted({c.preset for c in spec.all_conditions()}))}",
         f"evaluation: {_plural(plan.episodes, 'episode')} per model and embodiment "
         f"({plan.embodiments}); pattern episodes {plan.analysed_episodes}; "
