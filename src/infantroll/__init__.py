@@ -1,6 +1,9 @@
 """infantroll: a simulated infant learns to roll over, measured like infant-motor studies.
 
-Importing the package registers the Gymnasium environment ``infantroll/Roll-v0``.
+Importing the package registers the Gymnasium environments ``infantroll/Roll-v0`` (the
+paper's supine-to-prone roll), ``infantroll/RollProne-v0`` (the roll from prone),
+``infantroll/HeadLift-v0`` (prone head lift) and ``infantroll/Sit-v0`` (unsupported
+sitting): one body, observation and action space (docs/tasks.md, :data:`ENV_KWARGS`).
 """
 
 import ctypes.util as _ctypes_util
@@ -27,5 +30,16 @@ try:  # pyproject.toml holds the version; an installed package's metadata carrie
 except _metadata.PackageNotFoundError:  # run from a source tree without installing
     __version__ = "unknown"
 
-if "infantroll/Roll-v0" not in _gym.registry:
-    _gym.register(id="infantroll/Roll-v0", entry_point="infantroll.env.roll:RollEnv")
+#: Each registered id's RollConfig settings (the rest at their defaults): a milestone
+#: task's start, its hold and an episode long enough for it (docs/tasks.md).
+ENV_KWARGS: dict[str, dict[str, object]] = {
+    "infantroll/Roll-v0": {},
+    "infantroll/RollProne-v0": {"start": "prone"},
+    "infantroll/HeadLift-v0": {"task": "head_lift", "start": "prone", "hold_s": 1.0,
+                               "max_steps": 500},
+    "infantroll/Sit-v0": {"task": "sit", "start": "seated", "hold_s": 10.0,
+                          "max_steps": 1200},
+}
+for _env_id, _kwargs in ENV_KWARGS.items():
+    if _env_id not in _gym.registry:
+        _gym.register(id=_env_id, entry_point="infantroll.env.roll:RollEnv", kwargs=_kwargs)

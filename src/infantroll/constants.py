@@ -20,6 +20,14 @@ TORSO_BODY = "chest"
 HEAD_BODY = "head"
 FLOOR_GEOM = "floor"
 
+#: Bodies whose floor contact ends a sitting episode as a fall (``task = "sit"``): the
+#: upper trunk and the head. The pelvis (``hip``), the lumbar segment and the legs may
+#: touch the floor.
+SIT_FALL_BODIES: tuple[str, ...] = ("upper_body", "chest", "head", "left_eye", "right_eye")
+#: Bodies whose floor contact means support by the arms (sitting must be without it).
+SIT_HAND_BODIES: tuple[str, ...] = tuple(f"{side}_{part}" for side in SIDES
+                                         for part in ("hand", "fingers"))
+
 JOINT_PREFIX = "robot:"
 ACTUATOR_PREFIX = "act:"
 TORQUE_SENSOR_PREFIX = "proprio:"

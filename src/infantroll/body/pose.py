@@ -1,4 +1,7 @@
-"""Lying postures: the reset pose (docs/reference.md#scene-and-reset), placed on the floor."""
+"""Start postures (lying supine or prone, or seated), placed on the floor.
+
+The reset pose of docs/reference.md#scene-and-reset; the seated one in docs/tasks.md.
+"""
 
 from __future__ import annotations
 
@@ -9,8 +12,15 @@ import numpy as np
 
 from infantroll import constants as C
 
-Posture = Literal["supine", "prone"]
-POSTURES: tuple[str, ...] = ("supine", "prone")
+Posture = Literal["supine", "prone", "seated"]
+POSTURES: tuple[str, ...] = ("supine", "prone", "seated")
+#: Hinge angles (deg, hinge names without prefix, ``{side}`` for both sides) of the seated
+#: posture, on top of the model's zero pose (trunk and head upright): hips flexed 90 deg
+#: (of their -133..20 deg range), so the thighs and legs lie forward on the floor; ankles
+#: at 30 deg (of -63..32), so the toes point up and not into the floor; elbows at -90 deg
+#: (of -146..5), so the forearms point forward and the hands stay off the floor.
+SEATED_HINGES_DEG: dict[str, float] = {"{side}_hip1": -90.0, "{side}_foot1": 30.0,
+                                       "{side}_elbow": -90.0}
 #: Gap between the lowest point of the body and the floor when placed (m).
 FLOOR_CLEARANCE = 0.001
 
@@ -23,12 +33,14 @@ def check_posture(posture: str) -> str:
 
 
 def posture_quat(posture: str) -> np.ndarray:
-    """Root quaternion (w first): pitch -90 deg about y for supine, +90 deg for prone.
+    """Root quaternion (w first): pitch -90 deg about y supine, +90 deg prone, none seated.
 
     Supine this way puts the belly axis up and the head towards world -x; the infant's
-    left is world +y in both postures.
+    left is world +y in every posture (seated: the trunk's long axis is world z, the belly
+    faces world +x).
     """
-    pitch = -90.0 if check_posture(posture) == "supine" else 90.0
+    check_posture(posture)
+    pitch = {"supine": -90.0, "prone": 90.0, "seated": 0.0}[posture]
     quat = np.zeros(4)
     mujoco.mju_euler2Quat(quat, np.deg2rad([0.0, pitch, 0.0]), "xyz")
     return quat
@@ -61,10 +73,23 @@ def infant_geoms(model: mujoco.MjModel) -> np.ndarray:
     return np.flatnonzero(model.body_rootid[model.geom_bodyid] == root)
 
 
+def seated_hinges(model: mujoco.MjModel) -> dict[int, float]:
+    """Qpos address -> angle (rad) of every hinge :data:`SEATED_HINGES_DEG` sets."""
+    out: dict[int, float] = {}
+    for pattern, deg in SEATED_HINGES_DEG.items():
+        for side in C.SIDES:
+            joint = model.joint(C.JOINT_PREFIX + pattern.format(side=side)).id
+            out[int(model.jnt_qposadr[joint])] = float(np.deg2rad(deg))
+    return out
+
+
 def place_lying(model: mujoco.MjModel, data: mujoco.MjData, posture: str,
                 hinge_offsets: np.ndarray | None = None,
                 surface_quat: np.ndarray | None = None) -> None:
-    """Reset ``data`` to lying in ``posture`` with hinges at ``hinge_offsets`` (rad).
+    """Reset ``data`` to ``posture`` (lying, or seated) with hinges at ``hinge_offsets`` (rad).
+
+    Seated, the hinges of :data:`SEATED_HINGES_DEG` start at those angles and the
+    offsets are added to them.
 
     The root is lifted so that the lowest geom point sits :data:`FLOOR_CLEARANCE`
     above the floor, and all velocities are zero. ``surface_quat`` is the rotation of
@@ -76,6 +101,9 @@ def place_lying(model: mujoco.MjModel, data: mujoco.MjData, posture: str,
     root_adr = model.jnt_qposadr[model.joint(C.ROOT_JOINT).id]
     data.qpos[root_adr + 3: root_adr + 7] = posture_quat(posture)
     data.qpos[root_adr: root_adr + 3] = 0.0
+    if posture == "seated":
+        for adr, angle in seated_hinges(model).items():
+            data.qpos[adr] = angle
     if hinge_offsets is not None:
         data.qpos[root_adr + 7:] += hinge_offsets
     mujoco.mj_kinematics(model, data)

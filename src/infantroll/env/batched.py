@@ -37,11 +37,16 @@ from infantroll.env.task import (
     REWARD_TERMS,
     STATE_SPEC,
     StepOutcome,
+    TaskElements,
     frame_skip,
+    next_hold,
+    read_task,
     reset_world,
     roll_progress,
     simulate,
     step_outcome,
+    task_elements,
+    task_rule,
 )
 
 #: RollConfig fields the batched env implements. A field added later (by a new task
@@ -49,7 +54,7 @@ from infantroll.env.task import (
 BATCHED_FIELDS = frozenset({
     "body_age", "actuation_age", "start", "alpha", "ctrl_dt", "max_steps", "settle_steps",
     "hinge_noise", "success_rho", "side_lying_rho", "progress_scale", "success_reward",
-    "physics", "head_chest_contact"})
+    "physics", "head_chest_contact", "task", "hold_s", "head_lift_deg"})
 
 
 def batched_support(config: RollConfig) -> str | None:
@@ -75,10 +80,12 @@ class WorldArrays:
     ctrl: np.ndarray
     #: The observations (float32).
     obs: np.ndarray
-    #: The roll progress after the last step (or reset).
+    #: The roll progress after the last step (or reset); a milestone task's progress p.
     rho: np.ndarray
     #: Control steps taken in the episode (int64).
     steps: np.ndarray
+    #: Consecutive steps the success condition has held (int64).
+    hold: np.ndarray
     #: The episode's summed reward, its largest rho and its summed reward terms.
     episode_return: np.ndarray
     episode_rho_max: np.ndarray
@@ -91,6 +98,7 @@ class WorldArrays:
         """Zeroed arrays of ``n`` worlds."""
         return cls(ctrl=np.zeros((n, nu)), obs=np.zeros((n, obs_dim), dtype=np.float32),
                    rho=np.zeros(n), steps=np.zeros(n, dtype=np.int64),
+                   hold=np.zeros(n, dtype=np.int64),
                    episode_return=np.zeros(n), episode_rho_max=np.zeros(n),
                    episode_terms=np.zeros((n, len(REWARD_TERMS))),
                    divergences=np.zeros(n, dtype=np.int64))
@@ -119,6 +127,32 @@ class World(NamedTuple):
     #: The pelvis and torso rotation matrices (views of ``data.xmat``).
     pelvis_xmat: np.ndarray
     torso_xmat: np.ndarray
+    #: What a milestone task reads of the model (:func:`infantroll.env.task.read_task`).
+    elements: TaskElements
+
+
+def world_progress(config: RollConfig, sign: float, worlds: Sequence[World]
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(progress, condition met, fell) of every world's current state.
+
+    The roll: rho (:func:`roll_progress` on the belly axes), ``rho >= success_rho``, no
+    fall; a milestone task: :func:`infantroll.env.task.task_rule` on every world's
+    :func:`infantroll.env.task.read_task`. :class:`~infantroll.env.roll.RollEnv`'s
+    operations on arrays, so the numbers are its numbers.
+    """
+    n = len(worlds)
+    if config.task == "roll":
+        pelvis_z, torso_z = np.empty(n), np.empty(n)
+        for i, world in enumerate(worlds):
+            pelvis_z[i] = world.pelvis_xmat[6]
+            torso_z[i] = world.torso_xmat[6]
+        rho = roll_progress(sign, pelvis_z, torso_z)[0]
+        return rho, rho >= config.success_rho, np.zeros(n, dtype=bool)
+    readings = [read_task(config.task, w.data, w.elements) for w in worlds]
+    axis_z, head = np.array([r[0] for r in readings]), np.array([r[1] for r in readings])
+    fall, hand = np.array([r[2] for r in readings]), np.array([r[3] for r in readings])
+    p, met, fell = task_rule(config, axis_z, head, fall, hand)
+    return p, met, fell
 
 
 def write_commands(actions: np.ndarray, low: np.ndarray, high: np.ndarray, ctrl: np.ndarray,
@@ -151,18 +185,18 @@ def task_step(config: RollConfig, sign: float, arrays: WorldArrays, worlds: Sequ
     n = len(worlds)
     arrays.steps[:] += 1
     effort, now = np.empty(n), np.empty(n)
-    pelvis_z, torso_z = np.empty(n), np.empty(n)
     for i, world in enumerate(worlds):
         row = arrays.ctrl[i]
         effort[i] = row @ row  # one dot per world, as RollEnv sums it
         now[i] = world.data.time
-        pelvis_z[i] = world.pelvis_xmat[6]
-        torso_z[i] = world.torso_xmat[6]
         arrays.obs[i] = world.reader.fill(row)
     # infantroll.env.task.has_diverged for every world
     diverged = (now < start_time + step_dt - 1e-9) | ~np.isfinite(effort)
-    rho = roll_progress(sign, pelvis_z, torso_z)[0]
-    out = step_outcome(config, rho, arrays.rho, effort, diverged, arrays.steps)
+    rho, met, fell = world_progress(config, sign, worlds)
+    arrays.hold[:] = next_hold(arrays.hold, met)
+    held = arrays.hold >= config.hold_steps
+    out = step_outcome(config, rho, arrays.rho, effort, diverged, arrays.steps, held=held,
+                       fell=None if config.task == "roll" else fell)
     reward = out.reward
     arrays.rho[:] = rho
     arrays.divergences[:] += diverged
@@ -234,8 +268,9 @@ class BatchedRollEnv(SharedVecEnv):
         self.model = build_model(cfg.body_age, cfg.resolved_actuation_age, **cfg.scene())
         #: Each world's ``MjData`` and :class:`World` (rebuilt with the model).
         self.worlds = [mujoco.MjData(self.model) for _ in range(n)]
+        elements = task_elements(self.model)
         self.handles = [World(d, ObservationReader(self.model, d), d.body(C.PELVIS_BODY).xmat,
-                              d.body(C.TORSO_BODY).xmat) for d in self.worlds]
+                              d.body(C.TORSO_BODY).xmat, elements) for d in self.worlds]
         self.frame_skip = frame_skip(cfg.ctrl_dt, self.model.opt.timestep)
         #: A control step's length in seconds.
         self.step_dt = self.frame_skip * self.model.opt.timestep
@@ -332,7 +367,7 @@ class BatchedRollEnv(SharedVecEnv):
         growing = self._pending_ages is not None
         if growing:  # every episode ends here; the next ones start on the new body
             truncated = np.logical_or(truncated, np.logical_not(out.success))
-        dones = np.logical_or(out.success, truncated)
+        dones = np.logical_or(out.terminated, truncated)
         infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
         for i in np.flatnonzero(dones).tolist():
             infos[i] = self.finish_episode(i, bool(out.success[i]), bool(truncated[i]),
@@ -378,9 +413,13 @@ class BatchedRollEnv(SharedVecEnv):
         reset_world(self.model, data, self.config, rng)
         self.arrays.ctrl[i] = 0.0
         self.arrays.steps[i] = 0
+        self.arrays.hold[i] = 0
         world = self.handles[i]
-        self.arrays.rho[i] = roll_progress(self.sign, float(world.pelvis_xmat[6]),
-                                           float(world.torso_xmat[6]))[0]
+        if self.config.task == "roll":
+            self.arrays.rho[i] = roll_progress(self.sign, float(world.pelvis_xmat[6]),
+                                               float(world.torso_xmat[6]))[0]
+        else:
+            self.arrays.rho[i] = world_progress(self.config, self.sign, [world])[0][0]
         self.arrays.obs[i] = world.reader.fill(self.arrays.ctrl[i])
         self.arrays.episode_return[i] = 0.0
         self.arrays.episode_rho_max[i] = 0.0
@@ -413,6 +452,7 @@ class BatchedRollEnv(SharedVecEnv):
             "mj_state": states, "ctrl": self.arrays.ctrl.copy(),
             "obs": self.arrays.obs.copy(),
             "rho": self.arrays.rho.copy(), "steps": self.arrays.steps.copy(),
+            "hold": self.arrays.hold.copy(),
             "episode_return": self.arrays.episode_return.copy(),
             "episode_rho_max": self.arrays.episode_rho_max.copy(),
             "episode_terms": self.arrays.episode_terms.copy(),
@@ -444,6 +484,7 @@ class BatchedRollEnv(SharedVecEnv):
         self.arrays.obs[:] = state["obs"]
         self.arrays.rho[:] = state["rho"]
         self.arrays.steps[:] = state["steps"]
+        self.arrays.hold[:] = state.get("hold", 0)  # 0 in states saved before it existed
         self.arrays.episode_return[:] = state["episode_return"]
         self.arrays.episode_rho_max[:] = state["episode_rho_max"]
         self.arrays.episode_terms[:] = state["episode_terms"]

@@ -202,7 +202,7 @@ class CohortWorlds:
         out, reward, diverged = task_step(env0.config, env0.sign, sh.arrays.flat(),
                                           [w for env in self.envs for w in env.handles],
                                           start_time, sh.step_dt)
-        dones = np.logical_or(out.success, out.truncated)
+        dones = np.logical_or(out.terminated, out.truncated)
         infos: list[list[dict[str, Any]]] = [[{} for _ in range(n)] for _ in self.envs]
         for world in np.flatnonzero(dones):
             k, i = divmod(int(world), n)

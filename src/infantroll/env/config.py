@@ -1,8 +1,11 @@
-"""Typed settings of the rolling task, saved next to every run."""
+"""Typed settings of the task (the roll, or a milestone task), saved next to every run."""
 
 from __future__ import annotations
 
+import math
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
+from types import MappingProxyType
 from typing import Any
 
 from infantroll.body.growth import MAX_AGE_MONTHS, MIN_AGE_MONTHS, check_age
@@ -12,6 +15,11 @@ from infantroll.typed import check_fields, reject_unknown, setting
 
 #: Allowed values of ``RollConfig.incline_axis``.
 INCLINE_AXES: tuple[str, ...] = ("lateral", "sagittal")
+#: Allowed values of ``RollConfig.task`` (docs/tasks.md).
+TASKS: tuple[str, ...] = ("roll", "head_lift", "sit")
+#: The start postures each task allows.
+TASK_STARTS: Mapping[str, tuple[str, ...]] = MappingProxyType({
+    "roll": ("supine", "prone"), "head_lift": ("prone",), "sit": ("seated",)})
 
 
 @dataclass(frozen=True)
@@ -31,7 +39,8 @@ class RollConfig:
         doc="Actuation age in months (strength); none: the same as body_age.")
     start: str = setting("supine", choices=POSTURES,
                          doc="Starting posture: supine (the paper's task) or prone "
-                             "(prone-to-supine, its future work).")
+                             "(prone-to-supine, its future work) for the roll; prone "
+                             "for head_lift; seated for sit.")
     alpha: float = setting(0.02, ge=0, doc="Weight of the effort penalty alpha * sum(u**2).")
     ctrl_dt: float = setting(0.01, gt=0,
                              doc="Control period (s); frame skip = ctrl_dt / physics timestep.")
@@ -70,6 +79,18 @@ class RollConfig:
                                 doc="lateral: a positive incline lowers the floor on the "
                                     "infant's left, so a roll to the left goes downhill; "
                                     "sagittal: a positive incline puts the head up.")
+    task: str = setting("roll", choices=TASKS,
+                        doc="roll (the paper's task), head_lift (prone head lift to "
+                            "head_lift_deg) or sit (unsupported sitting); docs/tasks.md.")
+    hold_s: float = setting(
+        0.0, ge=0, le=600,
+        doc="Seconds the success condition must hold continuously before the episode "
+            "succeeds: ceil(hold_s / ctrl_dt) consecutive control steps (at least one). "
+            "0 = at once (the roll's rule).")
+    head_lift_deg: float = setting(
+        45.0, gt=0, lt=90,
+        doc="head_lift: elevation (deg) of the head's long axis above the floor plane "
+            "that counts as lifted.")
 
     def __post_init__(self) -> None:
         check_fields(self, "env.")  # types, bounds and choices first
@@ -82,6 +103,27 @@ class RollConfig:
                              "0 < side_lying_rho < success_rho <= 1")
         for name in ("motor_delay_ms", "sensor_delay_ms"):
             object.__setattr__(self, name, check_delay_ms(getattr(self, name), f"env.{name}"))
+        self._check_task()
+
+    def _check_task(self) -> None:
+        """The task's start posture, incline and episode length fit it (one line each)."""
+        starts = TASK_STARTS[self.task]
+        if self.start not in starts:
+            raise ValueError(f"env.start={self.start!r} is not allowed with "
+                             f"env.task={self.task!r}; allowed: {', '.join(starts)}")
+        if self.task != "roll" and self.incline_deg:
+            raise ValueError(f"env.incline_deg={self.incline_deg!r} is not allowed with "
+                             f"env.task={self.task!r}; an incline is implemented for the "
+                             "roll only (0 otherwise)")
+        if self.hold_steps > self.max_steps:
+            raise ValueError(f"env.hold_s={self.hold_s!r} needs {self.hold_steps} control "
+                             f"steps, more than env.max_steps={self.max_steps}; raise "
+                             "env.max_steps or lower env.hold_s")
+
+    @property
+    def hold_steps(self) -> int:
+        """Consecutive control steps the success condition must hold (at least 1)."""
+        return max(1, math.ceil(self.hold_s / self.ctrl_dt - 1e-9))
 
     @property
     def resolved_actuation_age(self) -> float:

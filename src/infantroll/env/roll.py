@@ -1,4 +1,7 @@
-"""The rolling task as a Gymnasium environment (``infantroll/Roll-v0``).
+"""The rolling task as a Gymnasium environment (``infantroll/Roll-v0``), and milestone tasks.
+
+The milestone tasks share the body, observation and action space (``RollConfig.task``:
+head lift, sitting; their rules in docs/tasks.md and :mod:`infantroll.env.task`).
 
 Roll progress
 -------------
@@ -17,10 +20,18 @@ rho >= 0.95 (the episode then terminates), ``progress = 100 * (rho_t+1 - rho_t)`
 other step, and ``effort = -alpha * sum(u**2)`` on **every** step, the success step
 included, as in the authors' code that produced the paper's models (the paper's equation
 omits it there; with |u| <= 1 it is at most 0.92 against 500).
+
+Milestone tasks
+---------------
+``task = "head_lift"`` or ``"sit"``: the same reward with the task's progress p in place
+of rho, success once the task's condition has held for ``hold_s`` (``info["hold_s"]``
+counts it), and for sitting a fall (trunk or head on the floor) ends the episode as a
+termination without success reward. ``info["rho"]`` is then p.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import replace
 from typing import Any
@@ -35,12 +46,17 @@ from infantroll.env.config import RollConfig
 from infantroll.env.observation import ObservationReader
 from infantroll.env.task import (
     STATE_SPEC,
+    TaskReading,
     frame_skip,
     has_diverged,
+    next_hold,
+    read_task,
     reset_world,
     roll_progress,
     simulate,
     step_outcome,
+    task_elements,
+    task_rule,
 )
 
 
@@ -87,6 +103,7 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
         self._renderer: mujoco.Renderer | None = None
         self._steps = 0
         self._rho = 0.0
+        self._hold = 0
         self.divergences = 0
 
     def _build(self, cfg: RollConfig) -> None:
@@ -102,6 +119,7 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
         self._hip = self.data.body(C.PELVIS_BODY).xmat
         self._chest = self.data.body(C.TORSO_BODY).xmat
         self._site_ids = np.array([self.model.site(s).id for _, s, _ in C.ANALYSIS_SITES])
+        self._elements = task_elements(self.model)
 
     # -- growth ------------------------------------------------------------------------
     def set_ages(self, body_age: float, actuation_age: float) -> None:
@@ -141,6 +159,24 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
         return roll_progress(self._sign, float(n @ self._hip[0::3]),
                              float(n @ self._chest[0::3]))
 
+    def task_reading(self) -> TaskReading:
+        """What a milestone task's rule reads of the current state (not for the roll)."""
+        return read_task(self.config.task, self.data, self._elements)
+
+    def progress(self) -> tuple[float, bool, bool, dict[str, float]]:
+        """(progress, condition met, fell, the task's own info) of the current state.
+
+        The roll: rho, rho >= success_rho, no fall, and rho's pelvis and torso parts; a
+        milestone task: :func:`infantroll.env.task.task_rule` of :meth:`task_reading`.
+        """
+        if self.config.task == "roll":
+            rho, pelvis, torso = self.roll_progress()
+            return rho, rho >= self.config.success_rho, False, {"rho_pelvis": pelvis,
+                                                                "rho_torso": torso}
+        reading = self.task_reading()
+        p, met, fell = task_rule(self.config, *reading)
+        return float(p), bool(met), bool(fell), task_info(self.config.task, reading)
+
     def site_positions(self) -> np.ndarray:
         """World positions (5, 3) of the analysis sites, in ``ANALYSIS_SITES`` order."""
         return self.data.site_xpos[self._site_ids]
@@ -159,9 +195,10 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
                     surface_quat=self._surface)
         self._ctrl[:] = 0.0
         self._steps = 0
-        rho, pelvis, torso = self.roll_progress()
+        self._hold = 0
+        rho, _, _, parts = self.progress()
         self._rho = rho
-        return self.reader.read(self._ctrl), self._info(rho, pelvis, torso, {}, False)
+        return self.reader.read(self._ctrl), self._info(rho, parts, {}, False)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Hold the clipped command for ``frame_skip`` physics steps."""
@@ -175,18 +212,27 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
         self._steps += 1
         effort = float(self._ctrl @ self._ctrl)
         diverged = has_diverged(self.data.time, start_time, self._step_dt, effort)
-        rho, pelvis, torso = self.roll_progress()
-        out = step_outcome(cfg, rho, self._rho, effort, diverged, self._steps)
+        rho, met, fell, parts = self.progress()
+        self._hold = int(next_hold(self._hold, met))
+        held = self._hold >= cfg.hold_steps
+        if cfg.task == "roll":
+            out = step_outcome(cfg, rho, self._rho, effort, diverged, self._steps, held=held)
+        else:
+            out = step_outcome(cfg, rho, self._rho, effort, diverged, self._steps,
+                               held=held, fell=fell)
         success, truncated = bool(out.success), bool(out.truncated)
+        terminated = bool(out.terminated)
         terms = {"success": float(out.success_term), "progress": float(out.progress_term),
                  "effort": float(out.effort_term)}
         self._rho = rho
         if diverged:
             self.divergences += 1
         obs = self.reader.read(self._ctrl)
-        info = self._info(rho, pelvis, torso, terms, success)
+        info = self._info(rho, parts, terms, success)
         info["diverged"] = diverged
-        return obs, float(out.reward), success, truncated, info
+        if cfg.task != "roll":
+            info["fell"] = bool(out.failed)
+        return obs, float(out.reward), terminated, truncated, info
 
     def render(self) -> np.ndarray | None:
         """RGB frame from the configured camera (``render_mode="rgb_array"``)."""
@@ -218,7 +264,8 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
         mujoco.mj_getState(self.model, self.data, physics, STATE_SPEC)
         rng = None if self._np_random is None else self._np_random.bit_generator.state
         return {"physics": physics, "ctrl": self._ctrl.copy(), "steps": int(self._steps),
-                "rho": float(self._rho), "divergences": int(self.divergences),
+                "rho": float(self._rho), "hold": int(self._hold),
+                "divergences": int(self.divergences),
                 "np_random": rng, "np_random_seed": self._np_random_seed,
                 "ages": [self.config.body_age, self.config.resolved_actuation_age],
                 "pending_ages": None if self._pending_ages is None else list(self._pending_ages)}
@@ -226,7 +273,8 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
     def set_state(self, state: dict[str, Any]) -> None:
         """Restore a :meth:`get_state` of an env with the same configuration.
 
-        A state taken at other ages (a growing run) first rebuilds the body at them.
+        A state taken at other ages (a growing run) first rebuilds the body at them. A
+        state saved before the hold counter existed continues with it at 0.
         """
         if "ages" in state:
             saved = (float(state["ages"][0]), float(state["ages"][1]))
@@ -245,6 +293,7 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
         self._ctrl[:] = state["ctrl"]
         self._steps = int(state["steps"])
         self._rho = float(state["rho"])
+        self._hold = int(state.get("hold", 0))
         self.divergences = int(state["divergences"])
         rng = state["np_random"]
         if rng is None:
@@ -256,14 +305,17 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
         self._np_random_seed = state["np_random_seed"]
 
     # -- helpers -----------------------------------------------------------------------
-    def _info(self, rho: float, pelvis: float, torso: float, terms: dict[str, float],
+    def _info(self, rho: float, parts: dict[str, float], terms: dict[str, float],
               success: bool) -> dict[str, Any]:
+        if self.config.task == "roll":
+            task: dict[str, Any] = {"side_lying": rho >= self.config.side_lying_rho,
+                                    "rolled_over": rho >= self.config.success_rho}
+        else:
+            task = {"task": self.config.task, "hold_s": self._hold * self.config.ctrl_dt}
         return {
             "rho": rho,
-            "rho_pelvis": pelvis,
-            "rho_torso": torso,
-            "side_lying": rho >= self.config.side_lying_rho,
-            "rolled_over": rho >= self.config.success_rho,
+            **parts,
+            **task,
             "reward_terms": terms,
             "is_success": success,
             "divergences": self.divergences,
@@ -281,3 +333,12 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
             simulate(self.model, (self.data,), self.frame_skip)
         else:
             mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
+
+
+def task_info(task: str, reading: TaskReading) -> dict[str, float]:
+    """A milestone task's readings in the units of docs/tasks.md, for ``info``."""
+    angle = math.degrees(math.asin(max(-1.0, min(1.0, reading.axis_z))))
+    if task == "head_lift":
+        return {"head_elevation_deg": angle}
+    return {"trunk_tilt_deg": 90.0 - angle, "head_height": reading.head_height,
+            "hand_contact": float(reading.hand_contact)}

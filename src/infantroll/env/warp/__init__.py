@@ -49,7 +49,8 @@ Buffers
 
 Limits: float32 physics (see docs/gpu.md for the tolerances against CPU MuJoCo), only the
 settings :func:`infantroll.env.batched.batched_support` accepts, no growth, no sensor or
-motor delays, no touch.
+motor delays, no touch, and the roll only (no milestone task, no hold: :func:`task_support`,
+checked before any run folder is made).
 
 Modules: :mod:`~infantroll.env.warp.ready` (is the extra installed, do its versions fit,
 is the device there), :mod:`~infantroll.env.warp.body` (one body's Warp model and device
@@ -73,6 +74,7 @@ from infantroll.env.warp.ready import (
     version_mismatch,
     warp_available,
 )
+from infantroll.env.warp.task import task_support
 from infantroll.env.warp.worlds import ModelWorlds, WarpWorlds
 
 __all__ = [
@@ -89,6 +91,7 @@ __all__ = [
     "check_warp_device",
     "installed_versions",
     "require_warp",
+    "task_support",
     "version_mismatch",
     "warp_available",
 ]

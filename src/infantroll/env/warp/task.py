@@ -21,6 +21,19 @@ from infantroll.env.task import outcome_settings
 from infantroll.env.warp.body import Body
 
 
+def task_support(config: RollConfig) -> str | None:
+    """None if the Warp worlds implement ``config``'s task, else why not (one line).
+
+    They compute the roll's rho and its immediate success rule (:func:`step_outcome`
+    without a hold counter); the milestone tasks and a hold need the CPU worlds.
+    """
+    if config.task != "roll" or config.hold_s != 0:
+        return (f"ppo.backend='warp' implements env.task='roll' with env.hold_s=0 only "
+                f"(got env.task={config.task!r}, env.hold_s={config.hold_s!r}); use "
+                "ppo.backend='mujoco'")
+    return None
+
+
 def task_settings(configs: Sequence[RollConfig], device: torch.device
                   ) -> tuple[torch.Tensor, SimpleNamespace]:
     """Per-model (K, 1) tensors: rho's sign (float64), and :func:`step_outcome`'s settings.

@@ -43,7 +43,13 @@ from infantroll.env.warp.ready import (
     load_warp,
     quiet_warp,
 )
-from infantroll.env.warp.task import add_task_constants, body_axes, body_obs, task_settings
+from infantroll.env.warp.task import (
+    add_task_constants,
+    body_axes,
+    body_obs,
+    task_settings,
+    task_support,
+)
 from infantroll.torchutil import host
 
 
@@ -66,6 +72,9 @@ class WarpWorlds:
             reason = batched_support(cfg)
             if reason:
                 raise ValueError(f"ppo.backend='warp': {reason}")
+            reason = task_support(cfg)
+            if reason:
+                raise ValueError(reason)
         check_warp_device(device)
         quiet_warp(wp)
         wp.init()

@@ -123,12 +123,19 @@ def check_ready(configs: Sequence[TrainConfig]) -> None:
 
     For ``ppo.backend = "warp"``: the ``gpu`` extra installed, MuJoCo Warp fitting the
     installed MuJoCo, and the CUDA device asked for present
-    (:func:`infantroll.env.warp.check_ready`). Called before any run folder is made, so
-    a refusal leaves nothing behind.
+    (:func:`infantroll.env.warp.check_ready`), and the task one the Warp worlds implement
+    (the roll: :func:`infantroll.env.warp.task_support`). Called before any run folder is
+    made, so a refusal leaves nothing behind.
     """
     devices = sorted({c.ppo.warp_device for c in configs if c.ppo.backend == "warp"})
     if devices:
         from infantroll.env.warp import check_ready as check_warp
+        from infantroll.env.warp import task_support
+
+        for c in configs:
+            reason = task_support(c.env) if c.ppo.backend == "warp" else None
+            if reason:
+                raise CohortError(reason)
 
         for device in devices:
             check_warp(device)
