@@ -264,7 +264,9 @@ def _print_summary(title: str, summary: dict[str, Any]) -> None:
     table = Table(title=title)
     table.add_column("metric")
     table.add_column("value", justify="right")
-    table.add_row("episodes rolled", f"{summary['successes']} / {summary['episodes']}")
+    task = summary.get("task", "roll")  # only a milestone task's summary names it
+    label = "episodes rolled" if task == "roll" else f"episodes succeeded ({task})"
+    table.add_row(label, f"{summary['successes']} / {summary['episodes']}")
     table.add_row("model successful (>= 75 %)", "yes" if summary["model_successful"] else "no")
     for key, label in (("side_lying_s", "time to side-lying"), ("success_s", "time to roll")):
         stats = summary[key]

@@ -97,6 +97,7 @@ from infantroll.rollouts.records import (
 )
 from infantroll.runfolder import (
     ANALYSIS_DIR,
+    CONFIG_FILE,
     EPISODES_FILE,
     EVAL_DIR,
     JSD_FILE,
@@ -411,6 +412,28 @@ def _weight_bearing(records: Mapping[str, Any]) -> pd.DataFrame | None:
     return pd.concat(frames, ignore_index=True) if frames else None
 
 
+def non_roll_reason(run_dir: Path) -> str | None:
+    """Why the roll analyses do not apply to ``run_dir`` (one line), or None.
+
+    They classify rolls (directions, support and movement patterns, durations to
+    side-lying, laterality), so they apply to runs of the roll only; a milestone task
+    (``env.task``, docs/tasks.md) has its results in its evaluation (success over the
+    episodes, ``summary.json``). A folder without a ``config.toml`` (evaluations written
+    by hand) counts as a roll.
+    """
+    from infantroll.train.config import load_config
+
+    path = Path(run_dir) / CONFIG_FILE
+    if not path.is_file():
+        return None
+    task = load_config(path).env.task
+    if task == "roll":
+        return None
+    return (f"{run_dir} trained env.task={task!r}: the roll analyses (patterns, roll "
+            "durations, laterality) apply to the roll only; its results are its "
+            "evaluation (eval/*/summary.json)")
+
+
 def analyze_run(
     run_dir: Path,
     embodiment: str | None = None,
@@ -443,7 +466,8 @@ def analyze_run(
     FileNotFoundError
         If evaluation files are missing; the message names ``infantroll evaluate``.
     ValueError
-        On an unknown assignment or a malformed embodiment name.
+        On an unknown assignment or a malformed embodiment name, or for a run of a task
+        other than the roll (:func:`non_roll_reason`).
 
     Notes
     -----
@@ -457,6 +481,9 @@ def analyze_run(
     one_of(real_infant_assignment, "real_infant_assignment", ASSIGNMENTS)
     opts = options or AnalysisOptions()
     run_dir = Path(run_dir)
+    reason = non_roll_reason(run_dir)
+    if reason:
+        raise ValueError(reason)
     folders = find_evaluations(run_dir, embodiment)
     records = {name: load_evaluation(path) for name, path in folders.items()}
     tables = [episode_table(record, embodiment=name, run=run_dir.name, options=opts)

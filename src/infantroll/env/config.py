@@ -20,6 +20,33 @@ TASKS: tuple[str, ...] = ("roll", "head_lift", "sit")
 #: The start postures each task allows.
 TASK_STARTS: Mapping[str, tuple[str, ...]] = MappingProxyType({
     "roll": ("supine", "prone"), "head_lift": ("prone",), "sit": ("seated",)})
+#: Each task's own settings (docs/tasks.md): its start, its hold and an episode long enough
+#: for it. Switching a run's task (``--set env.task=...``, a spec condition's ``task``)
+#: applies them unless they are set too (:meth:`infantroll.train.config.TrainConfig.
+#: with_overrides`); the registered ids use the same (``infantroll.ENV_KWARGS``). The
+#: dataclass defaults are the roll's, so a default config is the paper's task.
+TASK_DEFAULTS: Mapping[str, Mapping[str, object]] = MappingProxyType({
+    "roll": MappingProxyType({"start": "supine", "hold_s": 0.0, "max_steps": 500}),
+    "head_lift": MappingProxyType({"start": "prone", "hold_s": 1.0, "max_steps": 500}),
+    "sit": MappingProxyType({"start": "seated", "hold_s": 10.0, "max_steps": 1200}),
+})
+
+
+
+def with_task_defaults(settings: Mapping[str, Any], current_task: str = "roll",
+                       prefix: str = "") -> dict[str, Any]:
+    """``settings`` plus the :data:`TASK_DEFAULTS` of the task they switch to.
+
+    ``settings`` maps field names (with ``prefix``, e.g. ``"env."``) to values; when its
+    ``task`` differs from ``current_task``, that task's start, hold and episode length
+    are added where ``settings`` does not give them.
+    """
+    out = dict(settings)
+    task = out.get(f"{prefix}task", current_task)
+    if task != current_task and task in TASK_DEFAULTS:
+        for name, value in TASK_DEFAULTS[task].items():
+            out.setdefault(f"{prefix}{name}", value)
+    return out
 
 
 @dataclass(frozen=True)

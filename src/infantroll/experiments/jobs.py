@@ -315,9 +315,11 @@ def _analysis_current(job: Job) -> bool:
 def _analysis_stage(job: Job, fresh_evaluations: bool) -> bool:
     # The analysis package is imported here only, so the runner works without it
     # until a job actually reaches this stage.
-    from infantroll.analysis.pipeline import analyze_run
+    from infantroll.analysis.pipeline import analyze_run, non_roll_reason
     from infantroll.analysis.sensitivity import write_sensitivity
 
+    if non_roll_reason(job.run_dir):  # a milestone task: its evaluation is its result
+        return False
     analysed = fresh_evaluations or not _analysis_current(job)
     if analysed:
         analyze_run(job.run_dir)

@@ -18,7 +18,7 @@ from infantroll.env.config import RollConfig
 from infantroll.train.config import PPOConfig, ppo_preset
 
 #: Task switches, off by default; each gets a default-name suffix.
-SWITCH_KEYS: tuple[str, ...] = ("start", "motor_delay_ms", "sensor_delay_ms", "touch",
+SWITCH_KEYS: tuple[str, ...] = ("task", "start", "motor_delay_ms", "sensor_delay_ms", "touch",
                                 "incline_deg", "incline_axis")
 #: Exploration settings (study conditions); the default name gets the method's label.
 EXPLORATION_KEYS: tuple[str, ...] = ("noise_beta", "noise_schedule", "noise_beta_to",
@@ -40,6 +40,8 @@ DEFAULT_ALPHA: float = RollConfig.alpha
 def describe_switches(switches: dict[str, Any], growth: dict[str, Any]) -> str:
     """Human-readable list of switches, e.g. "prone start, motor delay 50 ms"."""
     parts = []
+    if "task" in switches:
+        parts.append(f"task {switches['task']}")
     if "start" in switches:
         parts.append(f"{switches['start']} start")
     for key, label in (("motor_delay_ms", "motor delay"), ("sensor_delay_ms", "sensor delay")):
@@ -103,6 +105,8 @@ def default_name(body: float, act: float, alpha: float, lr: float, preset: str,
 def switch_suffix(switches: dict[str, Any], growth: dict[str, Any]) -> str:
     """Name suffix of every switch, so that conditions differing only there differ."""
     out = ""
+    if "task" in switches:
+        out += f"_{switches['task']}"
     if "start" in switches:
         out += f"_{switches['start']}"
     if "motor_delay_ms" in switches:

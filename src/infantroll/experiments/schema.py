@@ -12,7 +12,7 @@ from typing import Any, Literal, get_args
 
 import tomli_w
 
-from infantroll.env.config import RollConfig
+from infantroll.env.config import RollConfig, with_task_defaults
 from infantroll.experiments.naming import (
     DEFAULT_ALPHA,
     EXPLORATION_KEYS,
@@ -61,8 +61,8 @@ class Condition:
         Task settings (``env.*`` other than the ages and alpha) that this condition sets
         to a value other than the spec's ``[env]`` (or the task default), sorted by key.
         Each adds a suffix to the default name: the switches of :data:`SWITCH_KEYS`
-        ``_prone``, ``_motor50ms``, ``_sensor50ms``, ``_touch``, ``_incline10lateral``;
-        any other ``_<field><value>``.
+        ``_head_lift`` (a task), ``_prone``, ``_motor50ms``, ``_sensor50ms``, ``_touch``,
+        ``_incline10lateral``; any other ``_<field><value>``.
     growth : tuple of (str, value)
         Growth during training (:class:`infantroll.train.GrowthConfig` fields), sorted;
         empty for none. Adds ``_grow<from>-<to>`` to the default name; ``body_age`` /
@@ -300,8 +300,8 @@ class ExperimentSpec:
 
     def train_config(self, condition: Condition, seed: int) -> TrainConfig:
         """The training configuration of one run."""
-        env = dict(self.env)
-        env.update(dict(condition.switches))
+        env = with_task_defaults(dict(self.env))
+        env.update(with_task_defaults(dict(condition.switches), env.get("task", "roll")))
         growth = GrowthConfig(**dict(condition.growth)) if condition.growth else None
         config = make_config(condition.body_age, condition.actuation_age,
                              preset=condition.preset, seed=seed, steps=self.timesteps,

@@ -45,7 +45,7 @@ from dataclasses import fields, replace
 from pathlib import Path
 from typing import Any
 
-from infantroll.env.config import RollConfig
+from infantroll.env.config import RollConfig, with_task_defaults
 from infantroll.experiments.naming import (
     CONDITION_ALIASES,
     DEFAULT_ALPHA,
@@ -151,9 +151,13 @@ def _section(paths: dict[str, Any], section: str, owned: tuple[str, ...] = ()) -
 def _switches(values: dict[str, Any], env: dict[str, Any],
               where: str) -> tuple[tuple[str, Any], ...]:
     """The condition's task settings that differ from the spec's ``[env]`` / task defaults."""
-    base = RollConfig(**env)
     try:
-        checked = replace(base, **values)
+        base = RollConfig(**with_task_defaults(env))
+    except ValueError as err:
+        raise ValueError(f"env.{err}") from None
+    try:
+        # a condition's task brings its start, hold and length (not switches of their own)
+        checked = replace(base, **with_task_defaults(values, base.task))
     except ValueError as err:
         raise ValueError(f"{where}.{err}") from None
     return tuple(sorted((k, getattr(checked, k)) for k in values

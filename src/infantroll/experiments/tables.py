@@ -176,13 +176,21 @@ def combine_episodes(spec: ExperimentSpec, frames: Sequence[pd.DataFrame]) -> pd
 
 def episode_frame(spec: ExperimentSpec, jobs: Sequence[Job],
                   info: pd.DataFrame) -> pd.DataFrame:
-    """Analysed episodes of every finished run, with condition columns and set flags."""
+    """Analysed episodes of every finished run, with condition columns and set flags.
+
+    Runs of a milestone task (no roll analysis) are left out.
+    """
+    from infantroll.analysis.pipeline import non_roll_reason
+
     meta = info.set_index("run")
     frames = []
     for job in jobs:
         if meta.at[job.job_id, "status"] != "done":
             continue
-        frame = pd.read_parquet(job.run_dir / ANALYSIS_DIR / EPISODES_FILE)
+        path = job.run_dir / ANALYSIS_DIR / EPISODES_FILE
+        if not path.is_file() and non_roll_reason(job.run_dir):
+            continue  # a milestone task's run has no roll analysis
+        frame = pd.read_parquet(path)
         frames.append(label_episodes(frame, job.job_id, meta.loc[job.job_id]))
     return combine_episodes(spec, frames)
 

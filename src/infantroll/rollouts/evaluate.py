@@ -3,7 +3,9 @@
 As in the paper, a model counts as *successful* if it rolls in at least 75 % of its
 evaluation episodes (30 of 40). The roll duration is the time from the first
 observation to side-lying (rho >= 0.5), over successful episodes, to compare with
-Siegel et al. (2024).
+Siegel et al. (2024). A milestone task (``env.task``, docs/tasks.md) is evaluated the
+same way: ``success`` is its own rule, ``rho`` its progress, ``t_success`` the time to its
+success and ``t_side_lying`` NaN.
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ from infantroll.train.config import load_config
 MODEL_SUCCESS_SHARE = 0.75
 
 
-def _stack(traces: list[EpisodeTrace], actions: str) -> EvaluationRecord:
+def _stack(traces: list[EpisodeTrace], actions: str, task: str = "roll") -> EvaluationRecord:
     n, t = len(traces), max(tr.length for tr in traces) + 1
     nu, nsite = traces[0].ctrl.shape[1], traces[0].sites.shape[1]
     rho = np.full((n, t), np.nan)
@@ -51,8 +53,9 @@ def _stack(traces: list[EpisodeTrace], actions: str) -> EvaluationRecord:
         "seed": [tr.seed for tr in traces],
         "success": [tr.success for tr in traces],
         "length": [tr.length for tr in traces],
-        "t_side_lying": [tr.first_time(0.5) for tr in traces],
-        "t_success": [tr.first_time(0.95) if tr.success else math.nan for tr in traces],
+        "t_side_lying": [tr.first_time(0.5) if task == "roll" else math.nan
+                         for tr in traces],
+        "t_success": [success_time(tr, task) for tr in traces],
         "rho_max": [float(np.max(tr.rho)) for tr in traces],
         "return": [tr.episode_return for tr in traces],
         ACTIONS_COLUMN: actions,
@@ -64,6 +67,17 @@ def _stack(traces: list[EpisodeTrace], actions: str) -> EvaluationRecord:
             touch[i, : tr.length + 1] = tr.touch
     return EvaluationRecord(table, rho, ctrl, sites, np.stack([tr.lateral_axis for tr in traces]),
                             np.array([tr.length for tr in traces]), traces[0].dt, touch)
+
+
+def success_time(trace: EpisodeTrace, task: str) -> float:
+    """Seconds to success (NaN if none): the roll's first rho >= 0.95; a milestone's end.
+
+    A milestone task succeeds on the step its hold completes, which ends the episode, so
+    its success time is the episode's length (side-lying has no meaning there: NaN).
+    """
+    if not trace.success:
+        return math.nan
+    return trace.first_time(0.95) if task == "roll" else trace.length * trace.dt
 
 
 def _stats(values: pd.Series) -> dict[str, float | None]:
@@ -145,8 +159,12 @@ def evaluate(run_dir: Path | str, episodes: int = 40, *, body_age: float | None 
         traces = [run_episode(env, policy, first_seed + i) for i in range(episodes)]
     finally:
         env.close()
-    record = _stack(traces, actions)
+    record = _stack(traces, actions, env_config.task)
     summary = summarize(record.episodes)
+    if env_config.task != "roll":  # the roll's summaries stay as they were
+        summary["task"] = env_config.task
+        summary["model_success_rule"] = (f">= {MODEL_SUCCESS_SHARE:.0%} of episodes "
+                                         f"succeeded ({env_config.task}, docs/tasks.md)")
     summary.update(body_age=env_config.body_age, actuation_age=env_config.resolved_actuation_age,
                    trained_body_age=trained.body_age,
                    trained_actuation_age=trained.resolved_actuation_age,

@@ -13,7 +13,7 @@ from typing import Any, Literal, get_args
 import tomli_w
 
 from infantroll.body.growth import MAX_AGE_MONTHS, MIN_AGE_MONTHS, check_age
-from infantroll.env.config import RollConfig
+from infantroll.env.config import RollConfig, with_task_defaults
 from infantroll.typed import (
     SettingError,
     SettingRow,
@@ -367,10 +367,13 @@ class TrainConfig:
         ``preset`` re-bases every PPO setting on that preset first; the ``ppo.*`` keys
         given with it then apply on top, so the saved config never carries a preset name
         with another preset's settings. An actuation age that follows the body age
-        (None) goes on following it when ``env.body_age`` is overridden.
+        (None) goes on following it when ``env.body_age`` is overridden. A new
+        ``env.task`` brings its own start, hold and episode length
+        (:func:`infantroll.env.config.with_task_defaults`) unless those are overridden too.
         """
         overrides = dict(overrides)
         reject_unknown(overrides, setting_paths())
+        overrides = with_task_defaults(overrides, self.env.task, "env.")
         nested = self.to_dict()
         if "env.body_age" in overrides and self.env.actuation_age is None:
             nested["env"]["actuation_age"] = None
@@ -415,8 +418,13 @@ def make_config(body_age: float = RollConfig.body_age, actuation_age: float | No
                 steps: int = TrainConfig.total_timesteps,
                 checkpoint_every: int = TrainConfig.checkpoint_every,
                 growth: GrowthConfig | None = None, **env_settings: Any) -> TrainConfig:
-    """Convenience constructor: a preset plus the usual knobs (defaults: the fields')."""
-    env = RollConfig(body_age=body_age, actuation_age=actuation_age, **env_settings)
+    """Convenience constructor: a preset plus the usual knobs (defaults: the fields').
+
+    A ``task`` other than the roll brings its own start, hold and episode length unless
+    they are given (:func:`infantroll.env.config.with_task_defaults`).
+    """
+    env = RollConfig(body_age=body_age, actuation_age=actuation_age,
+                     **with_task_defaults(env_settings))
     return TrainConfig(env=env, ppo=ppo_preset(preset), preset=preset, seed=seed,
                        total_timesteps=steps, checkpoint_every=checkpoint_every,
                        growth=growth or GrowthConfig())
