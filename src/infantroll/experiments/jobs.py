@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any, TypedDict
 
 from infantroll.atomic import atomic_write_text
+from infantroll.env.config import RollConfig
 from infantroll.experiments.spec import Condition, EvaluationPlan, ExperimentSpec
 from infantroll.rollouts.records import embodiment_name
 from infantroll.runfolder import (
@@ -37,6 +38,10 @@ from infantroll.train.config import TrainConfig
 
 STATUSES: tuple[str, ...] = ("pending", "running", "done", "failed")
 
+
+#: env settings added after studies had stored results: a job's fingerprint leaves them
+#: out while they are at their defaults, so that the jobs done before stay done.
+LATER_ENV_FIELDS: tuple[str, ...] = ("task", "hold_s", "head_lift_deg")
 
 @dataclass(frozen=True)
 class Evaluation:
@@ -95,7 +100,12 @@ class Job:
 
     def fingerprint(self) -> str:
         """Hash of what the job computes (not where), to notice a changed spec."""
-        payload: dict[str, Any] = {"config": self.config.to_dict(),
+        config = self.config.to_dict()
+        default = RollConfig()
+        for name in LATER_ENV_FIELDS:  # absent at their defaults: earlier jobs stay done
+            if config["env"][name] == getattr(default, name):
+                del config["env"][name]
+        payload: dict[str, Any] = {"config": config,
                                    "evaluations": [e.key() for e in self.evaluations]}
         if self.sensitivity_of is not None:  # absent when off: earlier jobs stay done
             payload["sensitivity_of"] = self.sensitivity_of

@@ -151,10 +151,7 @@ def _section(paths: dict[str, Any], section: str, owned: tuple[str, ...] = ()) -
 def _switches(values: dict[str, Any], env: dict[str, Any],
               where: str) -> tuple[tuple[str, Any], ...]:
     """The condition's task settings that differ from the spec's ``[env]`` / task defaults."""
-    try:
-        base = RollConfig(**with_task_defaults(env))
-    except ValueError as err:
-        raise ValueError(f"env.{err}") from None
+    base = RollConfig(**with_task_defaults(env))
     try:
         # a condition's task brings its start, hold and length (not switches of their own)
         checked = replace(base, **with_task_defaults(values, base.task))
