@@ -212,3 +212,19 @@ def test_episode_table_takes_the_action_mode_the_evaluation_recorded():
     assert list(table.columns[:5]) == ["run", "embodiment", "body_age", "actuation_age",
                                        "actions"]
     assert set(table["actions"]) == {"sampled"}
+
+
+def test_the_roll_analyses_refuse_a_milestone_task_in_one_line(tmp_path):
+    from infantroll.analysis.pipeline import non_roll_reason
+    from infantroll.runfolder import CONFIG_FILE
+    from infantroll.train import make_config
+    from infantroll.train.config import save_config
+
+    run = tmp_path / "run"
+    run.mkdir()
+    save_config(run / CONFIG_FILE, make_config(9, task="sit"))
+    with pytest.raises(ValueError, match="env.task='sit': the roll analyses") as err:
+        analyze_run(run)
+    assert "\n" not in str(err.value)
+    save_config(run / CONFIG_FILE, make_config(9))
+    assert non_roll_reason(run) is None and non_roll_reason(tmp_path / "bare") is None

@@ -123,3 +123,65 @@ def test_shared_arrays_hold_the_env_state_and_step_it_as_before():
     np.testing.assert_array_equal(batch.episode_return[0], alone.arrays.episode_return)
     with pytest.raises(ValueError, match=r"shared ctrl is float64 \(2, "):
         shared.share(WorldArrays.zeros(2, alone.model.nu, alone.observation_space.shape[0]))
+
+
+#: Milestone tasks set up so that short runs hit every kind of episode end they have.
+TASK_CONFIGS = {
+    "head_lift": RollConfig(task="head_lift", start="prone", head_lift_deg=5.0, hold_s=0.05,
+                            max_steps=40),
+    "sit": RollConfig(task="sit", start="seated", hold_s=0.7, max_steps=75),
+}
+#: Steps of each task's run, and every how many steps it acts (zero commands between).
+TASK_RUNS = {"head_lift": (160, 3), "sit": (240, 1)}
+
+
+@pytest.mark.parametrize("task", sorted(TASK_CONFIGS))
+def test_every_task_gives_rollenvs_outputs_bit_for_bit(task):
+    config = TASK_CONFIGS[task]
+    ref, env = _dummy(config), BatchedRollEnv(N, config)
+    ref.seed(5)
+    env.seed(5)
+    np.testing.assert_array_equal(ref.reset(), env.reset())
+    ends = {"success": 0, "truncated": 0, "fell": 0}
+    rng = np.random.default_rng(2)
+    steps, every = TASK_RUNS[task]
+    for step in range(steps):
+        action = rng.uniform(-1.0, 1.0, (N, 46)).astype(np.float32) * (step % every == 0)
+        o1, r1, d1, i1 = ref.step(action)
+        o2, r2, d2, i2 = env.step(action)
+        np.testing.assert_array_equal(o1, o2)
+        np.testing.assert_array_equal(r1, r2)
+        np.testing.assert_array_equal(d1, d2)
+        for a, b in zip(i1, i2, strict=True):
+            if "terminal_observation" not in a:
+                assert b == {}
+                continue
+            for key in ("TimeLimit.truncated", "is_success", "diverged"):
+                assert a[key] == b[key], key
+            assert a["episode"]["r"] == b["episode"]["r"]
+            ends["success" if a["is_success"] else "truncated" if a["TimeLimit.truncated"]
+                 else "fell"] += 1
+    expected = {"success", "truncated"} | ({"fell"} if task == "sit" else set())
+    assert {k for k, v in ends.items() if v} == expected, ends
+
+
+def test_hold_counter_is_part_of_the_state_and_defaults_to_zero():
+    config = TASK_CONFIGS["sit"]
+    env = BatchedRollEnv(N, config)
+    env.seed(1)
+    env.reset()
+    zero = np.zeros((N, 46), np.float32)
+    for _ in range(12):  # mid-hold: the seated bodies are still upright
+        env.step(zero)
+    state = env.get_state()
+    assert (state["hold"] > 0).all()
+    first = [env.step(zero)[:3] for _ in range(40)]
+    other = BatchedRollEnv(N, config)
+    other.set_state(state)
+    for expected in first:
+        for a, b in zip(expected, other.step(zero)[:3], strict=True):
+            np.testing.assert_array_equal(a, b)
+    old = dict(state)
+    del old["hold"]
+    other.set_state(old)
+    assert (other.arrays.hold == 0).all()

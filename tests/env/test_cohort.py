@@ -88,3 +88,35 @@ def test_bad_input_is_refused_in_one_line():
     worlds = CohortWorlds(CONFIGS[:1], 1, threads=1)
     with pytest.raises(ValueError, match="expected"):
         worlds.step(np.zeros((2, 1, worlds.action_space.shape[0])))
+
+
+@pytest.mark.parametrize("task", ["head_lift", "sit"])
+def test_milestone_tasks_step_as_their_batched_envs_bit_for_bit(task):
+    start = {"head_lift": "prone", "sit": "seated"}[task]
+    configs = [RollConfig(body_age=9.0, task=task, start=start, hold_s=0.05, max_steps=20,
+                          head_lift_deg=5.0),
+               RollConfig(body_age=3.0, task=task, start=start, hold_s=0.05, max_steps=20,
+                          head_lift_deg=5.0)]
+    worlds = CohortWorlds(configs, 2, threads=2)
+    assert worlds._shared is not None  # one task step over both models' worlds
+    alone = [BatchedRollEnv(2, c) for c in configs]
+    worlds.seed(SEEDS)
+    for env, seed in zip(alone, SEEDS, strict=True):
+        env.seed(seed)
+    obs = worlds.reset()
+    for k, env in enumerate(alone):
+        np.testing.assert_array_equal(obs[k], env.reset())
+    rng, ends = np.random.default_rng(1), 0
+    for _ in range(30):
+        actions = _actions(rng, 2, 2, worlds.action_space.shape[0])
+        obs, rewards, dones, infos = worlds.step(actions)
+        for k, env in enumerate(alone):
+            o, r, d, i = env.step(actions[k])
+            np.testing.assert_array_equal(obs[k], o)
+            np.testing.assert_array_equal(rewards[k], r)
+            np.testing.assert_array_equal(dones[k], d)
+            for got, want in zip(infos[k], i, strict=True):
+                _assert_infos_equal(got, want)
+        ends += int(dones.sum())
+    assert ends >= 4
+    worlds.close()

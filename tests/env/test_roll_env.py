@@ -238,3 +238,148 @@ def test_get_state_and_set_state_continue_bit_for_bit():
         assert sa[1:4] == sb[1:4]
         if sa[2] or sa[3]:  # the next reset draws the same jitter from the restored RNG
             np.testing.assert_array_equal(a.reset()[0], b.reset()[0])
+
+
+# -- milestone tasks (docs/tasks.md) ---------------------------------------------------
+def _head_tilt_up(env):
+    """The neck's full extension command: the head rises to about 26 deg and stays."""
+    from infantroll import constants as C
+
+    action = np.zeros(env.action_space.shape, np.float32)
+    i = C.MOTORS.index("head_tilt")
+    action[i] = env.action_space.low[i]
+    return action
+
+
+def _head_elevation_sine(env):
+    """World z of the head's long axis from its quaternion (not the env's xmat read)."""
+    mat = np.zeros(9)
+    mujoco.mju_quat2Mat(mat, env.data.body("head").xquat)
+    return mat[8]
+
+
+def test_head_lift_succeeds_after_exactly_hold_s_above_the_angle():
+    env = RollEnv(task="head_lift", start="prone", hold_s=1.0, head_lift_deg=20.0)
+    env.reset(seed=0)
+    action, target = _head_tilt_up(env), np.sin(np.radians(20.0))
+    run, success_step = 0, None
+    for t in range(1, 400):
+        _, reward, terminated, truncated, info = env.step(action)
+        run = run + 1 if _head_elevation_sine(env) >= target else 0
+        assert info["hold_s"] == pytest.approx(run * 0.01)
+        if terminated:
+            success_step = t
+            break
+        assert run < 100 and not truncated
+    assert success_step is not None and run == 100  # 1.0 s = 100 control steps, not 99
+    assert info["is_success"] and info["reward_terms"]["success"] == 500.0
+    assert reward == pytest.approx(500.0 + info["reward_terms"]["effort"])
+
+
+def test_head_lift_below_the_angle_never_succeeds():
+    env = RollEnv(task="head_lift", start="prone", hold_s=1.0, max_steps=300)
+    env.reset(seed=0)
+    action = _head_tilt_up(env)
+    for _ in range(300):
+        _, _, terminated, truncated, info = env.step(action)
+        assert info["head_elevation_deg"] < 45.0 and not terminated and info["hold_s"] == 0
+    assert truncated and not info["is_success"]
+
+
+def test_head_lift_progress_is_the_elevation_share_of_the_target():
+    env = RollEnv(task="head_lift", start="prone")
+    _, info = env.reset(seed=1)
+    sine = _head_elevation_sine(env)
+    assert info["rho"] == pytest.approx(sine / np.sin(np.radians(45.0)), abs=1e-12)
+    assert 0.0 <= info["head_elevation_deg"] < 6.0  # lying prone at rest: about 0 deg
+
+
+def _sit_condition(env):
+    """The sitting condition from geometry: tilt, head height, lowest points of the bodies."""
+    from infantroll import constants as C
+    from infantroll.body.pose import lowest_point
+
+    m, d = env.model, env.data
+    mat = np.zeros(9)
+    mujoco.mju_quat2Mat(mat, d.body("chest").xquat)
+
+    def low(bodies):
+        return lowest_point(m, d, np.flatnonzero(np.isin(
+            m.geom_bodyid, [m.body(b).id for b in bodies])))
+
+    fall = low(C.SIT_FALL_BODIES) < 0  # below the floor plane: in contact with it
+    upright = mat[8] >= np.cos(np.radians(30.0)) and d.body("head").xpos[2] >= 0.18
+    return upright and not fall and low(C.SIT_HAND_BODIES) >= 0, fall
+
+
+@pytest.mark.parametrize("seed", [0, 2])
+def test_seated_body_without_commands_falls_and_is_terminated_without_success(seed):
+    env = RollEnv(task="sit", start="seated", hold_s=10.0, max_steps=1200)
+    _, info = env.reset(seed=seed)
+    assert info["trunk_tilt_deg"] < 10.0 and info["head_height"] > 0.25  # starts upright
+    zero, run = np.zeros(env.action_space.shape, np.float32), 0
+    for _ in range(600):
+        _, _, terminated, truncated, info = env.step(zero)
+        met, fell = _sit_condition(env)
+        run = run + 1 if met else 0
+        assert info["hold_s"] == pytest.approx(run * 0.01)
+        assert info["fell"] == fell
+        if terminated:
+            break
+    assert terminated and not truncated and fell
+    assert not info["is_success"] and info["reward_terms"]["success"] == 0.0
+
+
+def test_seated_body_that_stays_upright_counts_the_hold_to_success():
+    env = RollEnv(task="sit", start="seated", hold_s=0.3)
+    env.reset(seed=0)
+    zero, run, steps = np.zeros(env.action_space.shape, np.float32), 0, 0
+    terminated = False
+    while not terminated and steps < 200:
+        _, _, terminated, _, info = env.step(zero)
+        steps += 1
+        run = run + 1 if _sit_condition(env)[0] else 0
+    assert info["is_success"] and run == 30 and steps == 30  # upright from the first step
+
+
+def test_milestone_state_round_trip_mid_hold_continues_bit_for_bit():
+    a = RollEnv(task="head_lift", start="prone", hold_s=1.0, head_lift_deg=20.0)
+    b = RollEnv(task="head_lift", start="prone", hold_s=1.0, head_lift_deg=20.0)
+    a.reset(seed=0)
+    action = _head_tilt_up(a)
+    for _ in range(60):
+        info = a.step(action)[4]
+    assert 0 < info["hold_s"] < 1.0  # mid-hold
+    state = a.get_state()
+    assert state["hold"] == round(info["hold_s"] / 0.01)
+    b.set_state(state)
+    for _ in range(200):
+        sa, sb = a.step(action), b.step(action)
+        np.testing.assert_array_equal(sa[0], sb[0])
+        assert sa[1:4] == sb[1:4] and sa[4]["hold_s"] == sb[4]["hold_s"]
+        if sa[2] or sa[3]:
+            break
+    assert sa[4]["is_success"]
+
+
+def test_a_state_saved_before_the_hold_counter_continues_with_zero():
+    env = RollEnv(task="head_lift", start="prone", hold_s=1.0, head_lift_deg=20.0)
+    env.reset(seed=0)
+    action = _head_tilt_up(env)
+    for _ in range(60):
+        env.step(action)
+    old = env.get_state()
+    del old["hold"]
+    env.set_state(old)
+    assert env.step(action)[4]["hold_s"] == pytest.approx(0.01)
+
+
+@pytest.mark.parametrize("env_id", ["infantroll/Roll-v0", "infantroll/RollProne-v0",
+                                    "infantroll/HeadLift-v0", "infantroll/Sit-v0"])
+def test_every_registered_task_has_roll_v0s_spaces(env_id):
+    roll, other = gym.make(ENV_ID, body_age=6), gym.make(env_id, body_age=6)
+    assert other.observation_space == roll.observation_space
+    assert other.action_space == roll.action_space
+    obs, _ = other.reset(seed=0)
+    assert obs.shape == roll.observation_space.shape and np.isfinite(obs).all()
+    other.step(other.action_space.sample())

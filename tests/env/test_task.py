@@ -107,3 +107,69 @@ def test_roll_progress_agrees_on_numpy_and_torch():
         want = roll_progress(-1.0 if c.start == "supine" else 1.0, pelvis[j], torso[j])
         for g, w in zip(got, want, strict=True):
             np.testing.assert_array_equal(g[j].numpy(), w)
+
+
+# -- milestone rules -------------------------------------------------------------------
+def test_head_lift_rule_is_the_elevation_share_and_the_angle_threshold():
+    from infantroll.env.task import head_lift_rule
+
+    sines = np.sin(np.radians([-10.0, 0.0, 30.0, 45.0, 60.0]))
+    p, met = head_lift_rule(45.0, sines)
+    np.testing.assert_allclose(p, [0.0, 0.0, 0.5 / np.sin(np.radians(45.0)), 1.0, 1.0])
+    assert met.tolist() == [False, False, False, True, True]
+    # one world as Python floats: the same numbers as the array's elements
+    for sine, pi in zip(sines, p, strict=True):
+        assert head_lift_rule(45.0, float(sine))[0] == pi
+
+
+def test_sit_rule_needs_upright_head_up_and_no_support():
+    from infantroll.env.task import SIT_MAX_TILT_DEG, SIT_MIN_HEAD_HEIGHT, sit_rule
+
+    up = np.cos(np.radians([0.0, SIT_MAX_TILT_DEG + 1, 10.0, 10.0, 10.0, 95.0]))
+    head = np.array([0.3, 0.3, SIT_MIN_HEAD_HEIGHT - 0.01, 0.3, 0.3, 0.05])
+    fall = np.array([False, False, False, False, False, True])
+    hand = np.array([False, False, False, True, False, False])
+    p, met, fell = sit_rule(up, head, fall, hand)
+    assert met.tolist() == [True, False, False, False, True, False]
+    assert fell.tolist() == fall.tolist()
+    np.testing.assert_allclose(p, np.maximum(up, 0.0))
+
+
+def test_hold_counts_consecutive_steps_and_restarts():
+    from infantroll.env.task import next_hold
+
+    hold, seen = 0, []
+    for met in [True, True, False, True, True, True]:
+        hold = int(next_hold(hold, met))
+        seen.append(hold)
+    assert seen == [1, 2, 0, 1, 2, 3]
+
+
+def test_outcome_with_hold_and_fall():
+    config = RollConfig(task="sit", start="seated", hold_s=0.03, max_steps=10)
+    held = np.array([True, False, False, False, True])
+    fell = np.array([False, True, False, False, True])
+    diverged = np.array([False, False, False, True, False])
+    steps = np.array([3, 4, 10, 2, 5])
+    p, prev = np.full(5, 0.9), np.full(5, 1.0)
+    out = step_outcome(config, p, prev, np.zeros(5), diverged, steps, held=held, fell=fell)
+    assert out.success.tolist() == [True, False, False, False, True]
+    assert out.failed.tolist() == [False, True, False, False, False]  # success wins
+    assert out.truncated.tolist() == [False, False, True, True, False]
+    assert out.terminated.tolist() == [True, True, False, False, True]
+    np.testing.assert_allclose(out.success_term, [500.0, 0, 0, 0, 500.0])
+    np.testing.assert_allclose(out.progress_term, [0, -10.0, -10.0, 0, 0])
+
+
+def test_roll_with_its_hold_gives_the_roll_rules_numbers():
+    from infantroll.env.task import next_hold
+
+    x = _inputs(3)
+    for j, config in enumerate(CONFIGS):
+        args = (x["rho"][j], x["previous"][j], x["effort"][j], x["diverged"][j],
+                x["steps"][j])
+        plain = step_outcome(config, *args)
+        held = next_hold(np.zeros(N, np.int64), x["rho"][j] >= config.success_rho) >= 1
+        with_hold = step_outcome(config, *args, held=held)
+        for name in FIELDS:
+            np.testing.assert_array_equal(getattr(plain, name), getattr(with_hold, name))

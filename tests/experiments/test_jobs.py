@@ -36,6 +36,39 @@ def test_fingerprint_follows_what_is_computed_not_where(tmp_path):
     assert more.fingerprint() != a.fingerprint()
 
 
+
+def test_fingerprint_leaves_later_env_fields_out_at_their_defaults(tmp_path):
+    """Jobs done before the task settings existed stay done; a milestone task is new."""
+    import hashlib
+
+    from infantroll.experiments.jobs import LATER_ENV_FIELDS
+
+    spec = spec_from_dict(tiny_values())
+    job = expand_jobs(spec, tmp_path)[0]
+    config = job.config.to_dict()
+    for name in LATER_ENV_FIELDS:
+        del config["env"][name]
+    blob = json.dumps({"config": config, "evaluations": [e.key() for e in job.evaluations]},
+                      sort_keys=True, default=str).encode()
+    assert job.fingerprint() == hashlib.sha256(blob).hexdigest()[:16]
+    values = tiny_values()
+    values["conditions"] = [{**values["conditions"][0], "task": "head_lift"}]
+    lifted = expand_jobs(spec_from_dict(values), tmp_path)[0]
+    assert lifted.config.env.task == "head_lift" and lifted.fingerprint() != job.fingerprint()
+
+
+def test_a_milestone_tasks_job_skips_the_roll_analysis(tmp_path):
+    values = tiny_values()
+    values["conditions"] = [{**values["conditions"][0], "task": "head_lift"}]
+    job = expand_jobs(spec_from_dict(values), tmp_path)[0]
+    from infantroll.runfolder import CONFIG_FILE
+    from infantroll.train.config import save_config
+
+    job.run_dir.mkdir(parents=True)
+    save_config(job.run_dir / CONFIG_FILE, job.config)
+    assert _analysis_stage(job, True) is False
+    assert not (job.run_dir / "analysis").exists()
+
 @pytest.fixture(scope="module")
 def finished_job(tmp_path_factory):
     spec = spec_from_dict(tiny_values(ages=(3,), evaluation={"episodes": 2}))

@@ -169,6 +169,23 @@ def test_switches_are_condition_keys_with_distinct_default_names():
     assert spec_from_dict(spec.to_dict()) == spec  # the saved experiment.toml reads back
 
 
+
+def test_a_task_condition_brings_its_start_hold_and_length():
+    from infantroll.experiments.spec import spec_from_dict
+
+    spec = spec_from_dict({"name": "dev", "timesteps": 100, "conditions": [
+        {"body_age": 9, "task": "head_lift"}, {"body_age": 9, "env": {"task": "sit"}},
+        {"body_age": 9, "task": "sit", "env": {"max_steps": 1500}}]})
+    assert [c.name for c in spec.conditions] == ["age9_head_lift", "age9_sit",
+                                                 "age9_sit_max_steps1500"]
+    lift, sit, longer = (spec.train_config(c, 0).env for c in spec.conditions)
+    assert (lift.task, lift.start, lift.hold_s, lift.max_steps) == ("head_lift", "prone",
+                                                                    1.0, 500)
+    assert (sit.task, sit.start, sit.hold_s, sit.max_steps) == ("sit", "seated", 10.0, 1200)
+    assert longer.max_steps == 1500
+    assert spec.switches(spec.conditions[0]) == "task head_lift, prone start"
+    assert spec_from_dict(spec.to_dict()) == spec
+
 def test_bad_switch_in_a_condition_names_it():
     from infantroll.experiments.spec import spec_from_dict
 

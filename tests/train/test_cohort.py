@@ -252,6 +252,25 @@ def test_unsupported_settings_train_each_model_alone(tmp_path, monkeypatch):
     assert calls == [(5, tmp_path / "seed5"), (6, tmp_path / "seed6")] and len(got) == 2
 
 
+def test_a_milestone_task_trains_as_a_cohort(tmp_path):
+    configs = [c.with_overrides({"env.task": "head_lift", "env.max_steps": 120})
+               for c in COHORT]
+    assert configs[0].env.start == "prone" and configs[0].env.hold_s == 1.0
+    assert cohort_support(configs) is None
+    runs = train_cohort(configs, tmp_path, progress=False, processes=1)
+    assert [r.name for r in runs] == ["seed5", "seed6"]
+    assert all((r / "model.zip").is_file() for r in runs)
+
+
+def test_a_warp_cohort_of_a_milestone_task_is_refused_before_any_folder(tmp_path):
+    from infantroll.train.cohort import CohortError
+
+    configs = [c.with_overrides({"env.task": "sit", "ppo.backend": "warp"}) for c in COHORT]
+    with pytest.raises(CohortError, match="implements env.task='roll' with env.hold_s=0 only"):
+        train_cohort(configs, tmp_path / "out", progress=False)
+    assert not (tmp_path / "out").exists()
+
+
 def test_cli_cohort_trains_seed_folders(tmp_path):
     from typer.testing import CliRunner
 

@@ -314,3 +314,15 @@ def test_every_preset_has_a_version_and_runs_record_it(tmp_path):
         preset_version("slow")
     run = prepare_run(make_config(9, preset="fast", steps=256), tmp_path / "run")
     assert json.loads((run / "meta.json").read_text())["preset_version"] == 3
+
+
+def test_a_task_override_brings_its_defaults_unless_given():
+    from infantroll.train.config import TrainConfig
+
+    lift = TrainConfig().with_overrides({"env.task": "head_lift"})
+    assert (lift.env.start, lift.env.hold_s, lift.env.max_steps) == ("prone", 1.0, 500)
+    sit = TrainConfig().with_overrides({"env.task": "sit", "env.max_steps": 2000})
+    assert (sit.env.start, sit.env.hold_s, sit.env.max_steps) == ("seated", 10.0, 2000)
+    assert sit.with_overrides({"env.alpha": 0.1}).env.max_steps == 2000  # the task stays
+    with pytest.raises(ValueError, match="env.start='supine' is not allowed with env.task"):
+        TrainConfig().with_overrides({"env.task": "head_lift", "env.start": "supine"})
