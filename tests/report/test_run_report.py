@@ -50,3 +50,15 @@ def test_a_folder_that_is_neither_is_one_line(tmp_path):
     lines = result.output.strip().splitlines()
     assert result.exit_code == 2 and len(lines) == 1
     assert "neither a results or experiment folder" in lines[0] and "nor a run folder" in lines[0]
+
+
+def test_a_milestone_runs_report_names_its_task_and_skips_the_roll_analyses(tmp_path):
+    run = prepare_run(make_config(9, steps=2048, task="head_lift"), tmp_path / "run")
+    save_evaluation(run / "eval" / "body9_act9", synthetic_evaluation(["A"]),
+                    {"episodes": 1, "success_fraction": 1.0, "actions": "deterministic",
+                     "task": "head_lift"})
+    text = (write_folder_report(run) / "report.md").read_text()
+    assert "Task head_lift, prone start, hold 1 s" in text
+    assert "| succeeded |" in text and "| rolled |" not in text
+    assert "## Roll analyses" in text and "apply to the roll only" in text
+    assert "Sensitivity" not in text

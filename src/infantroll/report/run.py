@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from infantroll.analysis.pipeline import non_roll_reason
 from infantroll.atomic import atomic_write_text
 from infantroll.report.claims import pct
 from infantroll.report.document import Document, Heading, Paragraph
@@ -51,7 +52,10 @@ def _overview(doc: Document, run_dir: Path) -> None:
     doc.add(Paragraph(
         f"Preset {config.preset}, seed {config.seed}, body {config.env.body_age:g} months, "
         f"actuation {config.env.resolved_actuation_age:g} months; {status.timesteps} of "
-        f"{config.total_timesteps} timesteps trained ({state})."))
+        f"{config.total_timesteps} timesteps trained ({state})."
+        + ("" if config.env.task == "roll" else
+           f" Task {config.env.task}, {config.env.start} start, hold {config.env.hold_s:g} s "
+           "(docs/tasks.md).")))
 
 
 def _evaluation_folders(run_dir: Path) -> list[Path]:
@@ -64,14 +68,16 @@ def _evaluations(doc: Document, run_dir: Path) -> None:
     if not folders:
         doc.add(Paragraph(f"No evaluations: run `infantroll evaluate {run_dir}`."))
         return
-    rows = []
+    rows, tasks = [], set()
     for folder in folders:
         summary = json.loads((folder / SUMMARY_FILE).read_text())
+        tasks.add(summary.get("task", "roll"))  # only a milestone task's summary names it
         side = (summary.get("side_lying_s") or {}).get("median")
         rows.append((folder.name, summary.get("actions", actions_of(folder.name)),
                      str(summary.get("episodes", "n/a")), pct(summary.get("success_fraction")),
                      "n/a" if side is None else f"{side:.2f} s"))
-    doc.table(("embodiment", "actions", "episodes", "rolled", "median time to side-lying"),
+    success = "rolled" if tasks == {"roll"} else "succeeded"
+    doc.table(("embodiment", "actions", "episodes", success, "median time to side-lying"),
               rows)
 
 
@@ -80,6 +86,11 @@ def build_run_report(run_dir: Path) -> Document:
     doc = Document(f"infantroll run report: {run_dir.name}")
     _overview(doc, run_dir)
     _evaluations(doc, run_dir)
+    reason = non_roll_reason(run_dir)
+    if reason:  # a milestone task: its evaluations are its results
+        doc.add(Heading("Roll analyses"))
+        doc.add(Paragraph(f"Not made: {reason}."))
+        return doc
     path = run_dir / ANALYSIS_DIR / SENSITIVITY_FILE
     sensitivity_section(doc, [path] if path.is_file() else [], run_dir / REPORT_DIR,
                         f"run `infantroll analyze {run_dir} --sensitivity`, then rebuild "
