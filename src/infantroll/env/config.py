@@ -113,7 +113,8 @@ class RollConfig:
         0.0, ge=0, le=600,
         doc="Seconds the success condition must hold continuously before the episode "
             "succeeds: ceil(hold_s / ctrl_dt) consecutive control steps (at least one). "
-            "0 = at once (the roll's rule).")
+            "0 = at once (the roll's rule); switching env.task sets the task's own "
+            "(head_lift 1.0, sit 10.0; docs/tasks.md).")
     head_lift_deg: float = setting(
         45.0, gt=0, lt=90,
         doc="head_lift: elevation (deg) of the head's long axis above the floor plane "
