@@ -210,6 +210,7 @@ def sit_rule(axis_z: Any, head_height: Any, fall_contact: Any, hand_contact: Any
     upright = axis_z >= math.cos(math.radians(SIT_MAX_TILT_DEG))
     free = np.logical_not(np.logical_or(fall_contact, hand_contact))
     met = np.logical_and(np.logical_and(upright, head_height >= SIT_MIN_HEAD_HEIGHT), free)
+    # logical_or with False: a bool (array) whether the contacts came as Python or numpy
     return np.maximum(axis_z, 0.0), met, np.logical_or(fall_contact, False)
 
 
@@ -221,7 +222,7 @@ def task_rule(config: RollConfig, axis_z: Any, head_height: Any, fall_contact: A
     """
     if config.task == "head_lift":
         p, met = head_lift_rule(config.head_lift_deg, axis_z)
-        return p, met, np.logical_and(met, False)
+        return p, met, np.logical_and(met, False)  # no fall: False in met's shape
     if config.task == "sit":
         return sit_rule(axis_z, head_height, fall_contact, hand_contact)
     raise ValueError(f"env.task={config.task!r} has no milestone rule (the roll is rho's)")
