@@ -83,3 +83,12 @@ def test_unknown_camera_names_the_scene_cameras(env, tmp_path):
 def test_bad_settings_fail_before_the_episode(env, tmp_path, kwargs, match):
     with pytest.raises(ValueError, match=match):
         render_episode(env, zero_policy, 1000, tmp_path, **kwargs)
+
+
+def test_a_milestone_task_has_only_its_start_as_a_key_frame():
+    from infantroll.env.config import RollConfig
+    from infantroll.render.episode import key_frames
+
+    assert [k.name for k in key_frames(RollConfig(task="sit", start="seated"))] == ["start"]
+    assert [k.name for k in key_frames(RollConfig())] == ["start", "rho025", "side_lying",
+                                                          "rolled"]

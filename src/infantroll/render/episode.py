@@ -57,7 +57,12 @@ def _titled(label: str, threshold: float) -> str:
 
 
 def key_frames(config: RollConfig) -> tuple[KeyFrame, ...]:
-    """Start, 60 degrees, side-lying and rolled, with the task's own thresholds."""
+    """Start, 60 degrees, side-lying and rolled, with the task's own thresholds.
+
+    A milestone task (``config.task``, docs/tasks.md) has no roll angles: only its start.
+    """
+    if config.task != "roll":
+        return (KeyFrame("start", -math.inf, "start"),)
     return (
         KeyFrame("start", -math.inf, "start"),
         KeyFrame("rho025", RHO_60_DEG, _titled("", RHO_60_DEG)),
