@@ -1,8 +1,11 @@
-"""Typed settings of the rolling task, saved next to every run."""
+"""Typed settings of the task (the roll, or a milestone task), saved next to every run."""
 
 from __future__ import annotations
 
+import math
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
+from types import MappingProxyType
 from typing import Any
 
 from infantroll.body.growth import MAX_AGE_MONTHS, MIN_AGE_MONTHS, check_age
@@ -12,6 +15,38 @@ from infantroll.typed import check_fields, reject_unknown, setting
 
 #: Allowed values of ``RollConfig.incline_axis``.
 INCLINE_AXES: tuple[str, ...] = ("lateral", "sagittal")
+#: Allowed values of ``RollConfig.task`` (docs/tasks.md).
+TASKS: tuple[str, ...] = ("roll", "head_lift", "sit")
+#: The start postures each task allows.
+TASK_STARTS: Mapping[str, tuple[str, ...]] = MappingProxyType({
+    "roll": ("supine", "prone"), "head_lift": ("prone",), "sit": ("seated",)})
+#: Each task's own settings (docs/tasks.md): its start, its hold and an episode long enough
+#: for it. Switching a run's task (``--set env.task=...``, a spec condition's ``task``)
+#: applies them unless they are set too (:meth:`infantroll.train.config.TrainConfig.
+#: with_overrides`); the registered ids use the same (``infantroll.ENV_KWARGS``). The
+#: dataclass defaults are the roll's, so a default config is the paper's task.
+TASK_DEFAULTS: Mapping[str, Mapping[str, object]] = MappingProxyType({
+    "roll": MappingProxyType({"start": "supine", "hold_s": 0.0, "max_steps": 500}),
+    "head_lift": MappingProxyType({"start": "prone", "hold_s": 1.0, "max_steps": 500}),
+    "sit": MappingProxyType({"start": "seated", "hold_s": 10.0, "max_steps": 1200}),
+})
+
+
+
+def with_task_defaults(settings: Mapping[str, Any], current_task: str = "roll",
+                       prefix: str = "") -> dict[str, Any]:
+    """``settings`` plus the :data:`TASK_DEFAULTS` of the task they switch to.
+
+    ``settings`` maps field names (with ``prefix``, e.g. ``"env."``) to values; when its
+    ``task`` differs from ``current_task``, that task's start, hold and episode length
+    are added where ``settings`` does not give them.
+    """
+    out = dict(settings)
+    task = out.get(f"{prefix}task", current_task)
+    if task != current_task and task in TASK_DEFAULTS:
+        for name, value in TASK_DEFAULTS[task].items():
+            out.setdefault(f"{prefix}{name}", value)
+    return out
 
 
 @dataclass(frozen=True)
@@ -31,7 +66,8 @@ class RollConfig:
         doc="Actuation age in months (strength); none: the same as body_age.")
     start: str = setting("supine", choices=POSTURES,
                          doc="Starting posture: supine (the paper's task) or prone "
-                             "(prone-to-supine, its future work).")
+                             "(prone-to-supine, its future work) for the roll; prone "
+                             "for head_lift; seated for sit.")
     alpha: float = setting(0.02, ge=0, doc="Weight of the effort penalty alpha * sum(u**2).")
     ctrl_dt: float = setting(0.01, gt=0,
                              doc="Control period (s); frame skip = ctrl_dt / physics timestep.")
@@ -70,6 +106,19 @@ class RollConfig:
                                 doc="lateral: a positive incline lowers the floor on the "
                                     "infant's left, so a roll to the left goes downhill; "
                                     "sagittal: a positive incline puts the head up.")
+    task: str = setting("roll", choices=TASKS,
+                        doc="roll (the paper's task), head_lift (prone head lift to "
+                            "head_lift_deg) or sit (unsupported sitting); docs/tasks.md.")
+    hold_s: float = setting(
+        0.0, ge=0, le=600,
+        doc="Seconds the success condition must hold continuously before the episode "
+            "succeeds: ceil(hold_s / ctrl_dt) consecutive control steps (at least one). "
+            "0 = at once (the roll's rule); switching env.task sets the task's own "
+            "(head_lift 1.0, sit 10.0; docs/tasks.md).")
+    head_lift_deg: float = setting(
+        45.0, gt=0, lt=90,
+        doc="head_lift: elevation (deg) of the head's long axis above the floor plane "
+            "that counts as lifted.")
 
     def __post_init__(self) -> None:
         check_fields(self, "env.")  # types, bounds and choices first
@@ -82,6 +131,27 @@ class RollConfig:
                              "0 < side_lying_rho < success_rho <= 1")
         for name in ("motor_delay_ms", "sensor_delay_ms"):
             object.__setattr__(self, name, check_delay_ms(getattr(self, name), f"env.{name}"))
+        self._check_task()
+
+    def _check_task(self) -> None:
+        """The task's start posture, incline and episode length fit it (one line each)."""
+        starts = TASK_STARTS[self.task]
+        if self.start not in starts:
+            raise ValueError(f"env.start={self.start!r} is not allowed with "
+                             f"env.task={self.task!r}; allowed: {', '.join(starts)}")
+        if self.task != "roll" and self.incline_deg:
+            raise ValueError(f"env.incline_deg={self.incline_deg!r} is not allowed with "
+                             f"env.task={self.task!r}; an incline is implemented for the "
+                             "roll only (0 otherwise)")
+        if self.hold_steps > self.max_steps:
+            raise ValueError(f"env.hold_s={self.hold_s!r} needs {self.hold_steps} control "
+                             f"steps, more than env.max_steps={self.max_steps}; raise "
+                             "env.max_steps or lower env.hold_s")
+
+    @property
+    def hold_steps(self) -> int:
+        """Consecutive control steps the success condition must hold (at least 1)."""
+        return max(1, math.ceil(self.hold_s / self.ctrl_dt - 1e-9))
 
     @property
     def resolved_actuation_age(self) -> float:
