@@ -7,10 +7,12 @@ the real CLI in a scratch folder each.
 import importlib.util
 import json
 import sys
+from dataclasses import fields
 from pathlib import Path
 
 import pytest
 
+from infantroll.env.config import RollConfig
 from infantroll.experiments.presets import PRESETS, preset
 from infantroll.experiments.results import CONSTRAINTS_FILE, current_versions, install_hint
 from infantroll.experiments.spec import MAX_RUNS, spec_from_dict
@@ -41,7 +43,12 @@ def test_the_table_counts_every_case():
 
 
 def test_every_preset_is_within_the_bound_of_planned_runs():
+    # The ladder's presets need the milestone tasks (RollConfig.task), which come with
+    # the tasks branch; until then they are plain dicts (tests/experiments/test_presets.py).
+    has_task = "task" in {f.name for f in fields(RollConfig)}
     for name in PRESETS:
+        if name.startswith("milestones") and not has_task:
+            continue
         assert preset(name).n_runs <= MAX_RUNS
     assert preset("paper").n_runs == 234
 

@@ -115,10 +115,13 @@ def body(
     validate: bool = typer.Option(False, help="Compare mass and length with the WHO 2006 "
                                   "medians (0.5-24 months) and measure the head-lift and "
                                   "leg-lift milestones; --png plots it."),
+    results: Path | None = typer.Option(None, help="With --validate: a milestones results "
+                                        "folder (e.g. results/milestones); also print its "
+                                        "learned head lift per age."),
 ) -> None:
     """Grow the infant and print its mass, height and strength per group."""
     if validate:
-        _validate_body(png)
+        _validate_body(png, results)
         return
     if png is not None:
         from infantroll.render import check_gl
@@ -151,7 +154,7 @@ def body(
         console.print(f"wrote {render_body_png(png, body_age, actuation_age, ages=row)}")
 
 
-def _validate_body(png: Path | None) -> None:
+def _validate_body(png: Path | None, results: Path | None = None) -> None:
     from infantroll.body.validate import (
         HOLD_S,
         LIFT_CLEARANCE_M,
@@ -170,7 +173,7 @@ def _validate_body(png: Path | None) -> None:
                       f"{r.who_mass_girls:.2f}", f"{100 * r.length_m:.1f}",
                       f"{100 * r.who_length_boys:.1f}", f"{100 * r.who_length_girls:.1f}")
     console.print(table)
-    first, _ = first_lift_ages()
+    first, clearances = first_lift_ages()
     if png is not None:
         from infantroll.figures.body import growth_chart
         from infantroll.figures.style import save_figure
@@ -182,6 +185,11 @@ def _validate_body(png: Path | None) -> None:
                   "MIMo v2: head ~2, legs ~4 months")
     typer.echo(milestone_line("head lift", first["head lift"]))
     typer.echo(milestone_line("leg lift", first["leg lift"]))
+    if results is not None:
+        from infantroll.report.milestones import head_lift_lines
+
+        for line in head_lift_lines(results, {a: c["head lift"] for a, c in clearances.items()}):
+            typer.echo(line)
 
 
 @lazy_command("train", after="body")
@@ -482,14 +490,15 @@ def report(
     out: Path | None = typer.Option(None, help="Report folder of a study (default "
                                     "FOLDER/report)."),
     markdown: Path | None = typer.Option(
-        None, help="Write only the reproduction document of a study (findings with 95 % "
-        "intervals) to this Markdown file, e.g. docs/reproduction.md."),
+        None, help="Write only the study's document to this Markdown file: the "
+        "reproduction document (findings with 95 % intervals, e.g. docs/reproduction.md), "
+        "or the study's own where it has one (milestones: docs/milestones.md)."),
 ) -> None:
     """Write report.md/.html: a study's paper figures (compact results alone), or a run's."""
     if markdown is not None:
-        from infantroll.report.reproduction import write_reproduction
+        from infantroll.report.documents import write_document
 
-        console.print(f"wrote {write_reproduction(folder, markdown)}")
+        console.print(f"wrote {write_document(folder, markdown)}")
         return
     from infantroll.report import write_folder_report
 

@@ -183,3 +183,27 @@ def test_loaded_tables_are_copies():
     rows = real_infant_patterns()
     rows.loc[:, "percent"] = -1.0
     assert (real_infant_patterns()["percent"] >= 0).all()
+
+
+def test_infant_milestones_hold_the_published_windows_in_the_infants_order():
+    from infantroll.analysis.reference import infant_milestones
+
+    ref = infant_milestones()
+    assert [m.key for m in ref.milestones] == ["head_lift", "roll_prone", "roll_supine", "sit"]
+    assert [m.rank for m in ref.milestones] == [1, 2, 2, 3]
+    assert ref.milestone("sit").window == (3.8, 9.2)  # WHO MGRS, 1st-99th percentile
+    low, high = ref.milestone("roll_supine").window  # Togari 2000: 4.4 +- 2 x 1.2
+    assert (low, high) == pytest.approx((4.4 - 2 * 1.2, 4.4 + 2 * 1.2))
+    assert "Acta Paediatrica Suppl 450:86-95" in ref.milestone("sit").citation
+    assert ref.rolling_ages == (2.0, 7.0)
+    with pytest.raises(ValueError, match="no infant milestone"):
+        ref.milestone("crawl")
+
+
+def test_the_aims_milestones_have_no_invented_window():
+    from infantroll.analysis.reference import infant_milestones
+
+    for key in ("head_lift", "roll_prone"):
+        m = infant_milestones().milestone(key)
+        assert m.window is None and m.source == "AIMS"
+        assert m.note == "item age ranges from the AIMS manual, not transcribed"

@@ -42,3 +42,24 @@ def test_cli_ends_with_the_two_milestone_lines(monkeypatch, tmp_path):
     assert lines[-2].startswith("head lift: first at ") and lines[-2].count("months")
     assert lines[-1] == "leg lift: first at 1 months"
     assert png.is_file()
+
+
+def test_cli_with_results_adds_the_learned_head_lift_per_age(monkeypatch, tmp_path):
+    from infantroll.cli import app
+    from infantroll.experiments.synthetic import write_synthetic_ladder
+
+    monkeypatch.setattr(V, "MILESTONE_AGES", (1.0, 2.0))
+    monkeypatch.setattr(V, "TABLE_AGES", (1.0,))
+    monkeypatch.setattr(V, "lifts", lambda age: {"head lift": 0.0, "leg lift": 0.05})
+    plain = CliRunner().invoke(app, ["body", "--validate"])
+    folder = write_synthetic_ladder(tmp_path / "milestones", {("head_lift", 1.0): 1,
+                                                               ("head_lift", 12.0): 4})
+    result = CliRunner().invoke(app, ["body", "--validate", "--results", str(folder)])
+    assert result.exit_code == 0, result.output
+    # Without --results the output is unchanged; with it, lines follow.
+    assert result.output.startswith(plain.output)
+    extra = result.output[len(plain.output):].strip().splitlines()
+    assert extra[0].startswith("learned head lift (")
+    assert extra[1] == "  1 mo: static no lift (0 mm); learned 1 of 4 models (25 %)"
+    assert extra[-1] == "  12 mo: static no lift (0 mm); learned 4 of 4 models (100 %)"
+    assert len(extra) == 6

@@ -2,7 +2,9 @@
 
 The numbers live in ``infantroll/data/real_infants/``: ``patterns.csv`` (one
 percentage per row, each with its source and certainty) and ``studies.toml``
-(citations, roll durations, and the two K16 movement-row assignments).
+(citations, roll durations, and the two K16 movement-row assignments);
+``milestones.toml`` the infants' onset windows of the motor milestones of the ladder
+study (:func:`infant_milestones`; docs/reference.md#motor-milestones).
 
 K16 movement rows
 -----------------
@@ -238,3 +240,63 @@ def paper_numbers() -> PaperNumbers:
             raw["authors_movement"]["af_share"]).items()}),
         authors_tries_per_model=int(raw["authors_movement"]["tries_per_model"]),
     )
+
+
+# -- infants' motor milestones -----------------------------------------------------------
+@dataclass(frozen=True)
+class InfantMilestone:
+    """One motor milestone's onset window in infants (``data/real_infants/milestones.toml``).
+
+    ``window`` is ``(low, high)`` in months, or None where the sources we hold give none
+    (``note`` says why); ``rank`` is the infants' order (equal ranks: order not known).
+    """
+
+    key: str
+    label: str
+    rank: int
+    source: str
+    citation: str
+    window: tuple[float, float] | None
+    statistic: str
+    note: str
+
+
+@dataclass(frozen=True)
+class MilestoneReference:
+    """The infants' milestones in their order, and the paper's statements about them."""
+
+    milestones: tuple[InfantMilestone, ...]
+    rolling_ages: tuple[float, float]  #: the paper's "between 2 and 7 months"
+    rolling_text: str
+    order_text: str
+    paper_citation: str
+
+    def milestone(self, key: str) -> InfantMilestone:
+        """The milestone called ``key``."""
+        for m in self.milestones:
+            if m.key == key:
+                return m
+        raise ValueError(f"no infant milestone {key!r}; known: "
+                         f"{[m.key for m in self.milestones]}")
+
+
+def _infant_milestone(row: Mapping[str, Any], sources: Mapping[str, Any]) -> InfantMilestone:
+    has_window = "window_low" in row and "window_high" in row
+    return InfantMilestone(
+        key=str(row["key"]), label=str(row["label"]), rank=int(row["rank"]),
+        source=str(row["source"]), citation=str(sources[row["source"]]["citation"]),
+        window=(float(row["window_low"]), float(row["window_high"])) if has_window else None,
+        statistic=str(row.get("statistic", "")), note=str(row.get("note", "")))
+
+
+@cache
+def infant_milestones() -> MilestoneReference:
+    """The infants' milestone windows, read once from the package data, in rank order."""
+    raw = tomllib.loads(_resource("milestones.toml").read_text(encoding="utf-8"))
+    rows = sorted(raw["milestones"], key=lambda r: int(r["rank"]))
+    paper = raw["paper"]
+    low, high = paper["rolling_ages"]
+    return MilestoneReference(
+        milestones=tuple(_infant_milestone(r, raw["sources"]) for r in rows),
+        rolling_ages=(float(low), float(high)), rolling_text=str(paper["rolling_text"]),
+        order_text=str(paper["order_text"]), paper_citation=str(paper["citation"]))

@@ -11,6 +11,16 @@ is the same study (same name) with the paper's 18/18/18/36 seeds: run it into th
 ``quick`` runs in minutes; ``exploration`` compares exploration methods (below) and
 ``exploration_quick`` is its minutes-long variant.
 
+``milestones`` is the milestone ladder (docs/milestones.md): four tasks (prone head lift,
+supine-to-prone and prone-to-supine roll, sitting without support; the keys of
+:data:`MILESTONE_TASKS`) at body ages 1, 3, 6, 9 and 12 months, matched, 4 seeds,
+``paper`` preset, 10^6 timesteps, 40 matched evaluation episodes (deterministic for
+success, sampled too). The supine-to-prone roll at 1-9 months is the committed
+``reproduction`` study's (:data:`MILESTONE_REUSED`): those 16 runs are left out of the
+spec and read from ``results/reproduction`` by the document, which checks that their
+saved training settings are the ones this spec would give them.
+``milestones_quick`` is its minutes-long variant (every task, 2 ages, one seed).
+
 ``paper`` follows the paper and the authors' scripts (docs/reference.md#paper-protocol):
 
 * main conditions: matched ages 1, 3, 6 (18 seeds each) and 9 months (36 seeds),
@@ -161,6 +171,127 @@ def reproduction_paper_values() -> dict[str, Any]:
     return reproduction_values(PAPER_SEEDS)
 
 
+#: The ladder's milestones (the keys of ``data/real_infants/milestones.toml``) as the task
+#: settings a condition gives: ``env.task`` and ``env.start``. The paper's task (roll from
+#: supine) is the default and sets nothing, so its conditions equal the reproduction's.
+MILESTONE_TASKS: Mapping[str, Mapping[str, str]] = MappingProxyType({
+    "head_lift": MappingProxyType({"task": "head_lift", "start": "prone"}),
+    "roll_supine": MappingProxyType({"task": "roll", "start": "supine"}),
+    "roll_prone": MappingProxyType({"task": "roll", "start": "prone"}),
+    "sit": MappingProxyType({"task": "sit", "start": "seated"}),
+})
+#: Task settings of a condition that sets none (the paper's supine-to-prone roll).
+DEFAULT_TASK: Mapping[str, str] = MILESTONE_TASKS["roll_supine"]
+#: Body ages of the ladder (months; matched actuation).
+MILESTONE_AGES: tuple[float, ...] = (1.0, 3.0, 6.0, 9.0, 12.0)
+MILESTONE_SEEDS: tuple[int, ...] = (0, 1, 2, 3)
+#: Seconds each task's success condition must hold, and its episode length in control
+#: steps, as the registered ids have them (infantroll/HeadLift-v0, infantroll/Sit-v0); the
+#: rolls keep the task's defaults.
+MILESTONE_HOLD_S: Mapping[str, float] = MappingProxyType({"head_lift": 1.0, "sit": 10.0})
+MILESTONE_MAX_STEPS: Mapping[str, int] = MappingProxyType({"sit": 1200})
+#: Conditions of the ladder that the committed ``reproduction`` study already trained
+#: with the same settings: read from its results folder, not retrained (docs/milestones.md).
+MILESTONE_REUSED: Mapping[str, Any] = MappingProxyType({
+    "study": "reproduction", "results": "results/reproduction", "milestone": "roll_supine",
+    "conditions": MappingProxyType({1.0: "age1", 3.0: "age3", 6.0: "age6", 9.0: "age9"}),
+})
+
+
+def milestone_condition_name(key: str, age: float) -> str:
+    """``head_lift_age3``: the ladder's condition of milestone ``key`` at ``age`` months."""
+    return f"{key}_age{age:g}"
+
+
+def milestone_condition(key: str, age: float) -> dict[str, Any]:
+    """The spec condition of milestone ``key`` at body age ``age`` (a plain dict).
+
+    Only settings other than the paper task's are written, so the supine-to-prone roll's
+    conditions are the reproduction's (and load before ``env.task`` exists).
+    """
+    task = MILESTONE_TASKS[key]
+    env: dict[str, Any] = {}
+    if task["task"] != DEFAULT_TASK["task"]:
+        env["task"] = task["task"]
+    if key in MILESTONE_HOLD_S:
+        env["hold_s"] = MILESTONE_HOLD_S[key]
+    if key in MILESTONE_MAX_STEPS:
+        env["max_steps"] = MILESTONE_MAX_STEPS[key]
+    out: dict[str, Any] = {"name": milestone_condition_name(key, age), "body_age": age}
+    if task["start"] != DEFAULT_TASK["start"]:
+        out["start"] = task["start"]
+    if env:
+        out["env"] = env
+    return out
+
+
+def milestone_of(condition: Mapping[str, Any]) -> str | None:
+    """The milestone a spec condition (plain TOML values) trains, or None for another task.
+
+    The task settings may be given short (``start = "prone"``), by dotted path
+    (``"env.start"``) or in the condition's ``env`` table; unset ones are the paper
+    task's (:data:`DEFAULT_TASK`).
+    """
+    env = condition.get("env") or {}
+    task = {k: condition.get(k, condition.get(f"env.{k}", env.get(k, DEFAULT_TASK[k])))
+            for k in DEFAULT_TASK}
+    for key, settings in MILESTONE_TASKS.items():
+        if dict(settings) == task:
+            return key
+    return None
+
+
+def _milestone_base(name: str) -> dict[str, Any]:
+    return {
+        "name": name,
+        "seeds": list(MILESTONE_SEEDS),
+        "timesteps": TrainConfig.total_timesteps,
+        "checkpoint_every": TrainConfig.checkpoint_every,
+        "preset": "paper",
+        "evaluation": {"episodes": 40, "embodiments": "matched", "actions": "both"},
+    }
+
+
+def milestones_values() -> dict[str, Any]:
+    """The ``milestones`` spec (the ladder) as a plain dict: 4 tasks x 5 ages x 4 seeds.
+
+    Less the 16 supine-to-prone runs at 1-9 months that :data:`MILESTONE_REUSED` names,
+    so 64 runs; the tasks need ``env.task`` (the milestone tasks of docs/tasks.md).
+    """
+    reused = MILESTONE_REUSED["conditions"]
+    conditions = [milestone_condition(key, age) for key in MILESTONE_TASKS
+                  for age in MILESTONE_AGES
+                  if not (key == MILESTONE_REUSED["milestone"] and age in reused)]
+    return {**_milestone_base("milestones"), "conditions": conditions}
+
+
+def milestones_reused_values() -> dict[str, Any]:
+    """The ladder's settings for the reused conditions alone (the reuse check's spec).
+
+    The same study settings as :func:`milestones_values`, with the supine-to-prone roll
+    at the ages the reproduction covers: what the ladder would train, were they not
+    reused.
+    """
+    key = MILESTONE_REUSED["milestone"]
+    return {**_milestone_base("milestones"),
+            "conditions": [milestone_condition(key, age)
+                           for age in MILESTONE_REUSED["conditions"]]}
+
+
+def milestones_quick_values() -> dict[str, Any]:
+    """A minutes-long ``milestones``: every task at 3 and 9 months, one seed, tiny budget."""
+    return {
+        "name": "milestones_quick",
+        "seeds": [0],
+        "timesteps": 4096,
+        "checkpoint_every": 4096,
+        "preset": "fast",
+        "conditions": [milestone_condition(key, age) for key in MILESTONE_TASKS
+                       for age in (3.0, 9.0)],
+        "evaluation": {"episodes": 2, "embodiments": "matched", "actions": "both"},
+    }
+
+
 PRESETS: Mapping[str, Callable[[], dict[str, Any]]] = MappingProxyType({
     "paper": paper_values,
     "quick": quick_values,
@@ -168,6 +299,8 @@ PRESETS: Mapping[str, Callable[[], dict[str, Any]]] = MappingProxyType({
     "exploration_quick": exploration_quick_values,
     "reproduction": reproduction_values,
     "reproduction_paper": reproduction_paper_values,
+    "milestones": milestones_values,
+    "milestones_quick": milestones_quick_values,
 })
 
 

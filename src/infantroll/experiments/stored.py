@@ -8,6 +8,7 @@ the functions the aggregator uses; a stored run is checked against the sha256 it
 from __future__ import annotations
 
 import hashlib
+import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -286,3 +287,42 @@ def update_results(results: Path | str) -> dict[str, pd.DataFrame]:
         atomic_write_text(results / f"{name}.csv", frame.to_csv(index=False,
                                                                 float_format="%.6g"))
     return tables
+
+
+@dataclass(frozen=True)
+class StudySummary:
+    """A results folder's summary without its spec being typed (see :func:`read_summary`)."""
+
+    spec: dict[str, Any]  #: ``experiment.toml`` as plain TOML values
+    runs: pd.DataFrame  #: ``runs.csv``
+    curves: pd.DataFrame  #: the ``curve.csv`` of every done run, with column ``run``
+    configs: Mapping[str, str]  #: the saved ``config.toml`` of every done run that has one
+
+
+def read_summary(results: Path | str) -> StudySummary:
+    """``experiment.toml``, ``runs.csv`` and the done runs' curves and configs.
+
+    Unlike :func:`load_results` it does not type the spec, so it reads a folder whose
+    spec names settings this code does not know (a study of a later version, or
+    of tasks added on another branch); ``runs.csv`` is the folder's summary, written by
+    :func:`update_results`, with each run's status.
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``results`` is no results folder.
+    """
+    results = Path(results)
+    check_whole(results)
+    if not is_results_folder(results):
+        raise FileNotFoundError(f"{results} is not a results folder (no {SPEC_FILE} and "
+                                f"{VERSIONS_FILE}); see docs/results.md")
+    spec = tomllib.loads((results / SPEC_FILE).read_text(encoding="utf-8"))
+    runs = pd.read_csv(results / "runs.csv")
+    stored = stored_runs(results)
+    done = [r for r in runs.loc[runs["status"] == "done", "run"] if r in stored]
+    frames = [c.assign(run=r) for r in done if (c := stored[r].curve()) is not None]
+    curves = (pd.concat(frames, ignore_index=True) if frames
+              else pd.DataFrame(columns=["run", "timesteps", "recent_success"]))
+    return StudySummary(spec, runs, curves, {r: stored[r].config_text() for r in done
+                                              if (stored[r].path / CONFIG_FILE).is_file()})

@@ -9,7 +9,7 @@ so the schemas cannot drift apart.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -241,3 +241,108 @@ def write_synthetic_results(folder: Path | str, spec: ExperimentSpec | None = No
                       actuation=act[act["run"] == job.job_id])
     res.update_results(folder)
     return folder
+
+
+# -- a synthetic milestone ladder (docs/milestones.md) ---------------------------------
+def _write_summary_folder(folder: Path, spec_values: dict[str, Any],
+                          runs: Sequence[dict[str, Any]]) -> Path:
+    """A results folder's summary files: spec, versions, runs.csv, each run's curve."""
+    import json
+
+    import tomli_w
+
+    from infantroll.experiments.results import current_versions
+    from infantroll.runfolder import (
+        CONFIG_FILE,
+        CURVE_FILE,
+        RUN_FILE,
+        RUNS_DIR,
+        SPEC_FILE,
+        VERSIONS_FILE,
+    )
+
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / SPEC_FILE).write_text(tomli_w.dumps(spec_values), encoding="utf-8")
+    (folder / VERSIONS_FILE).write_text(json.dumps({"versions": current_versions()}))
+    rows = []
+    for run in runs:
+        path = folder / RUNS_DIR / run["run"]
+        path.mkdir(parents=True, exist_ok=True)
+        (path / RUN_FILE).write_text(json.dumps({"run": run["run"], "seed": run["seed"],
+                                                 "condition": run["condition"]}))
+        share = run["eval_successes"] / run["eval_episodes"]
+        steps = np.arange(1, 6) * 2048
+        pd.DataFrame({"timesteps": steps, "episodes": np.arange(1, 6) * 4,
+                      "recent_success": share * steps / steps[-1]}).to_csv(
+            path / CURVE_FILE, index=False)
+        if run.get("config") is not None:
+            (path / CONFIG_FILE).write_text(run["config"], encoding="utf-8")
+        rows.append({k: v for k, v in run.items() if k != "config"})
+    pd.DataFrame(rows).to_csv(folder / "runs.csv", index=False)
+    return folder
+
+
+def _summary_run(condition: str, age: float, seed: int, successful: bool,
+                 config: str | None = None) -> dict[str, Any]:
+    return {"run": f"{condition}_seed{seed}", "condition": condition, "role": "main",
+            "body_age": age, "actuation_age": age, "seed": seed, "status": "done",
+            "eval_successes": 36 if successful else 4, "eval_episodes": 40,
+            "successful_model": successful, "config": config}
+
+
+def write_synthetic_ladder(folder: Path | str, successes: Mapping[tuple[str, float], int],
+                           *, values: dict[str, Any] | None = None) -> Path:
+    """The summary of a ladder results folder whose models succeed as ``successes`` says.
+
+    ``successes`` maps (milestone, age) to the number of successful models (seeds 0, 1,
+    ... succeed first; unlisted: none); ``values`` is the spec (default the
+    ``milestones`` preset's dict). Only what
+    :func:`~infantroll.experiments.stored.read_summary` reads is written: the spec as
+    plain TOML (its task settings need no typing), ``runs.csv`` and each run's curve.
+    """
+    from infantroll.experiments.presets import milestone_of, milestones_values
+
+    values = values or milestones_values()
+    runs = []
+    for c in values["conditions"]:
+        key, age = milestone_of(c), float(c["body_age"])
+        k = successes.get((str(key), age), 0)
+        runs += [_summary_run(c["name"], age, seed, i < k)
+                 for i, seed in enumerate(c.get("seeds", values["seeds"]))]
+    return _write_summary_folder(Path(folder), values, runs)
+
+
+def write_synthetic_reproduction(folder: Path | str, successes: Mapping[float, int], *,
+                                 seeds: Sequence[int] = (0, 1, 2, 3),
+                                 altered: Mapping[str, Mapping[str, Any]] | None = None
+                                 ) -> Path:
+    """The summary of a ``reproduction`` folder whose runs the ladder reuses.
+
+    Each run ``age<A>_seed<S>`` gets the saved config the ladder gives its
+    supine-to-prone roll at that age and seed, except that ``altered`` (run -> {dotted
+    setting: value}) changes some, so that the reuse check has something to refuse.
+    """
+    import tomli_w
+
+    from infantroll.experiments.presets import (
+        MILESTONE_REUSED,
+        milestone_condition_name,
+        milestones_reused_values,
+    )
+
+    check = spec_from_dict(milestones_reused_values())
+    key = MILESTONE_REUSED["milestone"]
+    runs = []
+    for age, condition in MILESTONE_REUSED["conditions"].items():
+        for i, seed in enumerate(seeds):
+            config = check.train_config(check.condition(milestone_condition_name(key, age)),
+                                        seed).to_dict()
+            for path, value in (altered or {}).get(f"{condition}_seed{seed}", {}).items():
+                section, _, name = path.rpartition(".")
+                (config[section] if section else config)[name] = value
+            runs.append(_summary_run(condition, age, seed, i < successes.get(age, 0),
+                                     tomli_w.dumps(config)))
+    values = {"name": "reproduction", "seeds": list(seeds), "timesteps": 1_000_000,
+              "conditions": [{"name": c, "body_age": a, "seeds": list(seeds)}
+                             for a, c in MILESTONE_REUSED["conditions"].items()]}
+    return _write_summary_folder(Path(folder), values, runs)
