@@ -23,8 +23,9 @@ def test_the_ladder_draws_windows_shares_and_onsets(tmp_path):
     onsets = pd.DataFrame({"milestone": [m.key for m in ref],
                            "onset": [6.0, 6.0, np.nan, 9.0],
                            "low": [3.0, 6.0, np.inf, 6.0], "high": [6.0, np.inf, np.inf, 12.0]})
-    fig = milestone_ladder(ref, _shares(), onsets, AGES)
+    fig = milestone_ladder(ref, _shares(), onsets, AGES, paper={"roll_supine": (2.0, 7.0)})
     ax = fig.axes[0]
+    assert "paper: 2-7 mo" in [t.get_text() for t in ax.texts]
     assert [t.get_text() for t in ax.get_yticklabels()] == [m.label for m in ref]
     assert len(ax.patches) == 2  # the two windows the sources state
     texts = [t.get_text() for t in ax.texts]

@@ -2,6 +2,7 @@
 
 import pytest
 
+from infantroll.experiments.presets import milestones_quick_values
 from infantroll.experiments.synthetic import write_synthetic_ladder, write_synthetic_reproduction
 from infantroll.report.milestones import (
     head_lift_lines,
@@ -89,6 +90,15 @@ def test_without_the_reproduction_beside_it_the_document_says_so(tmp_path):
     assert "is not there" in ladder.reuse.refused["*"]
 
 
+def test_a_folder_of_another_study_beside_it_is_not_reused(tmp_path):
+    folder = write_synthetic_ladder(tmp_path / "milestones", SUCCESSES)
+    other = write_synthetic_ladder(tmp_path / "reproduction", {},
+                                   values={**milestones_quick_values(), "name": "other"})
+    ladder = load_ladder(folder, other)
+    assert ladder.reuse is not None and ladder.reuse.used == ()
+    assert "holds the study 'other'" in ladder.reuse.refused["*"]
+
+
 def test_the_order_table_compares_only_known_orders(ladder_folder, tmp_path):
     md = milestones_document(load_ladder(ladder_folder), clearances=STATIC,
                              n_resamples=200).markdown()
@@ -113,8 +123,6 @@ def test_the_strength_check_sits_beside_the_learned_head_lift(ladder_folder):
 
 
 def test_the_quick_ladder_reuses_nothing(tmp_path):
-    from infantroll.experiments.presets import milestones_quick_values
-
     folder = write_synthetic_ladder(tmp_path / "q", {("sit", 9.0): 1},
                                     values=milestones_quick_values())
     ladder = load_ladder(folder)

@@ -9,7 +9,7 @@ sized and shaded by the share, and the model's onset with its interval.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
@@ -50,7 +50,8 @@ def _ladder_row(ax: Axes, y: float, shares: pd.DataFrame, onset: pd.Series | Non
 
 
 def milestone_ladder(milestones: Sequence[InfantMilestone], shares: pd.DataFrame,
-                     onsets: pd.DataFrame, ages: Sequence[float]) -> Figure:
+                     onsets: pd.DataFrame, ages: Sequence[float],
+                     paper: Mapping[str, tuple[float, float]] | None = None) -> Figure:
     """The ladder: infants' windows (bars) and the model's success shares and onsets.
 
     Parameters
@@ -64,6 +65,9 @@ def milestone_ladder(milestones: Sequence[InfantMilestone], shares: pd.DataFrame
         ``milestone``, ``onset`` (NaN: not reached), ``low``, ``high`` (inf: not reached).
     ages : sequence of float
         The study's ages (x ticks).
+    paper : mapping of str to (float, float), optional
+        Age spans the paper states for some milestones (its "between 2 and 7 months"
+        for rolling), drawn as a dotted line under their rows.
 
     Returns
     -------
@@ -87,6 +91,11 @@ def milestone_ladder(milestones: Sequence[InfantMilestone], shares: pd.DataFrame
         else:
             ax.text(0.02, y + 0.28, "infants: window not stated", fontsize=7, color="0.35",
                     transform=ax.get_yaxis_transform())
+        if paper and m.key in paper:
+            low, high = paper[m.key]
+            ax.plot([low, high], [y - 0.5] * 2, color="0.45", linestyle=":", linewidth=1.2)
+            ax.text(high + 0.1, y - 0.5, f"paper: {low:g}-{high:g} mo", fontsize=6,
+                    color="0.35", va="center")
         _ladder_row(ax, y, shares[shares["milestone"] == m.key].sort_values("age"),
                     by_key.loc[m.key] if m.key in by_key.index else None)
     ax.set_yticks(range(len(milestones)), [m.label for m in milestones])

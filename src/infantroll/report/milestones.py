@@ -146,8 +146,12 @@ def load_ladder(results: Path | str, reproduction: Path | str | None = None,
         folder = (Path(reproduction) if reproduction is not None
                   else Path(results).resolve().parent / str(MILESTONE_REUSED["study"]))
         shown = source or str(folder)
-        if (folder / "runs.csv").is_file():
-            other = read_summary(folder)
+        other = read_summary(folder) if (folder / "runs.csv").is_file() else None
+        if other is not None and other.spec.get("name") != MILESTONE_REUSED["study"]:
+            reuse = Reuse(shown, (), {"*": f"{folder} holds the study "
+                                           f"{other.spec.get('name')!r}, not "
+                                           f"{MILESTONE_REUSED['study']!r}"})
+        elif other is not None:
             extra, extra_labels, reuse = _reused_models(other, summary.spec["seeds"], shown)
             models = pd.concat([extra, models], ignore_index=True)
             labels.update(extra_labels)
@@ -425,8 +429,10 @@ def write_figures(ladder: Ladder, folder: Path, found: Sequence[Onset]) -> dict[
     from infantroll.figures.style import save_figure
 
     ref = infant_milestones()
+    rolls = {k: ref.rolling_ages for k in ("roll_supine", "roll_prone")}
     ladder_fig = milestone_ladder(ref.milestones, success_shares(ladder.models),
-                                  onset_frame(found), _ages(ladder.spec, ladder.models))
+                                  onset_frame(found), _ages(ladder.spec, ladder.models),
+                                  paper=rolls)
     out = {"ladder": save_figure(ladder_fig, folder / Path(LADDER_FIGURE).stem,
                                  formats=("png",))[0],
            "curves": save_figure(milestone_curves(ladder.curves, ref.milestones),
