@@ -113,7 +113,7 @@ def test_the_order_table_compares_only_known_orders(ladder_folder, tmp_path):
 
 def test_the_strength_check_sits_beside_the_learned_head_lift(ladder_folder):
     shares = success_shares(load_ladder(ladder_folder).models)
-    rows = strength_rows(shares, STATIC)
+    rows = strength_rows(shares, {**STATIC, 1.0: -0.0003})
     assert rows[0] == ("1 mo", "no lift (0 mm)", "0 of 4 models (0 %)")
     assert rows[2] == ("6 mo", "no lift (0 mm)", "4 of 4 models (100 %)")
     lines = head_lift_lines(ladder_folder, STATIC)

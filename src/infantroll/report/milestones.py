@@ -342,7 +342,9 @@ def strength_rows(shares: pd.DataFrame, clearances: Mapping[float, float]
     for age in sorted(set(clearances) | set(learned.index)):
         c = clearances.get(age)
         static = ("not computed" if c is None else
-                  f"{'lifts' if c >= LIFT_CLEARANCE_M else 'no lift'} ({1000 * c:.0f} mm)")
+                  # rounded to whole mm, so a clearance of -0.3 mm reads 0 mm, not -0
+                  f"{'lifts' if c >= LIFT_CLEARANCE_M else 'no lift'} "
+                  f"({int(round(1000 * c))} mm)")
         if age in learned.index:
             r = learned.loc[age]
             got = f"{int(r['n_successful'])} of {int(r['n_models'])} models ({_pct(r['share'])})"
