@@ -97,7 +97,7 @@ def test_presets_match_the_paper_and_stay_small():
     paper = preset("paper")
     main = {c.name: len(c.seeds) for c in paper.conditions}
     assert main == {"age1": 18, "age3": 18, "age6": 18, "age9": 36}
-    assert paper.timesteps == 1_000_000
+    assert paper.total_timesteps == 1_000_000
     plan = paper.evaluation
     assert (plan.episodes, plan.embodiments, plan.grid_ages, plan.pattern_episodes,
             plan.single_model_episodes) == (40, "grid", (1, 3, 6, 9), 100, 1000)
@@ -105,9 +105,10 @@ def test_presets_match_the_paper_and_stay_small():
     assert {a for a, lr in sweep if lr == 3e-4} == {0.01, 0.02, 0.04, 0.06, 0.08}
     assert {lr for a, lr in sweep if a == 0.02} == {5e-5, 1e-4, 2e-4, 3e-4, 1e-3}
     quick = preset("quick")
-    assert quick.n_runs <= 8 and quick.timesteps <= 25_000
-    assert set(PRESETS) == {"paper", "quick", "exploration", "exploration_quick",
-                            "reproduction", "reproduction_paper"}
+    assert quick.n_runs <= 8 and quick.total_timesteps <= 25_000
+    assert set(PRESETS) == {"paper", "quick", "chaos", "exploration", "exploration_quick",
+                            "reproduction", "reproduction_paper", "milestones",
+                            "milestones_quick"}
 
 
 def test_load_spec_accepts_preset_names_and_explains_unknown_sources(tmp_path):
@@ -218,12 +219,12 @@ def test_exploration_settings_are_condition_keys():
 
 def test_exploration_presets():
     study = preset("exploration")
-    assert study.timesteps == 1_000_000 and study.n_runs == 2 * 6 * 6
+    assert study.total_timesteps == 1_000_000 and study.n_runs == 2 * 6 * 6
     labels = {(c.body_age, study.train_config(c, 0).ppo.exploration) for c in study.conditions}
     assert labels == {(age, m) for age in (6.0, 9.0)
                       for m in ("white", "beta0.5", "pink", "infant", "gsde", "rnd")}
     small = preset("exploration_quick")
-    assert small.n_runs == 6 and small.timesteps <= 8192
+    assert small.n_runs == 6 and small.total_timesteps <= 8192
 
 
 def test_the_ppo_table_sets_the_update_switches_of_every_run():
@@ -283,9 +284,9 @@ def test_spec_defaults_are_the_run_defaults():
     from infantroll.train import TrainConfig
 
     spec = spec_from_dict({"name": "x", "conditions": [{"body_age": 3}]})
-    assert (spec.timesteps, spec.checkpoint_every, spec.preset) == (
+    assert (spec.total_timesteps, spec.checkpoint_every, spec.preset) == (
         TrainConfig().total_timesteps, TrainConfig().checkpoint_every, TrainConfig().preset)
-    assert ExperimentSpec.timesteps == TrainConfig().total_timesteps
+    assert ExperimentSpec.total_timesteps == TrainConfig().total_timesteps
     assert Sweep().body_age == TrainConfig().env.body_age
 
 
@@ -321,7 +322,7 @@ def test_reproduction_preset_is_the_issues_study_and_extends_to_the_papers_seeds
     # oldest first: the 9-month condition (the cohort trainer's learning check) runs first
     assert [(c.body_age, len(c.seeds)) for c in spec.conditions] == [
         (9.0, 16), (6.0, 8), (3.0, 8), (1.0, 8)]
-    assert spec.timesteps == 1_000_000 and {c.preset for c in spec.conditions} == {"paper"}
+    assert spec.total_timesteps == 1_000_000 and {c.preset for c in spec.conditions} == {"paper"}
     assert spec.sweep is None and spec.single_model_run() == ("age9", 0)
     jobs = {j.job_id: j for j in expand_jobs(spec, tmp_path)}
     assert len(jobs) == 40
