@@ -1,4 +1,5 @@
 import tomllib
+from pathlib import Path
 
 import pytest
 
@@ -320,3 +321,26 @@ def test_reproduction_preset_is_the_issues_study_and_extends_to_the_papers_seeds
     assert claim_folder(tmp_path, full).to_dict() == full.to_dict()
     with pytest.raises(ValueError, match="holds another experiment"):
         claim_folder(tmp_path, preset("paper"))
+
+
+def test_an_experiment_toml_without_the_rule_reads_with_the_rule(tmp_path):
+    values = spec_from_dict(tiny_values(evaluation={"episodes": 1,
+                                                    "single_model_episodes": 3})).to_dict()
+    assert values["evaluation"].pop("single_model_rule") == "lowest_successful_seed"
+    older = load_spec(write_spec(tmp_path / "experiment.toml", values))
+    assert older.evaluation.single_model_rule == "lowest_successful_seed"
+    # The committed study's spec was written before the field existed.
+    committed = Path(__file__).parents[2] / "results" / "reproduction" / "experiment.toml"
+    assert "single_model_rule" not in committed.read_text()
+    assert load_spec(committed).evaluation.single_model_rule == "lowest_successful_seed"
+
+
+def test_the_rule_is_saved_read_back_and_checked(tmp_path):
+    spec = spec_from_dict(tiny_values(evaluation={"episodes": 1, "single_model_episodes": 3,
+                                                  "single_model_rule": "none"}))
+    save_spec(tmp_path / "experiment.toml", spec)
+    saved = tomllib.loads((tmp_path / "experiment.toml").read_text())
+    assert saved["evaluation"]["single_model_rule"] == "none"
+    assert load_spec(tmp_path / "experiment.toml") == spec
+    with pytest.raises(ValueError, match=r"single_model_rule='best'.*lowest_successful_seed"):
+        spec_from_dict(tiny_values(evaluation={"single_model_rule": "best"}))

@@ -31,6 +31,9 @@ EMBODIMENT_PLANS: tuple[str, ...] = get_args(EmbodimentPlan)
 #: How pattern episodes choose actions (success rates always use the policy's mean).
 ActionPlan = Literal["deterministic", "sampled", "both"]
 ACTION_PLANS: tuple[str, ...] = get_args(ActionPlan)
+#: How the report picks the model its Fig. 6 rows describe besides the fixed seed
+#: (:func:`infantroll.experiments.tables.rule_model_run`); "none": the fixed seed only.
+SINGLE_MODEL_RULES: tuple[str, ...] = ("lowest_successful_seed", "none")
 #: Training runs a spec may plan unless its ``max_runs`` allows more: 40 times the
 #: built-in ``paper`` preset's 234 (90 main runs and the sweep), far beyond any study on
 #: one machine, and still small enough to expand and print at once.
@@ -138,6 +141,14 @@ class EvaluationPlan:
                                         "condition trained at 9 months (else the oldest).")
     single_model_seed: int | None = setting(None, ge=0, doc="Seed of that model; none picks "
                                                             "the condition's first seed.")
+    single_model_rule: str = setting(
+        "lowest_successful_seed", choices=SINGLE_MODEL_RULES,
+        doc="Which model of single_model's condition Fig. 6's verdict describes, chosen by "
+            "success only, never by its patterns: lowest_successful_seed: the lowest seed "
+            "whose model is successful at the trained embodiment (the successful_model of "
+            "the tables), from its pattern episodes (that model has no single_model_episodes "
+            "of its own); the fixed seed (single_model_seed) stays as a second row. none: "
+            "the fixed seed only. A report setting: it changes no run.")
     actions: ActionPlan = setting(
         "deterministic", doc="How the pattern (and single-model) episodes choose actions. "
                              "sampled (as the authors' pattern collector did) adds a "
@@ -191,6 +202,7 @@ class EvaluationPlan:
                                "pattern_episodes": self.pattern_episodes,
                                "single_model_episodes": self.single_model_episodes,
                                "single_model": self.single_model,
+                               "single_model_rule": self.single_model_rule,
                                "actions": self.actions}
         if self.single_model_seed is not None:
             out["single_model_seed"] = self.single_model_seed

@@ -14,7 +14,8 @@ A spec is a TOML file (or a built-in preset, :mod:`infantroll.experiments.preset
     [evaluation]
     episodes = 2
     # optional: embodiments ("matched" | "grid"), grid_ages, pattern_episodes,
-    # single_model_episodes, single_model, single_model_seed,
+    # single_model_episodes, single_model, single_model_seed, single_model_rule
+    # ("lowest_successful_seed" | "none": which model Fig. 6's verdict describes),
     # actions ("deterministic" | "sampled" | "both": how pattern episodes choose
     # actions), pattern_ages (main ages that get pattern episodes; [] = all),
     # sensitivity (true: each main run also writes analysis/sensitivity.csv)
