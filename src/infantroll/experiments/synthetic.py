@@ -9,7 +9,7 @@ so the schemas cannot drift apart.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -135,6 +135,26 @@ def synthetic_tables(spec: ExperimentSpec | None = None, *,
     ep = agg.flag_episodes(spec, pd.DataFrame(rows))
     return agg.derive_tables(spec, info, ep, _curves(rng, info), _actuation(rng, ep),
                              _jobs(rng, jobs))
+
+
+def with_success(spec: ExperimentSpec, tables: Mapping[str, pd.DataFrame],
+                 success: Mapping[str, bool]) -> dict[str, pd.DataFrame]:
+    """``tables`` derived again with some runs' success episodes all rolled, or none.
+
+    ``success`` maps a run id to True (every episode of its success set rolled) or
+    False (none did). Only that ``success`` column changes, so patterns, velocities and
+    every other run stay as they were: for tests of what depends on which models are
+    successful (Fig. 6's rule). ``spec`` may differ from the tables' in report settings
+    such as ``evaluation.single_model_rule``.
+    """
+    ep = tables["episodes"].copy()
+    for run, rolled in success.items():
+        ep.loc[(ep["run"] == run) & ep["matched"] & ep["success_set"], "success"] = rolled
+    single = spec.single_model_run()
+    info = pd.DataFrame([agg.run_row(spec, job, "done", single)
+                         for job in expand_jobs(spec, Path("synthetic"))])
+    return agg.derive_tables(spec, info, ep, tables["learning_curves"], tables["actuation"],
+                             tables["jobs"])
 
 
 def _curves(rng: np.random.Generator, info: pd.DataFrame) -> pd.DataFrame:

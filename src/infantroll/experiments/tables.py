@@ -13,7 +13,10 @@ Tables
     success over the first ``episodes`` of the trained embodiment (``success_rate``,
     ``successful_model`` >= 75 %, durations to side-lying, laterality); velocities and
     unique-pattern counts over the pattern episodes; ``first_70_timestep``, the first
-    logged timestep at which training success reached 70 % (NaN if never).
+    logged timestep at which training success reached 70 % (NaN if never);
+    ``rule_model``, True for the run Fig. 6's rule picks (:func:`rule_model_run`),
+    missing (NA) for every run where the spec's rule is "none" or no single model is
+    planned.
 ``episodes``
     Every analysed episode of every embodiment (``seed`` is the episode's reset seed,
     ``train_seed`` the run's), with flags ``matched`` (trained
@@ -28,8 +31,9 @@ Tables
 ``grid``
     One row per (run, evaluated embodiment): success rate and model success (Fig. 3).
 ``patterns``
-    Support and movement distributions per condition (``scope`` "condition") and of
-    the single model (``scope`` "single_model"); ``share_af`` renormalises A-F.
+    Support and movement distributions per condition (``scope`` "condition"), of
+    the single model (``scope`` "single_model") and of the model Fig. 6's rule picks
+    from its pattern episodes (``scope`` "rule_model"); ``share_af`` renormalises A-F.
 ``jsd``
     Jensen-Shannon divergence of each distribution against every real-infant one, for
     both K16 row assignments; ``jsd`` in the analysis package's base, ``jsd_nats`` in
@@ -291,17 +295,49 @@ def _share_af(frame: pd.DataFrame) -> pd.Series:
     return (counts / totals.replace(0, np.nan)).where(in_af)
 
 
-def patterns_table(ep: pd.DataFrame) -> pd.DataFrame:
-    """Support and movement distributions per condition and of the single model."""
-    per_condition = _distributions(ep[ep["pattern_set"]], ["condition"])
-    if not per_condition.empty:
-        per_condition = per_condition.rename(columns={"condition": "group"})
-        per_condition.insert(0, "scope", "condition")
-    single = _distributions(ep[ep["single_model"]], ["run"])
-    if not single.empty:
-        single = single.rename(columns={"run": "group"})
-        single.insert(0, "scope", "single_model")
-    frames = [f for f in (per_condition, single) if not f.empty]
+def rule_model_run(spec: ExperimentSpec, runs: pd.DataFrame) -> str | None:
+    """The run that ``evaluation.single_model_rule`` picks for Fig. 6, or None.
+
+    ``"lowest_successful_seed"``: among the runs of the single model's condition, the
+    lowest seed whose model is successful at its trained embodiment (``successful_model``
+    of :func:`runs_table`, the study's one definition); runs not done have none and are
+    passed over. Only success decides, never patterns, so the choice cannot favour the
+    claim. None where no model of the condition is successful, where no single model is
+    planned or where the rule is ``"none"``.
+    """
+    single = spec.single_model_run()
+    if single is None or spec.evaluation.single_model_rule == "none":
+        return None
+    ok = runs["successful_model"].fillna(False).astype(bool)
+    chosen = runs[(runs["condition"] == single[0]) & ok]
+    return None if chosen.empty else str(chosen.loc[chosen["seed"].idxmin(), "run"])
+
+
+def rule_model_flags(spec: ExperimentSpec, runs: pd.DataFrame) -> pd.Series:
+    """The ``runs`` table's ``rule_model`` column (module docstring)."""
+    if spec.single_model_run() is None or spec.evaluation.single_model_rule == "none":
+        return pd.Series(pd.NA, index=runs.index, dtype="boolean")
+    return (runs["run"] == rule_model_run(spec, runs)).astype("boolean")
+
+
+def _scoped(frame: pd.DataFrame, by: str, scope: str) -> pd.DataFrame:
+    out = _distributions(frame, [by])
+    if not out.empty:
+        out = out.rename(columns={by: "group"})
+        out.insert(0, "scope", scope)
+    return out
+
+
+def patterns_table(ep: pd.DataFrame, rule_model: str | None = None) -> pd.DataFrame:
+    """Support and movement distributions per condition, single model and rule's model.
+
+    ``rule_model`` is the run of :func:`rule_model_run` (its pattern episodes; None
+    gives no ``"rule_model"`` rows).
+    """
+    per_condition = _scoped(ep[ep["pattern_set"]], "condition", "condition")
+    single = _scoped(ep[ep["single_model"]], "run", "single_model")
+    rule = _scoped(ep[ep["pattern_set"] & (ep["run"] == rule_model)], "run", "rule_model")
+    frames = [f for f in (per_condition, single, rule) if not f.empty]
     if not frames:
         return pd.DataFrame({c: pd.Series(dtype=object) for c in
                              ("scope", "group", "kind", "pattern", "count", "share",
@@ -484,12 +520,13 @@ def derive_tables(spec: ExperimentSpec, info: pd.DataFrame, ep: pd.DataFrame,
     conditions = conditions_table(spec, info, ep)
     runs = runs_table(info, ep)
     runs["first_70_timestep"] = first_learned(curves, list(runs["run"])).to_numpy()
+    runs["rule_model"] = rule_model_flags(spec, runs)
     return {
         "runs": runs,
         "episodes": ep,
         "conditions": conditions,
         "grid": grid_table(info, ep),
-        "patterns": patterns_table(ep),
+        "patterns": patterns_table(ep, rule_model_run(spec, runs)),
         "jsd": divergence_table(spec, ep),
         "sweep": sweep_table(spec, conditions),
         "learning_curves": curves,
