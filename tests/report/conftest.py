@@ -1,6 +1,13 @@
+from dataclasses import replace
+
 import pytest
 
-from infantroll.experiments.synthetic import synthetic_tables, write_synthetic_results
+from infantroll.experiments.synthetic import (
+    synthetic_spec,
+    synthetic_tables,
+    with_success,
+    write_synthetic_results,
+)
 
 
 @pytest.fixture(scope="session")
@@ -12,3 +19,36 @@ def tables():
 def synthetic_exp(tmp_path_factory):
     """A compact results folder of synthetic runs (nothing trained, no run folders)."""
     return write_synthetic_results(tmp_path_factory.mktemp("synthetic_results"), seed=2)
+
+
+def fig6_spec(rule="lowest_successful_seed"):
+    """A small synthetic spec (6 and 9 months, two seeds) with Fig. 6's rule ``rule``."""
+    spec = synthetic_spec(seeds=2, ages=(6, 9))
+    return replace(spec, evaluation=replace(spec.evaluation, single_model_rule=rule))
+
+
+@pytest.fixture(scope="session")
+def fig6_tables():
+    """Synthetic tables of :func:`fig6_spec` (made with the rule; success not yet forced)."""
+    return synthetic_tables(fig6_spec(), seed=2)
+
+
+SEED1_WINS = {"age9_seed0": False, "age9_seed1": True}
+
+
+@pytest.fixture(scope="session")
+def seed1_wins(fig6_tables):
+    """The single model's seed 0 fails and seed 1 succeeds at the trained embodiment."""
+    return with_success(fig6_spec(), fig6_tables, SEED1_WINS)
+
+
+@pytest.fixture(scope="session")
+def seed1_wins_rule_none(fig6_tables):
+    """As :func:`seed1_wins`, with the rule "none" (the fixed seed only)."""
+    return with_success(fig6_spec("none"), fig6_tables, SEED1_WINS)
+
+
+@pytest.fixture(scope="session")
+def every_model_fails(fig6_tables):
+    """No 9-month model of :func:`fig6_spec` is successful."""
+    return with_success(fig6_spec(), fig6_tables, {"age9_seed0": False, "age9_seed1": False})

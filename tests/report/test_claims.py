@@ -139,3 +139,69 @@ def test_body_size_claim_counts_only_conditions_that_mostly_succeed(monkeypatch)
     found = _body_size(shares, monkeypatch)
     assert found.verdict == "consistent (threshold 20 points)"
     assert "10: consistent, 15: consistent, 20: consistent" in found.ours
+
+
+def _fig6(tables):
+    return [f for f in findings(tables) if f.figure == "6a"]
+
+
+def _named_counts(ep, run, mask):
+    """Distinct A-F support and movement labels of ``run``'s included episodes in ``mask``."""
+    mine = ep[mask & (ep["run"] == run) & ep["included"].astype(bool)]
+    return [mine[k][~mine[k].isin(["other", "undetermined"])].nunique()
+            for k in ("support", "movement")]
+
+
+def test_fig6_verdict_row_is_the_lowest_successful_seed_and_seed0_stays(seed1_wins):
+    from infantroll.report.verdicts import verdict_from_counts
+
+    rule, fixed = _fig6(seed1_wins)
+    ep = seed1_wins["episodes"]
+    want = _named_counts(ep, "age9_seed1", ep["pattern_set"])
+    assert rule.claim == "A single 9-month model uses several support and movement patterns"
+    assert "age9_seed1's 20 pattern episodes" in rule.ours
+    assert "the lowest seed successful at the trained embodiment, 10/10 episodes" in rule.ours
+    assert rule.ours.startswith(f"{want[0]} support pattern")
+    assert rule.verdict == verdict_from_counts(want, 2)
+    assert fixed.claim.endswith("(the seed fixed in advance)")
+    assert "age9_seed0's 60 single-model episodes" in fixed.ours
+    assert "0/10 successful episodes" in fixed.ours and fixed.verdict == "-"
+
+
+def _with_rule_patterns(tables, movement):
+    """``tables`` with the rule model's patterns replaced: TS 5, IA 3 and ``movement``."""
+    patterns = tables["patterns"]
+    rows = [("support", p, c) for p, c in (("TS", 5), ("IA", 3))]
+    rows += [("movement", p, c) for p, c in movement.items()]
+    mine = pd.DataFrame([{"scope": "rule_model", "group": "age9_seed1", "kind": k,
+                          "pattern": p, "count": c} for k, p, c in rows])
+    return dict(tables, patterns=pd.concat([patterns[patterns["scope"] != "rule_model"],
+                                            mine], ignore_index=True))
+
+
+def test_other_and_undetermined_are_no_patterns_of_the_rule_model(seed1_wins):
+    one = _fig6(_with_rule_patterns(seed1_wins, {"A": 4, "other": 3, "undetermined": 1}))[0]
+    assert one.ours.startswith("2 support patterns, 1 movement pattern (A-F) in 8 rolls")
+    assert one.verdict == "not reproduced"
+    two = _fig6(_with_rule_patterns(seed1_wins, {"A": 4, "B": 1, "other": 3}))[0]
+    assert two.ours.startswith("2 support patterns, 2 movement patterns (A-F) in 8 rolls")
+    assert two.verdict == "consistent"
+
+
+def test_no_successful_model_is_said_and_never_replaced(every_model_fails):
+    rule, fixed = _fig6(every_model_fails)
+    assert rule.ours.startswith("no successful model") and rule.verdict == NO_DATA
+    assert "age9_seed" not in rule.ours
+    assert "age9_seed0" in fixed.ours and fixed.verdict == "-"
+
+
+def test_rule_none_keeps_the_fixed_seed_as_the_only_verdict_row(seed1_wins_rule_none):
+    from infantroll.report.verdicts import verdict_from_counts
+
+    plain = seed1_wins_rule_none
+    (only,) = _fig6(plain)
+    ep = plain["episodes"]
+    want = _named_counts(ep, "age9_seed0", ep["single_model"])
+    assert "age9_seed0's 60 single-model episodes" in only.ours
+    assert "fixed in advance" not in only.claim
+    assert only.verdict == verdict_from_counts(want, 2)

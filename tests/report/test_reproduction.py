@@ -1,4 +1,5 @@
 import math
+from dataclasses import replace
 
 import numpy as np
 import pandas as pd
@@ -151,3 +152,23 @@ def test_the_document_regenerates_from_a_results_folder(synthetic_exp, tmp_path)
     again = CliRunner().invoke(app, ["report", str(synthetic_exp), "--markdown", str(out)])
     assert again.exit_code == 0, again.output
     assert out.read_text() == md  # the command at its top regenerates it
+
+
+def test_the_document_names_fig6_rule_and_prints_both_rows(seed1_wins, seed1_wins_rule_none):
+    from infantroll.experiments.synthetic import synthetic_spec
+    from infantroll.report.reproduction import reproduction_document
+
+    spec = synthetic_spec(seeds=2, ages=(6, 9))  # the rule is the default
+    text = reproduction_document(spec, seed1_wins, milestones=False).markdown()
+    evaluation = next(line for line in text.splitlines() if line.startswith("- evaluation"))
+    assert evaluation.endswith("with 60 episodes (fixed in advance); Fig. 6's verdict model "
+                               "by the rule lowest_successful_seed (the lowest seed "
+                               "successful at the trained embodiment): age9_seed1, from its "
+                               "pattern episodes")
+    rows = [line for line in text.splitlines() if line.startswith("| 6a |")]
+    assert len(rows) == 2 and "age9_seed1's 20 pattern episodes" in rows[0]
+    assert "(the seed fixed in advance)" in rows[1] and rows[1].endswith("| - |")
+    none = replace(spec, evaluation=replace(spec.evaluation, single_model_rule="none"))
+    plain = reproduction_document(none, seed1_wins_rule_none, milestones=False).markdown()
+    assert "Fig. 6's verdict model" not in plain
+    assert sum(line.startswith("| 6a |") for line in plain.splitlines()) == 1

@@ -72,3 +72,11 @@ def test_thresholds_restate_the_verdict():
     text = at_thresholds(lambda t: verdict_from_interval(0.09, 0.38, below=t), (0.05, 0.2, 0.4),
                          lambda t: f"{100 * t:.0f}")
     assert text == "5: not reproduced, 20: undecided, 40: consistent"
+
+
+def test_counts_of_one_model_all_reach_the_paper_or_not():
+    from infantroll.report.verdicts import verdict_from_counts
+
+    assert verdict_from_counts([3, 2], 2) == CONSISTENT
+    assert verdict_from_counts([4, 1], 2) == NOT_REPRODUCED
+    assert verdict_from_counts([], 2) == UNDECIDED

@@ -33,6 +33,7 @@ from infantroll.report.verdicts import (
     agree,
     all_of,
     at_thresholds,
+    verdict_from_counts,
     verdict_from_interval,
 )
 
@@ -448,21 +449,111 @@ def few_single_pattern(tables: Tables) -> Finding:
                    agree(u.verdict for u in found))
 
 
-def single_model_varies(tables: Tables) -> Finding:
-    """Fig. 6a: one model uses several support and movement patterns."""
+#: Fig. 6a's "several" patterns: at least this many of each kind.
+SEVERAL = 2
+_FIG6_CLAIM = "A single 9-month model uses several support and movement patterns"
+_FIG6_PAPER = "yes (1000 episodes)"
+
+
+def rule_model(tables: Tables) -> str | None:
+    """The run Fig. 6's rule picked, ``""`` where no model is successful; None: no rule.
+
+    Read from the ``runs`` table's ``rule_model`` column
+    (:func:`infantroll.experiments.tables.rule_model_run` decides).
+    """
+    runs = tables["runs"]
+    if "rule_model" not in runs or runs["rule_model"].isna().all():
+        return None
+    chosen = runs.loc[runs["rule_model"].fillna(False).astype(bool), "run"]
+    return str(chosen.iloc[0]) if len(chosen) else ""
+
+
+def _named_patterns(tables: Tables, scope: str, run: str) -> pd.DataFrame:
     patterns = tables["patterns"]
     # An undetermined or other roll shows no nameable pattern, so it is no pattern.
-    rows = patterns[(patterns["scope"] == "single_model") & (patterns["count"] > 0)
+    return patterns[(patterns["scope"] == scope) & (patterns["group"] == run)
+                    & (patterns["count"] > 0)
                     & ~patterns["pattern"].isin(["undetermined", "other"])]
-    claim = "A single 9-month model uses several support and movement patterns"
+
+
+def _plural(n: int, noun: str) -> str:
+    return f"{n} {noun}{'' if n == 1 else 's'}"
+
+
+def _success(tables: Tables, run: str) -> str:
+    runs = tables["runs"].set_index("run")
+    if run not in runs.index or pd.isna(runs.at[run, "n_success"]):
+        return "no success episodes"
+    return f"{int(runs.at[run, 'n_success'])}/{int(runs.at[run, 'n_episodes'])}"
+
+
+def _model_patterns(tables: Tables, claim: str, scope: str, run: str, episodes: str,
+                    note: str, verdict: bool) -> Finding:
+    """Fig. 6a on one model's rows of ``patterns`` (``episodes``: which, in words)."""
+    rows = _named_patterns(tables, scope, run)
+    source = f"{run}'s {episodes} ({pattern_actions(tables)} actions; {note})"
     if rows.empty:
-        return Finding("6a", claim, "yes (1000 episodes)", "n/a", NO_DATA)
+        return Finding("6a", claim, _FIG6_PAPER, f"no A-F pattern in {source}", NO_DATA)
     n = rows.groupby("kind")["pattern"].nunique()
     support, movement = int(n.get("support", 0)), int(n.get("movement", 0))
-    return Finding("6a", claim, "yes (1000 episodes)",
-                   f"{support} support, {movement} movement patterns "
-                   f"({rows['group'].iloc[0]}, {pattern_actions(tables)} actions)",
-                   "consistent" if support > 1 and movement > 1 else "not reproduced")
+    patterns = tables["patterns"]
+    rolls = int(patterns.loc[(patterns["scope"] == scope) & (patterns["group"] == run)
+                             & (patterns["kind"] == "support"), "count"].sum())
+    return Finding("6a", claim, _FIG6_PAPER,
+                   f"{_plural(support, 'support pattern')}, "
+                   f"{_plural(movement, 'movement pattern')} (A-F) in "
+                   f"{_plural(rolls, 'roll')} of {source}",
+                   verdict_from_counts([support, movement], SEVERAL) if verdict else "-")
+
+
+def single_model_varies(tables: Tables) -> Finding:
+    """Fig. 6a's verdict row: the model of the spec's rule uses several patterns.
+
+    The rule's model (``evaluation.single_model_rule``, chosen by success alone) from
+    its pattern episodes; where no model of its condition is successful the row says
+    so, with no data. Where the rule is "none" the seed fixed in advance (its
+    single-model episodes) is the verdict row, as before the rule. ``other`` and
+    ``undetermined`` are no patterns.
+    """
+    run = rule_model(tables)
+    if run is None:
+        return _fixed_model(tables, _FIG6_CLAIM, verdict=True)
+    if not run:
+        return Finding("6a", _FIG6_CLAIM, _FIG6_PAPER,
+                       "no successful model (the spec's rule: the lowest seed successful "
+                       "at the trained embodiment)", NO_DATA)
+    n = tables["runs"].set_index("run").at[run, "n_pattern_episodes"]
+    count = f"{int(n)} " if pd.notna(n) else ""
+    return _model_patterns(tables, _FIG6_CLAIM, "rule_model", run,
+                           f"{count}pattern episodes",
+                           f"the spec's rule: the lowest seed successful at the trained "
+                           f"embodiment, {_success(tables, run)} episodes; it has no "
+                           "single-model episodes", verdict=True)
+
+
+def _fixed_model(tables: Tables, claim: str, verdict: bool) -> Finding:
+    patterns = tables["patterns"]
+    fixed = patterns.loc[patterns["scope"] == "single_model", "group"]
+    if fixed.empty:
+        return Finding("6a", claim, _FIG6_PAPER, "n/a", NO_DATA)
+    run = str(fixed.iloc[0])
+    ep = tables["episodes"]
+    n = int((ep["single_model"].astype(bool) & (ep["run"] == run)).sum())
+    return _model_patterns(tables, claim, "single_model", run,
+                           f"{n} single-model episodes",
+                           f"{_success(tables, run)} successful episodes at the trained "
+                           "embodiment", verdict)
+
+
+def fixed_model_varies(tables: Tables) -> Finding | None:
+    """Fig. 6a on the seed fixed in advance, beside the rule's row (None: no rule).
+
+    Its verdict is ``-``: the rule's row decides the claim.
+    """
+    if rule_model(tables) is None:
+        return None
+    return _fixed_model(tables, f"{_FIG6_CLAIM} (the seed fixed in advance)",
+                        verdict=False)
 
 
 def _sweep_rows(tables: Tables, parameter: str) -> pd.DataFrame:
@@ -510,13 +601,14 @@ def lr_choice(tables: Tables) -> Finding:
     return Finding("7b", claim, "3e-4", listing, verdict)
 
 
-FINDINGS: tuple[Callable[[Tables], Finding], ...] = (
+#: The claims in the paper's order; one that returns None has no row for these tables.
+FINDINGS: tuple[Callable[[Tables], Finding | None], ...] = (
     success_by_age, selected_alpha_success, faster_with_age, faster_than_infants,
     velocities_rise, weak_actuation_fails, body_size_matters_little, jsd_below, one_sided,
-    few_single_pattern, single_model_varies, alpha_choice, lr_choice,
+    few_single_pattern, single_model_varies, fixed_model_varies, alpha_choice, lr_choice,
 )
 
 
 def findings(tables: Tables) -> list[Finding]:
     """Every claim of :data:`FINDINGS`, evaluated on ``tables``."""
-    return [f(tables) for f in FINDINGS]
+    return [found for f in FINDINGS if (found := f(tables)) is not None]

@@ -25,7 +25,7 @@ import pandas as pd
 from infantroll.analysis.reference import paper_numbers
 from infantroll.experiments.costs import StudyCost, study_cost
 from infantroll.experiments.spec import ExperimentSpec
-from infantroll.report.claims import findings
+from infantroll.report.claims import findings, rule_model
 from infantroll.report.document import Bullets, Document, Heading, Paragraph
 from infantroll.report.document import percent as _pct
 from infantroll.report.document import span as _range
@@ -459,7 +459,8 @@ def _overview(doc: Document, spec: ExperimentSpec, tables: Tables, source: str,
                 f"{plan.analysed_episodes} pattern episodes ({plan.actions} actions) at "
                 f"{pattern_ages}; "
                 f"single model {plan.single_model or '-'} seed {plan.single_model_seed} "
-                f"with {plan.single_model_episodes} episodes",
+                f"with {plan.single_model_episodes} episodes (fixed in advance)"
+                + _rule_text(plan.single_model_rule, rule_model(tables)),
             )))
     jobs = tables["jobs"]
     if "trainer" in jobs:
@@ -474,6 +475,15 @@ def _overview(doc: Document, spec: ExperimentSpec, tables: Tables, source: str,
     caveat = preset_caveat({c.preset for c in spec.all_conditions()})
     doc.add(Paragraph(caveat or "Trained with the paper's own PPO settings (preset "
                       "`paper`: SB3 defaults, lr 3e-4)."))
+
+
+def _rule_text(rule: str, run: str | None) -> str:
+    """The evaluation line's words on Fig. 6's rule (``run``: :func:`rule_model`)."""
+    if run is None:
+        return ""
+    picked = f"{run}, from its pattern episodes" if run else "no successful model"
+    return (f"; Fig. 6's verdict model by the rule {rule} (the lowest seed successful at "
+            f"the trained embodiment): {picked}")
 
 
 def _cost(doc: Document, cost: StudyCost) -> None:

@@ -14,7 +14,10 @@ print one verdict for one claim:
   significant in the paper's direction, ``not reproduced`` if significant in the other
   one, otherwise ``undecided`` (a test that finds nothing is no evidence against);
 * an interval that cannot be computed (NaN, e.g. one model holds every value) decides
-  nothing: ``undecided``.
+  nothing: ``undecided``;
+* the paper states a **count of one model** ("several patterns"), which has no interval
+  over models: ``consistent`` if every count reaches the paper's, ``not reproduced``
+  otherwise.
 
 A verdict never comes from a point estimate alone: with 8 to 16 models per age a share
 of 94 % and one of 72 % are the same evidence for a "> 90 %" claim.
@@ -86,6 +89,18 @@ def verdict_within_tolerance(ours: float, paper: float, tolerance: float) -> str
     if _missing(ours) or _missing(paper):
         return UNDECIDED
     return CONSISTENT if abs(ours - paper) <= tolerance * abs(paper) else NOT_REPRODUCED
+
+
+def verdict_from_counts(counts: Iterable[int], at_least: int) -> str:
+    """The verdict on a paper statement about counts of one model (Fig. 6a's patterns).
+
+    Consistent if every count is at least ``at_least`` (e.g. 2 for "several support and
+    movement patterns"), otherwise not reproduced; undecided for no counts.
+    """
+    found = list(counts)
+    if not found:
+        return UNDECIDED
+    return CONSISTENT if all(c >= at_least for c in found) else NOT_REPRODUCED
 
 
 def agree(verdicts: Iterable[str]) -> str:
