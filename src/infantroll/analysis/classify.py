@@ -28,6 +28,8 @@ from infantroll.analysis.patterns import (
     TIMED_LIMBS,
     TIMING_CONVENTIONS,
     UNDETERMINED,
+    UNDETERMINED_FIT,
+    UNDETERMINED_TIMINGS,
     movement_pattern,
     support_pattern,
     swap_leading_following,
@@ -73,6 +75,11 @@ class ClassifyOptions:
     f_rule : {"strict", "loose"}, default "strict"
         F needs four synchronous limbs (paper), or is every no-stationary roll (the
         authors' newest code).
+    undetermined_timing : {"velocity_peak", "fit_midpoint"}, default "velocity_peak"
+        How a moving limb whose fit is not determined is timed: by its model-free
+        velocity peak, else ``"undetermined"``; or, as the authors' code labels every
+        roll, by the fit's midpoint all the same (timing source ``"undetermined_fit"``),
+        for the readings of the method (:mod:`infantroll.analysis.readings`).
     """
 
     window_s: float = 0.083
@@ -82,12 +89,14 @@ class ClassifyOptions:
     timing_convention: str = "paper"
     fit_method: str = "least_squares"
     f_rule: str = "strict"
+    undetermined_timing: str = "velocity_peak"
 
     def __post_init__(self) -> None:
         """Reject settings that cannot work (one line naming the field)."""
         one_of(self.timing_convention, "timing_convention", TIMING_CONVENTIONS)
         one_of(self.fit_method, "fit_method", FIT_METHODS)
         one_of(self.f_rule, "f_rule", F_RULES)
+        one_of(self.undetermined_timing, "undetermined_timing", UNDETERMINED_TIMINGS)
         positive(self.window_s, "window_s")
         positive(self.threshold_mm_s, "threshold_mm_s")
         if not float(self.r2_min) <= 1.0:
@@ -131,8 +140,9 @@ class RollPatterns:
         Per limb in :data:`TIMED_LIMBS`, one of :data:`TIMING_LABELS`, under the chosen
         timing convention.
     timing_source : dict of str to str
-        Per limb in :data:`TIMED_LIMBS`, one of :data:`TIMING_SOURCES`: where its timing
-        came from.
+        Per limb in :data:`TIMED_LIMBS`, one of :data:`TIMING_SOURCES` (or
+        :data:`UNDETERMINED_FIT` with ``undetermined_timing="fit_midpoint"``): where its
+        timing came from.
     model_free_timing : dict of str to str
         Per limb in :data:`TIMED_LIMBS`, the timing from the velocity peak alone (one of
         :data:`TIMING_LABELS`, chosen convention): the independent cross-check of the
@@ -225,7 +235,8 @@ def _exclusion_reasons(torso: SigmoidFit, t: np.ndarray, window_s: float,
 
 
 def _timings(fits: Mapping[str, SigmoidFit], vpeak: Mapping[str, float],
-             stationary: Mapping[str, bool], t_torso: float, window_s: float
+             stationary: Mapping[str, bool], t_torso: float, window_s: float,
+             undetermined_timing: str = "velocity_peak",
              ) -> tuple[dict[str, str], dict[str, str], dict[str, str], dict[str, float]]:
     """Timing, its source, the model-free timing and the time used, per timed limb."""
     timing, source, model_free, used = {}, {}, {}, {}
@@ -242,6 +253,9 @@ def _timings(fits: Mapping[str, SigmoidFit], vpeak: Mapping[str, float],
         if fit.determined:
             timing[limb], source[limb], used[limb] = (
                 timing_label(fit.t_mid, t_torso, window_s), "fit", fit.t_mid)
+        elif undetermined_timing == "fit_midpoint":
+            timing[limb], source[limb], used[limb] = (
+                timing_label(fit.t_mid, t_torso, window_s), UNDETERMINED_FIT, fit.t_mid)
         elif np.isfinite(peak):
             timing[limb], source[limb], used[limb] = model_free[limb], "velocity_peak", peak
         else:
@@ -315,7 +329,8 @@ def classify_roll(
        swaps the last two). The peak time is the midpoint of the limb's fit if that fit
        is determined (``SigmoidFit.determined``), otherwise the model-free velocity
        peak (:func:`velocity_peak`); if neither exists the limb's timing is
-       ``"undetermined"`` (``timing_source`` records which). A CA/CL that does not
+       ``"undetermined"`` (``timing_source`` records which; ``undetermined_timing=
+       "fit_midpoint"`` uses the fit's midpoint instead, as the authors do). A CA/CL that does not
        move at all has no peak and is labelled stationary. An undetermined torso fit
        excludes the roll. The stationary test (step 3) uses no limb fit, so it needs
        no fallback.
@@ -348,7 +363,8 @@ def classify_roll(
     t_ref = _window_centre(t, t_torso, window_s)
     speed = {k: window_mean_speed(t, limbs[k], t_ref, window_s) for k in SUPPORT_LIMBS}
     stationary = {k: speed.get(k, np.inf) < float(opts.threshold_mm_s) for k in LIMBS}
-    paper_timing, source, paper_mf, used = _timings(fits, vpeak, stationary, t_ref, window_s)
+    paper_timing, source, paper_mf, used = _timings(fits, vpeak, stationary, t_ref, window_s,
+                                                    opts.undetermined_timing)
     by_convention = {"paper": paper_timing, "code": swap_leading_following(paper_timing)}
     paper = opts.timing_convention == "paper"
     timing = by_convention[opts.timing_convention]

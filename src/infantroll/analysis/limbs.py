@@ -19,6 +19,12 @@ from infantroll.analysis.patterns import DIRECTIONS, LIMB_SITES
 #: velocity at both crop ends: a velocity still on its plateau when the crop ends (or
 #: already there when it starts) has not shown its peak.
 PEAK_MIN_DROP = 0.05
+#: Why a limb has no velocity peak (:func:`velocity_peak_failure`): its largest velocity
+#: lies on the crop's first or last sample, stands too little above the velocity at
+#: the crop's ends (:data:`PEAK_MIN_DROP`), or the limb never moves that way.
+PEAK_FAILURES: tuple[str, ...] = ("velocity peak on the crop's edge",
+                                  "velocity peak not clear of the crop's ends",
+                                  "no velocity in its direction")
 
 
 def roll_direction(torso_mm: np.ndarray) -> str:
@@ -144,13 +150,25 @@ def velocity_peak(t: np.ndarray, x: np.ndarray, direction: int = 1) -> float:
         its height above the velocity at both ends, or is not positive (the limb never
         moves that way).
     """
+    peak, _ = _velocity_peak(t, x, direction)
+    return peak
+
+
+def velocity_peak_failure(t: np.ndarray, x: np.ndarray, direction: int = 1) -> str | None:
+    """Why :func:`velocity_peak` finds no peak: one of :data:`PEAK_FAILURES`, else None."""
+    return _velocity_peak(t, x, direction)[1]
+
+
+def _velocity_peak(t: np.ndarray, x: np.ndarray, direction: int) -> tuple[float, str | None]:
     v = (1.0 if direction >= 0 else -1.0) * np.gradient(np.asarray(x, dtype=np.float64), t)
     i = int(np.argmax(v))
-    if i in (0, v.size - 1) or not v[i] > 0:
-        return float("nan")
+    if not v[i] > 0:
+        return float("nan"), PEAK_FAILURES[2]
+    if i in (0, v.size - 1):
+        return float("nan"), PEAK_FAILURES[0]
     if v[i] - max(v[0], v[-1]) < PEAK_MIN_DROP * v[i]:
-        return float("nan")
-    return float(t[i])
+        return float("nan"), PEAK_FAILURES[1]
+    return float(t[i]), None
 
 
 

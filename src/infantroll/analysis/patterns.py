@@ -50,6 +50,14 @@ TIMINGS: tuple[str, ...] = ("stationary", "leading", "synchronous", "following")
 #: Every timing a limb can get, ``"undetermined"`` included.
 TIMING_LABELS: tuple[str, ...] = (*TIMINGS, UNDETERMINED)
 TIMING_SOURCES: tuple[str, ...] = ("fit", "velocity_peak", "stationary", UNDETERMINED)
+#: The timing source of a limb timed by the midpoint of a fit that is *not* determined:
+#: only with ``undetermined_timing="fit_midpoint"`` (the authors' labelling), never by
+#: default, so it is not one of :data:`TIMING_SOURCES`.
+UNDETERMINED_FIT = "undetermined_fit"
+#: How a limb whose fit is not determined is timed: ``"velocity_peak"`` (the default:
+#: the model-free velocity peak, else undetermined) or ``"fit_midpoint"`` (the
+#: authors' code: the fit's midpoint whatever the fit, so no roll is undetermined).
+UNDETERMINED_TIMINGS: tuple[str, ...] = ("velocity_peak", "fit_midpoint")
 #: ``"strict"``: F needs four synchronous limbs (paper, older code). ``"loose"``: every
 #: roll without a stationary ipsilateral limb is F (the authors' newest code).
 F_RULES: tuple[str, ...] = ("strict", "loose")
@@ -71,6 +79,12 @@ MOVEMENT_BY_TIMING: Mapping[tuple[str, str, str, str], str] = MappingProxyType({
     (_STAT, _SYNC, _SYNC, _FOLL): "E",
     (_SYNC, _SYNC, _SYNC, _SYNC): "F",
 })
+#: The order of the timed limbs in :data:`MOVEMENT_BY_TIMING`'s keys.
+TIMING_KEY_LIMBS: tuple[str, ...] = ("IL", "IA", "CA", "CL")
+#: Per limb, the timings (paper's wording) some A-F row allows.
+ALLOWED_TIMINGS: Mapping[str, frozenset[str]] = MappingProxyType({
+    limb: frozenset(key[i] for key in MOVEMENT_BY_TIMING)
+    for i, limb in enumerate(TIMING_KEY_LIMBS)})
 
 #: Which analysis site plays which limb, by roll direction.
 LIMB_SITES: Mapping[str, Mapping[str, str]] = MappingProxyType({

@@ -38,7 +38,8 @@ Pre-processing per episode (authors' code unless noted)
    the infant's left at reset (:func:`lateral_displacements`; the code uses world y,
    which is the same axis for their fixed start heading).
 3. Crop to the samples before side-lying is first reached (rho < 0.5), from the
-   first sample: no onset detection (code; ``crop="full"`` keeps the whole episode).
+   first sample: no onset detection (code; ``crop="full"`` keeps the whole episode,
+   ``crop_scale`` a multiple of the crop).
 4. Skip episodes with 26 or fewer samples left (code: 260 ms at 100 Hz).
 5. Classify with :func:`~infantroll.analysis.classify.classify_roll` at the native
    100 Hz (the code resamples to 60 Hz first, imitating K16's camera; we do not unless
@@ -122,6 +123,10 @@ class AnalysisOptions(ClassifyOptions):
         camera) first resamples every cropped series linearly onto ``k / resample_hz``.
     crop : {"side_lying", "full"}
         Analyse up to side-lying (authors' default) or the whole episode.
+    crop_scale : float
+        With ``crop="side_lying"``: analyse this many times the samples before
+        side-lying (rounded to the nearest sample, at most the whole episode), for the
+        readings of the method (:mod:`infantroll.analysis.readings`); 1 is the crop.
     side_lying_rho : float
         Roll progress that counts as side-lying (0.5 = 90 degrees).
     min_samples : int
@@ -134,6 +139,7 @@ class AnalysisOptions(ClassifyOptions):
 
     resample_hz: float | None = None
     crop: str = "side_lying"
+    crop_scale: float = 1.0
     side_lying_rho: float = 0.5
     min_samples: int = 27
     success_line: float = SUCCESS_LINE
@@ -143,6 +149,8 @@ class AnalysisOptions(ClassifyOptions):
         """Reject settings that cannot work."""
         super().__post_init__()
         one_of(self.crop, "crop", CROPS)
+        if not float(self.crop_scale) >= 1.0:
+            raise ValueError(f"crop_scale must be a number >= 1, got {self.crop_scale!r}")
         if self.resample_hz is not None and not float(self.resample_hz) > 0:
             raise ValueError(f"resample_hz must be None or a rate > 0 Hz, got "
                              f"{self.resample_hz!r}")
@@ -199,6 +207,21 @@ def crop_length(rho: np.ndarray, threshold: float = 0.5) -> int:
     return int(hits[0]) if hits.size else int(r.size)
 
 
+def analysed_samples(rho: np.ndarray, options: AnalysisOptions | None = None) -> int:
+    """How many leading samples of an episode (its ``rho``) the analysis classifies.
+
+    The samples before side-lying (:func:`crop_length`), times ``crop_scale`` and at
+    most the episode's; all of them with ``crop="full"``.
+    """
+    opts = options or AnalysisOptions()
+    if opts.crop != "side_lying":
+        return int(rho.size)
+    n = crop_length(rho, opts.side_lying_rho)
+    if opts.crop_scale == 1.0:
+        return n
+    return min(int(rho.size), int(round(n * float(opts.crop_scale))))
+
+
 def _blank_analysis() -> dict[str, Any]:
     nan = float("nan")
     row: dict[str, Any] = {"direction": None, "support": None, "movement": None, "r2": nan,
@@ -237,7 +260,7 @@ def analyze_episode(
         return row
     valid = record.episode_slice(index)
     rho = record.rho[index, valid]
-    n = crop_length(rho, opts.side_lying_rho) if opts.crop == "side_lying" else rho.size
+    n = analysed_samples(rho, opts)
     row["n_samples"] = n
     too_short = f"too short: {n} samples to analyse, need {opts.min_samples}"
     if n == 0:
@@ -273,7 +296,7 @@ def analysed_series(record: EvaluationRecord, index: int, *,
     opts = options or AnalysisOptions()
     valid = record.episode_slice(index)
     rho = record.rho[index, valid]
-    n = crop_length(rho, opts.side_lying_rho) if opts.crop == "side_lying" else rho.size
+    n = analysed_samples(rho, opts)
     lateral = lateral_displacements(record.sites[index, valid][:n], record.lateral_axis[index])
     t = np.arange(n) * record.dt
     if opts.resample_hz is not None:

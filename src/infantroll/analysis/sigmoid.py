@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import warnings
 from dataclasses import dataclass
 
@@ -48,6 +49,12 @@ FIT_METHODS: tuple[str, ...] = ("least_squares", "logit")
 _GRID_TAU = 18
 # Below this range (relative to the data scale) a series counts as constant.
 _FLAT_RTOL = 1e-12
+#: Why a fit is not determined, by kind (:func:`fit_reason_kinds`); a reason may name
+#: several.
+FIT_REASON_KINDS: tuple[str, ...] = ("midpoint after the crop", "midpoint before the crop",
+                                     "time constant on the bound", "amplitude too large",
+                                     "R2 below the limit")
+_MIDPOINT_REASON = re.compile(r"midpoint on the search bound \(([+-][0-9.]+) windows")
 
 
 @dataclass(frozen=True)
@@ -234,6 +241,21 @@ def fit_sigmoid(t: np.ndarray, y: np.ndarray, *, r2_against: np.ndarray | None =
     reasons += _r2_reasons(r2, min_r2)
     return SigmoidFit(fit.offset, fit.amplitude, fit.t_mid, fit.tau, r2,
                       determined=not reasons, reason="; ".join(reasons) or None)
+
+
+def fit_reason_kinds(reason: str) -> list[str]:
+    """The :data:`FIT_REASON_KINDS` a fit's reason (``SigmoidFit.reason``) names."""
+    kinds = []
+    match = _MIDPOINT_REASON.search(reason)
+    if match:
+        # The midpoint is in crop lengths from the first sample: >= 1 lies after the crop.
+        kinds.append(FIT_REASON_KINDS[0] if float(match.group(1)) >= 1.0
+                     else FIT_REASON_KINDS[1])
+    for needle, kind in (("time constant on", FIT_REASON_KINDS[2]),
+                         ("amplitude", FIT_REASON_KINDS[3]), ("R2 ", FIT_REASON_KINDS[4])):
+        if needle in reason:
+            kinds.append(kind)
+    return kinds
 
 
 def r_squared(y: np.ndarray, model: np.ndarray) -> float:

@@ -15,7 +15,6 @@ paper's wording, the analysis default), ``timing_source_<limb>`` and
 
 from __future__ import annotations
 
-import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -24,7 +23,7 @@ import numpy as np
 import pandas as pd
 
 from infantroll.analysis.patterns import (
-    MOVEMENT_BY_TIMING,
+    ALLOWED_TIMINGS,
     MOVEMENT_PATTERNS,
     OTHER_MOVEMENT,
     STATIONARY,
@@ -33,21 +32,13 @@ from infantroll.analysis.patterns import (
     UNDETERMINED,
     swap_leading_following,
 )
+from infantroll.analysis.sigmoid import FIT_REASON_KINDS as REASON_KINDS
+from infantroll.analysis.sigmoid import fit_reason_kinds as reason_kinds
 from infantroll.report.intervals import bootstrap_models
 
 #: The movement column of each timing convention.
 CONVENTION_COLUMNS: Mapping[str, str] = MappingProxyType({
     "paper": "movement_paper_timing", "code": "movement_code_timing"})
-#: The order of the timed limbs in :data:`MOVEMENT_BY_TIMING`'s keys.
-_KEY_LIMBS: tuple[str, ...] = ("IL", "IA", "CA", "CL")
-#: Per limb, the timings (paper's wording) some A-F row allows.
-ALLOWED_TIMINGS: Mapping[str, frozenset[str]] = MappingProxyType({
-    limb: frozenset(key[i] for key in MOVEMENT_BY_TIMING) for i, limb in enumerate(_KEY_LIMBS)})
-#: Fit reasons (``SigmoidFit.reason``) by kind; a reason may name several.
-_MIDPOINT = re.compile(r"midpoint on the search bound \(([+-][0-9.]+) windows")
-REASON_KINDS: tuple[str, ...] = ("midpoint after the crop", "midpoint before the crop",
-                                 "time constant on the bound", "amplitude too large",
-                                 "R2 below the limit")
 
 
 @dataclass(frozen=True)
@@ -166,20 +157,6 @@ def breaking_timings(rolls: pd.DataFrame, convention: str) -> pd.Series:
             shares[f"{limb} {label}"] = float(((timing[limb] == label) & breaks[limb]).mean())
     shares["combination only"] = float((~breaks.any(axis=1)).mean())
     return pd.Series(shares).sort_values(ascending=False, kind="stable")
-
-
-def reason_kinds(reason: str) -> list[str]:
-    """The :data:`REASON_KINDS` a fit's reason (``fit_reason_<limb>``) names."""
-    kinds = []
-    match = _MIDPOINT.search(reason)
-    if match:
-        # The midpoint is in crop lengths from the first sample: >= 1 lies after the crop.
-        kinds.append(REASON_KINDS[0] if float(match.group(1)) >= 1.0 else REASON_KINDS[1])
-    for needle, kind in (("time constant on", REASON_KINDS[2]),
-                         ("amplitude", REASON_KINDS[3]), ("R2 ", REASON_KINDS[4])):
-        if needle in reason:
-            kinds.append(kind)
-    return kinds
 
 
 def undetermined_reasons(rolls: pd.DataFrame, limb: str) -> pd.Series:
