@@ -36,6 +36,9 @@ Results folder (infantroll.experiments.results; docs/results.md)::
     experiment.toml, versions.json, runs.csv, grid.csv, conditions.csv, .gitignore
     runs/<run>/            config.toml, run.json, episodes.parquet, outcomes.parquet,
                            curve.csv, actuation.parquet, sensitivity.csv
+    readings/              shares.csv, reasons.csv, rolls.csv, coverage.json: the
+                           readings of the movement method re-measured on run folders
+                           (tools/readings.py)
 """
 
 from __future__ import annotations
@@ -104,6 +107,13 @@ RUN_FILE = "run.json"
 OUTCOMES_FILE = "outcomes.parquet"
 CURVE_FILE = "curve.csv"
 ACTUATION_FILE = "actuation.parquet"
+#: The readings of the movement method, re-measured on run folders' trajectories.
+READINGS_DIR = "readings"
+READING_SHARES_FILE = "shares.csv"
+READING_REASONS_FILE = "reasons.csv"
+READING_ROLLS_FILE = "rolls.csv"
+#: The code commit, settings and runs behind the reading files.
+READING_COVERAGE_FILE = "coverage.json"
 
 
 class RunError(RuntimeError):
