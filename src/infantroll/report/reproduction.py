@@ -57,7 +57,11 @@ from infantroll.report.measures import (
     unique_patterns,
     velocity_trend,
 )
-from infantroll.report.reading_sections import readings_sections
+from infantroll.report.reading_sections import (
+    MeasuredReadings,
+    load_measured_readings,
+    readings_sections,
+)
 from infantroll.report.study import preset_caveat
 from infantroll.report.verdicts import (
     verdict_from_interval,
@@ -488,10 +492,13 @@ def _cost(doc: Document, cost: StudyCost) -> None:
 
 def reproduction_document(spec: ExperimentSpec, tables: Tables, *,
                           source: str = "results/reproduction/",
-                          command: str = COMMAND, milestones: bool = True) -> Document:
+                          command: str = COMMAND, milestones: bool = True,
+                          readings: MeasuredReadings | None = None) -> Document:
     """The reproduction document (rows of :func:`all_rows`, claims, cost).
 
-    ``command`` is the one named at its top, the one that regenerates it.
+    ``command`` is the one named at its top, the one that regenerates it; ``readings``
+    the readings re-measured on run folders, None where they were not
+    (:func:`~infantroll.report.reading_sections.load_measured_readings`).
     """
     doc = Document(f"Reproduction of the paper's findings: {spec.name}")
     _overview(doc, spec, tables, source, command)
@@ -535,7 +542,7 @@ def reproduction_document(spec: ExperimentSpec, tables: Tables, *,
     doc.add(Heading("The paper's qualitative claims"))
     doc.table(("fig.", "claim", "paper", "this study", "verdict"),
               [(f.figure, f.claim, f.paper, f.ours, f.verdict) for f in findings(tables)])
-    readings_sections(doc, tables)
+    readings_sections(doc, tables, readings)
     if milestones and _ages(tables):
         doc.add(Heading("Young bodies: what the body model can lift"),
                 Paragraph("Computed from the installed body model when this document was "
@@ -579,6 +586,7 @@ def write_reproduction(path: str | Path, markdown: str | Path) -> Path:
     except ValueError:
         source = f"{results}/"
     command = f"infantroll report {source.rstrip('/')} --markdown {markdown}"
-    atomic_write_text(markdown, reproduction_document(spec, tables, source=source,
-                                                      command=command).markdown())
+    atomic_write_text(markdown, reproduction_document(
+        spec, tables, source=source, command=command,
+        readings=load_measured_readings(results)).markdown())
     return markdown
