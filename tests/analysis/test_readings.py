@@ -176,6 +176,17 @@ def test_relabel_rolls_of_run_folders(tmp_path):
     assert reason_counts(reasons)["count"].tolist() == [1, 1]
 
 
+def test_shares_give_the_samples_each_crop_analysed(tmp_path):
+    record = synthetic_evaluation(["A", "C"])
+    run = _run_folder(tmp_path, "age9_seed0", 0, 9.0, ["A", "C"])
+    rolls, _ = relabel_rolls([run], ("paper", "crop_x2"))
+    shares = reading_shares(rolls, ("paper", "crop_x2")).set_index("reading")
+    assert shares.loc["paper", "median_samples"] == 45  # side-lying at 0.445 s, 100 Hz
+    # Twice the crop would be 90 samples; the episode ends at the full roll before that.
+    assert shares.loc["crop_x2", "median_samples"] == record.length[0] + 1 < 90
+    assert rolls["crop_x2_samples"].tolist() == [record.length[0] + 1] * 2
+
+
 def test_paper_reading_equals_the_pipeline(tmp_path):
     record = synthetic_evaluation(["A", "B", "C", "D", "E", "F"], seed=2)
     table = episode_table(record, embodiment="body9_act9")

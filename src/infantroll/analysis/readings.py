@@ -189,7 +189,8 @@ def relabel_record(record: EvaluationRecord, options: AnalysisOptions
     -------
     tuple
         Per successful episode, ``{episode, classified, included, movement,
-        n_undetermined_fits, reason}`` (``movement`` None unless classified;
+        n_samples, n_undetermined_fits, reason}`` (``movement`` None unless classified;
+        ``n_samples``: samples analysed, before any resampling;
         ``n_undetermined_fits``: limbs timed by the midpoint of a fit that is not
         determined) and the roll's :class:`Reason` list (empty unless it is included
         and outside A-F).
@@ -202,6 +203,7 @@ def relabel_record(record: EvaluationRecord, options: AnalysisOptions
         n_fit = sum(row[f"timing_source_{limb}"] == UNDETERMINED_FIT for limb in TIMED_LIMBS)
         rows.append({"episode": index, "classified": bool(row["classified"]),
                      "included": bool(row["included"]), "movement": row["movement"],
+                     "n_samples": int(row["n_samples"]),
                      "n_undetermined_fits": int(n_fit), "reason": row["reason"]})
         outside = row["included"] and row["movement"] in (UNDETERMINED, OTHER_MOVEMENT)
         reasons.append(outside_reasons(row, _peak_failures(record, index, row, options))
@@ -266,7 +268,8 @@ def relabel_rolls(run_dirs: Iterable[Path | str], readings: Sequence[str] = tupl
     tuple of pandas.DataFrame
         ``rolls``: one row per successful episode, the :data:`ROLL_KEYS` then per
         reading its label (the movement pattern of an included roll; "" for a roll the
-        reading excludes or cannot classify) and ``<reading>_undetermined_fits``.
+        reading excludes or cannot classify), ``<reading>_samples`` (samples analysed)
+        and ``<reading>_undetermined_fits``.
         ``reasons``: one row per reason of an included roll outside A-F: the roll keys,
         ``reading``, ``movement``, ``limb``, ``rule``, ``fit_reason``.
     """
@@ -285,13 +288,15 @@ def relabel_rolls(run_dirs: Iterable[Path | str], readings: Sequence[str] = tupl
                                             dict(zip(ROLL_KEYS, (*keys, row["episode"]),
                                                      strict=True)))
                     roll[reading] = row["movement"] if row["included"] else ""
+                    roll[f"{reading}_samples"] = row["n_samples"]
                     roll[f"{reading}_undetermined_fits"] = row["n_undetermined_fits"]
                     reason_rows += [{**dict(zip(ROLL_KEYS, (*keys, row["episode"]),
                                                 strict=True)),
                                      "reading": reading, "movement": row["movement"],
                                      "limb": r.limb, "rule": r.rule,
                                      "fit_reason": r.fit_reason} for r in why]
-    columns = [*ROLL_KEYS, *(c for r in readings for c in (r, f"{r}_undetermined_fits"))]
+    columns = [*ROLL_KEYS, *(c for r in readings
+                             for c in (r, f"{r}_samples", f"{r}_undetermined_fits"))]
     reason_columns = [*ROLL_KEYS, "reading", "movement", "limb", "rule", "fit_reason"]
     return (pd.DataFrame(list(keyed.values()), columns=columns),
             pd.DataFrame(reason_rows, columns=reason_columns))
@@ -321,8 +326,10 @@ def reading_shares(rolls: pd.DataFrame, readings: Sequence[str] = tuple(READINGS
         ``reading``, ``age``, ``actions``, ``n_runs``, ``seeds`` (the runs with rolls
         in the row, as ranges), ``n_rolls`` (included under the reading), ``share_AF``,
         ``share_other``, ``share_undetermined`` (NaN without rolls), ``n_<pattern>``
-        for A-F, ``n_other``, ``n_undetermined`` and ``n_undetermined_fits`` (rolls
-        labelled with at least one midpoint of a fit that is not determined).
+        for A-F, ``n_other``, ``n_undetermined``, ``n_undetermined_fits`` (rolls
+        labelled with at least one midpoint of a fit that is not determined) and
+        ``median_samples`` (samples analysed per included roll, before resampling: a
+        longer crop is at most the whole episode).
     """
     out = []
     for reading in readings:
@@ -347,6 +354,8 @@ def reading_shares(rolls: pd.DataFrame, readings: Sequence[str] = tuple(READINGS
                 **{f"n_{p}": c for p, c in counts.items()},
                 "n_undetermined_fits": int(
                     (inc[f"{reading}_undetermined_fits"] > 0).sum()),
+                "median_samples": (float(inc[f"{reading}_samples"].median()) if n
+                                   else float("nan")),
             })
     return pd.DataFrame(out)
 

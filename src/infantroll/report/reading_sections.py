@@ -255,9 +255,11 @@ def measured_readings_section(doc: Document, measured: MeasuredReadings | None) 
     doc.add(Paragraph(
         "The sensitivity of the `paper` reading: each row changes one setting (a 1.5x "
         "and 2x crop, at most the whole episode; the window read as 83 ms in all, i.e. "
-        "T_TR +- 41.5 ms; 50 Hz by taking every second sample)."))
-    doc.table(("age", "actions", "reading", "setting", "rolls", "A-F", "other",
-               "undetermined", "A-F share minus paper's"),
+        "T_TR +- 41.5 ms; 50 Hz by taking every second sample). Median samples: "
+        "analysed per roll before resampling, the paper reading's in brackets (an "
+        "episode ends at the full roll, so a longer crop stops there)."))
+    doc.table(("age", "actions", "reading", "setting", "rolls", "median samples", "A-F",
+               "other", "undetermined", "A-F share minus paper's"),
               [_sensitivity_row(r, settings.get(r.reading, {}),
                                 paper.get((r.age, r.actions)))
                for r in _rows(shares, SENSITIVITY_READINGS)])
@@ -294,6 +296,9 @@ def _labelling_row(r: Any) -> tuple[str, ...]:
 def _sensitivity_row(r: Any, changes: Mapping[str, Any], paper: Any) -> tuple[str, ...]:
     diff = ("-" if paper is None or not r.n_rolls or not paper.n_rolls
             else f"{100 * (r.share_AF - paper.share_AF):+.1f} points")
-    return (f"{r.age:g} mo", r.actions, r.reading, _setting(changes), str(r.n_rolls),
+    samples = ("-" if pd.isna(r.median_samples) else f"{r.median_samples:g}"
+               + ("" if paper is None or pd.isna(paper.median_samples)
+                  else f" ({paper.median_samples:g})"))
+    return (f"{r.age:g} mo", r.actions, r.reading, _setting(changes), str(r.n_rolls), samples,
             _share(_n_af(r), r.n_rolls), _share(r.n_other, r.n_rolls),
             _share(r.n_undetermined, r.n_rolls), diff)
