@@ -134,3 +134,14 @@ def test_config_lists_every_setting():
     result = CliRunner().invoke(app, ["config"], env={"COLUMNS": "250"})
     assert result.exit_code == 0, result.output
     assert all(path in result.output for path in setting_paths())
+
+
+def test_analyze_prints_one_line_for_an_embodiment_without_included_rolls(capsys):
+    # summary.json holds timing_shares None when no roll was included (a model that
+    # never rolled); the table must not be drawn from it.
+    from infantroll import cli
+
+    cli._print_timing_shares("body6_act6", None)
+    cli._print_timing_shares("body6_act6", {})
+    out = capsys.readouterr().out
+    assert out.count("body6_act6: no included rolls, so no timing shares") == 2

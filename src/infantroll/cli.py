@@ -352,7 +352,10 @@ def _print_cross_check(name: str, emb: dict[str, Any]) -> None:
     _print_timing_shares(name, emb["timing_shares"])
 
 
-def _print_timing_shares(name: str, shares: dict[str, dict[str, float]]) -> None:
+def _print_timing_shares(name: str, shares: dict[str, dict[str, float]] | None) -> None:
+    if not shares:  # no included roll at this embodiment: nothing to share out
+        console.print(f"{name}: no included rolls, so no timing shares")
+        return
     labels = list(next(iter(shares.values()), {}))
     table = Table(title=f"{name}: timing shares per limb (% of included rolls)")
     table.add_column("limb")
