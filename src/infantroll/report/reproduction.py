@@ -145,7 +145,10 @@ def success_rows(tables: Tables) -> list[Row]:
         half = sub.nsmallest(max(1, n // 2), "seed")
         k_half = int(half["successful_model"].fillna(False).astype(bool).sum())
         ours = f"{k}/{n} ({_pct(k / n)})"
-        if n >= 4:
+        by_trainer = _success_by_trainer(tables, sub)
+        if by_trainer:
+            ours += f"; {by_trainer}"
+        elif n >= 4:
             ours += f"; first {len(half)} seeds {k_half}/{len(half)}"
         episodes = (f"{int(sub['n_episodes'].max())} episodes"
                     if "n_episodes" in sub and sub["n_episodes"].notna().any()
@@ -153,6 +156,27 @@ def success_rows(tables: Tables) -> list[Row]:
         rows.append(Row(f"successful models (>= 75 % of {episodes}), {age:g} mo", paper,
                         ours, _range(low, high, _pct), verdict))
     return rows
+
+
+def _success_by_trainer(tables: Tables, runs: pd.DataFrame) -> str:
+    """Successful models per trainer record (e.g. two sittings' cohorts), or "" if one.
+
+    Seeds added later were trained in other cohorts (another cohort size, and the
+    trainer's code and CPU of their sitting; docs/reproduction-plan.md), so the share is
+    given per trainer as well as pooled.
+    """
+    jobs = tables["jobs"]
+    if "trainer" not in jobs or runs.empty:
+        return ""
+    trainer = runs["run"].map(jobs.set_index("run")["trainer"]).fillna("plain")
+    if trainer.nunique() < 2:
+        return ""
+    parts = []
+    for name, group in runs.groupby(trainer, sort=False):
+        k = int(group["successful_model"].fillna(False).astype(bool).sum())
+        seeds = group["seed"].astype(int)
+        parts.append(f"{name} (seeds {seeds.min()}-{seeds.max()}) {k}/{len(group)}")
+    return "by trainer: " + ", ".join(parts)
 
 
 def success_contrast_rows(tables: Tables) -> list[Row]:
