@@ -482,14 +482,15 @@ def report(
     out: Path | None = typer.Option(None, help="Report folder of a study (default "
                                     "FOLDER/report)."),
     markdown: Path | None = typer.Option(
-        None, help="Write only the reproduction document of a study (findings with 95 % "
-        "intervals) to this Markdown file, e.g. docs/reproduction.md."),
+        None, help="Write only the study's document to this Markdown file: the "
+        "reproduction document (findings with 95 % intervals, e.g. docs/reproduction.md), "
+        "or the study's own where it has one (toward_infants: docs/toward-infants.md)."),
 ) -> None:
     """Write report.md/.html: a study's paper figures (compact results alone), or a run's."""
     if markdown is not None:
-        from infantroll.report.reproduction import write_reproduction
+        from infantroll.report.documents import write_document
 
-        console.print(f"wrote {write_reproduction(folder, markdown)}")
+        console.print(f"wrote {write_document(folder, markdown)}")
         return
     from infantroll.report import write_folder_report
 

@@ -9,7 +9,10 @@ is the same study (same name) with the paper's 18/18/18/36 seeds: run it into th
 ``--out`` (or ``--results``) and only the runs not yet there are trained.
 
 ``quick`` runs in minutes; ``exploration`` compares exploration methods (below) and
-``exploration_quick`` is its minutes-long variant.
+``exploration_quick`` is its minutes-long variant. ``toward_infants`` asks which
+developmental ingredient brings the learned roll toward real infants (below; its
+document is ``docs/toward-infants.md``) and ``toward_infants_quick`` is its
+minutes-long variant.
 
 ``paper`` follows the paper and the authors' scripts (docs/reference.md#paper-protocol):
 
@@ -28,6 +31,7 @@ is the same study (same name) with the paper's 18/18/18/36 seeds: run it into th
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
@@ -161,6 +165,109 @@ def reproduction_paper_values() -> dict[str, Any]:
     return reproduction_values(PAPER_SEEDS)
 
 
+#: One-way sensorimotor delay of the ``toward_infants`` study (ms): peripheral nerve
+#: conduction at the newborn velocity over the 9-month body's arm and leg paths
+#: (docs/reference.md#sensorimotor-delays), a multiple of the 5 ms physics step.
+TOWARD_INFANTS_DELAY_MS: float = 10.0
+
+
+@dataclass(frozen=True)
+class Baseline:
+    """Where a study's untreated models come from, when it does not train them again.
+
+    Attributes
+    ----------
+    results : str
+        A compact results folder, relative to the repository root (where the document
+        command runs).
+    conditions : mapping of float to str
+        Per body age, the condition of that folder whose models are the baseline.
+    runs : str
+        Its experiment folder (the run folders), for commands that need trajectories.
+    """
+
+    results: str
+    conditions: Mapping[float, str]
+    runs: str
+
+
+#: The ``toward_infants`` baseline: the committed reproduction's 9- and 6-month models
+#: (paper preset, 10^6 timesteps, alpha 0.02, the same evaluation), not retrained. The
+#: document checks that their settings equal the study's apart from each switch.
+TOWARD_INFANTS_BASELINE = Baseline("results/reproduction",
+                                   MappingProxyType({9.0: "age9", 6.0: "age6"}),
+                                   "runs/reproduction")
+
+
+def _toward_ingredients(delay_ms: float = TOWARD_INFANTS_DELAY_MS) -> list[dict[str, Any]]:
+    """The 9-month conditions: each developmental ingredient alone (names by default)."""
+    half = delay_ms / 2
+    return [
+        {"body_age": 9, "motor_delay_ms": delay_ms},
+        {"body_age": 9, "sensor_delay_ms": delay_ms},
+        {"body_age": 9, "motor_delay_ms": delay_ms, "sensor_delay_ms": delay_ms},
+        {"body_age": 9, "motor_delay_ms": half, "sensor_delay_ms": half},
+        {"body_age": 9, **EXPLORATION_METHODS["infant"]},
+        {"body_age": 9, **EXPLORATION_METHODS["pink"]},
+        {"body_age": 9, **EXPLORATION_METHODS["rnd"]},
+        # Grows from 6 to 9 months while it learns; evaluated at 9 (the final age).
+        {"body_age": 9, "growth": {"body_from": 6, "body_to": 9}},
+        {"body_age": 9, "touch": "segments"},
+    ]
+
+
+def _toward_delays_at(age: float, delay_ms: float = TOWARD_INFANTS_DELAY_MS
+                      ) -> list[dict[str, Any]]:
+    """The delay conditions at another age (the second group)."""
+    half = delay_ms / 2
+    return [{"body_age": age, "motor_delay_ms": delay_ms},
+            {"body_age": age, "sensor_delay_ms": delay_ms},
+            {"body_age": age, "motor_delay_ms": delay_ms, "sensor_delay_ms": delay_ms},
+            {"body_age": age, "motor_delay_ms": half, "sensor_delay_ms": half}]
+
+
+def toward_infants_values() -> dict[str, Any]:
+    """The ``toward_infants`` spec: which developmental ingredient moves the roll toward infants.
+
+    9-month bodies (matched), ``paper`` preset, 10^6 timesteps, seeds 0-7: motor delay,
+    sensor delay, both, both at half (:data:`TOWARD_INFANTS_DELAY_MS`), the infant
+    noise schedule, pink noise, RND, growth from 6 to 9 months and touch; the four delay
+    conditions also at 6 months. Evaluation as ``reproduction``'s at the trained
+    embodiment: 40 episodes, 100 pattern episodes, deterministic and sampled. The
+    baseline is not trained here: :data:`TOWARD_INFANTS_BASELINE`.
+    """
+    return {
+        "name": "toward_infants",
+        "seeds": 8,
+        "timesteps": 1_000_000,
+        "checkpoint_every": 100_000,
+        "preset": "paper",
+        "conditions": _toward_ingredients() + _toward_delays_at(6),
+        "evaluation": {"episodes": 40, "embodiments": "matched", "pattern_episodes": 100,
+                       "actions": "both"},
+    }
+
+
+def toward_infants_quick_values() -> dict[str, Any]:
+    """A minutes-long variant of ``toward_infants`` to try the whole chain.
+
+    ``fast`` preset, seed 0, a tiny budget and short episodes; the 9-month ingredients
+    and one 6-month delay condition. Its models are far from the baseline's settings,
+    which its document says (and it then decides nothing).
+    """
+    return {
+        "name": "toward_infants_quick",
+        "seeds": [0],
+        "timesteps": 2048,
+        "checkpoint_every": 2048,
+        "preset": "fast",
+        "conditions": _toward_ingredients() + _toward_delays_at(6)[:1],
+        "env": {"max_steps": 100},
+        "evaluation": {"episodes": 2, "embodiments": "matched", "pattern_episodes": 4,
+                       "actions": "both"},
+    }
+
+
 PRESETS: Mapping[str, Callable[[], dict[str, Any]]] = MappingProxyType({
     "paper": paper_values,
     "quick": quick_values,
@@ -168,6 +275,8 @@ PRESETS: Mapping[str, Callable[[], dict[str, Any]]] = MappingProxyType({
     "exploration_quick": exploration_quick_values,
     "reproduction": reproduction_values,
     "reproduction_paper": reproduction_paper_values,
+    "toward_infants": toward_infants_values,
+    "toward_infants_quick": toward_infants_quick_values,
 })
 
 

@@ -72,6 +72,39 @@ def bootstrap_models(n_models: int, statistic: Callable[[np.ndarray], float], *,
     return (float(low), float(high))
 
 
+def bootstrap_difference(n_a: int, n_b: int,
+                         statistic: Callable[[np.ndarray, np.ndarray], float], *,
+                         confidence: float = CONFIDENCE, n_resamples: int = N_RESAMPLES,
+                         seed: int = 0) -> tuple[float, float]:
+    """Percentile bootstrap interval of ``statistic(indices of a, indices of b)``.
+
+    Models are resampled within each of the two groups (``scipy.stats.bootstrap`` with
+    two unpaired samples), so the interval of a difference between conditions says how
+    much it would move with other seeds in either. Under two models in a group there is
+    no interval (NaN, NaN); resamples whose statistic is NaN are left out as in
+    :func:`bootstrap_models`, and under half of them with a value gives NaN.
+    """
+    if n_a < 2 or n_b < 2:
+        return (np.nan, np.nan)
+
+    def stat(ia: np.ndarray, ib: np.ndarray) -> float:
+        return float(statistic(np.asarray(ia, dtype=int), np.asarray(ib, dtype=int)))
+
+    with warnings.catch_warnings():  # constant or partly-NaN distributions: handled below
+        warnings.simplefilter("ignore")
+        res = stats.bootstrap((np.arange(n_a), np.arange(n_b)), stat, vectorized=False,
+                              paired=False, n_resamples=n_resamples,
+                              confidence_level=confidence, method="percentile",
+                              rng=np.random.default_rng(seed))
+    values = np.asarray(res.bootstrap_distribution, dtype=float)
+    finite = values[np.isfinite(values)]
+    if finite.size < values.size / 2:
+        return (np.nan, np.nan)
+    tail = 50.0 * (1.0 - confidence)
+    low, high = np.percentile(finite, [tail, 100.0 - tail])
+    return (float(low), float(high))
+
+
 def pooled_statistic(values: Sequence[np.ndarray],
                      reduce: Callable[[np.ndarray], Any]) -> Callable[[np.ndarray], float]:
     """A :func:`bootstrap_models` statistic: ``reduce`` of the chosen models' values.

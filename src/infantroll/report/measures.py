@@ -349,7 +349,11 @@ class Jsd:
     verdict: str  #: below :data:`PAPER_JSD_LIMIT_NATS` for the whole interval?
 
 
-def _model_counts(rolls: pd.DataFrame, models: Sequence[str], kind: str) -> np.ndarray:
+def model_counts(rolls: pd.DataFrame, models: Sequence[str], kind: str) -> np.ndarray:
+    """Per model (rows, in ``models`` order): its rolls' counts of each ``kind`` pattern.
+
+    ``other``/``undetermined`` are dropped, as the JSDs drop them.
+    """
     from infantroll.analysis.summaries import pattern_counts
 
     return np.array([pattern_counts(rolls.loc[rolls["run"] == m, kind], kind,
@@ -379,7 +383,7 @@ def jsd_pairs(tables: Tables, assignment: str = "corrected") -> list[Jsd]:
                     continue
                 ref = real_infant_distribution(study, group, kind,
                                                assignment=assignment).to_numpy()
-                counts = _model_counts(rolls, models, kind)
+                counts = model_counts(rolls, models, kind)
 
                 def jsd(idx: np.ndarray, c: np.ndarray = counts,
                         r: np.ndarray = ref) -> float:

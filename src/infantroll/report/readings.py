@@ -73,6 +73,15 @@ class LabelShares:
         return self.n_af / self.n if self.n else np.nan
 
 
+def af_counts(rolls: pd.DataFrame, convention: str) -> tuple[list[str], np.ndarray]:
+    """Models (sorted) and per model its rolls in A-F and all its rolls, as ``(M, 2)``."""
+    af = rolls[CONVENTION_COLUMNS[convention]].isin(MOVEMENT_PATTERNS).to_numpy()
+    runs = rolls["run"].to_numpy()
+    models = sorted(set(runs))
+    return models, np.array([[af[runs == m].sum(), (runs == m).sum()] for m in models],
+                            dtype=float).reshape(-1, 2)
+
+
 def label_shares(rolls: pd.DataFrame, convention: str, *, age: float = np.nan,
                  actions: str = "") -> LabelShares:
     """A-F, ``other`` and ``undetermined`` counts of ``rolls`` under one convention.
@@ -82,11 +91,9 @@ def label_shares(rolls: pd.DataFrame, convention: str, *, age: float = np.nan,
     """
     labels = rolls[CONVENTION_COLUMNS[convention]]
     runs = rolls["run"].to_numpy()
-    models = sorted(set(runs))
+    models, per_model = af_counts(rolls, convention)
     af = labels.isin(MOVEMENT_PATTERNS).to_numpy()
     und = (labels == UNDETERMINED).to_numpy()
-    per_model = np.array([[af[runs == m].sum(), (runs == m).sum()] for m in models],
-                         dtype=float).reshape(-1, 2)
     und_share = np.array([und[runs == m].mean() for m in models]) if models else np.array(
         [np.nan])
 

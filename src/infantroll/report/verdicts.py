@@ -26,6 +26,9 @@ import math
 from collections.abc import Callable, Iterable, Sequence
 
 CONSISTENT = "consistent"
+#: Verdicts of a condition's change against its baseline (:func:`verdict_of_change`).
+TOWARD = "toward the infants"
+AWAY = "away from the infants"
 NOT_REPRODUCED = "not reproduced"
 UNDECIDED = "undecided"
 #: Significance level of the named tests (two-sided).
@@ -114,3 +117,26 @@ def at_thresholds(decide: Callable[[float], str], thresholds: Sequence[float],
                   fmt: Callable[[float], str] = lambda t: f"{t:g}") -> str:
     """How a verdict depends on a threshold the project chose: ``"10: consistent, ..."``."""
     return ", ".join(f"{fmt(t)}: {decide(t)}" for t in thresholds)
+
+
+def no_change(n_models: int) -> str:
+    """The verdict on a change that no interval decides, with the models it rests on."""
+    return f"no detectable change at {n_models} seed{'s' if n_models != 1 else ''}"
+
+
+def verdict_of_change(low: float, high: float, n_models: int, *,
+                      labels: tuple[str, str] = (TOWARD, AWAY)) -> str:
+    """The verdict on a condition's change against its baseline, from its 95 % interval.
+
+    ``[low, high]`` is the interval of the change in the distance to the infants' value
+    (condition minus baseline): ``labels[0]`` (toward the infants) only when the whole
+    interval lies below zero, ``labels[1]`` (away) only when it lies wholly above, else
+    (or with no interval) :func:`no_change` at ``n_models`` seeds. The one-sided rules
+    are :func:`verdict_from_interval`'s; a measure without an infant value passes the
+    change itself and ``labels=("lower", "higher")``.
+    """
+    if verdict_from_interval(low, high, below=0.0) == CONSISTENT:
+        return labels[0]
+    if verdict_from_interval(low, high, above=0.0) == CONSISTENT:
+        return labels[1]
+    return no_change(n_models)
