@@ -9,7 +9,7 @@ so the schemas cannot drift apart.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -193,12 +193,17 @@ def _jobs(rng: np.random.Generator, jobs: Sequence[Any]) -> pd.DataFrame:
 
 
 def write_synthetic_results(folder: Path | str, spec: ExperimentSpec | None = None, *,
-                            seed: int = 0, runs: Sequence[str] | None = None) -> Path:
+                            seed: int = 0, runs: Sequence[str] | None = None,
+                            adjust: Callable[[pd.DataFrame], pd.DataFrame] | None = None
+                            ) -> Path:
     """A results folder (:mod:`infantroll.experiments.results`) of synthetic runs.
 
     Every run of :func:`synthetic_tables` (or only ``runs``) is written with the same
     writer the runner uses, so :func:`~infantroll.experiments.results.load_results`
     reads it back into tables equal to :func:`synthetic_tables` in every derived table.
+    ``adjust`` (for a known answer: e.g. one condition's rolls made slower) gets the
+    whole episode table and returns it changed before the runs are written; the
+    folder's summary tables are then derived from the changed episodes.
 
     Returns
     -------
@@ -211,6 +216,8 @@ def write_synthetic_results(folder: Path | str, spec: ExperimentSpec | None = No
 
     spec = spec or synthetic_spec()
     tables = synthetic_tables(spec, seed=seed)
+    if adjust is not None:
+        tables["episodes"] = adjust(tables["episodes"].copy())
     folder = Path(folder)
     res.claim_results(folder, spec)
     versions = res.current_versions()

@@ -23,7 +23,8 @@ evaluates both).
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from functools import cached_property
 
 import numpy as np
 import pandas as pd
@@ -35,7 +36,12 @@ from infantroll.analysis.reference import (
     real_infant_durations,
     reference_sets,
 )
-from infantroll.report.intervals import bootstrap_difference, bootstrap_models, wilson
+from infantroll.report.intervals import (
+    N_RESAMPLES,
+    bootstrap_difference,
+    bootstrap_models,
+    wilson,
+)
 from infantroll.report.measures import (
     action_modes,
     duration_rolls,
@@ -45,7 +51,7 @@ from infantroll.report.measures import (
     pattern_rolls,
     unique_patterns,
 )
-from infantroll.report.readings import af_counts
+from infantroll.report.readings import CONVENTION_COLUMNS, af_counts
 from infantroll.report.verdicts import verdict_of_change
 
 Tables = Mapping[str, pd.DataFrame]
@@ -88,6 +94,7 @@ class GroupData:
     n_with_data: int
     #: ``(k, n)`` for a share of models (Wilson interval), else None (bootstrap).
     counts: tuple[int, int] | None = None
+    n_resamples: int = N_RESAMPLES
 
     def value(self) -> float:
         """The statistic of every model."""
@@ -95,11 +102,16 @@ class GroupData:
 
     def interval(self) -> tuple[float, float]:
         """95 % interval over models; NaN where fewer than two models have data."""
+        return self._interval
+
+    @cached_property
+    def _interval(self) -> tuple[float, float]:
+        # Computed once: the document shows a group's interval in several tables.
         if self.counts is not None:
             return wilson(*self.counts)
         if self.n_with_data < 2:
             return (np.nan, np.nan)
-        return bootstrap_models(self.n_models, self.statistic)
+        return bootstrap_models(self.n_models, self.statistic, n_resamples=self.n_resamples)
 
 
 # -- one condition as the paper's main condition ---------------------------------------
@@ -213,7 +225,9 @@ def pattern_data(view: Tables, actions: str, age: float) -> list[tuple[Measure, 
     target = af_target(age)
     out = []
     for convention, words in (("paper", "the paper's wording"), ("code", "the authors' code")):
-        found, counts = af_counts(rolls, convention)
+        # Episodes analysed before both conventions were recorded lack the column.
+        found, counts = (af_counts(rolls, convention)
+                         if CONVENTION_COLUMNS[convention] in rolls else ([], np.zeros((0, 2))))
         per = dict(zip(found, counts, strict=True))
         out.append((Measure(f"af_{convention}", f"share of rolls in A-F ({words})", "share",
                             target, f"{AF_REFERENCE_STUDY} {group}: sum of its A-F "
@@ -235,7 +249,9 @@ def pattern_data(view: Tables, actions: str, age: float) -> list[tuple[Measure, 
                             + (" (A-F only)" if kind == "movement" else ""), "patterns",
                             None, "no per-infant counts stored"),
                     _pooled(_scalars(named, models), np.mean)))
-    cl = np.array([[(rolls.loc[rolls["run"] == m, "timing_CL"] == "leading").sum(),
+    leads = (rolls["timing_CL"] == "leading") if "timing_CL" in rolls else pd.Series(
+        False, index=rolls.index)
+    cl = np.array([[leads[rolls["run"] == m].sum(),
                     (rolls["run"] == m).sum()] for m in models], dtype=float).reshape(-1, 2)
     out.append((Measure("cl_leading", "share of rolls whose contralateral leg leads "
                         "(paper's wording)", "share", None, "no infant value stored"),
@@ -260,11 +276,12 @@ def pattern_mode(tables: Tables) -> str:
     return "sampled" if "sampled" in modes else modes[0]
 
 
-def all_data(view: Tables, age: float, budget: int, actions: str
-             ) -> list[tuple[Measure, GroupData]]:
+def all_data(view: Tables, age: float, budget: int, actions: str, *,
+             n_resamples: int = N_RESAMPLES) -> list[tuple[Measure, GroupData]]:
     """Every measure of one group, in the document's order."""
-    return [*learning_data(view, budget), *duration_data(view),
-            *velocity_data(view, actions), *pattern_data(view, actions, age)]
+    found = [*learning_data(view, budget), *duration_data(view),
+             *velocity_data(view, actions), *pattern_data(view, actions, age)]
+    return [(m, replace(d, n_resamples=n_resamples)) for m, d in found]
 
 
 # -- the change against the baseline ---------------------------------------------------
@@ -299,7 +316,7 @@ def _distance(target: float | None) -> Callable[[float], float]:
 
 def change_of(condition: str, age: float, measure: Measure, cond: GroupData,
               base: GroupData, *, comparable: bool = True,
-              n_resamples: int = 2000) -> Change:
+              n_resamples: int = N_RESAMPLES) -> Change:
     """``cond`` against ``base`` on one measure, with intervals and the verdict.
 
     Without an infant value the verdict is the change's direction (``lower``,
