@@ -4,6 +4,7 @@ from scipy import stats
 
 from infantroll.report.intervals import (
     age_trend,
+    bootstrap_difference,
     cochran_armitage,
     fisher_detectable_rise,
     fisher_p,
@@ -61,3 +62,22 @@ def test_age_trend_slope_and_its_interval():
     flat = age_trend([(a, float(v)) for a in (6.0, 9.0) for v in rng.normal(5, 1, 8)])
     assert flat is not None and flat.low < 0 < flat.high
     assert age_trend([(9.0, 1.0), (9.0, 2.0)]) is None  # one age: no trend
+
+
+def test_difference_bootstrap_resamples_models_within_each_group():
+    a = np.array([1.0, 1.0, 1.0, 1.0])
+    b = np.array([0.0, 0.0, 2.0, 2.0])
+
+    def diff(ia, ib):
+        return float(a[ia].mean() - b[ib].mean())
+
+    low, high = bootstrap_difference(len(a), len(b), diff, n_resamples=500)
+    # a never varies; b's resampled mean runs from 0 to 2, so the difference from 1 to -1.
+    assert -1.0 <= low < -0.4 and 0.4 < high <= 1.0
+    same = bootstrap_difference(4, 4, lambda ia, ib: float(a[ia].mean() - a[ib].mean()))
+    assert same == (0.0, 0.0)
+
+
+def test_difference_bootstrap_needs_two_models_in_each_group():
+    low, high = bootstrap_difference(1, 5, lambda ia, ib: 1.0)
+    assert np.isnan(low) and np.isnan(high)

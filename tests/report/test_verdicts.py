@@ -3,14 +3,17 @@ import math
 import pytest
 
 from infantroll.report.verdicts import (
+    AWAY,
     CONSISTENT,
     NOT_REPRODUCED,
+    TOWARD,
     UNDECIDED,
     agree,
     all_of,
     at_thresholds,
     verdict_from_interval,
     verdict_from_test,
+    verdict_of_change,
     verdict_within_tolerance,
 )
 
@@ -72,3 +75,13 @@ def test_thresholds_restate_the_verdict():
     text = at_thresholds(lambda t: verdict_from_interval(0.09, 0.38, below=t), (0.05, 0.2, 0.4),
                          lambda t: f"{100 * t:.0f}")
     assert text == "5: not reproduced, 20: undecided, 40: consistent"
+
+
+def test_a_change_is_toward_or_away_only_when_its_whole_interval_is_on_one_side():
+    assert verdict_of_change(-0.8, -0.1, 8) == TOWARD  # the distance to the infants fell
+    assert verdict_of_change(0.1, 0.8, 8) == AWAY
+    assert verdict_of_change(-0.3, 0.2, 8) == "no detectable change at 8 seeds"
+    assert verdict_of_change(0.0, 0.0, 8) == "no detectable change at 8 seeds"  # touches 0
+    assert verdict_of_change(-0.2, 0.0, 8) == "no detectable change at 8 seeds"
+    assert verdict_of_change(math.nan, math.nan, 1) == "no detectable change at 1 seed"
+    assert verdict_of_change(0.1, 0.3, 8, labels=("lower", "higher")) == "higher"
