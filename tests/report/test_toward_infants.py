@@ -1,10 +1,11 @@
 """The ``toward_infants`` document on synthetic compact results with a known answer.
 
 Two synthetic results folders: a baseline study (named like the reproduction, 9- and
-6-month models) and a ``toward_infants`` study whose condition ``slow`` rolls five
-times slower than the baseline (0.5 s -> about 2.4 s to side-lying, nearer the
-infants' 3.6 s) and whose condition ``same`` is drawn from the baseline's
-distributions unchanged.
+6-month models) and a ``toward_infants`` study whose condition ``same`` holds the
+baseline's own 9-month episodes (both folders are drawn with one seed, and ``same``
+comes first, as ``age9`` does in the baseline, so its runs draw the same numbers) and
+whose condition ``slow`` rolls five times slower than the baseline (0.5 s -> about
+2.4 s to side-lying, nearer the infants' 3.6 s).
 """
 
 import pytest
@@ -40,8 +41,8 @@ def _baseline_spec():
 
 def _toward_spec():
     return spec_from_dict({"name": "toward_infants", **_COMMON, "conditions": [
-        {"name": "slow", "body_age": 9, "motor_delay_ms": 10},
         {"name": "same", "body_age": 9, "sensor_delay_ms": 10},
+        {"name": "slow", "body_age": 9, "motor_delay_ms": 10},
         {"name": "young", "body_age": 6, "motor_delay_ms": 10},
     ]})
 
@@ -57,7 +58,7 @@ def _slow(episodes):
 def folders(tmp_path_factory):
     root = tmp_path_factory.mktemp("toward")
     base = write_synthetic_results(root / "baseline", _baseline_spec(), seed=3)
-    study = write_synthetic_results(root / "toward", _toward_spec(), seed=4, adjust=_slow)
+    study = write_synthetic_results(root / "toward", _toward_spec(), seed=3, adjust=_slow)
     return study, base
 
 
@@ -86,6 +87,7 @@ def test_a_slower_condition_nearer_the_infants_moves_toward_them_on_duration(com
 
 def test_a_condition_identical_to_the_baseline_shows_no_detectable_change(comparisons):
     ch = _change(comparisons, "same", "t_side_lying")
+    assert ch.value == ch.base_value  # the same rolls
     assert ch.distance_low < 0 < ch.distance_high
     assert ch.verdict == f"no detectable change at {SEEDS} seeds"
     # Its patterns are drawn from the same distributions: no JSD moves either way.
@@ -95,7 +97,7 @@ def test_a_condition_identical_to_the_baseline_shows_no_detectable_change(compar
 
 def test_each_condition_is_compared_with_the_baseline_of_its_age(comparisons):
     assert [(c.condition.name, c.baseline.name) for c in comparisons] == [
-        ("slow", "age9"), ("same", "age9"), ("young", "age6")]
+        ("same", "age9"), ("slow", "age9"), ("young", "age6")]
     assert all(c.comparable for c in comparisons)
     young = {ch.measure.key for ch in comparisons[2].changes}
     assert "jsd_movement_S24" in young and "jsd_support_K21" not in young

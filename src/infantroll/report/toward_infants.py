@@ -282,7 +282,9 @@ def conclusion(comparisons: Sequence[Comparison]) -> str:
         away = [ch.measure.label for ch in c.changes if ch.verdict == AWAY]
         cost = [f"{ch.measure.label} {ch.verdict}" for ch in c.changes
                 if ch.measure.learning and ch.verdict in ("lower", "higher")]
-        if not (toward or away or cost):
+        other = [f"{ch.measure.label} {ch.verdict}" for ch in c.changes
+                 if not ch.measure.learning and ch.verdict in ("lower", "higher")]
+        if not (toward or away or cost or other):
             quiet.append(c.condition.name)
             continue
         text = f"{c.condition.name} ({c.condition.description})"
@@ -293,6 +295,8 @@ def conclusion(comparisons: Sequence[Comparison]) -> str:
             bits.append("away from them on " + ", ".join(away))
         if cost:
             bits.append("learning: " + ", ".join(cost))
+        if other:
+            bits.append("also " + ", ".join(other))
         parts.append(f"{text}: " + "; ".join(bits))
     out = ". ".join(parts) + ("." if parts else "")
     if quiet:
