@@ -24,8 +24,10 @@ from infantroll.report.toward_infants import (
     settings_differences,
     toward_infants_document,
     typical_roll,
+    version_differences,
     write_toward_infants,
 )
+from infantroll.report.toward_measures import NOT_COMPARED
 from infantroll.report.verdicts import AWAY, TOWARD
 
 SEEDS = 8
@@ -117,8 +119,17 @@ def test_settings_that_differ_beyond_the_switch_withhold_every_verdict(loaded):
     found = compare(spec, tables, other, base_tables, n_resamples=20)
     assert found[0].differences == ("checkpoint_every 20480 here, 40960 in the baseline",
                                     "total_timesteps 20480 here, 40960 in the baseline")
-    assert {ch.verdict for ch in found[0].changes} == {"not compared (baseline settings "
-                                                      "differ)"}
+    assert {ch.verdict for ch in found[0].changes} == {NOT_COMPARED}
+
+
+def test_other_package_versions_withhold_the_verdicts(loaded):
+    versions = version_differences({"mujoco": "4.2.0", "torch": "2.13.0"},
+                                   {"mujoco": "4.1.0", "torch": "2.13.0"})
+    assert versions == ["mujoco 4.2.0 here, 4.1.0 in the baseline"]
+    found = compare(*loaded, n_resamples=20, versions=versions)
+    assert found[0].differences == ("versions: mujoco 4.2.0 here, 4.1.0 in the baseline",)
+    assert not found[0].comparable
+    assert {ch.verdict for ch in found[0].changes} == {NOT_COMPARED}
 
 
 def test_the_study_equals_the_committed_reproduction_apart_from_each_switch():

@@ -143,10 +143,23 @@ def _group(name: str, age: float, description: str, tables: Tables, budget: int,
                                                         n_resamples=n_resamples)))
 
 
+def version_differences(versions: Mapping[str, str], base: Mapping[str, str]) -> list[str]:
+    """The package versions (``versions.json``) in which the two results folders differ."""
+    return [f"{k} {versions.get(k, '-')} here, {base.get(k, '-')} in the baseline"
+            for k in sorted(set(versions) | set(base)) if versions.get(k) != base.get(k)]
+
+
 def compare(spec: ExperimentSpec, tables: Tables, base_spec: ExperimentSpec | None,
             base_tables: Tables | None, baseline: Baseline = TOWARD_INFANTS_BASELINE, *,
-            n_resamples: int = N_RESAMPLES) -> list[Comparison]:
-    """Every main condition against the baseline of its age."""
+            n_resamples: int = N_RESAMPLES, versions: Sequence[str] = ()
+            ) -> list[Comparison]:
+    """Every main condition against the baseline of its age.
+
+    ``versions``: the package versions in which the two folders differ
+    (:func:`version_differences`); like a differing setting, they withhold the verdicts,
+    since a change would mix the switch with the versions' (a results folder holds
+    runs of one set of versions for the same reason).
+    """
     actions = pattern_mode(tables)
     out = []
     bases: dict[float, Group | None] = {}
@@ -163,6 +176,7 @@ def compare(spec: ExperimentSpec, tables: Tables, base_spec: ExperimentSpec | No
                 diffs = [f"the baseline folder has no condition {base_name!r}"]
             else:
                 diffs = settings_differences(spec, c, base_spec, base_spec.condition(base_name))
+                diffs += [f"versions: {v}" for v in versions]
                 if c.body_age not in bases:
                     bases[c.body_age] = _group(base_name, c.body_age, "baseline", base_tables,
                                                base_spec.timesteps, actions, n_resamples)
@@ -243,11 +257,14 @@ def _study(doc: Document, spec: ExperimentSpec, tables: Tables, comparisons: Seq
     doc.add(Paragraph(
         f"Baseline check: {equal} of {len(comparisons)} conditions have a baseline whose "
         "training settings (every setting of the two specs' training configurations, "
-        "seed aside) and evaluation of the trained embodiment (episodes, pattern "
-        "episodes, action modes) equal theirs apart from the switch. "
+        "seed aside), evaluation of the trained embodiment (episodes, pattern "
+        "episodes, action modes) and package versions (versions.json) equal theirs "
+        "apart from the switch. "
         + ("Every verdict below rests on that equality." if equal == len(comparisons) else
            f"Where they differ the verdict is withheld ({NOT_COMPARED!r}): a change "
-           "against such a baseline mixes the switch with the other settings.")))
+           "against such a baseline mixes the switch with the other settings. Other "
+           "package versions: run the study with the baseline's (docs/results.md, "
+           "the toward_infants study).")))
     trainers = tables["jobs"]
     if "trainer" in trainers and len(done):
         made = trainers.loc[trainers["status"] == "done", "trainer"].fillna(
@@ -498,7 +515,8 @@ def toward_infants_document(spec: ExperimentSpec, tables: Tables,
                             command: str = COMMAND, figures: Path | None = None,
                             figures_relative: str = "toward-infants",
                             baseline: Baseline = TOWARD_INFANTS_BASELINE,
-                            n_resamples: int | None = None) -> Document:
+                            n_resamples: int | None = None,
+                            versions: Sequence[str] = ()) -> Document:
     """The document; ``figures`` (a folder) gets its figures, None leaves them out.
 
     ``n_resamples``: of every bootstrap (default :data:`N_RESAMPLES`, read when called).
@@ -513,7 +531,7 @@ def toward_infants_document(spec: ExperimentSpec, tables: Tables,
                       "touch) brings the learned supine-to-prone roll toward real "
                       "infants, by how much, and at what cost to learning."))
     comparisons = compare(spec, tables, base_spec, base_tables, baseline,
-                          n_resamples=n_resamples)
+                          n_resamples=n_resamples, versions=versions)
     base_source = f"{baseline.results}/" if base_spec is not None else (
         f"{baseline.results}/ (missing: no baseline, nothing is compared)")
     _study(doc, spec, tables, comparisons, base_source, base_spec)
@@ -575,7 +593,7 @@ def write_toward_infants(path: str | Path, markdown: str | Path, *,
         ``markdown``.
     """
     from infantroll.atomic import atomic_write_text
-    from infantroll.experiments.results import is_results_folder, load_results
+    from infantroll.experiments.results import held_versions, is_results_folder, load_results
     from infantroll.report.study import results_of
 
     results = results_of(path)
@@ -589,9 +607,12 @@ def write_toward_infants(path: str | Path, markdown: str | Path, *,
     except ValueError:
         source = f"{results}/"
     command = f"infantroll report {source.rstrip('/')} --markdown {markdown}"
+    versions = (version_differences(held_versions(results), held_versions(base_path))
+                if base_spec is not None else [])
     doc = toward_infants_document(spec, tables, base_spec, base_tables, source=source,
                                   command=command, figures=markdown.parent / markdown.stem,
                                   figures_relative=markdown.stem,
-                                  baseline=replace(baseline, results=str(base_path)))
+                                  baseline=replace(baseline, results=str(base_path)),
+                                  versions=versions)
     atomic_write_text(markdown, doc.markdown())
     return markdown

@@ -57,8 +57,9 @@ from infantroll.report.verdicts import verdict_of_change
 Tables = Mapping[str, pd.DataFrame]
 #: The real-infant study whose A-F share is the infants' value (both age groups).
 AF_REFERENCE_STUDY = "K16"
-#: The verdict where the baseline's settings differ from the condition's beyond its switch.
-NOT_COMPARED = "not compared (baseline settings differ)"
+#: The verdict where the baseline differs from the condition beyond its switch (settings
+#: or package versions).
+NOT_COMPARED = "not compared (the baseline differs beyond the switch)"
 
 
 def infant_time_to_side_lying() -> tuple[float, float]:
