@@ -284,57 +284,58 @@ def _verdict_table(doc: Document, comparisons: Sequence[Comparison]) -> None:
                for c in comparisons])
 
 
+def _decided(c: Comparison) -> str:
+    """One condition's decided verdicts in words ("" if none)."""
+    def labels(pick: Any) -> list[str]:
+        return [ch.measure.label for ch in c.changes if pick(ch)]
+
+    def moved(ch: Change) -> bool:
+        return ch.verdict in ("lower", "higher")
+
+    toward = labels(lambda ch: ch.verdict == TOWARD)
+    away = labels(lambda ch: ch.verdict == AWAY)
+    cost = [f"{ch.measure.label} {ch.verdict}" for ch in c.changes
+            if ch.measure.learning and moved(ch)]
+    other = [f"{ch.measure.label} {ch.verdict}" for ch in c.changes
+             if not ch.measure.learning and moved(ch)]
+    bits = ([f"toward the infants on {', '.join(toward)}"] if toward else []) + (
+        [f"away from them on {', '.join(away)}"] if away else []) + (
+        [f"learning: {', '.join(cost)}"] if cost else []) + (
+        [f"also {', '.join(other)}"] if other else [])
+    return f"{c.condition.name} ({c.condition.description}): " + "; ".join(bits) if bits else ""
+
+
+def _sentence(head: str, names: Sequence[str]) -> list[str]:
+    return [f"{head}: {', '.join(names)}."] if names else []
+
+
 def conclusion(comparisons: Sequence[Comparison]) -> str:
     """The conclusion paragraph, collected from the verdicts alone."""
     if not any(c.changes for c in comparisons):
         return ("No condition could be compared with its baseline yet (no baseline "
                 "models or no finished runs).")
-    parts = []
-    quiet = []
-    withheld = [c.condition.name for c in comparisons if c.changes and not c.comparable]
-    for c in comparisons:
-        if c.condition.name in withheld:
-            continue
-        toward = [ch.measure.label for ch in c.changes if ch.verdict == TOWARD]
-        away = [ch.measure.label for ch in c.changes if ch.verdict == AWAY]
-        cost = [f"{ch.measure.label} {ch.verdict}" for ch in c.changes
-                if ch.measure.learning and ch.verdict in ("lower", "higher")]
-        other = [f"{ch.measure.label} {ch.verdict}" for ch in c.changes
-                 if not ch.measure.learning and ch.verdict in ("lower", "higher")]
-        if not (toward or away or cost or other):
-            quiet.append(c.condition.name)
-            continue
-        text = f"{c.condition.name} ({c.condition.description})"
-        bits = []
-        if toward:
-            bits.append("toward the infants on " + ", ".join(toward))
-        if away:
-            bits.append("away from them on " + ", ".join(away))
-        if cost:
-            bits.append("learning: " + ", ".join(cost))
-        if other:
-            bits.append("also " + ", ".join(other))
-        parts.append(f"{text}: " + "; ".join(bits))
-    out = ". ".join(parts) + ("." if parts else "")
-    if quiet:
-        n = sorted({c.condition.n_models for c in comparisons
-                    if c.condition.name in quiet})
-        seeds = " or ".join(map(str, n))
-        out += (" " if out else "") + (
-            f"No detectable change on any measure at {seeds} seed"
-            f"{'s' if n != [1] else ''}: " + ", ".join(quiet) + ".")
-    if withheld:
-        out += (" " if out else "") + ("Not compared, since the baseline's settings differ "
-                                       "beyond the switch (Study above): "
-                                       + ", ".join(withheld) + ".")
+    compared = [c for c in comparisons if c.changes and c.comparable]
+    decided = [(c, _decided(c)) for c in compared]
+    out = [f"{text}." for _, text in decided if text]
+    quiet = [c for c, text in decided if not text]
+    seeds = sorted({c.condition.n_models for c in quiet})
+    out += _sentence(f"No detectable change on any measure at {' or '.join(map(str, seeds))} "
+                     f"seed{'s' if seeds != [1] else ''}", [c.condition.name for c in quiet])
+    out += _sentence("Not compared, since the baseline differs beyond the switch (settings "
+                     "or package versions; Study above)",
+                     [c.condition.name for c in comparisons if c.changes and not c.comparable])
+    out += _sentence("No model rolled to side-lying in its evaluation, so the duration and "
+                     "pattern measures are empty (n/a) for",
+                     [c.condition.name for c in comparisons
+                      if (found := c.condition.get("t_side_lying")) is not None
+                      and found[1].n_with_data == 0])
     best = furthest_toward(comparisons)
     if best is not None:
-        ch = best
-        out += (f" Furthest toward the infants on the time to side-lying: {ch.condition}, "
-                f"median {ch.value:.2f} s against the baseline's {ch.base_value:.2f} s "
-                f"(infants {ch.measure.target:g} s), the distance "
-                f"{_signed('s', ch.distance, ch.distance_low, ch.distance_high)}.")
-    return out
+        out.append(f"Furthest toward the infants on the time to side-lying: {best.condition}, "
+                   f"median {best.value:.2f} s against the baseline's {best.base_value:.2f} s "
+                   f"(infants {best.measure.target:g} s), the distance "
+                   f"{_signed('s', best.distance, best.distance_low, best.distance_high)}.")
+    return " ".join(out)
 
 
 def furthest_toward(comparisons: Sequence[Comparison]) -> Change | None:
@@ -551,8 +552,9 @@ def toward_infants_document(spec: ExperimentSpec, tables: Tables,
         "group there is no interval and no decision. Each verdict is one 95 % "
         f"interval: of the {n_verdicts} verdicts above, about 5 % of those on measures a "
         "condition does not change would be decided by chance alone, so a single "
-        "decided verdict on its own is weak evidence; verdicts that agree across "
-        "related measures (or across the two ages) are stronger."))
+        "decided verdict on its own is weak evidence (and with 8 models a group, "
+        "percentile intervals are somewhat narrower than their nominal 95 %); verdicts "
+        "that agree across related measures (or across the two ages) are stronger."))
     if figures is not None:
         _figures(doc, comparisons, tables, base_tables, figures, figures_relative)
     doc.add(Heading("Measures per condition"), Paragraph(
