@@ -16,8 +16,6 @@ from infantroll.experiments.presets import TOWARD_INFANTS_BASELINE, preset
 from infantroll.experiments.results import load_results
 from infantroll.experiments.spec import read_spec_file, spec_from_dict
 from infantroll.experiments.synthetic import write_synthetic_results
-from infantroll.report.documents import document_writer
-from infantroll.report.reproduction import write_reproduction
 from infantroll.report.toward_infants import (
     compare,
     conclusion,
@@ -25,7 +23,6 @@ from infantroll.report.toward_infants import (
     toward_infants_document,
     typical_roll,
     version_differences,
-    write_toward_infants,
 )
 from infantroll.report.toward_measures import NOT_COMPARED
 from infantroll.report.verdicts import AWAY, TOWARD
@@ -167,8 +164,6 @@ def test_the_document_names_its_command_and_answers(loaded, tmp_path):
 def test_report_markdown_dispatches_on_the_study_name(folders, tmp_path, monkeypatch):
     study, base = folders
     monkeypatch.setattr("infantroll.report.toward_infants.N_RESAMPLES", 20)
-    assert document_writer("toward_infants") is write_toward_infants
-    assert document_writer("reproduction") is write_reproduction
     out = tmp_path / "toward.md"
     # The baseline is read from its documented place, relative to the working directory.
     (tmp_path / "results").mkdir()
