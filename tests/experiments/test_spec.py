@@ -107,7 +107,8 @@ def test_presets_match_the_paper_and_stay_small():
     quick = preset("quick")
     assert quick.n_runs <= 8 and quick.timesteps <= 25_000
     assert set(PRESETS) == {"paper", "quick", "exploration", "exploration_quick",
-                            "reproduction", "reproduction_paper"}
+                            "reproduction", "reproduction_paper", "toward_infants",
+                            "toward_infants_quick"}
 
 
 def test_load_spec_accepts_preset_names_and_explains_unknown_sources(tmp_path):
