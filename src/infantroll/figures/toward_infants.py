@@ -12,6 +12,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.ticker import FuncFormatter
 
 from infantroll.figures.style import AGE_GREY, AGE_ORANGE, STUDY_COLORS, new_figure, no_data
 
@@ -42,11 +43,21 @@ def ingredients_figure(points: pd.DataFrame, infants: tuple[float, float, float]
     for row in shown.to_dict("records"):
         _point(ax, row)
     ax.set_xscale("log")
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))  # not 10^0
+    ax.xaxis.set_minor_formatter(FuncFormatter(_minor_label))
     ax.set_xlabel("median time to side-lying (s, log scale; bars: 95 % over models)")
     ax.set_ylabel("support JSD vs K16, age-matched (nats)")
     ax.set_ylim(bottom=-0.02)
     ax.legend(fontsize=7, loc="upper right")
     return fig
+
+
+def _minor_label(v: float, _: object) -> str:
+    """Labels at 2, 3 and 5 times a power of ten only (the others would crowd)."""
+    if v <= 0:
+        return ""
+    lead = round(v / 10 ** np.floor(np.log10(v)))
+    return f"{v:g}" if lead in (2, 3, 5) else ""
 
 
 def _point(ax: Axes, row: dict[str, Any]) -> None:
