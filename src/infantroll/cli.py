@@ -500,7 +500,8 @@ def report(
     markdown: Path | None = typer.Option(
         None, help="Write only the study's document to this Markdown file: the "
         "reproduction document (findings with 95 % intervals, e.g. docs/reproduction.md), "
-        "or the study's own where it has one (milestones: docs/milestones.md)."),
+        "or the study's own where it has one (milestones: docs/milestones.md; "
+        "toward_infants: docs/toward-infants.md)."),
 ) -> None:
     """Write report.md/.html: a study's paper figures (compact results alone), or a run's."""
     if markdown is not None:

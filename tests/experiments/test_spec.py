@@ -109,7 +109,7 @@ def test_presets_match_the_paper_and_stay_small():
     assert quick.n_runs <= 8 and quick.total_timesteps <= 25_000
     assert set(PRESETS) == {"paper", "quick", "chaos", "exploration", "exploration_quick",
                             "reproduction", "reproduction_paper", "milestones",
-                            "milestones_quick"}
+                            "milestones_quick", "toward_infants", "toward_infants_quick"}
 
 
 def test_load_spec_accepts_preset_names_and_explains_unknown_sources(tmp_path):
