@@ -228,3 +228,19 @@ def test_the_roll_analyses_refuse_a_milestone_task_in_one_line(tmp_path):
     assert "\n" not in str(err.value)
     save_config(run / CONFIG_FILE, make_config(9))
     assert non_roll_reason(run) is None and non_roll_reason(tmp_path / "bare") is None
+
+
+def test_a_milestone_tasks_episodes_keep_the_columns_with_the_roll_analyses_blank(run_dir):
+    # The synthetic evaluation holds rolls; as a sit run's episodes they are not analysed.
+    from infantroll.analysis.pipeline import task_episodes
+    from infantroll.runfolder import CONFIG_FILE
+    from infantroll.train import make_config
+    from infantroll.train.config import save_config
+
+    rolls = pd.read_parquet(analyze_run(run_dir) / "episodes.parquet")
+    save_config(run_dir / CONFIG_FILE, make_config(9, task="sit"))
+    table = task_episodes(run_dir)
+    assert list(table.columns) == list(rolls.columns)
+    assert table["success"].tolist() == rolls["success"].tolist()
+    assert not table["included"].any() and table["movement"].isna().all()
+    assert set(table["reason"]) == {"not a roll: env.task='sit'"}

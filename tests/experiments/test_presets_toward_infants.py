@@ -26,7 +26,7 @@ def test_toward_infants_trains_every_ingredient_at_9_months_and_the_delays_at_6(
         "age6_motor5ms_sensor5ms"]
     assert all(c.seeds == tuple(range(8)) and c.preset == "paper" and c.matched
                for c in spec.conditions)
-    assert (spec.timesteps, spec.checkpoint_every) == (1_000_000, 100_000)
+    assert (spec.total_timesteps, spec.checkpoint_every) == (1_000_000, 100_000)
     plan = spec.evaluation
     assert (plan.episodes, plan.analysed_episodes, plan.actions, plan.embodiments) == (
         40, 100, "both", "matched")
@@ -46,7 +46,7 @@ def test_no_toward_infants_condition_trains_in_a_cohort():
 
 def test_the_quick_variant_is_tiny_and_has_the_same_ingredients():
     quick, full = preset("toward_infants_quick"), preset("toward_infants")
-    assert quick.n_runs == 10 and quick.timesteps <= 4096 and quick.preset == "fast"
+    assert quick.n_runs == 10 and quick.total_timesteps <= 4096 and quick.preset == "fast"
     assert {c.name for c in quick.conditions} < {c.name for c in full.conditions}
 
 

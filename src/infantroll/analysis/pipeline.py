@@ -241,6 +241,14 @@ def _blank_analysis() -> dict[str, Any]:
     return row
 
 
+def _unanalysed(reason: str | None) -> dict[str, Any]:
+    """The analysis columns of an episode that is not a roll's (every one blank)."""
+    row = _blank_analysis()
+    row.update({"n_samples": 0, "classified": False, "excluded": False, "included": False,
+                "reason": reason})
+    return row
+
+
 def analyze_episode(
     record: EvaluationRecord, index: int, *, options: AnalysisOptions | None = None
 ) -> dict[str, Any]:
@@ -253,9 +261,7 @@ def analyze_episode(
         :meth:`RollPatterns.to_record` fields (NaN/None where not computed).
     """
     opts = options or AnalysisOptions()
-    row = _blank_analysis()
-    row.update({"n_samples": 0, "classified": False, "excluded": False, "included": False,
-                "reason": None})
+    row = _unanalysed(None)
     if not bool(record.episodes["success"].iloc[index]):
         row["reason"] = "not successful"
         return row
@@ -331,6 +337,7 @@ def episode_table(
     embodiment: str | None = None,
     run: str | None = None,
     options: AnalysisOptions | None = None,
+    unanalysed: str | None = None,
 ) -> pd.DataFrame:
     """One row per episode: evaluation columns plus :func:`analyze_episode` columns.
 
@@ -343,6 +350,9 @@ def episode_table(
         ``actuation_age`` are parsed from ``embodiment`` (NaN if it does not parse).
     options : AnalysisOptions or None
         Analysis settings; None uses the defaults.
+    unanalysed : str or None
+        Not None: analyse no episode, leave every analysis column blank and give this as
+        each episode's ``reason`` (the episodes of a milestone task, which are no rolls).
 
     Returns
     -------
@@ -350,7 +360,8 @@ def episode_table(
         The tidy episode table described in the module docstring.
     """
     body, act = _ages(embodiment)
-    rows = [analyze_episode(record, i, options=options) for i in range(record.n_episodes)]
+    rows = [analyze_episode(record, i, options=options) if unanalysed is None
+            else _unanalysed(unanalysed) for i in range(record.n_episodes)]
     analysis = pd.DataFrame(rows, index=record.episodes.index)
     table = record.episodes.reset_index(drop=True).copy()
     table.insert(0, "run", run)
@@ -455,6 +466,23 @@ def non_roll_reason(run_dir: Path) -> str | None:
     return (f"{run_dir} trained env.task={task!r}: the roll analyses (patterns, roll "
             "durations, laterality) apply to the roll only; its results are its "
             "evaluation (eval/*/summary.json)")
+
+
+def task_episodes(run_dir: Path) -> pd.DataFrame:
+    """Every evaluated episode of a milestone-task run, its roll analyses left blank.
+
+    The table :func:`analyze_run` writes for a roll (same columns), so that a task's
+    success over its evaluation episodes reaches the compact results and their tables;
+    the roll's measures (patterns, durations) stay blank, with the reason why.
+    """
+    from infantroll.train.config import load_config
+
+    run_dir = Path(run_dir)
+    task = load_config(run_dir / CONFIG_FILE).env.task
+    tables = [episode_table(load_evaluation(path), embodiment=name, run=run_dir.name,
+                            unanalysed=f"not a roll: env.task={task!r}")
+              for name, path in find_evaluations(run_dir).items()]
+    return pd.concat(tables, ignore_index=True)
 
 
 def analyze_run(

@@ -310,7 +310,7 @@ def export_run(spec: ExperimentSpec, job: Job, results: Path | str) -> Path:
     ResultsMismatch
         If the run was made with other package versions than the folder's.
     """
-    from infantroll.analysis.pipeline import ANALYSIS_DIR
+    from infantroll.analysis.pipeline import ANALYSIS_DIR, non_roll_reason, task_episodes
     from infantroll.analysis.pipeline import EPISODES_FILE as RUN_EPISODES
     from infantroll.analysis.sensitivity import SENSITIVITY_FILE as RUN_SENSITIVITY
     from infantroll.train.progress import training_wall_s
@@ -325,7 +325,9 @@ def export_run(spec: ExperimentSpec, job: Job, results: Path | str) -> Path:
                               f"({_version_difference(held, meta['versions'])})")
     c = spec.condition(job.condition)
     meta.update(train_body_age=c.body_age, train_actuation_age=c.actuation_age)
-    episodes = pd.read_parquet(job.run_dir / ANALYSIS_DIR / RUN_EPISODES)
+    # A milestone task has no roll analysis: its evaluation episodes, analysis blank.
+    episodes = (task_episodes(job.run_dir) if non_roll_reason(job.run_dir)
+                else pd.read_parquet(job.run_dir / ANALYSIS_DIR / RUN_EPISODES))
     traces = None
     if spec.single_model_run() == (job.condition, job.seed):
         info = agg.run_info(spec, [job]).iloc[0]
