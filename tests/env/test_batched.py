@@ -1,3 +1,4 @@
+import mujoco
 import numpy as np
 import pytest
 from stable_baselines3.common.monitor import Monitor
@@ -5,6 +6,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from infantroll.env import RollConfig, RollEnv
 from infantroll.env.batched import BatchedRollEnv, WorldArrays, batched_support
+from infantroll.env.task import STATE_SPEC
 
 # Short episodes so that resets (success, truncation) happen within a few hundred steps.
 CONFIG = RollConfig(max_steps=40, success_rho=0.006, side_lying_rho=0.003)
@@ -98,6 +100,9 @@ def test_set_ages_ends_every_episode_and_rebuilds_after_the_next_step():
 
 def test_unknown_switches_are_refused():
     assert batched_support(CONFIG) is None
+    assert "env.incline_deg" in batched_support(RollConfig(incline_deg=5.0))
+    with pytest.raises(ValueError, match="env.incline_deg"):
+        BatchedRollEnv(1, RollConfig(incline_deg=5.0))
     with pytest.raises(ValueError, match="n_envs"):
         BatchedRollEnv(0, CONFIG)
 
@@ -185,3 +190,98 @@ def test_hold_counter_is_part_of_the_state_and_defaults_to_zero():
     del old["hold"]
     other.set_state(old)
     assert (other.arrays.hold == 0).all()
+
+
+#: MuJoCo's native delay buffers and touch sensors, each alone and both delays together.
+#: A sensor delay of 15 ms, not a whole number of 10 ms control steps, reads the sample of
+#: an inner physics substep (evaluated there, as RollEnv does: ``every_substep``).
+SWITCHES = {
+    "motor": {"motor_delay_ms": 10.0},
+    "sensor": {"sensor_delay_ms": 10.0},
+    "sensor-15": {"sensor_delay_ms": 15.0},
+    "motor+sensor": {"motor_delay_ms": 10.0, "sensor_delay_ms": 10.0},
+    "touch": {"touch": "segments"},
+}
+
+
+def _switched(name):
+    return RollConfig(**{**CONFIG.to_dict(), **SWITCHES[name]})
+
+
+@pytest.mark.parametrize("name", sorted(SWITCHES))
+def test_native_switches_give_rollenvs_outputs_bit_for_bit(name):
+    """Observations, rewards, dones, end-of-episode infos and resets over several episodes
+    of every kind of end; and each world's MuJoCo state (delay buffers included) equals
+    its RollEnv's at the end."""
+    config = _switched(name)
+    assert batched_support(config) is None
+    ref, env = _dummy(config), BatchedRollEnv(N, config)
+    assert env.observation_space == ref.observation_space
+    assert env.every_substep == name.startswith(("sensor", "motor+sensor"))  # as RollEnv
+    ref.seed(13)
+    env.seed(13)
+    np.testing.assert_array_equal(ref.reset(), env.reset())
+    ends = {"success": 0, "truncated": 0, "diverged": 0}
+    for action in _actions(np.random.default_rng(4), 150):
+        o1, r1, d1, i1 = ref.step(action)
+        o2, r2, d2, i2 = env.step(action)
+        np.testing.assert_array_equal(o1, o2)
+        np.testing.assert_array_equal(r1, r2)
+        np.testing.assert_array_equal(d1, d2)
+        for a, b in zip(i1, i2, strict=True):
+            if "terminal_observation" not in a:
+                assert b == {}
+                continue
+            np.testing.assert_array_equal(a["terminal_observation"], b["terminal_observation"])
+            for key in ("TimeLimit.truncated", "is_success", "diverged", "body_age",
+                        "actuation_age"):
+                assert a[key] == b[key], key
+            assert (a["episode"]["r"], a["episode"]["l"]) == (b["episode"]["r"],
+                                                              b["episode"]["l"])
+            ends["success" if a["is_success"] else
+                 "diverged" if a["diverged"] else "truncated"] += 1
+    assert all(ends.values()), ends
+    mj_state = env.get_state()["mj_state"]
+    for i, world in enumerate(ref.envs):
+        np.testing.assert_array_equal(mj_state[i], world.unwrapped.get_state()["physics"])
+
+
+@pytest.mark.parametrize("name", ["motor", "sensor-15", "motor+sensor"])
+def test_delay_buffers_are_in_the_state_and_a_fresh_env_continues_exactly(name):
+    """The delay buffers (``mjSTATE_HISTORY``) are part of the saved state: a fresh env
+    (empty buffers) given a mid-episode state continues bit for bit, as RollEnv does."""
+    config = _switched(name)
+    env = BatchedRollEnv(N, config)
+    assert mujoco.mj_stateSize(env.model, mujoco.mjtState.mjSTATE_HISTORY) > 0
+    assert STATE_SPEC & int(mujoco.mjtState.mjSTATE_HISTORY)
+    env.seed(3)
+    env.reset()
+    acts = _actions(np.random.default_rng(1), 60)
+    for action in acts[:25]:  # mid-episode (max_steps=40), buffers full of past samples
+        env.step(action)
+    state = env.get_state()
+    singles = []
+    for i in range(N):  # each world's RollEnv restored from the batched state
+        single = RollEnv(**config.to_dict())
+        saved = single.get_state()
+        single.set_state({**saved, "physics": state["mj_state"][i], "ctrl": state["ctrl"][i],
+                          "steps": int(state["steps"][i]), "rho": float(state["rho"][i])})
+        singles.append(single)
+    first = [env.step(a)[:3] for a in acts[25:]]
+    other = BatchedRollEnv(N, config)
+    other.set_state(state)
+    for action, want in zip(acts[25:], first, strict=True):
+        got = other.step(action)[:3]
+        for a, b in zip(want, got, strict=True):
+            np.testing.assert_array_equal(a, b)
+    for action, (obs, reward, done) in zip(acts[25:], first, strict=True):
+        for i, single in enumerate(singles):  # RollEnv agrees until its episode ends
+            if single is None:
+                continue
+            o, r, terminated, truncated, _ = single.step(action[i])
+            if terminated or truncated:
+                assert done[i]
+                singles[i] = None
+                continue
+            np.testing.assert_array_equal(o, obs[i])
+            assert np.float32(r) == reward[i]

@@ -83,8 +83,8 @@ def test_state_round_trip_continues_exactly(configs):
 
 
 def test_bad_input_is_refused_in_one_line():
-    with pytest.raises(ValueError, match="touch"):
-        CohortWorlds([RollConfig(touch="segments")], 1)
+    with pytest.raises(ValueError, match="incline_deg"):
+        CohortWorlds([RollConfig(incline_deg=5.0)], 1)
     worlds = CohortWorlds(CONFIGS[:1], 1, threads=1)
     with pytest.raises(ValueError, match="expected"):
         worlds.step(np.zeros((2, 1, worlds.action_space.shape[0])))
@@ -120,3 +120,54 @@ def test_milestone_tasks_step_as_their_batched_envs_bit_for_bit(task):
         ends += int(dones.sum())
     assert ends >= 4
     worlds.close()
+
+
+#: MuJoCo's native delay buffers and touch sensors; two body ages each, one task step.
+NATIVE = {
+    "motor": {"motor_delay_ms": 10.0},
+    "sensor": {"sensor_delay_ms": 15.0},
+    "motor+sensor": {"motor_delay_ms": 10.0, "sensor_delay_ms": 10.0},
+    "touch": {"touch": "segments"},
+}
+
+
+@pytest.mark.parametrize("name", sorted(NATIVE))
+def test_native_switches_step_as_their_batched_envs_and_resume_exactly(name):
+    configs = [RollConfig(body_age=age, max_steps=12, **NATIVE[name]) for age in (9.0, 3.0)]
+    worlds = CohortWorlds(configs, 2, threads=2)
+    assert worlds._shared is not None
+    sensed = [share.every_substep for shares in worlds._plan for share in shares]
+    assert sensed == [name in ("sensor", "motor+sensor")] * len(sensed)  # as RollEnv
+    alone = [BatchedRollEnv(2, c) for c in configs]
+    worlds.seed(SEEDS)
+    for env, seed in zip(alone, SEEDS, strict=True):
+        env.seed(seed)
+    obs = worlds.reset()
+    for k, env in enumerate(alone):
+        np.testing.assert_array_equal(obs[k], env.reset())
+    rng, ends = np.random.default_rng(2), 0
+    nu = worlds.action_space.shape[0]
+    for _ in range(30):
+        actions = _actions(rng, 2, 2, nu)
+        obs, rewards, dones, infos = worlds.step(actions)
+        for k, env in enumerate(alone):
+            o, r, d, i = env.step(actions[k])
+            np.testing.assert_array_equal(obs[k], o)
+            np.testing.assert_array_equal(rewards[k], r)
+            np.testing.assert_array_equal(dones[k], d)
+            for got, want in zip(infos[k], i, strict=True):
+                _assert_infos_equal(got, want)
+        ends += int(dones.sum())
+    assert ends >= 4
+    for _ in range(5):  # mid-episode: the delay buffers hold past samples
+        worlds.step(_actions(rng, 2, 2, nu))
+    state = worlds.get_state()
+    later = [_actions(rng, 2, 2, nu) for _ in range(8)]
+    want = [worlds.step(a)[:3] for a in later]
+    other = CohortWorlds(configs, 2, threads=1)
+    other.set_state(state)
+    for a, expected in zip(later, want, strict=True):
+        for got, exp in zip(other.step(a)[:3], expected, strict=True):
+            np.testing.assert_array_equal(got, exp)
+    worlds.close()
+    other.close()

@@ -20,6 +20,7 @@ from infantroll.train.cohort import (
     resume_cohort,
     train_cohort,
 )
+from infantroll.train.config import load_config
 from infantroll.train.run import checkpoints, prepare_run
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
@@ -267,6 +268,29 @@ def test_a_warp_cohort_of_a_milestone_task_is_refused_before_any_folder(tmp_path
 
     configs = [c.with_overrides({"env.task": "sit", "ppo.backend": "warp"}) for c in COHORT]
     with pytest.raises(CohortError, match="implements env.task='roll' with env.hold_s=0 only"):
+        train_cohort(configs, tmp_path / "out", progress=False)
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_motor_delay_trains_as_a_cohort(tmp_path):
+    configs = [c.with_overrides({"env.motor_delay_ms": 10}) for c in COHORT]
+    assert cohort_support(configs) is None
+    runs = train_cohort(configs, tmp_path, progress=False, processes=1)
+    assert [r.name for r in runs] == ["seed5", "seed6"]
+    assert all((r / "model.zip").is_file() for r in runs)
+    for r in runs:  # trained as one cohort, not each member alone
+        assert json.loads((r / "meta.json").read_text())["cohort"]["size"] == 2
+        assert load_config(r / "config.toml").env.motor_delay_ms == 10.0
+
+
+@pytest.mark.parametrize("switch", [{"env.motor_delay_ms": 10}, {"env.sensor_delay_ms": 10},
+                                    {"env.touch": "segments"}])
+def test_a_warp_cohort_with_delays_or_touch_is_refused_before_any_folder(tmp_path, switch):
+    from infantroll.train.cohort import CohortError
+
+    configs = [c.with_overrides({**switch, "ppo.backend": "warp"}) for c in COHORT]
+    name = next(iter(switch))
+    with pytest.raises(CohortError, match=rf"Warp worlds do not implement {name}\b"):
         train_cohort(configs, tmp_path / "out", progress=False)
     assert not (tmp_path / "out").exists()
 

@@ -38,6 +38,7 @@ from infantroll.env.task import (
     STATE_SPEC,
     StepOutcome,
     TaskElements,
+    every_substep_sensed,
     frame_skip,
     next_hold,
     read_task,
@@ -54,7 +55,8 @@ from infantroll.env.task import (
 BATCHED_FIELDS = frozenset({
     "body_age", "actuation_age", "start", "alpha", "ctrl_dt", "max_steps", "settle_steps",
     "hinge_noise", "success_rho", "side_lying_rho", "progress_scale", "success_reward",
-    "physics", "head_chest_contact", "task", "hold_s", "head_lift_deg"})
+    "physics", "head_chest_contact", "task", "hold_s", "head_lift_deg", "motor_delay_ms",
+    "sensor_delay_ms", "touch"})
 
 
 def batched_support(config: RollConfig) -> str | None:
@@ -274,6 +276,9 @@ class BatchedRollEnv(SharedVecEnv):
         self.frame_skip = frame_skip(cfg.ctrl_dt, self.model.opt.timestep)
         #: A control step's length in seconds.
         self.step_dt = self.frame_skip * self.model.opt.timestep
+        #: Sensors are evaluated in every physics substep (a sensor delay's buffer needs
+        #: each sample; :func:`~infantroll.env.task.every_substep_sensed`).
+        self.every_substep = every_substep_sensed(cfg)
         #: The float64 force ranges the commands are clipped to.
         self.command_low = self.model.actuator_forcerange[:, 0].copy()
         self.command_high = self.model.actuator_forcerange[:, 1].copy()
@@ -345,7 +350,7 @@ class BatchedRollEnv(SharedVecEnv):
     def step_wait(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict[str, Any]]]:
         """Step every world; finished episodes are reset, their last observation kept."""
         start_time = self.begin_step()
-        simulate(self.model, self.worlds, self.frame_skip)
+        simulate(self.model, self.worlds, self.frame_skip, self.every_substep)
         return self.end_step(start_time)
 
     def begin_step(self) -> np.ndarray:

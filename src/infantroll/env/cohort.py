@@ -27,7 +27,7 @@ import copy
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import gymnasium as gym
 import mujoco
@@ -46,6 +46,16 @@ from infantroll.machine import usable_cores
 
 if TYPE_CHECKING:
     import torch
+
+
+class _Share(NamedTuple):
+    """One thread's part of one model's worlds (see ``CohortWorlds._partition``)."""
+
+    model: mujoco.MjModel
+    worlds: list[mujoco.MjData]
+    #: Physics steps per control step, and whether each evaluates the sensors.
+    skip: int
+    every_substep: bool
 
 
 @dataclass(frozen=True)
@@ -138,8 +148,8 @@ class CohortWorlds:
         self._pool = ThreadPoolExecutor(self.threads - 1) if self.threads > 1 else None
         self._shared = self._share_arrays(configs)
 
-    def _partition(self) -> list[list[tuple[mujoco.MjModel, list[mujoco.MjData], int]]]:
-        """Each thread's share: (its own copy of a model, that model's worlds, skip).
+    def _partition(self) -> list[list[_Share]]:
+        """Each thread's share: (its own copy of a model, that model's worlds, skip, sensors).
 
         ``simulate`` switches the sensors off and on in the model it steps, so every
         thread needs its own copy of each model it touches (thread 0 uses the original).
@@ -151,20 +161,21 @@ class CohortWorlds:
             share: dict[int, list[mujoco.MjData]] = {}
             for k, i in worlds[bounds[t]: bounds[t + 1]]:
                 share.setdefault(k, []).append(self.envs[k].worlds[i])
-            plan.append([(self.envs[k].model if t == 0 else copy.copy(self.envs[k].model),
-                          data, self.envs[k].frame_skip) for k, data in share.items()])
+            plan.append([_Share(self.envs[k].model if t == 0 else copy.copy(self.envs[k].model),
+                                data, self.envs[k].frame_skip, self.envs[k].every_substep)
+                         for k, data in share.items()])
         return plan
 
     @staticmethod
-    def _advance(share: list[tuple[mujoco.MjModel, list[mujoco.MjData], int]]) -> None:
-        for model, worlds, skip in share:
-            simulate(model, worlds, skip)
+    def _advance(shares: list[_Share]) -> None:
+        for share in shares:
+            simulate(share.model, share.worlds, share.skip, share.every_substep)
 
     def _physics(self) -> None:
         if self._pool is None:
             self._advance(self._plan[0])
             return
-        others = [self._pool.submit(self._advance, share) for share in self._plan[1:]]
+        others = [self._pool.submit(self._advance, shares) for shares in self._plan[1:]]
         self._advance(self._plan[0])
         for future in others:
             future.result()

@@ -47,6 +47,7 @@ from infantroll.env.observation import ObservationReader
 from infantroll.env.task import (
     STATE_SPEC,
     TaskReading,
+    every_substep_sensed,
     frame_skip,
     has_diverged,
     next_hold,
@@ -95,7 +96,7 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
             mujoco.mju_quat2Mat(rot, self._surface)
             self._normal = rot.reshape(3, 3)[:, 2].copy()
         # Sensors can be skipped in inner substeps only while no delay buffer needs them.
-        self._skip_sensors = cfg.sensor_delay_ms == 0
+        self._every_substep = every_substep_sensed(cfg)
         self._pending_ages: tuple[float, float] | None = None
         self.rebuild_s = 0.0
         self._camera = camera
@@ -326,13 +327,11 @@ class RollEnv(gym.Env[np.ndarray, np.ndarray]):
     def _simulate(self) -> None:
         """Advance ``frame_skip`` physics steps (:func:`infantroll.env.task.simulate`).
 
-        With a sensor delay every substep is evaluated, since the delay buffer needs each
-        sample; otherwise only the last one (bit-identical observations, less physics).
+        With a sensor delay every substep's sensors are evaluated, since the delay buffer
+        needs each sample; otherwise only the last one's (bit-identical observations, less
+        physics).
         """
-        if self._skip_sensors:
-            simulate(self.model, (self.data,), self.frame_skip)
-        else:
-            mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
+        simulate(self.model, (self.data,), self.frame_skip, self._every_substep)
 
 
 def task_info(task: str, reading: TaskReading) -> dict[str, float]:

@@ -272,13 +272,29 @@ def reset_world(model: mujoco.MjModel, data: mujoco.MjData, config: RollConfig,
         mujoco.mj_step(model, data, nstep=config.settle_steps)
 
 
-def simulate(model: mujoco.MjModel, worlds: Sequence[mujoco.MjData], skip: int) -> None:
+def every_substep_sensed(config: RollConfig) -> bool:
+    """True if ``config``'s sensors must be evaluated in every physics substep.
+
+    A sensor delay's buffer takes one sample per physics step, so none may be skipped;
+    without one only the last substep's sensors reach the observation.
+    """
+    return config.sensor_delay_ms != 0
+
+
+def simulate(model: mujoco.MjModel, worlds: Sequence[mujoco.MjData], skip: int,
+             every_substep: bool = False) -> None:
     """Advance every world ``skip`` physics steps, evaluating sensors only in the last.
 
     Sensors computed in a step describe the state at its start and are overwritten by
     the next step, so only the last substep's values reach the observation; skipping
     the others gives bit-identical observations for ~10 % less physics time.
+    ``every_substep`` (see :func:`every_substep_sensed`) evaluates them in every step,
+    as a sensor delay's buffer needs.
     """
+    if every_substep:
+        for data in worlds:
+            mujoco.mj_step(model, data, nstep=skip)
+        return
     opt = model.opt
     if skip > 1:
         opt.disableflags |= _SENSOR_BIT

@@ -48,9 +48,9 @@ Buffers
     constraint overflow after a step raises with the sizes to raise.
 
 Limits: float32 physics (see docs/gpu.md for the tolerances against CPU MuJoCo), only the
-settings :func:`infantroll.env.batched.batched_support` accepts, no growth, no sensor or
-motor delays, no touch, and the roll only (no milestone task, no hold: :func:`task_support`,
-checked before any run folder is made).
+settings :func:`infantroll.env.batched.batched_support` accepts, no growth, and of those
+no sensor or motor delays, no touch, and the roll only (no milestone task, no hold:
+:func:`task_support`, checked before any run folder is made).
 
 Modules: :mod:`~infantroll.env.warp.ready` (is the extra installed, do its versions fit,
 is the device there), :mod:`~infantroll.env.warp.body` (one body's Warp model and device

@@ -20,13 +20,25 @@ from infantroll.env.config import RollConfig
 from infantroll.env.task import outcome_settings
 from infantroll.env.warp.body import Body
 
+#: RollConfig fields the CPU worlds implement but the Warp worlds do not (each only at its
+#: default): MuJoCo's delay buffers and touch sensors are not ported to the device arrays.
+WARP_UNSUPPORTED_FIELDS = ("motor_delay_ms", "sensor_delay_ms", "touch")
+
 
 def task_support(config: RollConfig) -> str | None:
     """None if the Warp worlds implement ``config``'s task, else why not (one line).
 
     They compute the roll's rho and its immediate success rule (:func:`step_outcome`
-    without a hold counter); the milestone tasks and a hold need the CPU worlds.
+    without a hold counter) on a body without delays or touch sensors
+    (:data:`WARP_UNSUPPORTED_FIELDS`); the milestone tasks, a hold, the delays and touch
+    need the CPU worlds.
     """
+    default = RollConfig()
+    changed = [name for name in WARP_UNSUPPORTED_FIELDS
+               if getattr(config, name) != getattr(default, name)]
+    if changed:
+        return (f"ppo.backend='warp': the Warp worlds do not implement "
+                f"env.{', env.'.join(changed)}; use ppo.backend='mujoco'")
     if config.task != "roll" or config.hold_s != 0:
         return (f"ppo.backend='warp' implements env.task='roll' with env.hold_s=0 only "
                 f"(got env.task={config.task!r}, env.hold_s={config.hold_s!r}); use "
@@ -88,7 +100,7 @@ def body_obs(body: Body, views: dict[str, torch.Tensor]) -> torch.Tensor:
 
     :class:`~infantroll.env.observation.ObservationReader`'s layout from its index
     slices: commands, motor torques, joint-limit signals, hinge angles and velocities,
-    vestibular sensors (no touch: refused by ``batched_support``).
+    vestibular sensors (no touch: refused by :func:`task_support`).
     """
     c, reader = body.views, body.reader
     ctrl = views["ctrl"].double()

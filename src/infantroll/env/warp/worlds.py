@@ -262,7 +262,7 @@ class WarpWorlds:
         for body in self._bodies:
             obs = body_obs(body, body.views)
             self._obs[body.views["members"]] = obs.reshape(len(body.members), self.num_envs, -1)
-        assert self.obs_layout["vestibular"].stop == self.obs_dim  # no touch (refused above)
+        assert self.obs_layout["vestibular"].stop == self.obs_dim  # no touch (task_support)
 
     # -- resets ------------------------------------------------------------------------------
     def _body_of(self, k: int) -> tuple[Body, int]:
