@@ -37,11 +37,13 @@ def test_toward_infants_trains_every_ingredient_at_9_months_and_the_delays_at_6(
     assert set(TOWARD_INFANTS_BASELINE.conditions) == {c.body_age for c in spec.conditions}
 
 
-def test_no_toward_infants_condition_trains_in_a_cohort():
-    # docs/results.md states the cost of plain runs for every condition.
+def test_the_delay_and_touch_conditions_train_in_cohorts_and_the_others_alone():
+    # docs/results.md states the cost: cohorts for the delays and touch, plain runs else.
     spec = preset("toward_infants")
+    alone = {"age9_infant", "age9_pink", "age9_rnd", "age9_grow6-9"}
     for c in spec.conditions:
-        assert cohort_support([spec.train_config(c, 0)]) is not None, c.name
+        configs = [spec.train_config(c, seed) for seed in c.seeds]
+        assert (cohort_support(configs) is not None) == (c.name in alone), c.name
 
 
 def test_the_quick_variant_is_tiny_and_has_the_same_ingredients():
