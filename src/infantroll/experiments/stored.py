@@ -161,6 +161,16 @@ def stored_runs(results: Path | str) -> dict[str, StoredRun]:
     return out
 
 
+def _whole_results(results: Path | str) -> Path:
+    """``results`` as a path, once it is a whole results folder; else raise."""
+    results = Path(results)
+    check_whole(results)
+    if not is_results_folder(results):
+        raise FileNotFoundError(f"{results} is not a results folder (no {SPEC_FILE} and "
+                                f"{VERSIONS_FILE}); see docs/results.md")
+    return results
+
+
 def load_spec_of(results: Path | str) -> ExperimentSpec:
     """The spec of a results folder.
 
@@ -169,11 +179,7 @@ def load_spec_of(results: Path | str) -> ExperimentSpec:
     FileNotFoundError
         If ``results`` is no results folder.
     """
-    results = Path(results)
-    check_whole(results)
-    if not is_results_folder(results):
-        raise FileNotFoundError(f"{results} is not a results folder (no {SPEC_FILE} and "
-                                f"{VERSIONS_FILE}); see docs/results.md")
+    results = _whole_results(results)
     return read_spec_file(results / SPEC_FILE)
 
 
@@ -312,11 +318,7 @@ def read_summary(results: Path | str) -> StudySummary:
     FileNotFoundError
         If ``results`` is no results folder.
     """
-    results = Path(results)
-    check_whole(results)
-    if not is_results_folder(results):
-        raise FileNotFoundError(f"{results} is not a results folder (no {SPEC_FILE} and "
-                                f"{VERSIONS_FILE}); see docs/results.md")
+    results = _whole_results(results)
     spec = tomllib.loads((results / SPEC_FILE).read_text(encoding="utf-8"))
     runs = pd.read_csv(results / "runs.csv")
     stored = stored_runs(results)

@@ -63,7 +63,16 @@ def bootstrap_models(n_models: int, statistic: Callable[[np.ndarray], float], *,
         res = stats.bootstrap((np.arange(n_models),), stat, vectorized=False, paired=False,
                               n_resamples=n_resamples, confidence_level=confidence,
                               method="percentile", rng=np.random.default_rng(seed))
-    values = np.asarray(res.bootstrap_distribution, dtype=float)
+    return _percentile_interval(res.bootstrap_distribution, confidence)
+
+
+def _percentile_interval(distribution: Any, confidence: float) -> tuple[float, float]:
+    """The percentile interval of a bootstrap distribution; NaNs left out.
+
+    Under half of the resamples with a value gives (NaN, NaN): an interval from the few
+    resamples that have one would say more than the models do.
+    """
+    values = np.asarray(distribution, dtype=float)
     finite = values[np.isfinite(values)]
     if finite.size < values.size / 2:
         return (np.nan, np.nan)
@@ -96,13 +105,7 @@ def bootstrap_difference(n_a: int, n_b: int,
                               paired=False, n_resamples=n_resamples,
                               confidence_level=confidence, method="percentile",
                               rng=np.random.default_rng(seed))
-    values = np.asarray(res.bootstrap_distribution, dtype=float)
-    finite = values[np.isfinite(values)]
-    if finite.size < values.size / 2:
-        return (np.nan, np.nan)
-    tail = 50.0 * (1.0 - confidence)
-    low, high = np.percentile(finite, [tail, 100.0 - tail])
-    return (float(low), float(high))
+    return _percentile_interval(res.bootstrap_distribution, confidence)
 
 
 def pooled_statistic(values: Sequence[np.ndarray],
