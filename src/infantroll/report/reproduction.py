@@ -165,8 +165,8 @@ def _success_by_trainer(tables: Tables, runs: pd.DataFrame) -> str:
     trainer's code and CPU of their sitting; docs/reproduction-plan.md), so the share is
     given per trainer as well as pooled.
     """
-    jobs = tables["jobs"]
-    if "trainer" not in jobs or runs.empty:
+    jobs = tables.get("jobs")
+    if jobs is None or "trainer" not in jobs or runs.empty:
         return ""
     trainer = runs["run"].map(jobs.set_index("run")["trainer"]).fillna("plain")
     if trainer.nunique() < 2:
