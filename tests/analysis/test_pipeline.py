@@ -215,7 +215,7 @@ def test_episode_table_takes_the_action_mode_the_evaluation_recorded():
 
 
 def test_the_roll_analyses_refuse_a_milestone_task_in_one_line(tmp_path):
-    from infantroll.analysis.pipeline import non_roll_reason
+    from infantroll.analysis.evaluations import non_roll_reason
     from infantroll.runfolder import CONFIG_FILE
     from infantroll.train import make_config
     from infantroll.train.config import save_config

@@ -62,6 +62,7 @@ import pandas as pd
 from infantroll.analysis._checks import as_float_array, one_of
 from infantroll.analysis.classify import ClassifyOptions, classify_roll
 from infantroll.analysis.divergence import JSD_BASE
+from infantroll.analysis.evaluations import find_evaluations, non_roll_reason
 from infantroll.analysis.limbs import roll_direction as _roll_direction
 from infantroll.analysis.patterns import (
     LIMBS,
@@ -92,7 +93,6 @@ from infantroll.rollouts.records import (
     SITE_KEYS,
     EvaluationRecord,
     actions_of,
-    embodiment_name,
     load_evaluation,
     parse_embodiment,
 )
@@ -100,7 +100,6 @@ from infantroll.runfolder import (
     ANALYSIS_DIR,
     CONFIG_FILE,
     EPISODES_FILE,
-    EVAL_DIR,
     JSD_FILE,
     SUMMARY_FILE,
     WEIGHT_FILE,
@@ -385,52 +384,6 @@ def _ages(embodiment: str | None) -> tuple[float, float]:
         return float("nan"), float("nan")
 
 
-def find_evaluations(run_dir: Path, embodiment: str | None = None) -> dict[str, Path]:
-    """Evaluation folders of a run, by embodiment name.
-
-    Parameters
-    ----------
-    run_dir : pathlib.Path
-        Run folder holding ``eval/<embodiment>/``.
-    embodiment : str or None
-        None: every folder under ``eval/``. Otherwise the folder with that name, or the
-        one whose parsed ages match (so ``body9.0_act9`` finds ``body9_act9``).
-
-    Raises
-    ------
-    FileNotFoundError
-        If there is no evaluation (or none for ``embodiment``); the message names the
-        ``infantroll evaluate`` command that writes it.
-    ValueError
-        If ``embodiment`` matches no folder and is not of the form ``body<B>_act<A>``.
-    """
-    eval_root = Path(run_dir) / EVAL_DIR
-    hint = f"run `infantroll evaluate {run_dir}` first"
-    folders = sorted(d for d in eval_root.iterdir() if d.is_dir()) if eval_root.is_dir() else []
-    if not folders:
-        raise FileNotFoundError(f"no evaluation folders under {eval_root}: {hint}")
-    by_name = {d.name: d for d in folders}
-    if embodiment is None:
-        return by_name
-    if embodiment in by_name:
-        return {embodiment: by_name[embodiment]}
-    wanted = embodiment_name(*parse_embodiment(embodiment))
-    for name, path in by_name.items():
-        if _canonical(name) == wanted:
-            return {name: path}
-    raise FileNotFoundError(
-        f"no evaluation for embodiment {embodiment!r} under {eval_root} (found "
-        f"{sorted(by_name)}): {hint} for that embodiment"
-    )
-
-
-def _canonical(name: str) -> str | None:
-    try:
-        return embodiment_name(*parse_embodiment(name))
-    except ValueError:
-        return None
-
-
 def _weight_bearing(records: Mapping[str, Any]) -> pd.DataFrame | None:
     """Which segments carry the weight, per embodiment and episode (touch runs only)."""
     from infantroll.analysis.contact import weight_bearing_table
@@ -444,28 +397,6 @@ def _weight_bearing(records: Mapping[str, Any]) -> pd.DataFrame | None:
         frame.insert(0, "embodiment", name)
         frames.append(frame)
     return pd.concat(frames, ignore_index=True) if frames else None
-
-
-def non_roll_reason(run_dir: Path) -> str | None:
-    """Why the roll analyses do not apply to ``run_dir`` (one line), or None.
-
-    They classify rolls (directions, support and movement patterns, durations to
-    side-lying, laterality), so they apply to runs of the roll only; a milestone task
-    (``env.task``, docs/tasks.md) has its results in its evaluation (success over the
-    episodes, ``summary.json``). A folder without a ``config.toml`` (evaluations written
-    by hand) counts as a roll.
-    """
-    from infantroll.train.config import load_config
-
-    path = Path(run_dir) / CONFIG_FILE
-    if not path.is_file():
-        return None
-    task = load_config(path).env.task
-    if task == "roll":
-        return None
-    return (f"{run_dir} trained env.task={task!r}: the roll analyses (patterns, roll "
-            "durations, laterality) apply to the roll only; its results are its "
-            "evaluation (eval/*/summary.json)")
 
 
 def task_episodes(run_dir: Path) -> pd.DataFrame:

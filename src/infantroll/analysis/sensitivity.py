@@ -98,7 +98,7 @@ def sensitivity_table(
     run_dir : pathlib.Path or str
         Run folder with ``eval/<embodiment>/`` evaluations.
     embodiment : str or None
-        Only this evaluation (see :func:`~infantroll.analysis.pipeline.find_evaluations`).
+        Only this evaluation (see :func:`~infantroll.analysis.evaluations.find_evaluations`).
     base : AnalysisOptions or None
         Settings the variants depart from; None: the paper's.
     assignment : {"corrected", "paper"}

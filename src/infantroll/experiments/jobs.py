@@ -325,7 +325,8 @@ def _analysis_current(job: Job) -> bool:
 def _analysis_stage(job: Job, fresh_evaluations: bool) -> bool:
     # The analysis package is imported here only, so the runner works without it
     # until a job actually reaches this stage.
-    from infantroll.analysis.pipeline import analyze_run, non_roll_reason
+    from infantroll.analysis.evaluations import non_roll_reason
+    from infantroll.analysis.pipeline import analyze_run
     from infantroll.analysis.sensitivity import write_sensitivity
 
     if non_roll_reason(job.run_dir):  # a milestone task: its evaluation is its result

@@ -310,7 +310,8 @@ def export_run(spec: ExperimentSpec, job: Job, results: Path | str) -> Path:
     ResultsMismatch
         If the run was made with other package versions than the folder's.
     """
-    from infantroll.analysis.pipeline import ANALYSIS_DIR, non_roll_reason, task_episodes
+    from infantroll.analysis.evaluations import non_roll_reason
+    from infantroll.analysis.pipeline import ANALYSIS_DIR, task_episodes
     from infantroll.analysis.pipeline import EPISODES_FILE as RUN_EPISODES
     from infantroll.analysis.sensitivity import SENSITIVITY_FILE as RUN_SENSITIVITY
     from infantroll.train.progress import training_wall_s

@@ -184,7 +184,7 @@ def episode_frame(spec: ExperimentSpec, jobs: Sequence[Job],
 
     Runs of a milestone task (no roll analysis) are left out.
     """
-    from infantroll.analysis.pipeline import non_roll_reason
+    from infantroll.analysis.evaluations import non_roll_reason
 
     meta = info.set_index("run")
     frames = []

@@ -182,7 +182,7 @@ class Recording:
         Run folder with ``config.toml``, ``model.zip`` and ``eval/<embodiment>/``.
     embodiment
         Evaluation folder name (``body9_act9``, ``body9_act9_sampled``; see
-        :func:`~infantroll.analysis.pipeline.find_evaluations`); None picks the trained
+        :func:`~infantroll.analysis.evaluations.find_evaluations`); None picks the trained
         embodiment's folder, else the only one.
     options
         Analysis settings; None uses those of ``RUN/analysis/summary.json`` when that

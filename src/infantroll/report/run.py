@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from infantroll.analysis.pipeline import non_roll_reason
+from infantroll.analysis.evaluations import non_roll_reason
 from infantroll.atomic import atomic_write_text
 from infantroll.report.claims import pct
 from infantroll.report.document import Document, Heading, Paragraph
