@@ -19,11 +19,12 @@ from infantroll.experiments.schema import ExperimentSpec
 from infantroll.train.config import TrainConfig
 
 
-def _flat(values: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+def flat_settings(values: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested settings (a config's ``to_dict``) as ``{"ppo.learning_rate": ...}``."""
     out: dict[str, Any] = {}
     for key, value in values.items():
         if isinstance(value, Mapping):
-            out.update(_flat(value, f"{prefix}{key}."))
+            out.update(flat_settings(value, f"{prefix}{key}."))
         else:
             out[f"{prefix}{key}"] = value
     return out
@@ -39,7 +40,7 @@ def config_differences(saved_text: str, expected: TrainConfig) -> list[str]:
         saved = TrainConfig.from_dict(tomllib.loads(saved_text))
     except (tomllib.TOMLDecodeError, ValueError, TypeError) as err:
         return [f"the saved config does not read with this code ({err})"]
-    a, b = _flat(saved.to_dict()), _flat(expected.to_dict())
+    a, b = flat_settings(saved.to_dict()), flat_settings(expected.to_dict())
     return [f"{key}: saved {a.get(key)!r}, expected {b.get(key)!r}"
             for key in sorted(set(a) | set(b)) if a.get(key) != b.get(key)]
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import html
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import pandas as pd
 
@@ -145,3 +146,20 @@ def percent(x: float) -> str:
 def span(low: float, high: float, fmt: Callable[[float], str]) -> str:
     """An interval as ``"fmt(low)-fmt(high)"``; ``"n/a"`` where an end is missing."""
     return "n/a" if pd.isna(low) or pd.isna(high) else f"{fmt(low)}-{fmt(high)}"
+
+
+def shown_folder(folder: Path) -> str:
+    """``folder`` as a generated document names it, with a trailing slash.
+
+    Relative to the working directory where it lies inside it, so that a committed
+    document names no machine's paths.
+    """
+    try:
+        return f"{folder.resolve().relative_to(Path.cwd().resolve())}/"
+    except ValueError:
+        return f"{folder}/"
+
+
+def report_command(source: str, markdown: Path) -> str:
+    """The command that writes a study's document, as the document's first line names it."""
+    return f"infantroll report {source.rstrip('/')} --markdown {markdown}"

@@ -37,7 +37,14 @@ from infantroll.experiments.presets import (
     milestones_reused_values,
 )
 from infantroll.experiments.stored import StudySummary, read_summary
-from infantroll.report.document import Document, Heading, Image, Paragraph
+from infantroll.report.document import (
+    Document,
+    Heading,
+    Image,
+    Paragraph,
+    report_command,
+    shown_folder,
+)
 from infantroll.report.document import percent as _pct
 from infantroll.report.intervals import N_RESAMPLES
 from infantroll.report.onset import (
@@ -459,25 +466,18 @@ def write_milestones(path: str | Path, markdown: str | Path, *,
 
     results = results_of(path)
     markdown = Path(markdown)
-    source = _shown(results)
+    source = shown_folder(results)
     folder = (Path(reproduction) if reproduction is not None
               else results.parent / str(MILESTONE_REUSED["study"]))
-    ladder = load_ladder(results, folder, source=_shown(folder))
+    ladder = load_ladder(results, folder, source=shown_folder(folder))
     found = ladder_onsets(ladder)
     written = write_figures(ladder, markdown.parent / FIGURE_DIR, found)
     figures = {k: f"{FIGURE_DIR}/{p.name}" for k, p in written.items()}
-    command = f"infantroll report {source.rstrip('/')} --markdown {markdown}"
+    command = report_command(source, markdown)
     atomic_write_text(markdown, milestones_document(
         ladder, source=source, command=command, clearances=clearances,
         figures=figures, found=found).markdown())
     return markdown
-
-
-def _shown(folder: Path) -> str:
-    try:
-        return f"{folder.resolve().relative_to(Path.cwd().resolve())}/"
-    except ValueError:
-        return f"{folder}/"
 
 
 def head_lift_lines(results: str | Path, clearances: Mapping[float, float]) -> list[str]:

@@ -26,7 +26,14 @@ from infantroll.analysis.reference import paper_numbers
 from infantroll.experiments.costs import StudyCost, study_cost
 from infantroll.experiments.spec import ExperimentSpec
 from infantroll.report.claims import findings, rule_model
-from infantroll.report.document import Bullets, Document, Heading, Paragraph
+from infantroll.report.document import (
+    Bullets,
+    Document,
+    Heading,
+    Paragraph,
+    report_command,
+    shown_folder,
+)
 from infantroll.report.document import percent as _pct
 from infantroll.report.document import span as _range
 from infantroll.report.intervals import (
@@ -615,11 +622,8 @@ def write_reproduction(path: str | Path, markdown: str | Path) -> Path:
     results = results_of(path)
     spec, tables = load_results(results)
     markdown = Path(markdown)
-    try:
-        source = f"{results.relative_to(Path.cwd().resolve())}/"
-    except ValueError:
-        source = f"{results}/"
-    command = f"infantroll report {source.rstrip('/')} --markdown {markdown}"
+    source = shown_folder(results)
+    command = report_command(source, markdown)
     atomic_write_text(markdown, reproduction_document(
         spec, tables, source=source, command=command,
         readings=load_measured_readings(results)).markdown())

@@ -27,8 +27,18 @@ import pandas as pd
 from infantroll.experiments.costs import study_cost
 from infantroll.experiments.naming import value_text
 from infantroll.experiments.presets import TOWARD_INFANTS_BASELINE, Baseline
+from infantroll.experiments.reuse import flat_settings
 from infantroll.experiments.spec import Condition, ExperimentSpec
-from infantroll.report.document import Bullets, Document, Heading, Image, Paragraph, span
+from infantroll.report.document import (
+    Bullets,
+    Document,
+    Heading,
+    Image,
+    Paragraph,
+    report_command,
+    shown_folder,
+    span,
+)
 from infantroll.report.intervals import N_RESAMPLES
 from infantroll.report.measures import duration_rolls
 from infantroll.report.toward_measures import (
@@ -60,16 +70,6 @@ SUMMARY_KEYS: Mapping[str, str] = {
 
 
 # -- the baseline and its settings ------------------------------------------------------
-def _flat(values: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for k, v in values.items():
-        if isinstance(v, Mapping):
-            out.update(_flat(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
-    return out
-
-
 def bare(condition: Condition) -> Condition:
     """``condition`` without its switch: no task switches, growth or PPO settings of its own."""
     return replace(condition, switches=(), growth=(), ppo=())
@@ -82,8 +82,8 @@ def settings_differences(spec: ExperimentSpec, condition: Condition,
     Compares the training configurations the two specs give (seed aside; the seeds are
     the groups' own) and the evaluation of the trained embodiment.
     """
-    ours = _flat(spec.train_config(bare(condition), 0).to_dict())
-    theirs = _flat(base_spec.train_config(base, 0).to_dict())
+    ours = flat_settings(spec.train_config(bare(condition), 0).to_dict())
+    theirs = flat_settings(base_spec.train_config(base, 0).to_dict())
     out = [f"{k} {value_text(ours.get(k))} here, {value_text(theirs.get(k))} in the baseline"
            for k in sorted(set(ours) | set(theirs))
            if k != "seed" and ours.get(k) != theirs.get(k)]
@@ -604,11 +604,8 @@ def write_toward_infants(path: str | Path, markdown: str | Path, *,
     base_spec, base_tables = (load_results(base_path) if is_results_folder(base_path)
                               else (None, None))
     markdown = Path(markdown)
-    try:
-        source = f"{results.relative_to(Path.cwd().resolve())}/"
-    except ValueError:
-        source = f"{results}/"
-    command = f"infantroll report {source.rstrip('/')} --markdown {markdown}"
+    source = shown_folder(results)
+    command = report_command(source, markdown)
     versions = (version_differences(held_versions(results), held_versions(base_path))
                 if base_spec is not None else [])
     doc = toward_infants_document(spec, tables, base_spec, base_tables, source=source,
