@@ -8,6 +8,8 @@ from infantroll.experiments.spec import save_spec, spec_from_dict
 
 from .helpers import tiny_values, write_spec
 
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
 MINIMAL = """
 name = "tiny"
 seeds = [0, 1]
@@ -108,7 +110,8 @@ def test_presets_match_the_paper_and_stay_small():
     quick = preset("quick")
     assert quick.n_runs <= 8 and quick.total_timesteps <= 25_000
     assert set(PRESETS) == {"paper", "quick", "chaos", "exploration", "exploration_quick",
-                            "reproduction", "reproduction_paper", "milestones",
+                            "reproduction", "reproduction_paper", "reproduction_sweep",
+                            "milestones",
                             "milestones_quick", "toward_infants", "toward_infants_quick"}
 
 
@@ -339,6 +342,23 @@ def test_reproduction_preset_is_the_issues_study_and_extends_to_the_papers_seeds
     assert claim_folder(tmp_path, full).to_dict() == full.to_dict()
     with pytest.raises(ValueError, match="holds another experiment"):
         claim_folder(tmp_path, preset("paper"))
+
+
+def test_the_reproduction_sweep_is_fig7_at_nine_months_and_its_file_is_the_preset(tmp_path):
+    from infantroll.experiments.jobs import expand_jobs
+
+    spec = preset("reproduction_sweep")
+    # The file the study's 0.1.0 checkout runs is the same study as the built-in spec.
+    assert load_spec(EXAMPLES / "reproduction_sweep.toml").to_dict() == spec.to_dict()
+    jobs = expand_jobs(spec, tmp_path)
+    # 5 alphas at lr 3e-4 and 5 lrs at alpha 0.02 share one point: 9 values, 8 seeds each.
+    assert len(jobs) == 9 * 8 and {j.config.seed for j in jobs} == set(range(8))
+    values = {(j.config.env.alpha, j.config.ppo.learning_rate) for j in jobs}
+    assert values == ({(a, 3e-4) for a in (0.01, 0.02, 0.04, 0.06, 0.08)}
+                      | {(0.02, lr) for lr in (5e-5, 1e-4, 2e-4, 3e-4, 1e-3)})
+    assert {(j.config.preset, j.config.total_timesteps) for j in jobs} == {("paper", 10**6)}
+    assert all(e.embodiment == "body9_act9" and e.episodes == 40
+               for j in jobs for e in j.evaluations)
 
 
 def test_the_budget_has_one_name_and_reads_its_older_one():

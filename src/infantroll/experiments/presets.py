@@ -176,6 +176,36 @@ def reproduction_paper_values() -> dict[str, Any]:
     return reproduction_values(PAPER_SEEDS)
 
 
+#: The Fig. 7 sweep of the reproduction (docs/reproduction-plan.md): the paper's alpha and
+#: learning-rate values at 9 months, 8 seeds each. Its own study (and results folder,
+#: ``results/reproduction_sweep``): the ``reproduction`` folder's spec has no sweep, and
+#: a results folder holds one study. So the selected value (alpha 0.02, lr 3e-4) is
+#: trained again here, by the same trainer and on the same machine as the other values.
+SWEEP_ALPHAS: tuple[float, ...] = (0.01, 0.02, 0.04, 0.06, 0.08)
+SWEEP_LRS: tuple[float, ...] = (5e-5, 1e-4, 2e-4, 3e-4, 1e-3)
+SWEEP_SEEDS = 8
+
+
+def reproduction_sweep_values() -> dict[str, Any]:
+    """The ``reproduction_sweep`` spec: Fig. 7 at 9 months, success of the trained body.
+
+    The main condition is the sweep's selected value; every sweep run is evaluated on 40
+    deterministic episodes of its trained embodiment (the share of successful models per
+    value) and logs its training curve (the time to 70 % training success).
+    ``examples/reproduction_sweep.toml`` is the same spec for the study's 0.1.0 checkout.
+    """
+    return {
+        "name": "reproduction_sweep",
+        "seeds": list(range(SWEEP_SEEDS)),
+        "total_timesteps": 1_000_000,
+        "checkpoint_every": 100_000,
+        "preset": "paper",
+        "conditions": [{"body_age": 9}],
+        "evaluation": {"episodes": 40, "embodiments": "matched"},
+        "sweep": {"body_age": 9, "alpha": list(SWEEP_ALPHAS), "lr": list(SWEEP_LRS)},
+    }
+
+
 def chaos_values() -> dict[str, Any]:
     """The ``chaos`` spec: the seconds-long study that the fault-injection drills break.
 
@@ -425,6 +455,7 @@ PRESETS: Mapping[str, Callable[[], dict[str, Any]]] = MappingProxyType({
     "exploration_quick": exploration_quick_values,
     "reproduction": reproduction_values,
     "reproduction_paper": reproduction_paper_values,
+    "reproduction_sweep": reproduction_sweep_values,
     "chaos": chaos_values,
     "milestones": milestones_values,
     "milestones_quick": milestones_quick_values,

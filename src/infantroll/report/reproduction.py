@@ -70,6 +70,7 @@ from infantroll.report.reading_sections import (
     readings_sections,
 )
 from infantroll.report.study import preset_caveat
+from infantroll.report.sweep import SweepResults, sweep_beside, sweep_section
 from infantroll.report.verdicts import (
     verdict_from_interval,
     verdict_within_tolerance,
@@ -534,12 +535,14 @@ def _cost(doc: Document, cost: StudyCost) -> None:
 def reproduction_document(spec: ExperimentSpec, tables: Tables, *,
                           source: str = "results/reproduction/",
                           command: str = COMMAND, milestones: bool = True,
-                          readings: MeasuredReadings | None = None) -> Document:
+                          readings: MeasuredReadings | None = None,
+                          sweep: SweepResults | None = None) -> Document:
     """The reproduction document (rows of :func:`all_rows`, claims, cost).
 
     ``command`` is the one named at its top, the one that regenerates it; ``readings``
     the readings re-measured on run folders, None where they were not
-    (:func:`~infantroll.report.reading_sections.load_measured_readings`).
+    (:func:`~infantroll.report.reading_sections.load_measured_readings`); ``sweep`` the
+    sweep study's spec, tables and folder as named, None where it has no results yet.
     """
     doc = Document(f"Reproduction of the paper's findings: {spec.name}")
     _overview(doc, spec, tables, source, command)
@@ -593,10 +596,13 @@ def reproduction_document(spec: ExperimentSpec, tables: Tables, *,
         doc.table(("finding", "reference", "this body", "", "verdict"),
                   [(r.finding, r.paper, r.ours, r.interval, r.verdict)
                    for r in milestone_rows(_ages(tables))])
+    if sweep is not None:
+        sweep_section(doc, *sweep)
     _cost(doc, study_cost(tables["jobs"]))
+    missing = "the actuation profiles (Fig. 6b)" if sweep is not None else (
+        "the hyperparameter sweep (Fig. 7) and the actuation profiles (Fig. 6b)")
     doc.add(Heading("Not covered here"), Bullets((
-        "the hyperparameter sweep (Fig. 7) and the actuation profiles (Fig. 6b): "
-        "`infantroll report` on the same folder draws every figure",
+        f"{missing}: `infantroll report` on the same folder draws every figure",
     )))
     return doc
 
@@ -626,5 +632,5 @@ def write_reproduction(path: str | Path, markdown: str | Path) -> Path:
     command = report_command(source, markdown)
     atomic_write_text(markdown, reproduction_document(
         spec, tables, source=source, command=command,
-        readings=load_measured_readings(results)).markdown())
+        readings=load_measured_readings(results), sweep=sweep_beside(results)).markdown())
     return markdown
