@@ -8,6 +8,9 @@ results folder (infantroll.experiments.readings), which the reproduction documen
 shows::
 
     PYTHONPATH=src python tools/readings.py /work/runs/reproduction --results results/reproduction
+    # a later sitting's runs, added to those read before:
+    PYTHONPATH=src python tools/readings.py /work/runs/reproduction \
+        --results results/reproduction --add
     PYTHONPATH=src python -m infantroll report results/reproduction --markdown docs/reproduction.md
 
 Read-only on the run folders; run it only after their training and evaluation finished.
@@ -40,6 +43,10 @@ def main(argv: list[str] | None = None) -> int:
                         help="run folder name patterns under runs/ (default: %(default)s)")
     parser.add_argument("--readings", nargs="+", default=list(READINGS),
                         choices=list(READINGS), help="readings to measure (default: all)")
+    parser.add_argument("--add", action="store_true",
+                        help="add these runs to the readings already in the results "
+                             "folder (runs not read before; same readings), as when a "
+                             "study's sittings ran on machines that kept no run folders")
     args = parser.parse_args(argv)
     runs, skipped = reading_runs(args.experiment, args.runs)
     if not runs:
@@ -47,8 +54,12 @@ def main(argv: list[str] | None = None) -> int:
               f"{args.experiment / 'runs'}", file=sys.stderr)
         return 2
     results = args.results or results_dir_for(args.experiment)
-    out = write_readings(results, runs, commit=git_commit(), readings=args.readings,
-                         skipped=skipped)
+    try:
+        out = write_readings(results, runs, commit=git_commit(), readings=args.readings,
+                             skipped=skipped, add=args.add)
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
     print(f"wrote {out} from {len(runs)} runs ({len(skipped)} not readable)")
     return 0
 

@@ -5,10 +5,11 @@ import json
 from pathlib import Path
 
 import pandas as pd
+import pytest
 
 from infantroll.analysis.readings import READINGS
 from infantroll.analysis.synthetic import synthetic_evaluation
-from infantroll.experiments.readings import reading_runs, write_readings
+from infantroll.experiments.readings import reading_runs, sittings, write_readings
 from infantroll.rollouts.records import save_evaluation
 
 TOOL = Path(__file__).resolve().parents[2] / "tools" / "readings.py"
@@ -80,3 +81,46 @@ def test_tool_writes_into_the_results_folder(tmp_path, capsys):
     assert "from 2 runs (1 not readable)" in capsys.readouterr().out
     assert tool.main([str(tmp_path / "empty")]) == 2
     assert set(READINGS) >= {"paper", "window_41.5ms"}
+
+
+def _files(folder: Path) -> dict[str, str]:
+    return {name: (folder / "readings" / name).read_text()
+            for name in ("shares.csv", "reasons.csv", "rolls.csv")}
+
+
+def test_runs_added_in_a_later_sitting_give_the_files_of_one_measurement(tmp_path):
+    exp = _experiment(tmp_path / "exp")
+    runs, _ = reading_runs(exp)
+    readings = ("paper", "code", "authors_code")
+    once = write_readings(tmp_path / "once", runs, commit="c1", readings=readings).parent
+    # Two sittings: the 9-month runs first, the 6-month run added later.
+    nine, six = [p for p in runs if "age9" in p.name], [p for p in runs if "age6" in p.name]
+    later = tmp_path / "later"
+    write_readings(later, nine, commit="c1", readings=readings,
+                   skipped=[exp / "runs" / "age6_seed2"])
+    write_readings(later, six, commit="c2", readings=readings, add=True)
+    assert _files(later) == _files(once)
+    coverage = json.loads((later / "readings" / "coverage.json").read_text())
+    assert coverage["runs"] == ["age6_seed2", "age9_seed16", "age9_seed17"]
+    assert coverage["seeds_by_age"] == {"6": "2", "9": "16-17"}
+    assert coverage["skipped"] == []  # read now
+    assert coverage["commit"] == "c2"
+    assert coverage["earlier"] == [{"commit": "c1", "runs": ["age9_seed16", "age9_seed17"]}]
+    assert sittings(coverage) == [("c1", ["age9_seed16", "age9_seed17"]), ("c2", ["age6_seed2"])]
+
+
+def test_adding_a_run_read_before_or_other_readings_is_refused(tmp_path):
+    exp = _experiment(tmp_path / "exp")
+    runs, _ = reading_runs(exp)
+    write_readings(tmp_path / "res", runs[:1], commit="c1", readings=("paper",))
+    before = _files(tmp_path / "res")
+    with pytest.raises(ValueError, match="already holds the readings of age6_seed2"):
+        write_readings(tmp_path / "res", runs[:2], commit="c2", readings=("paper",),
+                       add=True)
+    with pytest.raises(ValueError, match="other readings or analysis settings"):
+        write_readings(tmp_path / "res", runs[1:], commit="c2", readings=("code",),
+                       add=True)
+    assert _files(tmp_path / "res") == before  # nothing written
+    # Without earlier readings, add simply writes them.
+    write_readings(tmp_path / "new", runs, commit="c1", readings=("paper",), add=True)
+    assert len(pd.read_csv(tmp_path / "new" / "readings" / "rolls.csv")) == 5

@@ -360,6 +360,11 @@ def reading_shares(rolls: pd.DataFrame, readings: Sequence[str] = tuple(READINGS
     return pd.DataFrame(out)
 
 
+#: The columns a reason is counted by (:func:`reason_counts`).
+REASON_KEYS: tuple[str, ...] = ("reading", "age", "actions", "movement", "limb", "rule",
+                                "fit_reason")
+
+
 def reason_counts(reasons: pd.DataFrame) -> pd.DataFrame:
     """Reasons counted by reading, age, action mode, movement label, limb and rule.
 
@@ -370,10 +375,17 @@ def reason_counts(reasons: pd.DataFrame) -> pd.DataFrame:
         ``fit_reason``, ``count`` (rolls; a roll counts once per reason), in the
         order of :data:`READINGS` then by count, largest first.
     """
-    keys = ["reading", "age", "actions", "movement", "limb", "rule", "fit_reason"]
     if reasons.empty:
-        return pd.DataFrame(columns=[*keys, "count"])
-    counts = reasons.groupby(keys, sort=True).size().rename("count").reset_index()
+        return pd.DataFrame(columns=[*REASON_KEYS, "count"])
+    return ordered_reason_counts(
+        reasons.groupby(list(REASON_KEYS), sort=True).size().rename("count").reset_index())
+
+
+def ordered_reason_counts(counts: pd.DataFrame) -> pd.DataFrame:
+    """Reason counts (grouped by :data:`REASON_KEYS`) in :func:`reason_counts`' order.
+
+    So that counts summed over two sets of runs come out as one count of both.
+    """
     order = {r: i for i, r in enumerate(READINGS)}
     counts["_order"] = counts["reading"].map(order).fillna(len(order))
     counts = counts.sort_values(["_order", "age", "actions", "count"],

@@ -21,6 +21,7 @@ import pandas as pd
 from infantroll.analysis.patterns import MOVEMENT_PATTERNS
 from infantroll.analysis.readings import LABELLING_READINGS, SENSITIVITY_READINGS
 from infantroll.analysis.reference import paper_numbers
+from infantroll.experiments.readings import sittings
 from infantroll.report.document import Document, Heading, Paragraph
 from infantroll.report.document import percent as _pct
 from infantroll.report.document import span as _range
@@ -221,9 +222,13 @@ def _coverage_text(measured: MeasuredReadings) -> str:
     by_age = "; ".join(f"{age} mo seeds {seeds} ({with_rolls.get(age, 0)} with rolls)"
                        for age, seeds in cov.get("seeds_by_age", {}).items())
     skipped = cov.get("skipped", [])
-    commit = cov.get("commit") or "unknown"
-    return (f"Re-labelled by `tools/readings.py` at commit {commit[:10]} from the "
-            f"trajectories of the {len(cov.get('runs', []))} run folders on that machine "
+    read = sittings(cov)
+    at = (f"at commit {(read[0][0] or 'unknown')[:10]}" if len(read) == 1 else
+          "at commits " + ", ".join(f"{(c or 'unknown')[:10]} ({len(r)} runs)"
+                                    for c, r in read))
+    where = "on that machine" if len(read) == 1 else "on the machines of their sittings"
+    return (f"Re-labelled by `tools/readings.py` {at} from the "
+            f"trajectories of the {len(cov.get('runs', []))} run folders {where} "
             f"({by_age or 'no rolls'}); {len(skipped)} asked-for folders could not be read"
             + (f" ({', '.join(skipped)})" if skipped else "") + ". Shares are of each "
             "reading's included rolls at the trained embodiment; a reading that changes "

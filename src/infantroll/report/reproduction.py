@@ -15,7 +15,7 @@ the answer would move with other seeds). The qualitative claims of
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -69,6 +69,7 @@ from infantroll.report.reading_sections import (
     load_measured_readings,
     readings_sections,
 )
+from infantroll.report.strength import strength_section
 from infantroll.report.study import preset_caveat
 from infantroll.report.sweep import SweepResults, sweep_beside, sweep_section
 from infantroll.report.verdicts import (
@@ -431,38 +432,6 @@ def rho_rows(tables: Tables) -> list[Row]:
     return rows
 
 
-#: Ages at which MIMo v2 reports the milestones (months; the issue's reading of it).
-MIMO_V2_MILESTONES: Mapping[str, float] = {"head lift": 2.0, "leg lift": 4.0}
-
-
-def milestone_rows(ages: Sequence[float]) -> list[Row]:
-    """The strength milestones of ``infantroll body --validate`` at each study age.
-
-    A property of the installed body model (not of the results), stated here because
-    it bears on why young bodies roll or not.
-    """
-    from infantroll.body.validate import LIFT_CLEARANCE_M, lifts
-
-    rows = []
-    for age in ages:
-        clearance = lifts(float(age))
-        parts, verdicts = [], []
-        for name, expected in MIMO_V2_MILESTONES.items():
-            done = clearance[name] >= LIFT_CLEARANCE_M
-            parts.append(f"{name} {'yes' if done else 'no'} "
-                         f"({1000 * clearance[name]:.0f} mm clearance)")
-            if done != (age >= expected):
-                verdicts.append(f"{name} {'earlier than' if done else 'missing unlike'} "
-                                "MIMo v2")
-        rows.append(Row(f"strength milestones of the body model, {age:g} mo "
-                        f"(`body --validate` procedure)",
-                        ", ".join(f"{k} from about {v:g} mo" for k, v in
-                                  MIMO_V2_MILESTONES.items()) + " (MIMo v2)",
-                        "; ".join(parts), f"threshold {1000 * LIFT_CLEARANCE_M:.0f} mm",
-                        ", ".join(verdicts) or "as MIMo v2"))
-    return rows
-
-
 def all_rows(tables: Tables) -> list[Row]:
     """Every row of the findings table, in the paper's order."""
     rows = [*success_rows(tables), *success_contrast_rows(tables), *duration_rows(tables),
@@ -588,14 +557,7 @@ def reproduction_document(spec: ExperimentSpec, tables: Tables, *,
               [(f.figure, f.claim, f.paper, f.ours, f.verdict) for f in findings(tables)])
     readings_sections(doc, tables, readings)
     if milestones and _ages(tables):
-        doc.add(Heading("Young bodies: what the body model can lift"),
-                Paragraph("Computed from the installed body model when this document was "
-                          "generated (versions.json names the versions the runs used); "
-                          "together with the best rho per model above it bears on why "
-                          "young bodies roll or not."))
-        doc.table(("finding", "reference", "this body", "", "verdict"),
-                  [(r.finding, r.paper, r.ours, r.interval, r.verdict)
-                   for r in milestone_rows(_ages(tables))])
+        strength_section(doc, _ages(tables))
     if sweep is not None:
         sweep_section(doc, *sweep)
     _cost(doc, study_cost(tables["jobs"]))
