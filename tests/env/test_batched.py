@@ -24,6 +24,35 @@ def _dummy(config=CONFIG):
     return DummyVecEnv([lambda: Monitor(RollEnv(**config.to_dict()))] * N)
 
 
+#: The info keys of an ended episode that RollEnv and the batched env must agree on.
+END_KEYS = ("TimeLimit.truncated", "is_success", "diverged")
+
+
+def _step_both(ref, env, action, keys=END_KEYS):
+    """One step of the RollEnv reference and the batched env, compared bit for bit.
+
+    Returns the reference's infos of the episodes that ended in this step.
+    """
+    o1, r1, d1, i1 = ref.step(action)
+    o2, r2, d2, i2 = env.step(action)
+    np.testing.assert_array_equal(o1, o2)
+    np.testing.assert_array_equal(r1, r2)
+    assert r1.dtype == r2.dtype and o1.dtype == o2.dtype
+    np.testing.assert_array_equal(d1, d2)
+    ended = []
+    for a, b in zip(i1, i2, strict=True):
+        if "terminal_observation" not in a:
+            assert b == {}  # minimal infos between episode ends
+            continue
+        np.testing.assert_array_equal(a["terminal_observation"], b["terminal_observation"])
+        for key in keys:
+            assert a[key] == b[key], key
+        assert (a["episode"]["r"], a["episode"]["l"]) == (b["episode"]["r"],
+                                                          b["episode"]["l"])
+        ended.append(a)
+    return ended
+
+
 def test_same_seeds_and_actions_give_identical_outputs_across_resets():
     ref, env = _dummy(), BatchedRollEnv(N, CONFIG)
     ref.seed(11)
@@ -31,21 +60,7 @@ def test_same_seeds_and_actions_give_identical_outputs_across_resets():
     np.testing.assert_array_equal(ref.reset(), env.reset())
     ends = {"success": 0, "truncated": 0, "diverged": 0}
     for action in _actions(np.random.default_rng(0), 150):
-        o1, r1, d1, i1 = ref.step(action)
-        o2, r2, d2, i2 = env.step(action)
-        np.testing.assert_array_equal(o1, o2)
-        np.testing.assert_array_equal(r1, r2)
-        assert r1.dtype == r2.dtype and o1.dtype == o2.dtype
-        np.testing.assert_array_equal(d1, d2)
-        for a, b in zip(i1, i2, strict=True):
-            if "terminal_observation" not in a:
-                assert b == {}  # minimal infos between episode ends
-                continue
-            np.testing.assert_array_equal(a["terminal_observation"], b["terminal_observation"])
-            for key in ("TimeLimit.truncated", "is_success", "diverged"):
-                assert a[key] == b[key], key
-            assert (a["episode"]["r"], a["episode"]["l"]) == (b["episode"]["r"],
-                                                              b["episode"]["l"])
+        for a in _step_both(ref, env, action):
             ends["success" if a["is_success"] else
                  "diverged" if a["diverged"] else "truncated"] += 1
     assert all(ends.values()), ends  # both kinds of episode end were hit
@@ -152,18 +167,7 @@ def test_every_task_gives_rollenvs_outputs_bit_for_bit(task):
     steps, every = TASK_RUNS[task]
     for step in range(steps):
         action = rng.uniform(-1.0, 1.0, (N, 46)).astype(np.float32) * (step % every == 0)
-        o1, r1, d1, i1 = ref.step(action)
-        o2, r2, d2, i2 = env.step(action)
-        np.testing.assert_array_equal(o1, o2)
-        np.testing.assert_array_equal(r1, r2)
-        np.testing.assert_array_equal(d1, d2)
-        for a, b in zip(i1, i2, strict=True):
-            if "terminal_observation" not in a:
-                assert b == {}
-                continue
-            for key in ("TimeLimit.truncated", "is_success", "diverged"):
-                assert a[key] == b[key], key
-            assert a["episode"]["r"] == b["episode"]["r"]
+        for a in _step_both(ref, env, action):
             ends["success" if a["is_success"] else "truncated" if a["TimeLimit.truncated"]
                  else "fell"] += 1
     expected = {"success", "truncated"} | ({"fell"} if task == "sit" else set())
@@ -223,21 +227,7 @@ def test_native_switches_give_rollenvs_outputs_bit_for_bit(name):
     np.testing.assert_array_equal(ref.reset(), env.reset())
     ends = {"success": 0, "truncated": 0, "diverged": 0}
     for action in _actions(np.random.default_rng(4), 150):
-        o1, r1, d1, i1 = ref.step(action)
-        o2, r2, d2, i2 = env.step(action)
-        np.testing.assert_array_equal(o1, o2)
-        np.testing.assert_array_equal(r1, r2)
-        np.testing.assert_array_equal(d1, d2)
-        for a, b in zip(i1, i2, strict=True):
-            if "terminal_observation" not in a:
-                assert b == {}
-                continue
-            np.testing.assert_array_equal(a["terminal_observation"], b["terminal_observation"])
-            for key in ("TimeLimit.truncated", "is_success", "diverged", "body_age",
-                        "actuation_age"):
-                assert a[key] == b[key], key
-            assert (a["episode"]["r"], a["episode"]["l"]) == (b["episode"]["r"],
-                                                              b["episode"]["l"])
+        for a in _step_both(ref, env, action, (*END_KEYS, "body_age", "actuation_age")):
             ends["success" if a["is_success"] else
                  "diverged" if a["diverged"] else "truncated"] += 1
     assert all(ends.values()), ends

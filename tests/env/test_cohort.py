@@ -30,25 +30,31 @@ def _assert_infos_equal(got, want):
             assert got[key] == want[key], key
 
 
-@pytest.mark.parametrize(("configs", "threads"), [(SAME_TASK, 1), (SAME_TASK, 2),
-                                                 (CONFIGS, 2)])
-def test_each_model_steps_as_its_own_batched_env_bit_for_bit(configs, threads):
-    worlds = CohortWorlds(configs, 3, threads=threads)
-    assert (worlds._shared is not None) == (configs is SAME_TASK)
-    alone = [BatchedRollEnv(3, c) for c in configs]
+def _alone_beside(worlds, configs, n):
+    """Each config's own BatchedRollEnv, seeded as ``worlds``; both reset and compared."""
+    alone = [BatchedRollEnv(n, c) for c in configs]
     worlds.seed(SEEDS)
     for env, seed in zip(alone, SEEDS, strict=True):
         env.seed(seed)
     obs = worlds.reset()
-    assert obs.shape == (2, 3, worlds.observation_space.shape[0]) and obs.dtype == np.float32
+    assert obs.shape == (len(configs), n, worlds.observation_space.shape[0])
+    assert obs.dtype == np.float32
     for k, env in enumerate(alone):
         np.testing.assert_array_equal(obs[k], env.reset())
-    rng = np.random.default_rng(0)
+    return alone
+
+
+def _step_alongside(worlds, alone, rng, steps):
+    """Step ``worlds`` and each model's own env with the same actions, bit for bit.
+
+    Returns the number of episodes that ended.
+    """
+    k_models, n = len(alone), alone[0].num_envs
     ends = 0
-    for _ in range(25):
-        actions = _actions(rng, 2, 3, worlds.action_space.shape[0])
+    for _ in range(steps):
+        actions = _actions(rng, k_models, n, worlds.action_space.shape[0])
         obs, rewards, dones, infos = worlds.step(actions)
-        assert rewards.shape == dones.shape == (2, 3)
+        assert rewards.shape == dones.shape == (k_models, n)
         for k, env in enumerate(alone):
             o, r, d, i = env.step(actions[k])
             np.testing.assert_array_equal(obs[k], o)
@@ -57,6 +63,30 @@ def test_each_model_steps_as_its_own_batched_env_bit_for_bit(configs, threads):
             for got, want in zip(infos[k], i, strict=True):
                 _assert_infos_equal(got, want)
         ends += int(dones.sum())
+    return ends
+
+
+def _assert_resumes_exactly(worlds, configs, n, rng):
+    """From ``worlds``' saved state a fresh CohortWorlds steps on as ``worlds`` does."""
+    nu = worlds.action_space.shape[0]
+    state = worlds.get_state()
+    later = [_actions(rng, len(configs), n, nu) for _ in range(8)]
+    want = [worlds.step(a)[:3] for a in later]
+    other = CohortWorlds(configs, n, threads=1)
+    other.set_state(state)
+    for a, expected in zip(later, want, strict=True):
+        for got, exp in zip(other.step(a)[:3], expected, strict=True):
+            np.testing.assert_array_equal(got, exp)
+    other.close()
+
+
+@pytest.mark.parametrize(("configs", "threads"), [(SAME_TASK, 1), (SAME_TASK, 2),
+                                                 (CONFIGS, 2)])
+def test_each_model_steps_as_its_own_batched_env_bit_for_bit(configs, threads):
+    worlds = CohortWorlds(configs, 3, threads=threads)
+    assert (worlds._shared is not None) == (configs is SAME_TASK)
+    alone = _alone_beside(worlds, configs, 3)
+    ends = _step_alongside(worlds, alone, np.random.default_rng(0), 25)
     assert ends >= 6  # both models' episodes ended and were reset at least once
     worlds.close()
 
@@ -70,16 +100,7 @@ def test_state_round_trip_continues_exactly(configs):
     nu = worlds.action_space.shape[0]
     for _ in range(7):
         worlds.step(_actions(rng, 2, 2, nu))
-    state = worlds.get_state()
-    later = [_actions(rng, 2, 2, nu) for _ in range(8)]
-    want = [worlds.step(a)[:3] for a in later]
-    other = CohortWorlds(configs, 2, threads=1)
-    other.set_state(state)
-    for a, (obs, rewards, dones) in zip(later, want, strict=True):
-        got = other.step(a)
-        np.testing.assert_array_equal(got[0], obs)
-        np.testing.assert_array_equal(got[1], rewards)
-        np.testing.assert_array_equal(got[2], dones)
+    _assert_resumes_exactly(worlds, configs, 2, rng)
 
 
 def test_bad_input_is_refused_in_one_line():
@@ -99,26 +120,8 @@ def test_milestone_tasks_step_as_their_batched_envs_bit_for_bit(task):
                           head_lift_deg=5.0)]
     worlds = CohortWorlds(configs, 2, threads=2)
     assert worlds._shared is not None  # one task step over both models' worlds
-    alone = [BatchedRollEnv(2, c) for c in configs]
-    worlds.seed(SEEDS)
-    for env, seed in zip(alone, SEEDS, strict=True):
-        env.seed(seed)
-    obs = worlds.reset()
-    for k, env in enumerate(alone):
-        np.testing.assert_array_equal(obs[k], env.reset())
-    rng, ends = np.random.default_rng(1), 0
-    for _ in range(30):
-        actions = _actions(rng, 2, 2, worlds.action_space.shape[0])
-        obs, rewards, dones, infos = worlds.step(actions)
-        for k, env in enumerate(alone):
-            o, r, d, i = env.step(actions[k])
-            np.testing.assert_array_equal(obs[k], o)
-            np.testing.assert_array_equal(rewards[k], r)
-            np.testing.assert_array_equal(dones[k], d)
-            for got, want in zip(infos[k], i, strict=True):
-                _assert_infos_equal(got, want)
-        ends += int(dones.sum())
-    assert ends >= 4
+    alone = _alone_beside(worlds, configs, 2)
+    assert _step_alongside(worlds, alone, np.random.default_rng(1), 30) >= 4
     worlds.close()
 
 
@@ -138,36 +141,10 @@ def test_native_switches_step_as_their_batched_envs_and_resume_exactly(name):
     assert worlds._shared is not None
     sensed = [share.every_substep for shares in worlds._plan for share in shares]
     assert sensed == [name in ("sensor", "motor+sensor")] * len(sensed)  # as RollEnv
-    alone = [BatchedRollEnv(2, c) for c in configs]
-    worlds.seed(SEEDS)
-    for env, seed in zip(alone, SEEDS, strict=True):
-        env.seed(seed)
-    obs = worlds.reset()
-    for k, env in enumerate(alone):
-        np.testing.assert_array_equal(obs[k], env.reset())
-    rng, ends = np.random.default_rng(2), 0
-    nu = worlds.action_space.shape[0]
-    for _ in range(30):
-        actions = _actions(rng, 2, 2, nu)
-        obs, rewards, dones, infos = worlds.step(actions)
-        for k, env in enumerate(alone):
-            o, r, d, i = env.step(actions[k])
-            np.testing.assert_array_equal(obs[k], o)
-            np.testing.assert_array_equal(rewards[k], r)
-            np.testing.assert_array_equal(dones[k], d)
-            for got, want in zip(infos[k], i, strict=True):
-                _assert_infos_equal(got, want)
-        ends += int(dones.sum())
-    assert ends >= 4
+    alone = _alone_beside(worlds, configs, 2)
+    rng, nu = np.random.default_rng(2), worlds.action_space.shape[0]
+    assert _step_alongside(worlds, alone, rng, 30) >= 4
     for _ in range(5):  # mid-episode: the delay buffers hold past samples
         worlds.step(_actions(rng, 2, 2, nu))
-    state = worlds.get_state()
-    later = [_actions(rng, 2, 2, nu) for _ in range(8)]
-    want = [worlds.step(a)[:3] for a in later]
-    other = CohortWorlds(configs, 2, threads=1)
-    other.set_state(state)
-    for a, expected in zip(later, want, strict=True):
-        for got, exp in zip(other.step(a)[:3], expected, strict=True):
-            np.testing.assert_array_equal(got, exp)
+    _assert_resumes_exactly(worlds, configs, 2, rng)
     worlds.close()
-    other.close()
