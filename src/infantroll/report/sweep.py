@@ -11,7 +11,7 @@ models reached it; the row says how many did.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +22,7 @@ from infantroll.experiments.spec import ExperimentSpec
 from infantroll.report.claims import alpha_choice, lr_choice, selected_alpha_success
 from infantroll.report.document import Document, Heading, Paragraph, shown_folder, span
 from infantroll.report.document import percent as _pct
-from infantroll.report.intervals import bootstrap_models, wilson
+from infantroll.report.intervals import bootstrap_models, pooled_statistic, wilson
 
 Tables = Mapping[str, pd.DataFrame]
 #: The sweep study's spec, its tables and its folder as the document names it.
@@ -53,12 +53,6 @@ def _steps(x: float) -> str:
     return "n/a" if pd.isna(x) else f"{x / 1e3:.0f}k"
 
 
-def _median_of(values: np.ndarray) -> Callable[[np.ndarray], float]:
-    def median(idx: np.ndarray) -> float:
-        return float(np.median(values[idx]))
-    return median
-
-
 def sweep_rows(tables: Tables, budget: int) -> list[tuple[str, ...]]:
     """One row per swept value: value, models, successful models, time to 70 %.
 
@@ -76,7 +70,8 @@ def sweep_rows(tables: Tables, budget: int) -> list[tuple[str, ...]]:
         reached = of["first_70_timestep"]
         steps = reached.fillna(budget).to_numpy(dtype=float)
         median = float(np.median(steps))
-        lo, hi = bootstrap_models(len(steps), _median_of(steps))
+        lo, hi = bootstrap_models(len(steps), pooled_statistic([np.array([x]) for x in steps],
+                                                               np.median))
         rows.append((
             "alpha" if r.parameter == "alpha" else "learning rate",
             f"{r.value:g}" + (" (selected)" if r.selected else ""),

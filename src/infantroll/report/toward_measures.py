@@ -40,6 +40,7 @@ from infantroll.report.intervals import (
     N_RESAMPLES,
     bootstrap_difference,
     bootstrap_models,
+    pooled_statistic,
     wilson,
 )
 from infantroll.report.measures import (
@@ -140,10 +141,8 @@ def _per_model(frame: pd.DataFrame, models: Sequence[str], column: str) -> list[
 
 def _pooled(values: Sequence[np.ndarray], reduce: Callable[[np.ndarray], float]) -> GroupData:
     """The ``reduce`` of the chosen models' pooled values (NaN where none has any)."""
-    def statistic(idx: np.ndarray) -> float:
-        chosen = [values[i] for i in idx if len(values[i])]
-        return float(reduce(np.concatenate(chosen))) if chosen else np.nan
-    return GroupData(len(values), statistic, sum(1 for v in values if len(v)))
+    return GroupData(len(values), pooled_statistic(values, reduce),
+                     sum(1 for v in values if len(v)))
 
 
 def _ratio(counts: np.ndarray) -> GroupData:
