@@ -20,10 +20,11 @@ def test_toward_infants_trains_every_ingredient_at_9_months_and_the_delays_at_6(
     spec = preset("toward_infants")
     names = [c.name for c in spec.conditions]
     assert names == [
-        "age9_motor10ms", "age9_sensor10ms", "age9_motor10ms_sensor10ms",
+        "age9", "age9_motor10ms", "age9_sensor10ms", "age9_motor10ms_sensor10ms",
         "age9_motor5ms_sensor5ms", "age9_infant", "age9_pink", "age9_rnd", "age9_grow6-9",
-        "age9_touch", "age6_motor10ms", "age6_sensor10ms", "age6_motor10ms_sensor10ms",
-        "age6_motor5ms_sensor5ms"]
+        "age9_touch", "age6", "age6_motor10ms", "age6_sensor10ms",
+        "age6_motor10ms_sensor10ms", "age6_motor5ms_sensor5ms"]
+    assert spec.n_runs == 120
     assert all(c.seeds == tuple(range(8)) and c.preset == "paper" and c.matched
                for c in spec.conditions)
     assert (spec.total_timesteps, spec.checkpoint_every) == (1_000_000, 100_000)
@@ -48,7 +49,7 @@ def test_the_delay_and_touch_conditions_train_in_cohorts_and_the_others_alone():
 
 def test_the_quick_variant_is_tiny_and_has_the_same_ingredients():
     quick, full = preset("toward_infants_quick"), preset("toward_infants")
-    assert quick.n_runs == 10 and quick.total_timesteps <= 4096 and quick.preset == "fast"
+    assert quick.n_runs == 12 and quick.total_timesteps <= 4096 and quick.preset == "fast"
     assert {c.name for c in quick.conditions} < {c.name for c in full.conditions}
 
 

@@ -1,4 +1,4 @@
-"""The ``toward_infants`` document on synthetic compact results with a known answer.
+"""The ``toward_infants`` comparisons and document on synthetic results with a known answer.
 
 Two synthetic results folders: a baseline study (named like the reproduction, 9- and
 6-month models) and a ``toward_infants`` study whose condition ``same`` holds the
@@ -16,14 +16,14 @@ from infantroll.experiments.presets import TOWARD_INFANTS_BASELINE, preset
 from infantroll.experiments.results import load_results
 from infantroll.experiments.spec import read_spec_file, spec_from_dict
 from infantroll.experiments.synthetic import write_synthetic_results
-from infantroll.report.toward_infants import (
+from infantroll.report.toward_baseline import (
     compare,
-    conclusion,
+    own_baseline,
     settings_differences,
-    toward_infants_document,
-    typical_roll,
+    trainer_kind,
     version_differences,
 )
+from infantroll.report.toward_infants import conclusion, toward_infants_document, typical_roll
 from infantroll.report.toward_measures import NOT_COMPARED
 from infantroll.report.verdicts import AWAY, TOWARD
 
@@ -181,3 +181,69 @@ def test_a_study_without_baseline_or_runs_says_so(loaded):
     md = toward_infants_document(spec, tables, None, None, n_resamples=20).markdown()
     assert "No condition could be compared with its baseline yet" in md
     assert "No baseline: the baseline folder is missing." in md
+
+
+# -- a study that trains its own baselines ---------------------------------------------
+def _own_spec():
+    return spec_from_dict({"name": "toward_infants", **_COMMON, "conditions": [
+        {"body_age": 9},
+        {"name": "slow", "body_age": 9, "motor_delay_ms": 10},
+        {"body_age": 6},
+        {"name": "young", "body_age": 6, "motor_delay_ms": 10},
+    ]})
+
+
+@pytest.fixture(scope="module")
+def own(tmp_path_factory):
+    folder = write_synthetic_results(tmp_path_factory.mktemp("own") / "toward", _own_spec(),
+                                     seed=5, adjust=_slow)
+    return load_results(folder)
+
+
+def test_a_study_with_its_own_baselines_compares_each_condition_with_them(own, loaded):
+    spec, tables = own
+    assert own_baseline(spec, spec.condition("slow")).name == "age9"
+    assert own_baseline(spec, spec.condition("age9")) is None  # a baseline has none
+    # An external folder of other package versions is not used: the study's own
+    # baselines share its code and versions, so every verdict stands.
+    found = compare(spec, tables, *loaded[2:], n_resamples=400,
+                    versions=["mujoco 4.2.0 here, 4.1.0 in the baseline"])
+    assert [(c.condition.name, c.baseline.name, c.baseline_in_study) for c in found] == [
+        ("slow", "age9", True), ("young", "age6", True)]
+    assert all(c.comparable for c in found)
+    ch = next(ch for ch in found[0].changes if ch.measure.key == "t_side_lying")
+    assert ch.value == pytest.approx(SLOWER * ch.base_value, rel=0.25)
+    assert ch.verdict == TOWARD
+
+
+def test_a_baseline_of_its_own_with_other_settings_is_not_used(own):
+    spec, tables = own
+    other = spec_from_dict({"name": "toward_infants", **_COMMON, "conditions": [
+        {"body_age": 9, "alpha": 0.04},
+        {"name": "slow", "body_age": 9, "motor_delay_ms": 10}]})
+    assert own_baseline(other, other.condition("slow")) is None
+    found = compare(other, tables, None, None, n_resamples=20)
+    assert found[0].baseline is None and not found[0].comparable
+
+
+def test_the_document_of_a_study_with_its_own_baselines_names_no_other_folder(own, tmp_path):
+    md = toward_infants_document(*own, None, None, figures=tmp_path / "fig",
+                                 n_resamples=200).markdown()
+    assert "the baseline's in" not in md.splitlines()[2]
+    assert "baseline: trained in this study (same code and package versions): age9 at " \
+           f"9 mo ({SEEDS} models done), age6 at 6 mo ({SEEDS} models done)" in md
+    assert "Baseline check: 2 of 2 conditions" in md
+    assert "infantroll inspect runs/toward_infants/runs/age9_seed" in md
+    assert "toward the infants on median time to side-lying" in md
+
+
+def test_a_condition_trained_by_another_trainer_than_its_baseline_is_named(own):
+    spec, tables = own
+    jobs = tables["jobs"].copy()
+    jobs["trainer"] = ["plain" if c == "slow" else "cohort of 8" for c in jobs["condition"]]
+    assert trainer_kind(jobs, "slow") == "plain" and trainer_kind(jobs, "age9") == "cohort"
+    assert trainer_kind(jobs, "nothing") is None
+    md = toward_infants_document(spec, {**tables, "jobs": jobs}, None, None,
+                                 n_resamples=20).markdown()
+    assert "Trained by the other trainer than their baseline" in md
+    assert "cohort trainer does not implement every switch): slow;" in md

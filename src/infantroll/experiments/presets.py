@@ -369,9 +369,13 @@ class Baseline:
     runs: str
 
 
-#: The ``toward_infants`` baseline: the committed reproduction's 9- and 6-month models
-#: (paper preset, 10^6 timesteps, alpha 0.02, the same evaluation), not retrained. The
-#: document checks that their settings equal the study's apart from each switch.
+#: Where a ``toward_infants`` study without baselines of its own finds them: the committed
+#: reproduction's 9- and 6-month models (paper preset, 10^6 timesteps, alpha 0.02, the
+#: same evaluation). The built-in spec trains its own (``age9``, ``age6``), since the
+#: document decides only against a baseline of the same package versions, and the
+#: reproduction's were made with infantroll 0.1.0; this one is read for a study run from
+#: that checkout (docs/results.md). The document checks that the settings and versions
+#: equal the study's apart from each switch.
 TOWARD_INFANTS_BASELINE = Baseline("results/reproduction",
                                    MappingProxyType({9.0: "age9", 6.0: "age6"}),
                                    "runs/reproduction")
@@ -407,12 +411,15 @@ def _toward_delays_at(age: float, delay_ms: float = TOWARD_INFANTS_DELAY_MS
 def toward_infants_values() -> dict[str, Any]:
     """The ``toward_infants`` spec: which developmental ingredient moves the roll toward infants.
 
-    9-month bodies (matched), ``paper`` preset, 10^6 timesteps, seeds 0-7: motor delay,
-    sensor delay, both, both at half (:data:`TOWARD_INFANTS_DELAY_MS`), the infant
-    noise schedule, pink noise, RND, growth from 6 to 9 months and touch; the four delay
+    9-month bodies (matched), ``paper`` preset, 10^6 timesteps, seeds 0-7: the baseline
+    without any switch (``age9``, the reproduction's settings), motor delay, sensor delay,
+    both, both at half (:data:`TOWARD_INFANTS_DELAY_MS`), the infant noise schedule, pink
+    noise, RND, growth from 6 to 9 months and touch; the baseline and the four delay
     conditions also at 6 months. Evaluation as ``reproduction``'s at the trained
     embodiment: 40 episodes, 100 pattern episodes, deterministic and sampled. The
-    baseline is not trained here: :data:`TOWARD_INFANTS_BASELINE`.
+    baselines are trained in the study, so they share its code and package versions
+    (a baseline from another folder, :data:`TOWARD_INFANTS_BASELINE`, decides only
+    where those are the same).
     """
     return {
         "name": "toward_infants",
@@ -422,7 +429,8 @@ def toward_infants_values() -> dict[str, Any]:
         "timesteps": 1_000_000,
         "checkpoint_every": 100_000,
         "preset": "paper",
-        "conditions": _toward_ingredients() + _toward_delays_at(6),
+        "conditions": ([{"body_age": 9}] + _toward_ingredients()
+                       + [{"body_age": 6}] + _toward_delays_at(6)),
         "evaluation": {"episodes": 40, "embodiments": "matched", "pattern_episodes": 100,
                        "actions": "both"},
     }
@@ -431,9 +439,9 @@ def toward_infants_values() -> dict[str, Any]:
 def toward_infants_quick_values() -> dict[str, Any]:
     """A minutes-long variant of ``toward_infants`` to try the whole chain.
 
-    ``fast`` preset, seed 0, a tiny budget and short episodes; the 9-month ingredients
-    and one 6-month delay condition. Its models are far from the baseline's settings,
-    which its document says (and it then decides nothing).
+    ``fast`` preset, seed 0, a tiny budget and short episodes; the 9-month baseline and
+    ingredients, the 6-month baseline and one 6-month delay condition. With one seed
+    each, its document compares but decides nothing.
     """
     return {
         "name": "toward_infants_quick",
@@ -441,7 +449,8 @@ def toward_infants_quick_values() -> dict[str, Any]:
         "timesteps": 2048,
         "checkpoint_every": 2048,
         "preset": "fast",
-        "conditions": _toward_ingredients() + _toward_delays_at(6)[:1],
+        "conditions": ([{"body_age": 9}] + _toward_ingredients()
+                       + [{"body_age": 6}] + _toward_delays_at(6)[:1]),
         "env": {"max_steps": 100},
         "evaluation": {"episodes": 2, "embodiments": "matched", "pattern_episodes": 4,
                        "actions": "both"},

@@ -1,23 +1,29 @@
 """``docs/toward-infants.md``: which developmental ingredient brings the roll toward infants.
 
-Built from two compact results folders (:mod:`infantroll.experiments.results`), the
-``toward_infants`` study's and its baseline's (the committed reproduction's models of
-the same age and settings, :data:`~infantroll.experiments.presets.TOWARD_INFANTS_BASELINE`,
-not retrained)::
+Built from the ``toward_infants`` study's compact results folder
+(:mod:`infantroll.experiments.results`)::
 
     infantroll report results/toward_infants --markdown docs/toward-infants.md
+
+Each condition is compared with a baseline of its age: the study's own condition without
+any switch (``age9``, ``age6``: trained with the same code and package versions), or,
+where the study has none, the models of another results folder
+(:data:`~infantroll.experiments.presets.TOWARD_INFANTS_BASELINE`, the committed
+reproduction), whose verdicts are withheld unless its settings and package versions
+equal the study's apart from the switch.
 
 For every condition: each measure of :mod:`infantroll.report.toward_measures` with its
 95 % interval over models, its change against the baseline with a bootstrap interval
 that resamples models within each group, and a verdict (toward the infants, away from
 them, or no detectable change at the study's seeds), which the conclusion paragraph
-then only collects. Figures go into a folder beside the Markdown file.
+then only collects (the comparisons: :mod:`infantroll.report.toward_baseline`). Figures
+go into a folder beside the Markdown file.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -25,10 +31,8 @@ import numpy as np
 import pandas as pd
 
 from infantroll.experiments.costs import study_cost
-from infantroll.experiments.naming import value_text
 from infantroll.experiments.presets import TOWARD_INFANTS_BASELINE, Baseline
-from infantroll.experiments.reuse import flat_settings
-from infantroll.experiments.spec import Condition, ExperimentSpec
+from infantroll.experiments.spec import ExperimentSpec
 from infantroll.report.document import (
     Bullets,
     Document,
@@ -41,14 +45,20 @@ from infantroll.report.document import (
 )
 from infantroll.report.intervals import N_RESAMPLES
 from infantroll.report.measures import duration_rolls
+from infantroll.report.toward_baseline import (
+    Comparison,
+    Group,
+    compare,
+    is_bare,
+    own_baseline,
+    trainer_kind,
+    version_differences,
+)
 from infantroll.report.toward_measures import (
     AF_REFERENCE_STUDY,
     NOT_COMPARED,
     Change,
-    GroupData,
     Measure,
-    all_data,
-    change_of,
     condition_view,
     infant_time_to_side_lying,
     pattern_mode,
@@ -67,128 +77,6 @@ SUMMARY_KEYS: Mapping[str, str] = {
     "jsd_movement_K16": "movement JSD vs K16", "af_paper": "A-F share (paper's wording)",
     "af_code": "A-F share (authors' code)", "success": "successful models",
     "time70": "timesteps to 70 % training success"}
-
-
-# -- the baseline and its settings ------------------------------------------------------
-def bare(condition: Condition) -> Condition:
-    """``condition`` without its switch: no task switches, growth or PPO settings of its own."""
-    return replace(condition, switches=(), growth=(), ppo=())
-
-
-def settings_differences(spec: ExperimentSpec, condition: Condition,
-                         base_spec: ExperimentSpec, base: Condition) -> list[str]:
-    """The settings in which ``base`` differs from ``condition`` less its switch.
-
-    Compares the training configurations the two specs give (seed aside; the seeds are
-    the groups' own) and the evaluation of the trained embodiment.
-    """
-    ours = flat_settings(spec.train_config(bare(condition), 0).to_dict())
-    theirs = flat_settings(base_spec.train_config(base, 0).to_dict())
-    out = [f"{k} {value_text(ours.get(k))} here, {value_text(theirs.get(k))} in the baseline"
-           for k in sorted(set(ours) | set(theirs))
-           if k != "seed" and ours.get(k) != theirs.get(k)]
-    a, b = spec.evaluation, base_spec.evaluation
-    for name in ("episodes", "analysed_episodes", "actions"):
-        if getattr(a, name) != getattr(b, name):
-            out.append(f"evaluation {name} {getattr(a, name)} here, {getattr(b, name)} in "
-                       "the baseline")
-    return out
-
-
-@dataclass(frozen=True)
-class Group:
-    """A condition (or a baseline) and its measures."""
-
-    name: str
-    age: float
-    description: str
-    data: tuple[tuple[Measure, GroupData], ...]
-
-    @property
-    def n_models(self) -> int:
-        """Models done."""
-        return self.data[0][1].n_models if self.data else 0
-
-    def get(self, key: str) -> tuple[Measure, GroupData] | None:
-        """The measure ``key`` and its data, if measured."""
-        return next(((m, d) for m, d in self.data if m.key == key), None)
-
-
-@dataclass(frozen=True)
-class Comparison:
-    """One condition against its baseline."""
-
-    condition: Group
-    baseline: Group | None
-    differences: tuple[str, ...]  #: settings in which the baseline differs ("" if none)
-    changes: tuple[Change, ...]
-
-    @property
-    def comparable(self) -> bool:
-        """A baseline exists and its settings equal the condition's apart from the switch."""
-        return self.baseline is not None and not self.differences
-
-
-def describe(spec: ExperimentSpec, condition: Condition) -> str:
-    """The condition's switch in words (its task switches, growth or exploration)."""
-    words = spec.switches(condition)
-    own = ", ".join(f"{k} {value_text(v)}" for k, v in condition.ppo)
-    return ", ".join(w for w in (words, own) if w) or "none"
-
-
-def _group(name: str, age: float, description: str, tables: Tables, budget: int,
-           actions: str, n_resamples: int) -> Group:
-    view = condition_view(tables, name)
-    return Group(name, age, description, tuple(all_data(view, age, budget, actions,
-                                                        n_resamples=n_resamples)))
-
-
-def version_differences(versions: Mapping[str, str], base: Mapping[str, str]) -> list[str]:
-    """The package versions (``versions.json``) in which the two results folders differ."""
-    return [f"{k} {versions.get(k, '-')} here, {base.get(k, '-')} in the baseline"
-            for k in sorted(set(versions) | set(base)) if versions.get(k) != base.get(k)]
-
-
-def compare(spec: ExperimentSpec, tables: Tables, base_spec: ExperimentSpec | None,
-            base_tables: Tables | None, baseline: Baseline = TOWARD_INFANTS_BASELINE, *,
-            n_resamples: int = N_RESAMPLES, versions: Sequence[str] = ()
-            ) -> list[Comparison]:
-    """Every main condition against the baseline of its age.
-
-    ``versions``: the package versions in which the two folders differ
-    (:func:`version_differences`); like a differing setting, they withhold the verdicts,
-    since a change would mix the switch with the versions' (a results folder holds
-    runs of one set of versions for the same reason).
-    """
-    actions = pattern_mode(tables)
-    out = []
-    bases: dict[float, Group | None] = {}
-    for c in spec.conditions:
-        group = _group(c.name, c.body_age, describe(spec, c), tables, spec.total_timesteps, actions,
-                       n_resamples)
-        base_name = baseline.conditions.get(c.body_age)
-        base, diffs = None, ["no baseline condition for this age"]
-        if base_spec is None or base_tables is None:
-            diffs = ["the baseline folder is missing"]
-        elif base_name is not None:
-            known = [b.name for b in base_spec.conditions]
-            if base_name not in known:
-                diffs = [f"the baseline folder has no condition {base_name!r}"]
-            else:
-                diffs = settings_differences(spec, c, base_spec, base_spec.condition(base_name))
-                diffs += [f"versions: {v}" for v in versions]
-                if c.body_age not in bases:
-                    bases[c.body_age] = _group(base_name, c.body_age, "baseline", base_tables,
-                                               base_spec.total_timesteps, actions, n_resamples)
-                base = bases[c.body_age]
-        changes: tuple[Change, ...] = ()
-        if base is not None:
-            changes = tuple(change_of(c.name, c.body_age, m, d, dict(
-                (bm.key, bd) for bm, bd in base.data)[m.key], comparable=not diffs,
-                n_resamples=n_resamples) for m, d in group.data
-                if base.get(m.key) is not None)
-        out.append(Comparison(group, base, tuple(diffs), changes))
-    return out
 
 
 # -- formatting -----------------------------------------------------------------------
@@ -230,7 +118,8 @@ def _target(m: Measure) -> str:
 
 # -- sections -------------------------------------------------------------------------
 def _study(doc: Document, spec: ExperimentSpec, tables: Tables, comparisons: Sequence[
-        Comparison], base_source: str, base_spec: ExperimentSpec | None) -> None:
+        Comparison], base_source: str, base_spec: ExperimentSpec | None,
+           baseline: Baseline) -> None:
     runs = tables["runs"]
     done = runs[runs["status"] == "done"]
     plan = spec.evaluation
@@ -241,9 +130,7 @@ def _study(doc: Document, spec: ExperimentSpec, tables: Tables, comparisons: Seq
         f"evaluation at the trained embodiment: {plan.episodes} deterministic episodes "
         f"(success, durations), {plan.analysed_episodes} pattern episodes ({plan.actions} "
         f"actions; the pattern measures use the {pattern_mode(tables)} ones)",
-        f"baseline: not retrained; the models of {base_source} (study "
-        + (f"{base_spec.name!r}" if base_spec else "not found") + "), conditions "
-        + ", ".join(f"{b} at {a:g} mo" for a, b in TOWARD_INFANTS_BASELINE.conditions.items()),
+        _baseline_line(spec, done, comparisons, base_source, base_spec, baseline),
     )))
     doc.table(("condition", "age", "switch", "models done", "baseline", "baseline models",
                "baseline settings"),
@@ -269,10 +156,45 @@ def _study(doc: Document, spec: ExperimentSpec, tables: Tables, comparisons: Seq
     if "trainer" in trainers and len(done):
         made = trainers.loc[trainers["status"] == "done", "trainer"].fillna(
             "plain").value_counts()
-        doc.add(Paragraph("Trainer: " + ", ".join(f"{n} as {t}" for t, n in made.items())
-                          + "; the baseline's models are cohort-trained where its "
-                          "runs.csv says so (docs/cohort.md's learning check compares "
-                          "the two trainers)."))
+        other = [c.condition.name for c in comparisons
+                 if c.baseline_in_study and c.baseline is not None
+                 and {trainer_kind(trainers, c.condition.name),
+                      trainer_kind(trainers, c.baseline.name)} == {"plain", "cohort"}]
+        doc.add(Paragraph(
+            "Trainer: " + ", ".join(f"{n} as {t}" for t, n in made.items())
+            + "; a baseline read from another folder is cohort-trained where its "
+            "runs.csv says so. "
+            + (f"Trained by the other trainer than their baseline (a plain run against "
+               f"a cohort or the reverse, since the cohort trainer does not implement "
+               f"every switch): {', '.join(other)}; their changes hold the trainer's as "
+               "well, which docs/cohort.md's learning check (16 cohort against 34 plain "
+               "9-month `paper` models, no difference found) bounds only for large "
+               "differences. " if other else "")
+            + "docs/cohort.md's learning check compares the two trainers."))
+
+
+def _baseline_line(spec: ExperimentSpec, done: pd.DataFrame,
+                   comparisons: Sequence[Comparison], base_source: str,
+                   base_spec: ExperimentSpec | None, baseline: Baseline) -> str:
+    """Where the baselines come from: the study's own conditions, another folder, or both."""
+    own = [c for c in spec.conditions if is_bare(c)]
+    parts = []
+    if own:
+        parts.append("trained in this study (same code and package versions): " + ", ".join(
+            f"{c.name} at {c.body_age:g} mo ({_models(int((done['condition'] == c.name).sum()))}"
+            " done)" for c in own))
+    if not own or any(not c.baseline_in_study for c in comparisons):
+        parts.append(f"not retrained, the models of {base_source} (study "
+                     + (f"{base_spec.name!r}" if base_spec else "not found") + "), conditions "
+                     + ", ".join(f"{b} at {a:g} mo"
+                                 for a, b in baseline.conditions.items())
+                     + (", for the conditions whose age has none of the study's own"
+                        if own else ""))
+    return "baseline: " + "; ".join(parts)
+
+
+def _models(n: int) -> str:
+    return f"{n} model{'' if n == 1 else 's'}"
 
 
 def _verdict_table(doc: Document, comparisons: Sequence[Comparison]) -> None:
@@ -349,7 +271,8 @@ def _measures_tables(doc: Document, comparisons: Sequence[Comparison]) -> None:
     """One table per age: its baseline first, then its conditions (targets are per age)."""
     for age in sorted({c.condition.age for c in comparisons}, reverse=True):
         at_age = [c for c in comparisons if c.condition.age == age]
-        groups = [c.baseline for c in at_age[:1] if c.baseline is not None]
+        groups = list({(c.baseline_in_study, c.baseline.name): c.baseline
+                       for c in at_age if c.baseline is not None}.values())
         groups += [c.condition for c in at_age]
         keys: list[str] = []
         for g in groups:
@@ -408,20 +331,24 @@ def typical_roll(tables: Tables, condition: str) -> tuple[str, int] | None:
 
 def _inspect(doc: Document, tables: Tables, base_tables: Tables | None,
              comparisons: Sequence[Comparison], baseline: Baseline) -> None:
+    first = comparisons[0] if comparisons else None
+    own = first is not None and first.baseline_in_study
+    folders = (f"the study's experiment folder ({STUDY_RUNS})" if own or first is None else
+               f"the study's experiment folder ({STUDY_RUNS}) and the baseline's "
+               f"({baseline.runs})")
     doc.add(Heading("Typical rolls in the inspector"), Paragraph(
         "The inspector replays trajectories, which only run folders hold (the compact "
-        "results do not): these commands need the study's experiment folder "
-        f"({STUDY_RUNS}) and the baseline's ({baseline.runs}) on this machine. Each "
+        f"results do not): these commands need {folders} on this machine. Each "
         "opens the model whose median time to side-lying is nearest its condition's, at "
         "its episode nearest that median."))
     lines = []
     best = furthest_toward(comparisons)
-    first = comparisons[0] if comparisons else None
-    if first is not None and first.baseline is not None and base_tables is not None:
-        typical = typical_roll(base_tables, first.baseline.name)
+    source, runs = (tables, STUDY_RUNS) if own else (base_tables, baseline.runs)
+    if first is not None and first.baseline is not None and source is not None:
+        typical = typical_roll(source, first.baseline.name)
         if typical is not None:
             lines.append(f"baseline {first.baseline.name}: `infantroll inspect "
-                         f"{baseline.runs}/runs/{typical[0]} --episode {typical[1]}`")
+                         f"{runs}/runs/{typical[0]} --episode {typical[1]}`")
     if best is not None:
         typical = typical_roll(tables, best.condition)
         if typical is not None:
@@ -492,10 +419,12 @@ def _figures(doc: Document, comparisons: Sequence[Comparison], tables: Tables,
     for c in comparisons:
         one = learning_curves(tables, [c.condition.name])
         curves.append(one.assign(age=c.condition.age, baseline=False))
-    if base_tables is not None:
-        for b in {c.baseline.name: c.baseline for c in comparisons if c.baseline}.values():
-            one = learning_curves(base_tables, [b.name])
-            curves.insert(0, one.assign(age=b.age, baseline=True))
+    found = {(c.baseline_in_study, c.baseline.name): c.baseline
+             for c in comparisons if c.baseline is not None}
+    for (in_study, name), b in found.items():
+        source = tables if in_study else base_tables
+        if source is not None:
+            curves.insert(0, learning_curves(source, [name]).assign(age=b.age, baseline=True))
     frame = pd.concat(curves) if curves else pd.DataFrame(
         columns=["label", "timesteps", "mean", "low", "high", "age", "baseline"])
     save_figure(learning_figure(frame), folder / "learning", formats=("png",))
@@ -524,9 +453,11 @@ def toward_infants_document(spec: ExperimentSpec, tables: Tables,
     """
     n_resamples = N_RESAMPLES if n_resamples is None else n_resamples
     doc = Document(f"Toward the infants: {spec.name}")
-    doc.add(Paragraph(f"Generated by `{command}` from the compact results in {source} and "
-                      f"the baseline's in {baseline.results}/; do not edit by hand "
-                      "(docs/results.md says how to run the study)."),
+    external = not all(own_baseline(spec, c) is not None
+                       for c in spec.conditions if not is_bare(c))
+    doc.add(Paragraph(f"Generated by `{command}` from the compact results in {source}"
+                      + (f" and the baseline's in {baseline.results}/" if external else "")
+                      + "; do not edit by hand (docs/results.md says how to run the study)."),
             Paragraph("Question: which developmental ingredient (sensorimotor delays, "
                       "growth during training, infant-like exploration noise, curiosity, "
                       "touch) brings the learned supine-to-prone roll toward real "
@@ -534,8 +465,8 @@ def toward_infants_document(spec: ExperimentSpec, tables: Tables,
     comparisons = compare(spec, tables, base_spec, base_tables, baseline,
                           n_resamples=n_resamples, versions=versions)
     base_source = f"{baseline.results}/" if base_spec is not None else (
-        f"{baseline.results}/ (missing: no baseline, nothing is compared)")
-    _study(doc, spec, tables, comparisons, base_source, base_spec)
+        f"{baseline.results}/ (missing)")
+    _study(doc, spec, tables, comparisons, base_source, base_spec, baseline)
     doc.add(Heading("The answer"), Paragraph(conclusion(comparisons)))
     _verdict_table(doc, comparisons)
     n_verdicts = sum(len(c.changes) for c in comparisons)
