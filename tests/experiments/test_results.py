@@ -306,3 +306,13 @@ def test_a_results_folder_in_the_repository_is_not_ignored_by_git():
         assert ignored.returncode == 1, f"{path} is ignored by git"
     assert subprocess.run(["git", "check-ignore", "-q", "runs/x/model.zip"], cwd=root,
                           check=False).returncode == 0
+
+
+def test_version_pairs_names_each_differing_package_once_sorted():
+    from infantroll.experiments.versions import version_pairs
+
+    a = {"torch": "2.13.0", "mujoco": "4.1.0", "infantroll": "0.1.0"}
+    b = {"torch": "2.13.0", "mujoco": "4.2.0", "infantroll": "0.6.0", "numpy": "2.4.6"}
+    assert version_pairs(a, b) == [("infantroll", "0.1.0", "0.6.0"),
+                                   ("mujoco", "4.1.0", "4.2.0"), ("numpy", "-", "2.4.6")]
+    assert version_pairs(a, a) == []

@@ -1,5 +1,7 @@
 """The milestone document from synthetic compact results with a known onset table."""
 
+import json
+
 import pytest
 
 from infantroll.experiments.presets import milestones_quick_values
@@ -81,6 +83,26 @@ def test_the_reused_runs_are_checked_and_a_changed_one_is_left_out(ladder_folder
     # Learning curves of the reused runs are in the means too.
     curves = ladder.curves
     assert set(curves.loc[curves["milestone"] == "roll_supine", "age"]) == set(AGES)
+
+
+def test_the_reused_runs_package_versions_are_compared_with_the_ladders(ladder_folder,
+                                                                         tmp_path):
+    same = load_ladder(ladder_folder, tmp_path / "reproduction")
+    assert same.reuse.versions == ()
+    md = milestones_document(same, clearances=STATIC, n_resamples=50).markdown()
+    assert "They were made with the same package versions as this study's runs." in md
+    # The committed reproduction was made with infantroll 0.1.0 and mujoco 4.1.0.
+    path = tmp_path / "reproduction" / "versions.json"
+    held = json.loads(path.read_text())
+    held["versions"].update({"infantroll": "0.1.0", "mujoco": "4.1.0"})
+    path.write_text(json.dumps(held))
+    ladder = load_ladder(ladder_folder, tmp_path / "reproduction")
+    ours = json.loads((ladder_folder / "versions.json").read_text())["versions"]
+    assert ladder.reuse.versions == (("infantroll", "0.1.0", ours["infantroll"]),
+                                     ("mujoco", "4.1.0", ours["mujoco"]))
+    md = milestones_document(ladder, clearances=STATIC, n_resamples=50).markdown()
+    assert (f"differ from this study's: infantroll 0.1.0 there, {ours['infantroll']} here, "
+            f"mujoco 4.1.0 there, {ours['mujoco']} here; so the roll's reused rows") in md
 
 
 def test_without_the_reproduction_beside_it_the_document_says_so(tmp_path):

@@ -109,6 +109,15 @@ def current_versions() -> dict[str, str]:
     return normalise_versions(found)
 
 
+def version_pairs(a: Mapping[str, str], b: Mapping[str, str]) -> list[tuple[str, str, str]]:
+    """(package, version in ``a``, version in ``b``) for each package whose versions differ.
+
+    Every package of either mapping, sorted by name; ``-`` where one of them lacks it.
+    """
+    return [(k, a.get(k, "-"), b.get(k, "-")) for k in sorted(set(a) | set(b))
+            if a.get(k) != b.get(k)]
+
+
 def _version_difference(a: Mapping[str, str], b: Mapping[str, str]) -> str:
     return ", ".join(f"{k} {a.get(k)} vs {b.get(k)}" for k in VERSIONED if a.get(k) != b.get(k))
 

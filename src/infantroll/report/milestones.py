@@ -19,7 +19,7 @@ used only if its saved training config equals the one the ladder gives that cond
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -37,6 +37,7 @@ from infantroll.experiments.presets import (
     milestones_reused_values,
 )
 from infantroll.experiments.stored import StudySummary, read_summary
+from infantroll.experiments.versions import held_versions, version_pairs
 from infantroll.report.document import (
     Document,
     Heading,
@@ -74,6 +75,8 @@ class Reuse:
     source: str  #: the folder they were read from, as the document names it
     used: tuple[str, ...] = ()
     refused: Mapping[str, str] = field(default_factory=dict)  #: run -> reason
+    #: (package, the reused runs' version, the ladder's) where the two folders differ
+    versions: tuple[tuple[str, str, str], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -160,6 +163,8 @@ def load_ladder(results: Path | str, reproduction: Path | str | None = None,
                                            f"{MILESTONE_REUSED['study']!r}"})
         elif other is not None:
             extra, extra_labels, reuse = _reused_models(other, summary.spec["seeds"], shown)
+            reuse = replace(reuse, versions=tuple(version_pairs(held_versions(folder),
+                                                                held_versions(results))))
             models = pd.concat([extra, models], ignore_index=True)
             labels.update(extra_labels)
             prefix = f"{MILESTONE_REUSED['study']}/"
@@ -255,6 +260,15 @@ def _reuse_paragraph(doc: Document, reuse: Reuse | None) -> None:
     text += (", none is left out." if not reuse.refused else
              "; left out: " + "; ".join(f"{r} ({why})" for r, why in
                                        sorted(reuse.refused.items())) + ".")
+    if reuse.versions:
+        text += (" Their package versions (versions.json) differ from this study's: "
+                 + ", ".join(f"{k} {theirs} there, {ours} here"
+                             for k, theirs, ours in reuse.versions)
+                 + "; so the roll's reused rows and the ladder's other rows were not made "
+                 "with one set of versions (docs/results.md says how to run the ladder "
+                 "with the reproduction's).")
+    elif reuse.used:
+        text += " They were made with the same package versions as this study's runs."
     doc.add(Paragraph(text))
 
 

@@ -22,6 +22,7 @@ from infantroll.experiments.naming import value_text
 from infantroll.experiments.presets import TOWARD_INFANTS_BASELINE, Baseline
 from infantroll.experiments.reuse import flat_settings
 from infantroll.experiments.spec import Condition, ExperimentSpec
+from infantroll.experiments.versions import version_pairs
 from infantroll.report.intervals import N_RESAMPLES
 from infantroll.report.toward_measures import (
     Change,
@@ -133,8 +134,8 @@ def _group(name: str, age: float, description: str, tables: Tables, budget: int,
 
 def version_differences(versions: Mapping[str, str], base: Mapping[str, str]) -> list[str]:
     """The package versions (``versions.json``) in which the two results folders differ."""
-    return [f"{k} {versions.get(k, '-')} here, {base.get(k, '-')} in the baseline"
-            for k in sorted(set(versions) | set(base)) if versions.get(k) != base.get(k)]
+    return [f"{k} {ours} here, {theirs} in the baseline"
+            for k, ours, theirs in version_pairs(versions, base)]
 
 
 def compare(spec: ExperimentSpec, tables: Tables, base_spec: ExperimentSpec | None,
