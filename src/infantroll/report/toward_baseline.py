@@ -1,7 +1,7 @@
 """Which baseline each ``toward_infants`` condition is compared with, and the comparisons.
 
 A condition's baseline is the study's own condition of its age without any switch and
-with the same settings (:func:`own_baseline`: same code, package versions and machine),
+with the same settings (:func:`own_baseline`: the same code and package versions),
 else the condition of that age in another results folder
 (:data:`~infantroll.experiments.presets.TOWARD_INFANTS_BASELINE`), whose settings and
 package versions must equal the study's apart from the switch for any verdict
