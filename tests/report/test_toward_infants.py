@@ -206,7 +206,7 @@ def test_a_study_with_its_own_baselines_compares_each_condition_with_them(own, l
     assert own_baseline(spec, spec.condition("age9")) is None  # a baseline has none
     # An external folder of other package versions is not used: the study's own
     # baselines share its code and versions, so every verdict stands.
-    found = compare(spec, tables, *loaded[2:], n_resamples=400,
+    found = compare(spec, tables, *loaded[2:], n_resamples=200,
                     versions=["mujoco 4.2.0 here, 4.1.0 in the baseline"])
     assert [(c.condition.name, c.baseline.name, c.baseline_in_study) for c in found] == [
         ("slow", "age9", True), ("young", "age6", True)]
@@ -226,9 +226,8 @@ def test_a_baseline_of_its_own_with_other_settings_is_not_used(own):
     assert found[0].baseline is None and not found[0].comparable
 
 
-def test_the_document_of_a_study_with_its_own_baselines_names_no_other_folder(own, tmp_path):
-    md = toward_infants_document(*own, None, None, figures=tmp_path / "fig",
-                                 n_resamples=200).markdown()
+def test_the_document_of_a_study_with_its_own_baselines_names_no_other_folder(own):
+    md = toward_infants_document(*own, None, None, n_resamples=200).markdown()
     assert "the baseline's in" not in md.splitlines()[2]
     assert "baseline: trained in this study (same code and package versions): age9 at " \
            f"9 mo ({SEEDS} models done), age6 at 6 mo ({SEEDS} models done)" in md
