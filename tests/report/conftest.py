@@ -2,12 +2,16 @@ from dataclasses import replace
 
 import pytest
 
+from infantroll.experiments.results import load_results
 from infantroll.experiments.synthetic import (
     synthetic_spec,
     synthetic_tables,
     with_success,
     write_synthetic_results,
 )
+from infantroll.report.toward_baseline import compare
+
+from .toward_data import baseline_spec, own_spec, slow, toward_spec
 
 
 @pytest.fixture(scope="session")
@@ -52,3 +56,30 @@ def seed1_wins_rule_none(fig6_tables):
 def every_model_fails(fig6_tables):
     """No 9-month model of :func:`fig6_spec` is successful."""
     return with_success(fig6_spec(), fig6_tables, {"age9_seed0": False, "age9_seed1": False})
+
+
+# -- the toward_infants studies of toward_data --------------------------------------
+@pytest.fixture(scope="session")
+def toward_folders(tmp_path_factory):
+    root = tmp_path_factory.mktemp("toward")
+    base = write_synthetic_results(root / "baseline", baseline_spec(), seed=3)
+    study = write_synthetic_results(root / "toward", toward_spec(), seed=3, adjust=slow)
+    return study, base
+
+
+@pytest.fixture(scope="session")
+def toward_loaded(toward_folders):
+    study, base = toward_folders
+    return (*load_results(study), *load_results(base))
+
+
+@pytest.fixture(scope="session")
+def toward_comparisons(toward_loaded):
+    return compare(*toward_loaded, n_resamples=400)
+
+
+@pytest.fixture(scope="session")
+def toward_own(tmp_path_factory):
+    folder = write_synthetic_results(tmp_path_factory.mktemp("toward_own") / "toward", own_spec(),
+                                     seed=5, adjust=slow)
+    return load_results(folder)
