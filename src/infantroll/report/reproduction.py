@@ -69,7 +69,7 @@ from infantroll.report.reading_sections import (
     load_measured_readings,
     readings_sections,
 )
-from infantroll.report.strength import strength_section
+from infantroll.report.strength import lift_section
 from infantroll.report.study import preset_caveat
 from infantroll.report.sweep import SweepResults, sweep_beside, sweep_section
 from infantroll.report.verdicts import (
@@ -557,7 +557,7 @@ def reproduction_document(spec: ExperimentSpec, tables: Tables, *,
               [(f.figure, f.claim, f.paper, f.ours, f.verdict) for f in findings(tables)])
     readings_sections(doc, tables, readings)
     if milestones and _ages(tables):
-        strength_section(doc, _ages(tables))
+        lift_section(doc, _ages(tables))
     if sweep is not None:
         sweep_section(doc, *sweep)
     _cost(doc, study_cost(tables["jobs"]))

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from infantroll.report.document import Document, Heading, Paragraph
 
 
-def strength_rows(ages: Sequence[float]) -> list[tuple[str, str, str, str, str]]:
+def lift_rows(ages: Sequence[float]) -> list[tuple[str, str, str, str, str]]:
     """Per age: finding, MIMo v2's ages, this body's lifts, the threshold, a verdict."""
     from infantroll.body.validate import LIFT_CLEARANCE_M, MIMO_V2_MILESTONES, lifts
 
@@ -37,11 +37,11 @@ def strength_rows(ages: Sequence[float]) -> list[tuple[str, str, str, str, str]]
     return rows
 
 
-def strength_section(doc: Document, ages: Sequence[float]) -> None:
+def lift_section(doc: Document, ages: Sequence[float]) -> None:
     """Add the "Young bodies" section for a study's ``ages`` to ``doc``."""
     doc.add(Heading("Young bodies: what the body model can lift"),
             Paragraph("Computed from the installed body model when this document was "
                       "generated (versions.json names the versions the runs used); "
                       "together with the best rho per model above it bears on why "
                       "young bodies roll or not."))
-    doc.table(("finding", "reference", "this body", "", "verdict"), strength_rows(ages))
+    doc.table(("finding", "reference", "this body", "", "verdict"), lift_rows(ages))
