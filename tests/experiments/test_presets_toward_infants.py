@@ -38,10 +38,10 @@ def test_toward_infants_trains_every_ingredient_at_9_months_and_the_delays_at_6(
     assert set(TOWARD_INFANTS_BASELINE.conditions) == {c.body_age for c in spec.conditions}
 
 
-def test_the_delay_and_touch_conditions_train_in_cohorts_and_the_others_alone():
-    # docs/results.md states the cost: cohorts for the delays and touch, plain runs else.
+def test_growth_trains_alone_and_every_other_condition_in_cohorts():
+    # docs/results.md states the cost: cohorts for all but growth, plain runs for it.
     spec = preset("toward_infants")
-    alone = {"age9_infant", "age9_pink", "age9_rnd", "age9_grow6-9"}
+    alone = {"age9_grow6-9"}
     for c in spec.conditions:
         configs = [spec.train_config(c, seed) for seed in c.seeds]
         assert (cohort_support(configs) is not None) == (c.name in alone), c.name

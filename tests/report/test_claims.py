@@ -205,3 +205,94 @@ def test_rule_none_keeps_the_fixed_seed_as_the_only_verdict_row(seed1_wins_rule_
     assert "age9_seed0's 60 single-model episodes" in only.ours
     assert "fixed in advance" not in only.claim
     assert only.verdict == verdict_from_counts(want, 2)
+
+
+# -- the sweep's claims (Fig. 7), from hand-made tables with a known answer -------------
+ALPHA_CLAIM = "alpha = 0.02 is the highest value with > 90 % successful models"
+LR_CLAIM = "lr 3e-4 gives the best balance of training speed and end performance"
+
+
+def _sweep_tables(points, budget=1_000_000):
+    """``points``: (parameter, value, selected, successes, times to 70 % or None) rows."""
+    sweep, runs = [], []
+    for parameter, value, selected, successes, times in points:
+        condition = f"{parameter}{value:g}"
+        n = len(successes) if successes is not None else 0
+        sweep.append({"parameter": parameter, "value": value, "selected": selected,
+                      "condition": condition, "n_models": n or float("nan"),
+                      "n_successful_models": sum(successes or []) if n else float("nan"),
+                      "share_successful_models": sum(successes) / n if n else float("nan")})
+        for ok, t in zip(successes or [], times or [None] * n, strict=True):
+            runs.append({"condition": condition, "successful_model": ok,
+                         "first_70_timestep": float("nan") if t is None else t,
+                         "timesteps": budget})
+    return {"sweep": pd.DataFrame(sweep), "runs": pd.DataFrame(runs)}
+
+
+def _alpha(shares, n=40):
+    """alpha rows with ``round(share * n)`` of ``n`` successful models (None: no models)."""
+    return [("alpha", a, a == 0.02,
+             None if s is None else [i < round(s * n) for i in range(n)], None)
+            for a, s in shares.items()]
+
+
+def test_the_alpha_claim_needs_both_parts_from_their_intervals():
+    from infantroll.report.claims import alpha_choice
+
+    # 40/40 at 0.02 (Wilson 91-100 %) and 2/40 at 0.04: both parts hold.
+    assert alpha_choice(_sweep_tables(_alpha({0.01: 1.0, 0.02: 1.0, 0.04: 0.05}))).verdict \
+        == "consistent"
+    # A larger alpha that is itself wholly above 90 %: 0.02 is not the highest.
+    assert alpha_choice(_sweep_tables(_alpha({0.02: 1.0, 0.04: 1.0}))).verdict \
+        == "not reproduced"
+    # 0.02 wholly below 90 % (20/40): not reproduced whatever the larger values do.
+    assert alpha_choice(_sweep_tables(_alpha({0.02: 0.5, 0.04: 0.0}))).verdict \
+        == "not reproduced"
+
+
+def test_the_alpha_claim_at_eight_models_is_undecided_and_says_why():
+    from infantroll.report.claims import alpha_choice
+
+    # 8/8 reaches down to 68 %: no count of 8 models can show "> 90 %".
+    found = alpha_choice(_sweep_tables(_alpha({0.02: 1.0, 0.04: 0.0}, n=8)))
+    assert found.verdict == "undecided"
+    assert "0.02: 8/8 (68 %-100 %)" in found.ours
+    assert "no number of models below 35 can show > 90 %" in found.ours
+    # A planned larger alpha without models keeps the claim undecided and is named.
+    found = alpha_choice(_sweep_tables(_alpha({0.02: 1.0, 0.04: 0.0, 0.06: None})))
+    assert found.verdict == "undecided" and "no models yet at 0.06" in found.ours
+
+
+def _lr(rows, n=8):
+    """lr rows: value -> (successful models, time to 70 % of every model or None)."""
+    return [("lr", lr, lr == 3e-4, [i < k for i in range(n)], [t] * n)
+            for lr, (k, t) in rows.items()]
+
+
+def test_the_lr_claim_ranks_success_first_then_speed():
+    from infantroll.report.claims import lr_choice
+
+    fast, slow = 300_000.0, 800_000.0
+    # Every other rate has significantly fewer successful models (0/8 against 8/8),
+    # or the same success and a significantly longer time to 70 %.
+    worse = {3e-4: (8, fast), 5e-5: (0, None), 1e-3: (8, slow)}
+    found = lr_choice(_sweep_tables(_lr(worse)))
+    assert found.verdict == "consistent"
+    assert "Fisher p = 0.00016" in found.ours and "Mann-Whitney p = " in found.ours
+    # A rate as successful and significantly faster is better: not reproduced.
+    better = {3e-4: (8, slow), 1e-3: (8, fast)}
+    assert lr_choice(_sweep_tables(_lr(better))).verdict == "not reproduced"
+    # More successful but slower is still better (end performance first).
+    assert lr_choice(_sweep_tables(_lr({3e-4: (2, fast), 1e-3: (8, slow)}))).verdict \
+        == "not reproduced"
+    # A rate that differs in neither leaves it undecided, with the test's power stated.
+    found = lr_choice(_sweep_tables(_lr({3e-4: (7, fast), 1e-4: (6, fast)})))
+    assert found.verdict == "undecided" and "detects a drop from 88 % of" in found.ours
+
+
+def test_the_lr_claim_counts_a_model_that_never_reached_70_percent_as_the_budget():
+    from infantroll.report.claims import _times_to_70
+
+    tables = _sweep_tables([("lr", 3e-4, True, [True, False], [300_000.0, None])],
+                           budget=2_000_000)
+    assert _times_to_70(tables, "lr0.0003").tolist() == [300_000.0, 2_000_000.0]

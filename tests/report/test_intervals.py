@@ -9,8 +9,10 @@ from infantroll.report.intervals import (
     fisher_detectable_rise,
     fisher_p,
     fisher_power,
+    models_to_exceed,
     trend_detectable_difference,
     trend_power,
+    wilson,
 )
 
 
@@ -81,3 +83,13 @@ def test_difference_bootstrap_resamples_models_within_each_group():
 def test_difference_bootstrap_needs_two_models_in_each_group():
     low, high = bootstrap_difference(1, 5, lambda ia, ib: 1.0)
     assert np.isnan(low) and np.isnan(high)
+
+
+def test_models_to_exceed_is_the_smallest_all_successful_count_above_the_share():
+    n = models_to_exceed(0.9)
+    # Closed form: Wilson's lower bound of n/n is n / (n + z^2), above 0.9 once n > 9 z^2.
+    z = stats.norm.ppf(0.975)
+    assert n == int(np.floor(9 * z * z)) + 1 == 35
+    assert wilson(n - 1, n - 1)[0] <= 0.9 < wilson(n, n)[0]
+    with pytest.raises(ValueError, match="share must be in"):
+        models_to_exceed(1.0)

@@ -61,3 +61,23 @@ def test_the_sweep_beside_the_reproduction_is_read_and_shown_with_its_claims(tmp
     assert "## Fig. 7: the hyperparameter sweep" in md
     assert "alpha = 0.02 is the highest value with > 90 % successful models" in md
     assert "| learning rate | 0.001 |" in md and "| alpha | 0.02 (selected) |" in md
+
+
+def test_a_partial_sweep_says_how_much_is_done_and_names_the_values_not_run(tmp_path):
+    spec = spec_from_dict({**reproduction_sweep_values(), "seeds": [0, 1]})
+    tables = synthetic_tables(spec, seed=3)
+    runs = tables["runs"]
+    # Half the sweep done: alpha 0.06 and 0.08 not started, alpha 0.04 at one of two seeds.
+    keep = ~runs["condition"].isin(["age9_alpha0.06", "age9_alpha0.08"]) & ~(
+        (runs["condition"] == "age9_alpha0.04") & (runs["seed"] == 1))
+    partial = {**tables, "runs": runs[keep]}
+    planned = {c.name: len(c.seeds) for c in spec.all_conditions()}
+    rows = {r[1]: r for r in sweep_rows(partial, BUDGET, planned) if r[0] == "alpha"}
+    assert rows["0.06"][2] == "none of 2 planned run yet" and rows["0.06"][3] == "n/a"
+    assert rows["0.04"][2].endswith("(1 of 2 planned)")
+    assert "planned" not in rows["0.01"][2]
+    doc = Document("t")
+    sweep_section(doc, spec, partial, "results/reproduction_sweep/")
+    md = doc.markdown()
+    assert f"**Incomplete: {int(keep.sum())} of the {spec.n_runs} planned runs" in md
+    assert "| alpha | 0.08 | none of 2 planned run yet |" in md

@@ -99,6 +99,58 @@ def test_one_member_cohort_is_a_plain_paper_run(tmp_path):
     assert all(not torch.equal(ours[key], start[key]) for key in ours)  # the update moved all
 
 
+@pytest.mark.parametrize("noise", [{"ppo.noise_beta": 1.0},
+                                   {"ppo.noise_schedule": "infant"},
+                                   {"ppo.intrinsic": "rnd", "ppo.intrinsic_coef": 0.5}])
+def test_a_coloured_noise_or_rnd_member_explores_as_the_plain_run(tmp_path, noise):
+    """Pink noise, the infant schedule (whose exponent changes at each rollout) and RND:
+    the rollouts are the plain run's bit for bit (its ``noise_beta`` and ``intrinsic``
+    columns included), over several episodes per world and rollouts, so the sequences'
+    restarts at episode ends, the schedule and RND's bonus (its terminal observations
+    and running statistics) are the plain run's too."""
+    config = make_config(9, steps=1024, checkpoint_every=10**9, seed=1).with_overrides(
+        {**TINY, **noise})
+    plain = train(config, tmp_path / "plain", progress=False)
+    [member] = train_cohort([config], tmp_path / "cohort", progress=False)
+    ours, theirs = _progress(member), _progress(plain)
+    pd.testing.assert_frame_equal(ours, theirs)
+    assert ours["episodes"].iloc[-1] > 2 * config.ppo.n_envs  # sequences restarted
+    betas = ours["noise_beta"].to_numpy()
+    if noise.get("ppo.noise_schedule") == "infant":
+        assert len(set(betas)) > 1  # the schedule moved
+    elif "ppo.noise_beta" in noise:
+        assert set(betas) == {1.0}
+    else:
+        assert (ours["intrinsic"] != 0).all() and set(betas) == {0.0}
+    for key, value in _weights(member).items():
+        torch.testing.assert_close(value, _weights(plain)[key], rtol=0, atol=1e-5, msg=key)
+
+
+@pytest.mark.parametrize("explore", [{"ppo.noise_beta": 1.0}, {"ppo.intrinsic": "rnd"}])
+def test_an_exploring_cohort_resumes_exactly(tmp_path, explore):
+    """Stopped after its checkpoint and resumed, a pink-noise or RND cohort ends where
+    the uninterrupted one does: the noise sequences, their positions and generators,
+    and RND's networks, optimiser and statistics, are in the members' checkpoints."""
+    configs = [c.with_overrides(explore) for c in COHORT]
+    assert cohort_support(configs) is None
+    full = train_cohort(configs, tmp_path / "full", progress=False)
+    dirs = member_dirs(tmp_path / "stopped", configs)
+    for c, d in zip(configs, dirs, strict=True):
+        prepare_run(c, d)
+    trainer = CohortTrainer(configs, dirs)
+    trainer.total_timesteps = 768  # stops after the rollout that writes step 512's
+    trainer.learn()
+    trainer.close()
+    for d in dirs:
+        (d / "model.zip").unlink()
+    assert all([s for s, _ in checkpoints(d)] == [512] for d in dirs)
+    resumed = resume_cohort(dirs, progress=False)
+    for ours, theirs in zip(resumed, full, strict=True):
+        a, b = _weights(ours), _weights(theirs)
+        assert all(torch.equal(a[key], b[key]) for key in a)
+        pd.testing.assert_frame_equal(_progress(ours), _progress(theirs))
+
+
 def test_rollout_pass_samples_sb3s_actions_and_values_them_once_per_rollout(tmp_path):
     """Per step only the actions are computed (bit for bit SB3's, from each model's own
     generator); the values and log-probabilities of the whole rollout come from one
@@ -507,14 +559,20 @@ def test_the_allow_list_keeps_what_the_deny_list_accepted():
                   {"ppo.fused_adam": True}, {"ppo.lr_schedule": "linear"},
                   {"ppo.log_std_init": -1.0}, {"ppo.target_kl": 0.4}):
         assert cohort_support([base.with_overrides(quiet)]) is None, quiet
-    for loud, why in (({"ppo.noise_beta": 1.0}, "coloured noise"),
-                      ({"ppo.use_sde": True}, "gSDE (ppo.use_sde)"),
-                      ({"ppo.intrinsic": "rnd"}, "ppo.intrinsic"),
+    for loud, why in (({"ppo.use_sde": True}, "gSDE (ppo.use_sde)"),
                       ({"ppo.vec_env": "dummy"}, "ppo.vec_env='dummy'")):
         assert cohort_support([base.with_overrides(loud)]) == f"model 0 (seed 5) uses {why}"
-    both = base.with_overrides({"ppo.noise_beta": 1.0, "growth.body_from": 3.0,
+    both = base.with_overrides({"ppo.use_sde": True, "growth.body_from": 3.0,
                                 "growth.body_to": 9.0})
-    assert cohort_support([both]) == "model 0 (seed 5) uses growth, coloured noise"
+    assert cohort_support([both]) == "model 0 (seed 5) uses growth, gSDE (ppo.use_sde)"
+    # Coloured noise and RND, once refused, are the cohort's own (its members' SB3
+    # objects draw the noise and hold RND); RND not with Warp's device worlds.
+    for explore in ({"ppo.noise_beta": 1.0}, {"ppo.noise_schedule": "infant"},
+                    {"ppo.intrinsic": "rnd"}):
+        assert cohort_support([base.with_overrides(explore)]) is None, explore
+    warp = base.with_overrides({"ppo.intrinsic": "rnd", "ppo.backend": "warp"})
+    assert cohort_support([warp]) == \
+        "model 0 (seed 5) uses ppo.intrinsic with ppo.backend='warp'"
 
 
 def test_the_fused_adam_kernel_is_checked_against_torchs_public_adam(monkeypatch):

@@ -5,8 +5,7 @@ marked, from the authors' code as recorded in docs/reference.md#authors-figure-d
 ``consistent``, ``not reproduced``, ``undecided`` from an interval or a named test by the
 rule of :mod:`infantroll.report.verdicts` (claims that the reproduction document's
 findings table states too are measured once in :mod:`infantroll.report.measures`, so
-both tables print one verdict); ``partly`` only for claims that have no interval yet
-(the sweep's lr choice); ``no data`` where the experiment does
+both tables print one verdict); ``no data`` where the experiment does
 not (yet) hold results; ``not tested in this grid`` where the conditions a claim is
 about (e.g. actuation age 1 month) are not among the experiment's conditions, so
 nothing else stands in for them; ``no contrast`` where a claim about a difference
@@ -19,16 +18,28 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pandas as pd
+from scipy import stats
 
 from infantroll.analysis.conditions import grid_shares, infant_groups, main_conditions
 from infantroll.analysis.reference import paper_numbers
 from infantroll.report import measures
-from infantroll.report.intervals import N_RESAMPLES, pooled_interval, wilson
+from infantroll.report.intervals import (
+    N_RESAMPLES,
+    fisher_detectable_rise,
+    fisher_p,
+    models_to_exceed,
+    pooled_interval,
+    wilson,
+)
 from infantroll.report.measures import PAPER_ONE_PATTERN
 from infantroll.report.verdicts import (
+    ALPHA,
+    CONSISTENT,
+    NOT_REPRODUCED,
     UNDECIDED,
     agree,
     all_of,
@@ -99,18 +110,6 @@ def _flat(values: pd.Series | list[float]) -> bool:
     return len(v) > 0 and bool(np.isclose(v.max(), v.min(), rtol=0, atol=1e-12))
 
 
-def _trend(values: list[float], increasing: bool) -> str:
-    v = [x for x in values if not pd.isna(x)]
-    if len(v) < 2:
-        return NO_DATA
-    if _flat(v):
-        return NO_CONTRAST
-    steps = np.diff(v) if increasing else -np.diff(v)
-    if np.all(steps >= 0) and steps.sum() > 0:
-        return "consistent"
-    return "partly" if steps.sum() > 0 else "not reproduced"
-
-
 def success_by_age(tables: Tables) -> Finding:
     """Fig. 2a: older bodies give more successful models (Cochran-Armitage trend test)."""
     rows = _age_rows(tables)
@@ -147,7 +146,8 @@ def selected_alpha_success(tables: Tables) -> Finding:
     k, n = counts
     low, high = wilson(k, n)
     return Finding("2a/7", claim, f"{_NINE} (> {100 * PAPER_ALPHA_SHARE:.0f} %)",
-                   f"{pct(k / n)} ({k}/{n}; 95 % {pct(low)}-{pct(high)}; {source})",
+                   f"{pct(k / n)} ({k}/{n}; 95 % {pct(low)}-{pct(high)}; {source}; "
+                   f"{_needs(PAPER_ALPHA_SHARE)})",
                    verdict_from_interval(low, high, above=PAPER_ALPHA_SHARE))
 
 
@@ -561,44 +561,155 @@ def _sweep_rows(tables: Tables, parameter: str) -> pd.DataFrame:
     return sweep[(sweep["parameter"] == parameter) & sweep["n_models"].fillna(0).gt(0)]
 
 
-def _sweep_listing(rows: pd.DataFrame) -> str:
-    return ", ".join(f"{r.value:g}: {pct(r.share_successful_models)}"
-                     for r in rows.itertuples())
+def _none_rolls(rows: pd.DataFrame) -> bool:
+    """No swept value gave a successful model (e.g. the ``quick`` budget): no contrast.
+
+    Every value at 100 % is evidence (a larger alpha does as well as 0.02), so only a
+    sweep in which nothing rolls says nothing about the choice.
+    """
+    return bool(rows["share_successful_models"].fillna(0).max() == 0)
+
+
+def _counts(row: Any) -> tuple[int, int]:
+    return int(row.n_successful_models), int(row.n_models)
+
+
+def _share_with_interval(k: int, n: int) -> str:
+    low, high = wilson(k, n)
+    return f"{k}/{n} ({pct(low)}-{pct(high)})"
+
+
+def _not_above(low: float, high: float, bound: float) -> str:
+    """The verdict on "the share is at most ``bound``" (the negation of ``above``)."""
+    flipped = verdict_from_interval(low, high, above=bound)
+    return {CONSISTENT: NOT_REPRODUCED, NOT_REPRODUCED: CONSISTENT}.get(flipped, UNDECIDED)
+
+
+def _needs(share: float) -> str:
+    return (f"no number of models below {models_to_exceed(share)} can show "
+            f"> {100 * share:.0f} %")
 
 
 def alpha_choice(tables: Tables) -> Finding:
-    """Fig. 7a: the highest alpha with > 90 % successful models is 0.02."""
+    """Fig. 7a: the highest alpha with > 90 % successful models is 0.02.
+
+    Two parts, each from its Wilson interval (:func:`all_of`): alpha 0.02 gives more
+    than 90 % (the interval wholly above), and every larger swept alpha gives at most
+    90 % (the interval wholly below; wholly above is not reproduced). A larger alpha of
+    the spec's sweep without models leaves its part undecided.
+    """
     rows = _sweep_rows(tables, "alpha")
     claim = "alpha = 0.02 is the highest value with > 90 % successful models"
     if rows["value"].nunique() < 2:
         return Finding("7a", claim, _SELECTED, "n/a", NO_DATA)
-    listing = _sweep_listing(rows)
-    if not np.isclose(rows["value"], 0.02).any():
+    selected = rows[np.isclose(rows["value"], PAPER.selected_alpha)]
+    listing = ", ".join(f"{r.value:g}: {_share_with_interval(*_counts(r))}"
+                        for r in rows.itertuples())
+    if selected.empty:
         return Finding("7a", claim, _SELECTED, listing, NOT_TESTED)
-    if _flat(rows["share_successful_models"]):
+    if _none_rolls(rows):
         return Finding("7a", claim, _SELECTED, listing, NO_CONTRAST)
-    ok = rows[rows["share_successful_models"] > 0.9]
-    best = ok["value"].max() if not ok.empty else math.nan
-    verdict = "consistent" if best == 0.02 else "not reproduced"
-    return Finding("7a", claim, _SELECTED, f"{listing}; highest > 90 %: "
-                   f"{'none' if pd.isna(best) else f'{best:g}'}", verdict)
+    bound = PAPER_ALPHA_SHARE
+    parts = [verdict_from_interval(*wilson(*_counts(next(selected.itertuples()))),
+                                   above=bound)]
+    larger = rows[rows["value"] > PAPER.selected_alpha + 1e-12]
+    parts += [_not_above(*wilson(*_counts(r)), bound) for r in larger.itertuples()]
+    planned = tables["sweep"]
+    planned = planned[(planned["parameter"] == "alpha")
+                      & (planned["value"] > PAPER.selected_alpha + 1e-12)]
+    missing = sorted(set(planned["value"]) - set(larger["value"]))
+    parts += [UNDECIDED] * len(missing)
+    notes = [f"Wilson 95 %; {_needs(bound)}"]
+    if missing:
+        notes.append("no models yet at " + ", ".join(f"{v:g}" for v in missing))
+    return Finding("7a", claim, _SELECTED, f"{listing} ({'; '.join(notes)})", all_of(parts))
+
+
+def _times_to_70(tables: Tables, condition: str) -> np.ndarray:
+    """Per model, the first timestep at 70 % training success; the budget if never."""
+    runs = tables["runs"]
+    of = runs[runs["condition"] == condition]
+    return of["first_70_timestep"].fillna(of["timesteps"]).to_numpy(dtype=float)
+
+
+def _lr_contrast(tables: Tables, chosen: Any, other: Any) -> tuple[str, str]:
+    """How lr ``other`` compares with the chosen one: ("better"|"worse"|"", its words).
+
+    End performance first: significantly more (fewer) successful models (Fisher) is
+    better (worse). Where success does not differ significantly, training speed decides:
+    a significantly shorter (longer) time to 70 % training success (Mann-Whitney, a
+    model that never reached it counted as the budget, so every such model ties
+    last) is better (worse). Neither significant: "".
+    """
+    (k0, n0), (k1, n1) = _counts(chosen), _counts(other)
+    p_success = fisher_p(k1, n1, k0, n0)
+    t0 = _times_to_70(tables, chosen.condition)
+    t1 = _times_to_70(tables, other.condition)
+    p_speed, faster = math.nan, False
+    if len(t0) and len(t1) and not np.all(np.concatenate([t0, t1]) == t0[0]):
+        test = stats.mannwhitneyu(t1, t0, alternative="two-sided")
+        # U counts the pairs in which ``other`` takes longer: below half, it is faster.
+        p_speed, faster = float(test.pvalue), bool(test.statistic < len(t0) * len(t1) / 2)
+    words = (f"{other.value:g}: {_share_with_interval(k1, n1)}, median "
+             f"{np.median(t1) / 1e3:.0f}k to 70 % (Fisher p = {p_success:.2g}, "
+             f"Mann-Whitney p = {p_speed:.2g})")
+    if p_success < ALPHA:
+        return ("better" if k1 / n1 > k0 / n0 else "worse"), words
+    if not math.isnan(p_speed) and p_speed < ALPHA:
+        return ("better" if faster else "worse"), words
+    return "", words
 
 
 def lr_choice(tables: Tables) -> Finding:
-    """Fig. 7b: lr 3e-4 balances training speed and final performance."""
+    """Fig. 7b: lr 3e-4 balances training speed and final performance.
+
+    Our reading of "the best balance" (the paper gives no rule): compared with each
+    other swept learning rate by :func:`_lr_contrast` (success first, then speed).
+    Not reproduced if some learning rate is better; consistent if every other one of
+    the spec's sweep is worse; otherwise (a learning rate without a significant
+    difference, or without models yet) undecided.
+    """
     rows = _sweep_rows(tables, "lr")
     claim = "lr 3e-4 gives the best balance of training speed and end performance"
     if rows["value"].nunique() < 2:
         return Finding("7b", claim, "3e-4", "n/a", NO_DATA)
     listing = _sweep_listing(rows)
-    if not np.isclose(rows["value"], 3e-4).any():
+    chosen = rows[rows["selected"].astype(bool) & np.isclose(rows["value"], 3e-4)]
+    if chosen.empty:
         return Finding("7b", claim, "3e-4", listing, NOT_TESTED)
-    top = rows["share_successful_models"].max()
-    chosen = rows.loc[rows["selected"].astype(bool), "share_successful_models"]
-    if _flat(rows["share_successful_models"]):  # e.g. no learning rate gave a rolling model
+    if _none_rolls(rows):
         return Finding("7b", claim, "3e-4", listing, NO_CONTRAST)
-    verdict = "consistent" if not chosen.empty and chosen.iloc[0] >= top else "partly"
-    return Finding("7b", claim, "3e-4", listing, verdict)
+    ref = next(chosen.itertuples())
+    found = [_lr_contrast(tables, ref, r) for r in rows.itertuples()
+             if r.condition != ref.condition]
+    planned = tables["sweep"]
+    n_planned = int((planned["parameter"] == "lr").sum()) - 1
+    labels = [label for label, _ in found]
+    if "better" in labels:
+        verdict = NOT_REPRODUCED
+    elif labels.count("worse") == n_planned:
+        verdict = CONSISTENT
+    else:
+        verdict = UNDECIDED
+    t0 = _times_to_70(tables, ref.condition)
+    k0, n0 = _counts(ref)
+    detect = fisher_detectable_rise(1 - k0 / n0, n0, n0)
+    ours = (f"3e-4: {_share_with_interval(k0, n0)}, median {np.median(t0) / 1e3:.0f}k to 70 %; "
+            + "; ".join(w for _, w in found)
+            + f" (success first, then speed; Fisher at {n0} v {n0} models detects a drop "
+            f"from {pct(k0 / n0)} of {_points(detect)} with 80 % power)")
+    if len(found) < n_planned:
+        ours += f"; {n_planned - len(found)} learning rate(s) without models yet"
+    return Finding("7b", claim, "3e-4", ours, verdict)
+
+
+def _points(d: float | None) -> str:
+    return "no drop up to 100 points" if d is None else f"{100 * d:.0f} points"
+
+
+def _sweep_listing(rows: pd.DataFrame) -> str:
+    return ", ".join(f"{r.value:g}: {pct(r.share_successful_models)}"
+                     for r in rows.itertuples())
 
 
 #: The claims in the paper's order; one that returns None has no row for these tables.

@@ -39,6 +39,20 @@ def wilson(k: int, n: int, confidence: float = CONFIDENCE) -> tuple[float, float
     return (float(ci.low), float(ci.high))
 
 
+def models_to_exceed(share: float, confidence: float = CONFIDENCE) -> int:
+    """Fewest models that, all successful, put the Wilson interval wholly above ``share``.
+
+    The study's size below which a "more than ``share``" claim about successful models
+    can never be consistent (e.g. 35 for 90 %: 34/34 still reaches down to 89.9 %).
+    """
+    if not 0 <= share < 1:
+        raise ValueError(f"share must be in [0, 1), got {share!r}")
+    n = 1
+    while wilson(n, n, confidence)[0] <= share:
+        n += 1
+    return n
+
+
 def bootstrap_models(n_models: int, statistic: Callable[[np.ndarray], float], *,
                      confidence: float = CONFIDENCE, n_resamples: int = N_RESAMPLES,
                      seed: int = 0) -> tuple[float, float]:

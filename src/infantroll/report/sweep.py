@@ -53,19 +53,31 @@ def _steps(x: float) -> str:
     return "n/a" if pd.isna(x) else f"{x / 1e3:.0f}k"
 
 
-def sweep_rows(tables: Tables, budget: int) -> list[tuple[str, ...]]:
+def sweep_rows(tables: Tables, budget: int,
+               planned: Mapping[str, int] | None = None) -> list[tuple[str, ...]]:
     """One row per swept value: value, models, successful models, time to 70 %.
 
     ``budget`` is the runs' training budget: the time of a model that never reached 70 %.
+    ``planned``: the models the spec plans per condition; a value with fewer says how
+    many of them are done, one with none gets a row that says so (without ``planned``
+    it is left out).
     """
     runs = tables["runs"]
+    planned = planned or {}
     rows: list[tuple[str, ...]] = []
     for r in tables["sweep"].itertuples():
+        parameter = "alpha" if r.parameter == "alpha" else "learning rate"
+        value = f"{r.value:g}" + (" (selected)" if r.selected else "")
         of = runs[runs["condition"] == r.condition]
+        want = planned.get(r.condition)
         if of.empty:
+            if want:
+                rows.append((parameter, value, f"none of {want} planned run yet", "n/a",
+                             "n/a", "n/a"))
             continue
         ok = of["successful_model"].fillna(False).astype(bool)
         k, n = int(ok.sum()), len(of)
+        done = f" ({n} of {want} planned)" if want and n < want else ""
         low, high = wilson(k, n)
         reached = of["first_70_timestep"]
         steps = reached.fillna(budget).to_numpy(dtype=float)
@@ -73,9 +85,7 @@ def sweep_rows(tables: Tables, budget: int) -> list[tuple[str, ...]]:
         lo, hi = bootstrap_models(len(steps), pooled_statistic([np.array([x]) for x in steps],
                                                                np.median))
         rows.append((
-            "alpha" if r.parameter == "alpha" else "learning rate",
-            f"{r.value:g}" + (" (selected)" if r.selected else ""),
-            f"{k}/{n} = {_pct(k / n)}", span(low, high, _pct),
+            parameter, value, f"{k}/{n} = {_pct(k / n)}{done}", span(low, high, _pct),
             f"{_steps(median)} ({int(reached.notna().sum())}/{n} reached)",
             span(lo, hi, _steps)))
     return rows
@@ -85,17 +95,33 @@ def sweep_section(doc: Document, spec: ExperimentSpec, tables: Tables,
                   source: str) -> None:
     """Add the sweep's table and its three claims to ``doc``."""
     age = f" at {spec.sweep.body_age:g} months" if spec.sweep is not None else ""
-    doc.add(Heading("Fig. 7: the hyperparameter sweep"),
-            Paragraph(f"From `{source}` (the study `{spec.name}`: its own models{age}, the "
+    planned = {c.name: len(c.seeds) for c in spec.all_conditions()}
+    done = tables["runs"]["condition"].isin(list(planned)).sum()
+    total = sum(planned.values())
+    doc.add(Heading("Fig. 7: the hyperparameter sweep"))
+    if done < total:
+        doc.add(Paragraph(f"**Incomplete: {done} of the {total} planned runs are in "
+                          f"`{source}`.** The rows are of the models done so far, whose "
+                          "intervals are wider than the full sweep's will be; a claim is "
+                          "consistent only once every value it compares has models."))
+    doc.add(Paragraph(f"From `{source}` (the study `{spec.name}`: its own models{age}, the "
                       "selected value included, each evaluated on "
                       f"{spec.evaluation.episodes} deterministic episodes of its trained "
                       "embodiment). Time to 70 %: the first logged timestep at which "
                       "training success reached 70 %; a model that never did counts as "
                       f"the budget ({spec.total_timesteps:,} timesteps), so a median is a "
-                      "lower bound where fewer than half reached it."))
+                      "lower bound where fewer than half reached it. Claims: alpha 0.02 is "
+                      "the highest value with > 90 % if its Wilson interval lies wholly "
+                      "above 90 % and every larger alpha's wholly below (either wholly on "
+                      "the wrong side: not reproduced); the paper gives no rule for the "
+                      "learning rate's \"best balance\", so ours compares 3e-4 with each "
+                      "other rate, end performance first (successful models, Fisher) and "
+                      "training speed second (time to 70 %, Mann-Whitney): consistent if "
+                      "every other rate is significantly worse, not reproduced if one is "
+                      "significantly better, else undecided."))
     doc.table(("parameter", "value", "successful models", "95 % interval",
                "median time to 70 %", "95 % interval"),
-              sweep_rows(tables, spec.total_timesteps))
+              sweep_rows(tables, spec.total_timesteps, planned))
     doc.table(("figure", "claim", "paper", "sweep", "verdict"),
               [(f.figure, f.claim, f.paper, f.ours, f.verdict)
                for f in (selected_alpha_success(tables), alpha_choice(tables),

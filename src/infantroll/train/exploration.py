@@ -16,7 +16,8 @@ Coloured noise
 Curiosity (RND)
     :class:`IntrinsicRolloutBuffer` adds ``intrinsic_coef`` times the normalised RND
     reward of each step's next observation to the rollout's rewards inside
-    ``compute_returns_and_advantage``, i.e. before GAE. (SB3 calls
+    ``compute_returns_and_advantage``, i.e. before GAE (the cohort trainer adds
+    :meth:`ExplorationPPO.intrinsic_rewards` at the same point). (SB3 calls
     ``callback.on_rollout_end`` only after GAE, so a callback there would be too late.)
 """
 
@@ -43,6 +44,10 @@ class _NoiseArgs(TypedDict):
     noise_length: int
     noise_seed: int
     n_envs: int
+
+
+#: The keyword arguments :class:`ColoredNoisePolicy` adds to SB3's policy.
+NOISE_KWARGS = frozenset(_NoiseArgs.__annotations__)
 
 
 class ColoredGaussianDistribution(DiagGaussianDistribution):
@@ -170,13 +175,20 @@ class ExplorationCallback(BaseCallback):
         if noise is not None:
             noise.reset(dones)
         if self.model.rnd is not None:
-            next_obs = np.array(self.locals["new_obs"], dtype=np.float64, copy=True)
-            for i in np.flatnonzero(dones):
-                terminal = self.locals["infos"][i].get("terminal_observation")
-                if terminal is not None:
-                    next_obs[i] = terminal
-            self.model.next_observations.append(next_obs)
+            self.model.next_observations.append(
+                next_observations(self.locals["new_obs"], dones, self.locals["infos"]))
         return True
+
+
+def next_observations(new_obs: Any, dones: np.ndarray, infos: list[dict[str, Any]]
+                      ) -> np.ndarray:
+    """One step's next observations for RND: ``new_obs``, the terminal one where done."""
+    next_obs = np.array(new_obs, dtype=np.float64, copy=True)
+    for i in np.flatnonzero(dones):
+        terminal = infos[i].get("terminal_observation")
+        if terminal is not None:
+            next_obs[i] = terminal
+    return next_obs
 
 
 class ExplorationPPO(PPO):
@@ -245,18 +257,27 @@ class ExplorationPPO(PPO):
         return merged
 
     def _intrinsic_rewards(self, buffer: RolloutBuffer) -> np.ndarray:
-        assert self.rnd is not None
         steps = len(self.next_observations)
-        shape = (buffer.buffer_size, buffer.n_envs)
         if steps != buffer.buffer_size:
             raise RuntimeError(f"RND saw {steps} steps of a {buffer.buffer_size}-step rollout")
-        next_obs = np.stack(self.next_observations).reshape(*shape, -1)
+        return self.intrinsic_rewards(
+            np.stack(self.next_observations).reshape(buffer.buffer_size, buffer.n_envs, -1),
+            buffer.rewards.dtype)
+
+    def intrinsic_rewards(self, next_obs: np.ndarray, dtype: Any) -> np.ndarray:
+        """The rollout's RND bonus ``(n_steps, n_envs)`` in ``dtype``; trains RND on it.
+
+        ``next_obs (n_steps, n_envs, obs_dim)``: each step's next observation, the
+        terminal one at an episode's end (what :class:`ExplorationCallback` records). The
+        cohort trainer calls it with its own record of a member's rollout.
+        """
+        assert self.rnd is not None
+        self.next_observations = []
         bonus = self.intrinsic_coef * self.rnd.rewards(next_obs)
         self.rnd.update(next_obs)
-        self.next_observations = []
         self.last_intrinsic = float(bonus.mean())
         self.logger.record("exploration/intrinsic", self.last_intrinsic)
-        return bonus.astype(buffer.rewards.dtype)
+        return bonus.astype(dtype)
 
 
 def exploration_stats(model: Any) -> dict[str, float]:

@@ -48,22 +48,31 @@ def tanh_mlp(seq: nn.Module) -> Layers | None:
     return layers
 
 
-def unsupported(policy: Any) -> str | None:
+def unsupported(policy: Any, *, coloured: bool = False) -> str | None:
     """Why :func:`install` cannot serve ``policy`` (None: it can).
 
     Served: exactly SB3's ``ActorCriticPolicy`` (``"MlpPolicy"``) on a flat Box
     observation, with the diagonal Gaussian, a shared flatten extractor, tanh hidden
     layers, no gSDE and no squashing. Anything else (the coloured-noise policy, gSDE,
-    other activations) keeps SB3's own methods.
+    other activations) keeps SB3's own methods. ``coloured`` also accepts the
+    coloured-noise policy (:class:`~infantroll.train.exploration.ColoredNoisePolicy`),
+    whose network and Gaussian are SB3's and only whose draws differ: for a caller that
+    makes the draws itself (the cohort trainer), never for :func:`install`.
     """
     from gymnasium import spaces
     from stable_baselines3.common.distributions import DiagGaussianDistribution
     from stable_baselines3.common.policies import ActorCriticPolicy
     from stable_baselines3.common.torch_layers import FlattenExtractor
 
+    from infantroll.train.exploration import ColoredGaussianDistribution, ColoredNoisePolicy
+
+    policies: tuple[type, ...] = (ActorCriticPolicy, ColoredNoisePolicy) if coloured \
+        else (ActorCriticPolicy,)
+    dists: tuple[type, ...] = (DiagGaussianDistribution, ColoredGaussianDistribution) \
+        if coloured else (DiagGaussianDistribution,)
     checks = [
-        (type(policy) is ActorCriticPolicy, "not SB3's plain ActorCriticPolicy"),
-        (type(policy.action_dist) is DiagGaussianDistribution, "not a diagonal Gaussian"),
+        (type(policy) in policies, "not SB3's plain ActorCriticPolicy"),
+        (type(policy.action_dist) in dists, "not a diagonal Gaussian"),
         (not policy.use_sde and not policy.squash_output, "gSDE or squashed actions"),
         (isinstance(policy.observation_space, spaces.Box)
          and len(policy.observation_space.shape) == 1, "not a flat Box observation"),

@@ -266,6 +266,14 @@ def restore(model: Any, vec_env: Any, metrics: Any, state: dict[str, Any]) -> No
     sb3_state.set_rollout_start(model, np.asarray(state["last_obs"]).copy(),
                                 np.asarray(state["last_episode_starts"]).copy())
     metrics.set_state(state["metrics"])
+    restore_exploration(model, state)
+    set_rng_state(state["rng"])
+
+
+def restore_exploration(model: Any, state: dict[str, Any]) -> None:
+    """Put ``model``'s coloured-noise process back as :func:`capture` saved it in ``state``.
+
+    Nothing for plain PPO, or for a state saved without exploration.
+    """
     if state.get("exploration") and callable(getattr(model, "set_exploration_state", None)):
         model.set_exploration_state(state["exploration"])
-    set_rng_state(state["rng"])

@@ -30,6 +30,7 @@ from infantroll.train.cohort.optim import StackedAdam
 from infantroll.train.cohort.policy import StackedPolicy
 from infantroll.train.cohort.support import CohortError
 from infantroll.train.config import TrainConfig
+from infantroll.train.noise import ColoredNoiseProcess
 
 #: Run folders of a cohort: ``DIR/seed<N>``.
 MEMBER_DIR = "seed{seed}"
@@ -87,6 +88,40 @@ class Member:
     n_updates: int = 0
     last_obs: Any = None  # (N, obs_dim) tensor on the trainer's device: next rollout's start
     last_starts: Any = None  # (N,) bool tensor: whether each world's episode starts there
+
+    @property
+    def noise(self) -> ColoredNoiseProcess | None:
+        """The coloured-noise process of its SB3 object (None: white noise).
+
+        The cohort draws from it as the plain run's policy would (:mod:`.rollout`), so
+        that its checkpoints save, and its resumes restore, the same process.
+        """
+        return getattr(self.agent, "noise_process", None)
+
+    @property
+    def curious(self) -> bool:
+        """Whether its SB3 object adds an RND bonus (``ppo.intrinsic = "rnd"``)."""
+        return getattr(self.agent, "rnd", None) is not None
+
+    def intrinsic_rewards(self, next_obs: list[np.ndarray]) -> np.ndarray:
+        """Its RND bonus ``(n_steps, N)`` (float32) of a rollout, as a plain run's buffer adds it.
+
+        ``next_obs``: each step's next observations (the terminal one where an episode
+        ended; :func:`~infantroll.train.exploration.next_observations`). RND lives in the
+        SB3 object, so its checkpoints save it as a plain run's do.
+        """
+        return self.agent.intrinsic_rewards(np.stack(next_obs), np.float32)
+
+    def start_noise(self, starts: np.ndarray) -> None:
+        """As the plain run's training start: fresh sequences where episodes start."""
+        if self.noise is not None:
+            self.noise.reset(starts)
+
+    def schedule_noise(self) -> None:
+        """As the plain run's rollout start: the noise exponent of its schedule now."""
+        schedule = getattr(self.agent, "noise_schedule", None)
+        if self.noise is not None and schedule is not None:
+            self.noise.beta = schedule.beta_at(self.num_timesteps)
 
     def mark_running(self, checkpoint: Path | None, record: Mapping[str, Any]) -> None:
         """``meta.json``: running, where this session started, and the cohort ``record``."""
@@ -172,6 +207,7 @@ def load_member(config: TrainConfig, run_dir: Path, env: Any, step: int | None, 
     if saved is not None:
         exact.set_vec_env_state(env, saved["vec_env"])
         metrics.set_state(saved["metrics"])
+        exact.restore_exploration(agent, saved)
         member.last_obs = torch.tensor(np.asarray(saved["last_obs"], dtype=np.float32),
                                        device=device)
         member.last_starts = torch.tensor(np.asarray(saved["last_episode_starts"],

@@ -44,10 +44,11 @@ class StackedPolicy:
 
     def __init__(self, policies: Sequence[Any], device: torch.device | str = "cpu") -> None:
         for k, policy in enumerate(policies):
-            why = unsupported(policy)
+            # The coloured-noise policy is SB3's network; the rollout makes its draws.
+            why = unsupported(policy, coloured=True)
             if why:
                 raise CohortError(f"model {k}'s policy is {why}; the cohort trains SB3's "
-                                  "plain MlpPolicy only")
+                                  "MlpPolicy only")
         self.names = [name for name, _ in policies[0].named_parameters()]
         # On ``device`` (stack makes a new tensor: no memory shared with SB3's policies).
         self.params = [torch.stack([dict(p.named_parameters())[name].detach()
@@ -102,22 +103,25 @@ class StackedPolicy:
                             for k in range(self.num_models)])
 
     @torch.no_grad()
-    def sample(self, obs: torch.Tensor, generators: Sequence[torch.Generator],
+    def sample(self, obs: torch.Tensor, generators: Sequence[torch.Generator | None],
                eps: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """The rollout's per-step pass: sampled actions and their means ``(K, N, nu)``.
 
         Model ``k``'s standard-normal draw comes from ``generators[k]``, as SB3's rollout
         draws it from torch's global generator, into ``eps[k]`` (``eps``: a ``(K, N, nu)``
-        CPU buffer the caller keeps). The generators are CPU ones (they continue a plain
-        run's CPU stream, and their states are what checkpoints save), so on another
-        device the draw is copied over: the same numbers on every device, at the cost of
-        one small copy per control step. The values and log-probabilities, which no
-        action depends on, are left to :meth:`rollout_values`, once per rollout.
+        CPU buffer the caller keeps); where ``generators[k]`` is None the caller has put
+        model ``k``'s draw (its coloured noise) into ``eps[k]``. The generators are CPU
+        ones (they continue a plain run's CPU stream, and their states are what
+        checkpoints save), so on another device the draw is copied over: the same
+        numbers on every device, at the cost of one small copy per control step. The
+        values and log-probabilities, which no action depends on, are left to
+        :meth:`rollout_values`, once per rollout.
         """
         w, b = self._action
         mean = _linear(self._mlp(obs.float(), self._pi), self.params[w], self.params[b])
         for k, g in enumerate(generators):
-            eps[k].normal_(generator=g)
+            if g is not None:
+                eps[k].normal_(generator=g)
         # The standard deviations broadcast over the worlds: the products of SB3's
         # materialised ``ones * std``, which equals ``std`` exactly, element for element.
         std = self.params[self._log_std].exp().unsqueeze(1)

@@ -15,6 +15,7 @@ import numpy as np
 import torch
 
 from infantroll.train import sb3_state
+from infantroll.train.exploration import next_observations
 
 if TYPE_CHECKING:
     from infantroll.train.cohort.policy import StackedPolicy
@@ -51,10 +52,19 @@ def collect(t: CohortTrainer, obs: torch.Tensor, starts: torch.Tensor
     # "mean": the actions' means, which rollout_values turns into log-probabilities.
     buf = {"obs": zeros(obs.shape[-1]), "actions": zeros(nu), "rewards": zeros(),
            "starts": zeros(), "mean": zeros(nu)}
-    gens = [m.torch_rng for m in t.members]
+    # A coloured-noise member draws from its process (None: no normal draw for it).
+    gens = [m.torch_rng if m.noise is None else None for m in t.members]
+    coloured = [(j, m.noise) for j, m in enumerate(t.members) if m.noise is not None]
+    # RND members' next observations of each step (numpy worlds only: cohort_support).
+    seen: dict[int, list[np.ndarray]] = {j: [] for j, m in enumerate(t.members) if m.curious}
+    for m in t.members:
+        m.schedule_noise()
     eps = torch.empty((k, n, nu), dtype=torch.float32)  # the draws are made on the CPU
     dones = starts
     for step in range(p.n_steps):
+        for j, noise in coloured:
+            # float64 to float32 as the plain run's torch.as_tensor(eps, dtype=float32).
+            eps[j].copy_(torch.from_numpy(noise.sample()))
         actions, mean = t.policy.sample(obs, gens, eps)
         clipped = torch.clamp(actions, t.low, t.high)
         out_obs, rewards, out_dones, infos = t.worlds.step(
@@ -62,6 +72,10 @@ def collect(t: CohortTrainer, obs: torch.Tensor, starts: torch.Tensor
         new_obs = t.tensor(out_obs, torch.float32)
         dones_host = host_flags(out_dones)
         dones = t.tensor(out_dones, torch.bool)
+        for j, noise in coloured:
+            noise.reset(dones_host[j])  # as the plain run's callback after each step
+        for j, steps in seen.items():
+            steps.append(next_observations(out_obs[j], dones_host[j], infos[j]))
         _count_step(t, infos, dones_host)
         buf["rewards"][step] = t.tensor(rewards, torch.float32)
         bootstrap_timeouts(t, buf["rewards"][step], dones_host, infos)
@@ -72,6 +86,9 @@ def collect(t: CohortTrainer, obs: torch.Tensor, starts: torch.Tensor
         obs, starts = new_obs, dones
         if t.bar is not None:
             t.bar.update(sum(m.num_timesteps for m in t.members), float("nan"))
+    for j, steps in seen.items():
+        # Before GAE, after the timeout bootstraps, as the plain run's rollout buffer.
+        buf["rewards"][:, j] += t.tensor(t.members[j].intrinsic_rewards(steps), torch.float32)
     _returns(t.policy, buf, obs, dones, p.gamma, p.gae_lambda)
     for m in t.members:
         m.metrics.on_rollout_end()

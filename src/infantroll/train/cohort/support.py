@@ -1,9 +1,9 @@
 """What the cohort trainer implements: the PPO allow-lists and the checks before a run.
 
-A cohort trains plain SB3 ``MlpPolicy`` PPO (white Gaussian noise, no gSDE, no RND, no
-growth) on the batched env, every PPO setting and the budget the same for all models.
-:func:`cohort_support` says why a set of configs is not that; the entry points then
-train each config alone (:mod:`infantroll.train.run`) or refuse.
+A cohort trains SB3 ``MlpPolicy`` PPO (white Gaussian or coloured noise, RND on CPU
+worlds; no gSDE, no growth) on the batched env, every PPO setting and the budget the
+same for all models. :func:`cohort_support` says why a set of configs is not that; the
+entry points then train each config alone (:mod:`infantroll.train.run`) or refuse.
 """
 
 from __future__ import annotations
@@ -20,9 +20,10 @@ class CohortError(ValueError):
 
 
 #: PPO fields the cohort trainer implements at every value: it reads them (the update's
-#: hyperparameters, the network, the schedules, the worlds' backend) or they cannot change
-#: a cohort's numbers (``lean_passes`` times SB3's passes, which the cohort does not use;
-#: ``fused_adam``: a cohort steps Adam fused either way, see
+#: hyperparameters, the network, the schedules, the worlds' backend, the coloured
+#: noise, which its members' own noise processes draw as a plain run's policy does) or
+#: they cannot change a cohort's numbers (``lean_passes`` times SB3's passes, which the
+#: cohort does not use; ``fused_adam``: a cohort steps Adam fused either way, see
 #: :data:`infantroll.train.cohort.optim.FUSED_ADAM`). A PPO field on neither this list
 #: nor :data:`COHORT_PPO_CONDITIONS` (a field added later) is supported only at its
 #: default, so that the cohort never silently ignores it.
@@ -30,11 +31,7 @@ COHORT_PPO_FIELDS = frozenset({
     "learning_rate", "n_envs", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda",
     "clip_range", "ent_coef", "vf_coef", "max_grad_norm", "net_arch", "torch_threads",
     "target_kl", "fused_adam", "log_std_init", "lr_schedule", "lean_passes", "backend",
-    "warp_device"})
-
-
-def _coloured(p: PPOConfig) -> str | None:
-    return "coloured noise" if p.coloured_noise else None
+    "warp_device", "noise_beta", "noise_schedule", "noise_beta_to"})
 
 
 def _sde(p: PPOConfig) -> str | None:
@@ -42,7 +39,10 @@ def _sde(p: PPOConfig) -> str | None:
 
 
 def _intrinsic(p: PPOConfig) -> str | None:
-    return "ppo.intrinsic" if p.intrinsic != "none" else None
+    # RND trains on the host, on each step's observations: the CPU worlds' numpy arrays.
+    if p.intrinsic != "none" and p.backend == "warp":
+        return "ppo.intrinsic with ppo.backend='warp'"
+    return None
 
 
 def _dummy(p: PPOConfig) -> str | None:
@@ -59,7 +59,6 @@ def _device(p: PPOConfig) -> str | None:
 #: reason it does not (None: this value is implemented). Fields that only matter together
 #: with another share its check (``sde_sample_freq`` without gSDE changes nothing).
 COHORT_PPO_CONDITIONS: Mapping[str, Callable[[PPOConfig], str | None]] = MappingProxyType({
-    "noise_beta": _coloured, "noise_schedule": _coloured, "noise_beta_to": _coloured,
     "use_sde": _sde, "sde_sample_freq": _sde,
     "intrinsic": _intrinsic, "intrinsic_coef": _intrinsic,
     "vec_env": _dummy, "device": _device})
@@ -92,9 +91,10 @@ def cohort_ppo_support(p: PPOConfig) -> list[str]:
 def cohort_support(configs: Sequence[TrainConfig]) -> str | None:
     """None if the cohort trainer implements these configs together, else why not.
 
-    Implemented: plain SB3 ``MlpPolicy`` PPO (white Gaussian noise, no gSDE, no RND, no
-    growth) on the batched env, every PPO setting and the budget the same for all models;
-    the PPO settings by an allow-list (:func:`cohort_ppo_support`).
+    Implemented: SB3 ``MlpPolicy`` PPO (white Gaussian noise, or coloured noise with
+    its schedule; RND on CPU worlds; no gSDE, no growth) on the batched env, every PPO setting and
+    the budget the same for all models; the PPO settings by an allow-list
+    (:func:`cohort_ppo_support`).
     """
     from infantroll.env.cohort import cohort_env_support
 

@@ -164,7 +164,10 @@ class CohortTrainer:
         Only on the CPU: SB3's pass is the CPU's kernels, which another device's kernels
         need not match in the last bits.
         """
+        from stable_baselines3.common.policies import ActorCriticPolicy
+
         from infantroll.train.agent import policy_kwargs
+        from infantroll.train.exploration import NOISE_KWARGS
 
         if self.device.type != "cpu":
             return
@@ -177,8 +180,12 @@ class CohortTrainer:
             got, _ = self.policy.sample(obs, gens, eps)
             same = True
             for k, m in enumerate(self.members):
-                policy = type(m.agent.policy)(m.agent.observation_space, m.agent.action_space,
-                                              lambda _: 0.0, **policy_kwargs(m.config))
+                # SB3's own policy, whose draws are torch's normal ones (a coloured-noise
+                # member's network is the same; its draws are its process's).
+                kwargs = {key: value for key, value in policy_kwargs(m.config).items()
+                          if key not in NOISE_KWARGS}
+                policy = ActorCriticPolicy(m.agent.observation_space, m.agent.action_space,
+                                           lambda _: 0.0, **kwargs)
                 self.policy.copy_into(k, policy)
                 torch.manual_seed(k)
                 with torch.no_grad():
@@ -229,6 +236,8 @@ class CohortTrainer:
         began = time.perf_counter(), time.process_time()
         logs.start(self.members)
         obs, starts = self._first_obs()
+        for j, m in enumerate(self.members):
+            m.start_noise(rollout.host_flags(starts[j]))
         every = self.configs[0].checkpoint_every
         next_checkpoint = None
         bar = TrainingProgressBar(self.k * self.total_timesteps, self.k * self.start,
