@@ -225,7 +225,7 @@ def _sweep_tables(points, budget=1_000_000):
         for ok, t in zip(successes or [], times or [None] * n, strict=True):
             runs.append({"condition": condition, "successful_model": ok,
                          "first_70_timestep": float("nan") if t is None else t,
-                         "timesteps": budget})
+                         "timesteps": budget, "status": "done"})
     return {"sweep": pd.DataFrame(sweep), "runs": pd.DataFrame(runs)}
 
 
@@ -296,3 +296,8 @@ def test_the_lr_claim_counts_a_model_that_never_reached_70_percent_as_the_budget
     tables = _sweep_tables([("lr", 3e-4, True, [True, False], [300_000.0, None])],
                            budget=2_000_000)
     assert _times_to_70(tables, "lr0.0003").tolist() == [300_000.0, 2_000_000.0]
+    # A planned run not yet done (runs.csv lists it) is no model.
+    runs = tables["runs"]
+    planned = dict(runs.iloc[0], status="missing", first_70_timestep=float("nan"))
+    tables["runs"] = pd.concat([runs, pd.DataFrame([planned])], ignore_index=True)
+    assert len(_times_to_70(tables, "lr0.0003")) == 2

@@ -66,11 +66,15 @@ def test_the_sweep_beside_the_reproduction_is_read_and_shown_with_its_claims(tmp
 def test_a_partial_sweep_says_how_much_is_done_and_names_the_values_not_run(tmp_path):
     spec = spec_from_dict({**reproduction_sweep_values(), "seeds": [0, 1]})
     tables = synthetic_tables(spec, seed=3)
-    runs = tables["runs"]
+    runs = tables["runs"].copy()
     # Half the sweep done: alpha 0.06 and 0.08 not started, alpha 0.04 at one of two seeds.
+    # runs.csv lists the runs not done yet too, without results, as "missing".
     keep = ~runs["condition"].isin(["age9_alpha0.06", "age9_alpha0.08"]) & ~(
         (runs["condition"] == "age9_alpha0.04") & (runs["seed"] == 1))
-    partial = {**tables, "runs": runs[keep]}
+    runs.loc[~keep, "status"] = "missing"
+    runs["successful_model"] = runs["successful_model"].astype(object)
+    runs.loc[~keep, ["successful_model", "first_70_timestep"]] = float("nan")
+    partial = {**tables, "runs": runs}
     planned = {c.name: len(c.seeds) for c in spec.all_conditions()}
     rows = {r[1]: r for r in sweep_rows(partial, BUDGET, planned) if r[0] == "alpha"}
     assert rows["0.06"][2] == "none of 2 planned run yet" and rows["0.06"][3] == "n/a"

@@ -628,7 +628,7 @@ def alpha_choice(tables: Tables) -> Finding:
 def _times_to_70(tables: Tables, condition: str) -> np.ndarray:
     """Per model, the first timestep at 70 % training success; the budget if never."""
     runs = tables["runs"]
-    of = runs[runs["condition"] == condition]
+    of = runs[(runs["condition"] == condition) & (runs["status"] == "done")]
     return of["first_70_timestep"].fillna(of["timesteps"]).to_numpy(dtype=float)
 
 

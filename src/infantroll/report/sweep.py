@@ -49,6 +49,12 @@ def sweep_beside(results: Path) -> SweepResults | None:
     return spec, tables, shown_folder(folder)
 
 
+def done_runs(tables: Tables) -> pd.DataFrame:
+    """The runs that are done (``runs.csv`` also lists the planned ones not yet run)."""
+    runs = tables["runs"]
+    return runs[runs["status"] == "done"]
+
+
 def _steps(x: float) -> str:
     return "n/a" if pd.isna(x) else f"{x / 1e3:.0f}k"
 
@@ -62,7 +68,7 @@ def sweep_rows(tables: Tables, budget: int,
     many of them are done, one with none gets a row that says so (without ``planned``
     it is left out).
     """
-    runs = tables["runs"]
+    runs = done_runs(tables)
     planned = planned or {}
     rows: list[tuple[str, ...]] = []
     for r in tables["sweep"].itertuples():
@@ -96,7 +102,7 @@ def sweep_section(doc: Document, spec: ExperimentSpec, tables: Tables,
     """Add the sweep's table and its three claims to ``doc``."""
     age = f" at {spec.sweep.body_age:g} months" if spec.sweep is not None else ""
     planned = {c.name: len(c.seeds) for c in spec.all_conditions()}
-    done = tables["runs"]["condition"].isin(list(planned)).sum()
+    done = int(done_runs(tables)["condition"].isin(list(planned)).sum())
     total = sum(planned.values())
     doc.add(Heading("Fig. 7: the hyperparameter sweep"))
     if done < total:
