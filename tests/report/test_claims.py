@@ -288,6 +288,7 @@ def test_the_lr_claim_ranks_success_first_then_speed():
     # A rate that differs in neither leaves it undecided, with the test's power stated.
     found = lr_choice(_sweep_tables(_lr({3e-4: (7, fast), 1e-4: (6, fast)})))
     assert found.verdict == "undecided" and "detects a drop from 88 % of" in found.ours
+    assert "Mann-Whitney p = n/a" in found.ours  # every model at the same time: no test
 
 
 def test_the_lr_claim_counts_a_model_that_never_reached_70_percent_as_the_budget():

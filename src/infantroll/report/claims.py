@@ -652,7 +652,7 @@ def _lr_contrast(tables: Tables, chosen: Any, other: Any) -> tuple[str, str]:
         p_speed, faster = float(test.pvalue), bool(test.statistic < len(t0) * len(t1) / 2)
     words = (f"{other.value:g}: {_share_with_interval(k1, n1)}, median "
              f"{np.median(t1) / 1e3:.0f}k to 70 % (Fisher p = {p_success:.2g}, "
-             f"Mann-Whitney p = {p_speed:.2g})")
+             f"Mann-Whitney p = {'n/a' if math.isnan(p_speed) else f'{p_speed:.2g}'})")
     if p_success < ALPHA:
         return ("better" if k1 / n1 > k0 / n0 else "worse"), words
     if not math.isnan(p_speed) and p_speed < ALPHA:
