@@ -627,13 +627,16 @@ def alpha_choice(tables: Tables) -> Finding:
 
 def _times_to_70(tables: Tables, condition: str) -> np.ndarray:
     """Per model, the first timestep at 70 % training success; the budget if never."""
-    runs = tables["runs"]
-    of = runs[(runs["condition"] == condition) & (runs["status"] == "done")]
+    runs = measures.done_runs(tables)
+    of = runs[runs["condition"] == condition]
     return of["first_70_timestep"].fillna(of["timesteps"]).to_numpy(dtype=float)
 
 
-def _lr_contrast(tables: Tables, chosen: Any, other: Any) -> tuple[str, str]:
+def _lr_contrast(tables: Tables, chosen: Any, t0: np.ndarray, other: Any
+                 ) -> tuple[str, str]:
     """How lr ``other`` compares with the chosen one: ("better"|"worse"|"", its words).
+
+    ``t0``: the chosen one's times to 70 % (:func:`_times_to_70`).
 
     End performance first: significantly more (fewer) successful models (Fisher) is
     better (worse). Where success does not differ significantly, training speed decides:
@@ -643,7 +646,6 @@ def _lr_contrast(tables: Tables, chosen: Any, other: Any) -> tuple[str, str]:
     """
     (k0, n0), (k1, n1) = _counts(chosen), _counts(other)
     p_success = fisher_p(k1, n1, k0, n0)
-    t0 = _times_to_70(tables, chosen.condition)
     t1 = _times_to_70(tables, other.condition)
     p_speed, faster = math.nan, False
     if len(t0) and len(t1) and not np.all(np.concatenate([t0, t1]) == t0[0]):
@@ -680,7 +682,8 @@ def lr_choice(tables: Tables) -> Finding:
     if _none_rolls(rows):
         return Finding("7b", claim, "3e-4", listing, NO_CONTRAST)
     ref = next(chosen.itertuples())
-    found = [_lr_contrast(tables, ref, r) for r in rows.itertuples()
+    t0 = _times_to_70(tables, ref.condition)
+    found = [_lr_contrast(tables, ref, t0, r) for r in rows.itertuples()
              if r.condition != ref.condition]
     planned = tables["sweep"]
     n_planned = int((planned["parameter"] == "lr").sum()) - 1
@@ -691,7 +694,6 @@ def lr_choice(tables: Tables) -> Finding:
         verdict = CONSISTENT
     else:
         verdict = UNDECIDED
-    t0 = _times_to_70(tables, ref.condition)
     k0, n0 = _counts(ref)
     detect = fisher_detectable_rise(1 - k0 / n0, n0, n0)
     ours = (f"3e-4: {_share_with_interval(k0, n0)}, median {np.median(t0) / 1e3:.0f}k to 70 %; "

@@ -43,11 +43,16 @@ PAPER_ONE_PATTERN = paper_numbers().one_pattern_below
 ACTION_MODES: tuple[str, ...] = ("deterministic", "sampled")
 
 
+def done_runs(tables: Tables) -> pd.DataFrame:
+    """The runs that are done (``runs.csv`` also lists the planned ones not yet run)."""
+    runs = tables["runs"]
+    return runs[runs["status"] == "done"]
+
+
 def main_runs(tables: Tables) -> pd.DataFrame:
     """Done runs of the main matched conditions of the paper's task, by age and seed."""
-    runs = paper_task(tables["runs"])
-    runs = runs[(runs["status"] == "done")
-                & (runs["train_body_age"] == runs["train_actuation_age"])]
+    runs = paper_task(done_runs(tables))
+    runs = runs[runs["train_body_age"] == runs["train_actuation_age"]]
     return runs.sort_values(["train_body_age", "seed"])
 
 

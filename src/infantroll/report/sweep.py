@@ -23,6 +23,7 @@ from infantroll.report.claims import alpha_choice, lr_choice, selected_alpha_suc
 from infantroll.report.document import Document, Heading, Paragraph, shown_folder, span
 from infantroll.report.document import percent as _pct
 from infantroll.report.intervals import bootstrap_models, pooled_statistic, wilson
+from infantroll.report.measures import done_runs
 
 Tables = Mapping[str, pd.DataFrame]
 #: The sweep study's spec, its tables and its folder as the document names it.
@@ -47,12 +48,6 @@ def sweep_beside(results: Path) -> SweepResults | None:
         return None
     spec, tables = load_results(folder)
     return spec, tables, shown_folder(folder)
-
-
-def done_runs(tables: Tables) -> pd.DataFrame:
-    """The runs that are done (``runs.csv`` also lists the planned ones not yet run)."""
-    runs = tables["runs"]
-    return runs[runs["status"] == "done"]
 
 
 def _steps(x: float) -> str:

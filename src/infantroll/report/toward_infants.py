@@ -44,7 +44,7 @@ from infantroll.report.document import (
     span,
 )
 from infantroll.report.intervals import N_RESAMPLES
-from infantroll.report.measures import duration_rolls
+from infantroll.report.measures import done_runs, duration_rolls
 from infantroll.report.toward_baseline import (
     Comparison,
     Group,
@@ -120,7 +120,7 @@ def _study(doc: Document, spec: ExperimentSpec, tables: Tables, comparisons: Seq
         Comparison], base_source: str, base_spec: ExperimentSpec | None,
            baseline: Baseline) -> None:
     runs = tables["runs"]
-    done = runs[runs["status"] == "done"]
+    done = done_runs(tables)
     plan = spec.evaluation
     doc.add(Heading("Study"), Bullets((
         f"study {spec.name!r}: {spec.total_timesteps:,} timesteps per model, preset "
